@@ -1,0 +1,133 @@
+cmake_minimum_required(VERSION 3.10)
+project(map_builder)
+
+# MAP_BUILDER_CORE_ONLY builds the ROS-free core, its tools and its tests with plain CMake (no
+# catkin, no ROS): used for sanitizer and fuzzing builds and for quick core iterations.
+option(MAP_BUILDER_CORE_ONLY "Build only the ROS-free core, its tools and tests" OFF)
+option(MAP_BUILDER_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra)
+if(MAP_BUILDER_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 REQUIRED)
+find_package(octomap REQUIRED)
+find_package(fcl REQUIRED)
+find_package(assimp REQUIRED)
+find_package(Coin REQUIRED)
+find_package(Threads REQUIRED)
+
+set(MB_ROS_COMPONENTS roscpp nodelet pluginlib roslib std_msgs geometry_msgs nav_msgs visualization_msgs
+    octomap_msgs message_generation)
+
+if(NOT MAP_BUILDER_CORE_ONLY)
+  find_package(catkin REQUIRED COMPONENTS ${MB_ROS_COMPONENTS})
+
+  add_message_files(DIRECTORY msg FILES GridSpec.msg Grid3D.msg ProbabilityGrid.msg)
+  add_service_files(DIRECTORY srv FILES SetGrid.srv MapOutput.srv)
+  generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
+  catkin_package(
+    INCLUDE_DIRS include
+    LIBRARIES map_builder_core map_builder_ros
+    CATKIN_DEPENDS roscpp nodelet std_msgs geometry_msgs nav_msgs visualization_msgs octomap_msgs message_runtime
+    DEPENDS OCTOMAP EIGEN3
+  )
+else()
+  set(CATKIN_PACKAGE_LIB_DESTINATION lib)
+  set(CATKIN_PACKAGE_BIN_DESTINATION bin)
+endif()
+
+# ---------------------------------------------------------------- ROS-free core
+file(GLOB MB_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+add_library(map_builder_core ${MB_CORE_SOURCES})
+target_include_directories(map_builder_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIR} ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(map_builder_core PUBLIC ${OCTOMAP_LIBRARIES} Threads::Threads
+  PRIVATE fcl assimp::assimp Coin::Coin)
+set_target_properties(map_builder_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Tools that need no roscore.
+foreach(tool map_builder_archive map_builder_bench map_builder_cli)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/src/tools/${tool}.cpp)
+    add_executable(${tool} src/tools/${tool}.cpp)
+    target_link_libraries(${tool} map_builder_core)
+    install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  endif()
+endforeach()
+
+file(GLOB MB_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
+# The steering's shared/ folder lies beside the real checkout (not beside a workspace symlink).
+get_filename_component(MB_REAL_SOURCE_DIR ${PROJECT_SOURCE_DIR} REALPATH)
+set(MB_TEST_DEFINITIONS
+  MAP_BUILDER_SOURCE_DIR="${MB_REAL_SOURCE_DIR}"
+  MAP_BUILDER_SHARED_DIR="${MB_REAL_SOURCE_DIR}/../shared")
+
+# ---------------------------------------------------------------- ROS layer
+if(NOT MAP_BUILDER_CORE_ONLY)
+  include_directories(include ${catkin_INCLUDE_DIRS})
+
+  file(GLOB MB_ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
+  add_library(map_builder_ros ${MB_ROS_SOURCES})
+  target_link_libraries(map_builder_ros map_builder_core ${catkin_LIBRARIES})
+  add_dependencies(map_builder_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+
+  add_library(map_builder_nodelet src/nodelet/map_builder_nodelet.cpp)
+  target_link_libraries(map_builder_nodelet map_builder_ros ${catkin_LIBRARIES})
+
+  add_executable(map_builder_node src/nodelet/map_builder_node.cpp)
+  target_link_libraries(map_builder_node map_builder_ros ${catkin_LIBRARIES})
+
+  add_executable(map_builder_saver src/nodelet/map_builder_saver.cpp)
+  target_link_libraries(map_builder_saver map_builder_ros ${catkin_LIBRARIES})
+
+  install(TARGETS map_builder_core map_builder_ros map_builder_nodelet
+    ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(TARGETS map_builder_node map_builder_saver RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+  install(DIRECTORY launch config models DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+  install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+  if(CATKIN_ENABLE_TESTING)
+    find_package(rostest REQUIRED)
+    catkin_add_gtest(test_core ${MB_CORE_TESTS})
+    target_link_libraries(test_core map_builder_core fcl)
+    target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})
+
+    file(GLOB MB_ROS_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/ros/*.cpp)
+    if(MB_ROS_TESTS)
+      catkin_add_gtest(test_ros ${MB_ROS_TESTS})
+      target_link_libraries(test_ros map_builder_ros ${catkin_LIBRARIES})
+      target_compile_definitions(test_ros PRIVATE ${MB_TEST_DEFINITIONS})
+    endif()
+
+    file(GLOB MB_ROSTEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/rostest/*.cpp)
+    foreach(src ${MB_ROSTEST_SOURCES})
+      get_filename_component(name ${src} NAME_WE)
+      add_executable(${name} EXCLUDE_FROM_ALL ${src})
+      target_link_libraries(${name} map_builder_ros ${catkin_LIBRARIES} ${GTEST_LIBRARIES})
+      target_compile_definitions(${name} PRIVATE ${MB_TEST_DEFINITIONS})
+      add_dependencies(tests ${name})
+    endforeach()
+    file(GLOB MB_ROSTESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/rostest/*.test)
+    foreach(t ${MB_ROSTESTS})
+      add_rostest(${t})
+    endforeach()
+  endif()
+else()
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_executable(test_core ${MB_CORE_TESTS})
+  target_link_libraries(test_core map_builder_core fcl GTest::gtest)
+  target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})
+  add_test(NAME test_core COMMAND test_core)
+endif()

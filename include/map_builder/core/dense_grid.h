@@ -1,0 +1,39 @@
+#pragma once
+
+#include "map_builder/core/grid_spec.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace map_builder
+{
+/**
+ * A dense 3D occupancy grid: one byte per cell, 0 free, 1 occupied, in SPEC section 1 order
+ * (cellIndex()). One byte keeps the grid directly usable as the `grid_3d` message payload.
+ */
+class DenseGrid
+{
+public:
+  DenseGrid() = default;
+  /// All cells free. Does not validate `spec`; callers validate first.
+  explicit DenseGrid(const GridSpec& spec) : spec_(spec), cells_(spec.cellCount(), 0) {}
+
+  const GridSpec& spec() const { return spec_; }
+  std::uint8_t at(int i, int j, int k) const { return cells_[cellIndex(spec_, i, j, k)]; }
+  void set(int i, int j, int k, std::uint8_t value) { cells_[cellIndex(spec_, i, j, k)] = value; }
+  bool occupied(int i, int j, int k) const { return at(i, j, k) != 0; }
+
+  const std::vector<std::uint8_t>& cells() const { return cells_; }
+  std::vector<std::uint8_t>& cells() { return cells_; }
+
+  /// Number of non-zero cells.
+  std::uint64_t occupiedCount() const;
+
+  bool operator==(const DenseGrid& other) const { return spec_ == other.spec_ && cells_ == other.cells_; }
+
+private:
+  GridSpec spec_;
+  std::vector<std::uint8_t> cells_;
+};
+
+}  // namespace map_builder

@@ -1,0 +1,40 @@
+#pragma once
+
+#include "map_builder/core/grid_spec.h"
+#include "map_builder/core/model_loader.h"
+
+#include <cstdint>
+#include <string>
+
+namespace map_builder
+{
+/**
+ * Every setting of SPEC section 7 with its default. The defaults live here only: the ROS
+ * parameter loader, the command-line tool and config/map_builder.yaml (checked by a test) all
+ * take them from this struct.
+ */
+struct MapBuilderConfig
+{
+  /// Environment model; empty means the package's models/EnvSampleWithBumpAndObstacle.wrl.
+  std::string map_model;
+  ModelPlacement placement;  ///< `model_pose` and `model_scale`
+  std::string probability_data_file = "MapData/";
+  bool reuse_latest_archive = false;
+  std::string frame_id = "map";
+  bool fill_interior = false;
+  double ground_clearance = 0.0;       ///< [m] above origin_z
+  double projection_max_height = 0.0;  ///< [m] above origin_z; 0 = none
+  std::uint64_t max_cells = DEFAULT_MAX_CELLS;
+  bool publish_markers = true;
+  int threads = 0;  ///< 0 = all cores
+  bool has_initial_grid = false;
+  GridSpec initial_grid;
+
+  /// Checks every value's range. @throws ParameterError naming the parameter, value and reason.
+  void validate() const;
+};
+
+/// The default model's file name inside the package's models/ folder.
+constexpr const char* DEFAULT_MODEL_FILE = "EnvSampleWithBumpAndObstacle.wrl";
+
+}  // namespace map_builder

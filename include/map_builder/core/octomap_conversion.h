@@ -1,0 +1,24 @@
+#pragma once
+
+#include "map_builder/core/dense_grid.h"
+
+#include <octomap/OcTree.h>
+
+#include <memory>
+
+namespace map_builder
+{
+/**
+ * The OctoMap of SPEC section 4: resolution g; every grid cell sets the leaf that contains its
+ * centre — occupied cells at the clamping maximum log-odds, free cells at the clamping minimum —
+ * then inner nodes are updated and the tree pruned. Space outside the grid stays unknown.
+ *
+ * When the origin is not a multiple of g, OctoMap's lattice is shifted from the grid by less
+ * than g/2 (see isLatticeAligned()); each cell still maps to exactly one leaf.
+ */
+std::unique_ptr<octomap::OcTree> toOcTree(const DenseGrid& grid);
+
+/// True when every grid cell centre is the centre of an OctoMap leaf of resolution g (within 1e-9 g).
+bool isLatticeAligned(const GridSpec& spec);
+
+}  // namespace map_builder

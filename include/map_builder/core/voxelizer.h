@@ -1,0 +1,94 @@
+#pragma once
+
+#include "map_builder/core/dense_grid.h"
+#include "map_builder/core/grid_spec.h"
+#include "map_builder/core/triangle_mesh.h"
+
+#include <functional>
+#include <memory>
+#include <string>
+
+namespace map_builder
+{
+/// Options shared by every voxeliser (SPEC sections 2 and 7).
+struct VoxelizeOptions
+{
+  /// Also occupy empty cells that cannot reach the grid boundary (SPEC section 2, interior fill).
+  bool fill_interior = false;
+  /// Worker threads; 0 means one per hardware core. The result never depends on it.
+  int threads = 0;
+  /// Called now and then from the calling thread with the fraction done in [0, 1]; may be empty.
+  std::function<void(double)> progress;
+};
+
+/**
+ * Turns a triangle mesh into the dense grid of SPEC section 2 (surface mode): a cell is 1 iff
+ * its closed box meets at least one triangle (touching counts), then optionally interior fill.
+ */
+class Voxelizer
+{
+public:
+  virtual ~Voxelizer() = default;
+  /// Short name for logs and the benchmark ("reference", "fast").
+  virtual std::string name() const = 0;
+  /// @throws GridSpecError when `spec` is invalid (validated with no cell limit).
+  virtual DenseGrid voxelize(const TriangleMesh& mesh, const GridSpec& spec,
+                             const VoxelizeOptions& options = VoxelizeOptions()) const = 0;
+};
+
+/**
+ * The reference of SPEC section 2: an fcl::Box(g, g, g) at every cell centre collided with an
+ * fcl::BVHModel<OBBRSS> of the mesh. Slow (a few 1e5 cells per second) but it is the definition
+ * the fast voxeliser is tested against. FCL decides cells within ~1e-6 m of touching by rounding.
+ */
+class ReferenceVoxelizer : public Voxelizer
+{
+public:
+  std::string name() const override { return "reference"; }
+  DenseGrid voxelize(const TriangleMesh& mesh, const GridSpec& spec,
+                     const VoxelizeOptions& options = VoxelizeOptions()) const override;
+
+  /// The reference decision for one cell, for sampling large grids (benchmark, tests).
+  /// Builds nothing per call: construct once with the mesh.
+  class CellProbe
+  {
+  public:
+    explicit CellProbe(const TriangleMesh& mesh);
+    ~CellProbe();
+    CellProbe(const CellProbe&) = delete;
+    CellProbe& operator=(const CellProbe&) = delete;
+    bool occupied(const GridSpec& spec, int i, int j, int k) const;
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+  };
+};
+
+/**
+ * Triangle-driven exact voxeliser: each triangle is tested only against the cells its bounds
+ * reach, with a separating-axis box/triangle test whose every sign is decided exactly (adaptive
+ * floating-point filters with an exact fallback), so faces lying on cell planes count as touching
+ * without any tolerance. Work is split into disjoint z slabs, one per thread: deterministic.
+ */
+class FastVoxelizer : public Voxelizer
+{
+public:
+  std::string name() const override { return "fast"; }
+  DenseGrid voxelize(const TriangleMesh& mesh, const GridSpec& spec,
+                     const VoxelizeOptions& options = VoxelizeOptions()) const override;
+};
+
+/// Exact closed-box / triangle overlap (touching counts): the fast voxeliser's cell test.
+bool triangleIntersectsBox(const Triangle& triangle, const Eigen::Vector3d& box_min, const Eigen::Vector3d& box_max);
+
+/**
+ * Interior fill of SPEC section 2, in place: every 0 cell not 6-connected through 0 cells to the
+ * grid's outer boundary becomes 1.
+ */
+void fillInterior(DenseGrid& grid);
+
+/// "reference" or "fast"; @throws ParameterError for any other name.
+std::unique_ptr<Voxelizer> makeVoxelizer(const std::string& name);
+
+}  // namespace map_builder

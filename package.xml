@@ -1,0 +1,41 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>map_builder</name>
+  <version>0.1.0</version>
+  <description>
+    Builds exact 3D voxel grids, OctoMaps and 2D occupancy grids from a robot's environment model
+    (VRML97 or any mesh format assimp reads) on request, and keeps an archive of obstacle-probability
+    grids. A ROS 1 nodelet and node around a ROS-free core.
+  </description>
+  <maintainer email="maintainers@map-builder.invalid">map_builder maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <depend>roscpp</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>octomap_msgs</depend>
+  <depend>roslib</depend>
+  <depend>octomap</depend>
+  <depend>fcl</depend>
+  <depend>assimp</depend>
+  <depend>eigen</depend>
+  <depend>coin</depend>
+
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>rosservice</exec_depend>
+
+  <test_depend>rostest</test_depend>
+  <test_depend>rosunit</test_depend>
+  <test_depend>gtest</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
+</package>
