@@ -14,7 +14,13 @@ namespace map_builder
  * then inner nodes are updated and the tree pruned. Space outside the grid stays unknown.
  *
  * When the origin is not a multiple of g, OctoMap's lattice is shifted from the grid by less
- * than g/2 (see isLatticeAligned()); each cell still maps to exactly one leaf.
+ * than g/2 (see isLatticeAligned()); each cell sets the leaf coordToKey() gives its centre. At a
+ * shift of exactly half a cell, centres lie on leaf borders and rounding can send two cells to one
+ * leaf (occupied wins) and leave a key between them unknown.
+ *
+ * Built top-down from a block pyramid over the grid, not cell by cell.
+ * @throws GridSpecError for an invalid spec, a cell array of the wrong size, or a centre outside
+ *         OctoMap's key range.
  */
 std::unique_ptr<octomap::OcTree> toOcTree(const DenseGrid& grid);
 

@@ -1,0 +1,447 @@
+#include "map_builder/core/octomap_conversion.h"
+
+#include "map_builder/core/errors.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <unordered_map>
+#include <vector>
+
+namespace map_builder
+{
+namespace
+{
+GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny, int hi, int lo)
+{
+  GridSpec spec;
+  spec.origin_x = ox;
+  spec.origin_y = oy;
+  spec.origin_z = oz;
+  spec.grid_size = g;
+  spec.grid_number_x = std::int16_t(nx);
+  spec.grid_number_y = std::int16_t(ny);
+  spec.grid_number_z_hi = std::int16_t(hi);
+  spec.grid_number_z_lo = std::int16_t(lo);
+  return spec;
+}
+
+/// Calls f(i, j, k) for every cell, x fastest.
+template <typename F>
+void forEachCell(const GridSpec& spec, F f)
+{
+  for (int k = 0; k < spec.nz(); ++k)
+  {
+    for (int j = 0; j < spec.ny(); ++j)
+    {
+      for (int i = 0; i < spec.nx(); ++i)
+      {
+        f(i, j, k);
+      }
+    }
+  }
+}
+
+/// The slow definition of SPEC section 4: one lazy updateNode() per cell, then inner nodes, then prune.
+std::unique_ptr<octomap::OcTree> referenceTree(const DenseGrid& grid)
+{
+  const GridSpec& spec = grid.spec();
+  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
+  forEachCell(spec, [&](int i, int j, int k) {
+    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+    octomap::OcTreeKey key;
+    EXPECT_TRUE(tree->coordToKeyChecked(c.x(), c.y(), c.z(), key));
+    tree->updateNode(key, grid.occupied(i, j, k) ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog(),
+                     true);
+  });
+  tree->updateInnerOccupancy();
+  tree->prune();
+  return tree;
+}
+
+/// Node for node: every node (inner ones too) in the same order with the same key, depth and log-odds.
+void expectSameTree(const octomap::OcTree& actual, const octomap::OcTree& expected)
+{
+  ASSERT_EQ(actual.getResolution(), expected.getResolution());
+  EXPECT_EQ(actual.size(), expected.size());
+  EXPECT_EQ(actual.calcNumNodes(), expected.calcNumNodes());
+  EXPECT_EQ(actual.calcNumNodes(), actual.size());
+  EXPECT_EQ(actual.getNumLeafNodes(), expected.getNumLeafNodes());
+  EXPECT_TRUE(actual == expected);
+  auto a = actual.begin_tree(), b = expected.begin_tree();
+  std::size_t nodes = 0;
+  for (; a != actual.end_tree() && b != expected.end_tree(); ++a, ++b, ++nodes)
+  {
+    ASSERT_EQ(a.getKey(), b.getKey()) << "node " << nodes;
+    ASSERT_EQ(a.getDepth(), b.getDepth()) << "node " << nodes;
+    ASSERT_EQ(a.isLeaf(), b.isLeaf()) << "node " << nodes;
+    ASSERT_EQ(a->getLogOdds(), b->getLogOdds()) << "node " << nodes;
+  }
+  EXPECT_TRUE(a == actual.end_tree());
+  EXPECT_TRUE(b == expected.end_tree());
+  EXPECT_EQ(nodes, expected.size());
+}
+
+/// Every cell centre finds a node (by double and by float coordinates) of the cell's occupancy at the
+/// clamping bound; the centres one cell beyond each face find none.
+void expectCellsMatch(const octomap::OcTree& tree, const DenseGrid& grid)
+{
+  const GridSpec& spec = grid.spec();
+  forEachCell(spec, [&](int i, int j, int k) {
+    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+    const octomap::OcTreeNode* node = tree.search(c.x(), c.y(), c.z());
+    ASSERT_NE(node, nullptr) << "cell " << i << " " << j << " " << k;
+    EXPECT_EQ(node, tree.search(octomap::point3d(float(c.x()), float(c.y()), float(c.z()))));
+    EXPECT_EQ(tree.isNodeOccupied(node), grid.occupied(i, j, k)) << "cell " << i << " " << j << " " << k;
+    EXPECT_EQ(node->getLogOdds(),
+              grid.occupied(i, j, k) ? tree.getClampingThresMaxLog() : tree.getClampingThresMinLog());
+    // The neighbours one cell beyond the grid along each axis are unknown.
+    const int outside[3][2] = { { -1, spec.nx() }, { -1, spec.ny() }, { -1, spec.nz() } };
+    const int index[3] = { i, j, k };
+    for (int axis = 0; axis < 3; ++axis)
+    {
+      for (int beyond : outside[axis])
+      {
+        if (std::abs(beyond - index[axis]) != 1)
+        {
+          continue;
+        }
+        int n[3] = { i, j, k };
+        n[axis] = beyond;
+        const Eigen::Vector3d o = cellCenter(spec, n[0], n[1], n[2]);
+        EXPECT_EQ(tree.search(o.x(), o.y(), o.z()), nullptr) << "outside " << n[0] << " " << n[1] << " " << n[2];
+      }
+    }
+  });
+}
+
+/// Building more inner values or pruning must not change a finished tree.
+void expectSettled(const octomap::OcTree& tree)
+{
+  octomap::OcTree again(tree);
+  again.updateInnerOccupancy();
+  again.prune();
+  expectSameTree(again, tree);
+}
+
+DenseGrid randomGrid(const GridSpec& spec, unsigned seed)
+{
+  // 4-cell blocks of one value give pruning something to do; 5 % flipped cells break some blocks.
+  DenseGrid grid(spec);
+  std::mt19937 rng(seed);
+  std::bernoulli_distribution block_occupied(0.3), flip(0.05);
+  const int bx = spec.nx() / 4 + 1, by = spec.ny() / 4 + 1, bz = spec.nz() / 4 + 1;
+  std::vector<std::uint8_t> blocks(std::size_t(bx) * by * bz);
+  for (auto& b : blocks)
+  {
+    b = block_occupied(rng) ? 1 : 0;
+  }
+  forEachCell(spec, [&](int i, int j, int k) {
+    const std::uint8_t v = blocks[std::size_t(i / 4) + bx * (std::size_t(j / 4) + by * std::size_t(k / 4))];
+    grid.set(i, j, k, flip(rng) ? 1 - v : v);
+  });
+  return grid;
+}
+
+}  // namespace
+
+TEST(OctomapConversion, LatticeAlignment)
+{
+  EXPECT_TRUE(isLatticeAligned(makeSpec(0, 0, 0, 0.05, 1, 1, 1, 0)));
+  EXPECT_TRUE(isLatticeAligned(makeSpec(-1.55, 2.05, 0.3, 0.05, 1, 1, 1, 0)));  // -31, 41, 6 cells
+  EXPECT_TRUE(isLatticeAligned(makeSpec(3.0 + 1e-12, -2.0, 1.0, 1.0, 1, 1, 1, 0)));
+  EXPECT_FALSE(isLatticeAligned(makeSpec(0.074, 0, 0, 0.2, 1, 1, 1, 0)));  // 0.37 g
+  EXPECT_FALSE(isLatticeAligned(makeSpec(0, 0.025, 0, 0.05, 1, 1, 1, 0)));
+  EXPECT_FALSE(isLatticeAligned(makeSpec(0, 0, -0.01, 0.05, 1, 1, 1, 0)));
+  EXPECT_FALSE(isLatticeAligned(makeSpec(3.0 + 1e-6, 0, 0, 1.0, 1, 1, 1, 0)));
+}
+
+TEST(OctomapConversion, TwoByTwoByTwoMixed)
+{
+  DenseGrid grid(makeSpec(0, 0, 0, 1.0, 2, 2, 2, 0));
+  grid.set(1, 0, 1, 1);
+  const auto tree = toOcTree(grid);
+  ASSERT_NE(tree, nullptr);
+  EXPECT_EQ(tree->getResolution(), 1.0);
+  // Keys 32768..32769 on each axis share one depth-15 parent: the root-to-parent chain is 16 nodes,
+  // and the mixed parent keeps its 8 leaves.
+  EXPECT_EQ(tree->size(), 24u);
+  EXPECT_EQ(tree->calcNumNodes(), 24u);
+  EXPECT_EQ(tree->getNumLeafNodes(), 8u);
+  forEachCell(grid.spec(), [&](int i, int j, int k) {
+    const octomap::OcTreeNode* node = tree->search(octomap::OcTreeKey(32768 + i, 32768 + j, 32768 + k));
+    ASSERT_NE(node, nullptr);
+    const bool occupied = i == 1 && j == 0 && k == 1;
+    EXPECT_EQ(node->getLogOdds(), occupied ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog());
+  });
+  // Inner nodes hold the maximum of their children: all occupied here.
+  for (auto it = tree->begin_tree(); it != tree->end_tree(); ++it)
+  {
+    if (!it.isLeaf())
+    {
+      EXPECT_EQ(it->getLogOdds(), tree->getClampingThresMaxLog()) << "depth " << it.getDepth();
+    }
+  }
+  double x, y, z;
+  tree->getMetricMin(x, y, z);
+  EXPECT_DOUBLE_EQ(x, 0.0);
+  EXPECT_DOUBLE_EQ(y, 0.0);
+  EXPECT_DOUBLE_EQ(z, 0.0);
+  tree->getMetricMax(x, y, z);
+  EXPECT_DOUBLE_EQ(x, 2.0);
+  EXPECT_DOUBLE_EQ(y, 2.0);
+  EXPECT_DOUBLE_EQ(z, 2.0);
+  expectCellsMatch(*tree, grid);
+  expectSameTree(*tree, *referenceTree(grid));
+  expectSettled(*tree);
+}
+
+TEST(OctomapConversion, TwoByTwoByTwoUniformIsOneLeaf)
+{
+  for (std::uint8_t value : { 0, 1 })
+  {
+    DenseGrid grid(makeSpec(0, 0, 0, 1.0, 2, 2, 2, 0));
+    std::fill(grid.cells().begin(), grid.cells().end(), value);
+    const auto tree = toOcTree(grid);
+    EXPECT_EQ(tree->size(), 16u);  // depths 0..15, the depth-15 node pruned to a leaf
+    EXPECT_EQ(tree->calcNumNodes(), 16u);
+    ASSERT_EQ(tree->getNumLeafNodes(), 1u);
+    const auto leaf = tree->begin_leafs();
+    EXPECT_EQ(leaf.getDepth(), 15u);
+    EXPECT_DOUBLE_EQ(leaf.getSize(), 2.0);
+    EXPECT_DOUBLE_EQ(leaf.getX(), 1.0);
+    EXPECT_DOUBLE_EQ(leaf.getY(), 1.0);
+    EXPECT_DOUBLE_EQ(leaf.getZ(), 1.0);
+    EXPECT_EQ(leaf->getLogOdds(), value ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog());
+    expectCellsMatch(*tree, grid);
+    expectSameTree(*tree, *referenceTree(grid));
+  }
+}
+
+TEST(OctomapConversion, NegativeOriginWithLowerLayers)
+{
+  // 3 x 5 x (1 above + 1 below), g = 0.5, origin (-1, -2.5, 0.5): centre (i,j,k) is
+  // (-0.75 + 0.5 i, -2.25 + 0.5 j, 0.25 + 0.5 k), i.e. keys (32766 + i, 32763 + j, 32768 + k).
+  const GridSpec spec = makeSpec(-1.0, -2.5, 0.5, 0.5, 3, 5, 1, 1);
+  DenseGrid grid(spec);
+  grid.set(0, 0, 0, 1);
+  grid.set(2, 4, 1, 1);
+  grid.set(1, 2, 0, 1);
+  grid.set(1, 2, 1, 1);
+  const auto tree = toOcTree(grid);
+  forEachCell(spec, [&](int i, int j, int k) {
+    const octomap::OcTreeKey key(32766 + i, 32763 + j, 32768 + k);
+    const octomap::OcTreeNode* node = tree->search(key);
+    ASSERT_NE(node, nullptr);
+    EXPECT_EQ(tree->isNodeOccupied(node), grid.occupied(i, j, k));
+    const octomap::point3d leaf_centre = tree->keyToCoord(key);
+    EXPECT_NEAR(leaf_centre.x(), -0.75 + 0.5 * i, 1e-6);
+    EXPECT_NEAR(leaf_centre.y(), -2.25 + 0.5 * j, 1e-6);
+    EXPECT_NEAR(leaf_centre.z(), 0.25 + 0.5 * k, 1e-6);
+  });
+  double x, y, z;
+  tree->getMetricMin(x, y, z);
+  EXPECT_DOUBLE_EQ(x, -1.0);
+  EXPECT_DOUBLE_EQ(y, -2.5);
+  EXPECT_DOUBLE_EQ(z, 0.0);
+  tree->getMetricMax(x, y, z);
+  EXPECT_DOUBLE_EQ(x, 0.5);
+  EXPECT_DOUBLE_EQ(y, 0.0);
+  EXPECT_DOUBLE_EQ(z, 1.0);
+  // Only the grid's cells are known.
+  EXPECT_EQ(tree->getNumLeafNodes() > 0, true);
+  std::size_t covered_cells = 0;
+  for (auto it = tree->begin_leafs(); it != tree->end_leafs(); ++it)
+  {
+    covered_cells += std::size_t(1) << (3 * (16 - it.getDepth()));
+  }
+  EXPECT_EQ(covered_cells, 30u);
+  expectCellsMatch(*tree, grid);
+  expectSameTree(*tree, *referenceTree(grid));
+  expectSettled(*tree);
+}
+
+TEST(OctomapConversion, OffLatticeOriginShiftsLeaves)
+{
+  // g = 0.2, origin 0.37 g = 0.074 past the lattice: centre x = 0.174 + 0.2 i (key 32768 + i),
+  // y = -0.426 + 0.2 j (key 32765 + j), z = -0.426 + 0.2 k (key 32765 + k); each leaf's centre lies
+  // 0.074 below the cell centre on every axis.
+  const double g = 0.2, shift = 0.37 * g;
+  const GridSpec spec = makeSpec(shift, -3 * g + shift, -2 * g + shift, g, 4, 3, 2, 1);
+  ASSERT_FALSE(isLatticeAligned(spec));
+  DenseGrid grid(spec);
+  grid.set(3, 2, 2, 1);
+  grid.set(0, 1, 0, 1);
+  grid.set(1, 1, 1, 1);
+  const auto tree = toOcTree(grid);
+  forEachCell(spec, [&](int i, int j, int k) {
+    const octomap::OcTreeKey key(32768 + i, 32765 + j, 32765 + k);
+    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+    const octomap::OcTreeNode* node = tree->search(key);
+    ASSERT_NE(node, nullptr);
+    EXPECT_EQ(node, tree->search(c.x(), c.y(), c.z()));
+    EXPECT_EQ(tree->isNodeOccupied(node), grid.occupied(i, j, k));
+    const octomap::point3d leaf_centre = tree->keyToCoord(key);
+    EXPECT_NEAR(leaf_centre.x(), 0.174 + 0.2 * i - shift, 1e-6);
+    EXPECT_NEAR(leaf_centre.y(), -0.426 + 0.2 * j - shift, 1e-6);
+    EXPECT_NEAR(leaf_centre.z(), -0.426 + 0.2 * k - shift, 1e-6);
+  });
+  expectCellsMatch(*tree, grid);
+  expectSameTree(*tree, *referenceTree(grid));
+  expectSettled(*tree);
+}
+
+TEST(OctomapConversion, UniformCubeAcrossTheRootPrunesToEightLeaves)
+{
+  // 16^3 cells spanning [-0.8, 0.8]^3 (8 layers below origin_z = 0), g = 0.1: keys 32760..32775
+  // straddle the root's split at 32768, so each root octant holds one uniform 8^3 cube: a chain of
+  // depths 1..13 under the root, 8 times.
+  for (std::uint8_t value : { 0, 1 })
+  {
+    DenseGrid grid(makeSpec(-0.8, -0.8, 0.0, 0.1, 16, 16, 8, 8));
+    std::fill(grid.cells().begin(), grid.cells().end(), value);
+    const auto tree = toOcTree(grid);
+    EXPECT_EQ(tree->size(), 1u + 8u * 13u);
+    EXPECT_EQ(tree->calcNumNodes(), 1u + 8u * 13u);
+    EXPECT_EQ(tree->getNumLeafNodes(), 8u);
+    for (auto it = tree->begin_leafs(); it != tree->end_leafs(); ++it)
+    {
+      EXPECT_EQ(it.getDepth(), 13u);
+      EXPECT_NEAR(it.getSize(), 0.8, 1e-9);
+      EXPECT_NEAR(std::abs(it.getX()), 0.4, 1e-6);
+      EXPECT_EQ(it->getLogOdds(), value ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog());
+    }
+    expectCellsMatch(*tree, grid);
+    expectSameTree(*tree, *referenceTree(grid));
+  }
+}
+
+TEST(OctomapConversion, AlignedUniformCubeIsOneLeaf)
+{
+  DenseGrid grid(makeSpec(0, 0, 0, 0.1, 16, 16, 16, 0));
+  const auto tree = toOcTree(grid);
+  EXPECT_EQ(tree->size(), 13u);  // depths 0..12; the 16^3 cube is one depth-12 leaf
+  ASSERT_EQ(tree->getNumLeafNodes(), 1u);
+  EXPECT_EQ(tree->begin_leafs().getDepth(), 12u);
+  EXPECT_FALSE(tree->isNodeOccupied(*tree->begin_leafs()));
+  expectSameTree(*tree, *referenceTree(grid));
+}
+
+TEST(OctomapConversion, RandomGridEqualsPerCellReference)
+{
+  for (const GridSpec& spec : { makeSpec(-1.55, 2.05, 0.3, 0.05, 64, 48, 15, 5),
+                                makeSpec(-1.55 + 0.37 * 0.05, 2.05 - 0.37 * 0.05, 0.3 + 0.11 * 0.05, 0.05, 64, 48, 15,
+                                         5),
+                                makeSpec(0.0, 0.0, 0.0, 0.3, 33, 31, 1, 0) })
+  {
+    for (unsigned seed : { 1u, 2u })
+    {
+      SCOPED_TRACE(spec.toString() + " seed " + std::to_string(seed));
+      const DenseGrid grid = randomGrid(spec, seed);
+      const auto tree = toOcTree(grid);
+      expectCellsMatch(*tree, grid);
+      expectSameTree(*tree, *referenceTree(grid));
+      expectSettled(*tree);
+    }
+  }
+}
+
+TEST(OctomapConversion, HalfCellShiftMergesCellsSharingALeaf)
+{
+  // Origins half a cell off the lattice put every centre on a leaf border, where coordToKey's floor
+  // rounding sends some neighbours to one leaf and skips the next. The tree must still hold, for each
+  // centre, the leaf coordToKey names: occupied if any cell rounding to it is occupied.
+  const GridSpec spec = makeSpec(-19.975, -19.925, 0.025, 0.05, 60, 40, 6, 4);
+  const DenseGrid grid = randomGrid(spec, 3);
+  const auto tree = toOcTree(grid);
+
+  octomap::OcTree expected(spec.grid_size);
+  std::unordered_map<octomap::OcTreeKey, bool, octomap::OcTreeKey::KeyHash> leaf_occupied;
+  std::size_t cells = 0;
+  forEachCell(spec, [&](int i, int j, int k) {
+    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+    const octomap::OcTreeKey key = expected.coordToKey(c.x(), c.y(), c.z());
+    leaf_occupied[key] = leaf_occupied[key] || grid.occupied(i, j, k);
+    ++cells;
+  });
+  ASSERT_LT(leaf_occupied.size(), cells) << "no two centres share a leaf: the test lost its purpose";
+
+  forEachCell(spec, [&](int i, int j, int k) {
+    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+    const octomap::OcTreeNode* node = tree->search(c.x(), c.y(), c.z());
+    ASSERT_NE(node, nullptr) << "cell " << i << " " << j << " " << k;
+    EXPECT_EQ(tree->isNodeOccupied(node), leaf_occupied.at(expected.coordToKey(c.x(), c.y(), c.z())));
+  });
+  std::size_t covered_leaves = 0;
+  for (auto it = tree->begin_leafs(); it != tree->end_leafs(); ++it)
+  {
+    covered_leaves += std::size_t(1) << (3 * (16 - it.getDepth()));
+  }
+  EXPECT_EQ(covered_leaves, leaf_occupied.size());  // skipped keys stay unknown
+
+  for (const auto& leaf : leaf_occupied)
+  {
+    expected.setNodeValue(leaf.first,
+                          leaf.second ? expected.getClampingThresMaxLog() : expected.getClampingThresMinLog(), true);
+  }
+  expected.updateInnerOccupancy();
+  expected.prune();
+  expectSameTree(*tree, expected);
+  expectSettled(*tree);
+}
+
+TEST(OctomapConversion, NonBinaryCellValuesCountAsOccupied)
+{
+  DenseGrid grid(makeSpec(0, 0, 0, 1.0, 2, 2, 2, 0));
+  std::fill(grid.cells().begin(), grid.cells().end(), 7);
+  const auto tree = toOcTree(grid);
+  EXPECT_EQ(tree->size(), 16u);
+  EXPECT_TRUE(tree->isNodeOccupied(*tree->begin_leafs()));
+}
+
+TEST(OctomapConversion, StreamRoundTrips)
+{
+  const DenseGrid grid = randomGrid(makeSpec(-1.55, 2.05, 0.3, 0.05, 64, 48, 15, 5), 7);
+  const auto tree = toOcTree(grid);
+  {
+    std::stringstream stream;
+    ASSERT_TRUE(tree->writeBinaryConst(stream));
+    octomap::OcTree read(0.05);
+    ASSERT_TRUE(read.readBinary(stream));
+    expectSameTree(read, *tree);
+  }
+  {
+    // writeBinary() converts to maximum likelihood and prunes first: values already at the clamping
+    // bounds and a pruned tree stay unchanged.
+    octomap::OcTree copy(*tree);
+    std::stringstream stream;
+    ASSERT_TRUE(copy.writeBinary(stream));
+    expectSameTree(copy, *tree);
+    octomap::OcTree read(0.05);
+    ASSERT_TRUE(read.readBinary(stream));
+    expectSameTree(read, *tree);
+  }
+  {
+    std::stringstream stream;
+    ASSERT_TRUE(tree->write(stream));
+    std::unique_ptr<octomap::AbstractOcTree> read(octomap::AbstractOcTree::read(stream));
+    ASSERT_NE(read, nullptr);
+    const auto* read_tree = dynamic_cast<const octomap::OcTree*>(read.get());
+    ASSERT_NE(read_tree, nullptr);
+    expectSameTree(*read_tree, *tree);
+  }
+}
+
+TEST(OctomapConversion, RejectsBadGrids)
+{
+  DenseGrid grid(makeSpec(0, 0, 0, 1.0, 2, 2, 2, 0));
+  grid.cells().pop_back();
+  EXPECT_THROW(toOcTree(grid), GridSpecError);
+  // Cell centre x = 4.05 m is beyond OctoMap's range of 32768 * 1e-4 m.
+  EXPECT_THROW(toOcTree(DenseGrid(makeSpec(4.0, 0, 0, 1e-4, 1, 1, 1, 0))), GridSpecError);
+}
+
+}  // namespace map_builder
