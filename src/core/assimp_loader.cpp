@@ -1,0 +1,138 @@
+// Mesh-format back end of loadModel(): assimp reads the file, the node hierarchy is walked with
+// every node transform (the root's too: it carries COLLADA's <unit> scale), and formats that
+// assimp hands over Y-up are turned Z-up.
+
+#include "loaders_internal.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/commonMetaData.h>
+#include <assimp/importerdesc.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <cctype>
+#include <exception>
+#include <string>
+
+namespace map_builder
+{
+namespace detail
+{
+namespace
+{
+std::string lowerExtension(const std::string& path)
+{
+  const std::size_t slash = path.find_last_of('/');
+  const std::size_t dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+  {
+    return "";
+  }
+  std::string ext = path.substr(dot + 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+/**
+ * assimp's convention is Y up: its COLLADA importer rotates Z_UP / X_UP files to Y up through the
+ * root node, and glTF is Y up by its specification. ROS maps are Z up, so these get the
+ * rotation +90 deg about x, (x, y, z) -> (x, -z, y): a Z_UP COLLADA comes back exactly as
+ * written and the authored up axis of the others becomes z. Other formats (OBJ, STL, PLY, ...)
+ * carry no up axis and are taken as written, Z up.
+ */
+bool importedYUp(const std::string& ext)
+{
+  return ext == "dae" || ext == "zae" || ext == "gltf" || ext == "glb";
+}
+
+Eigen::Affine3d toEigen(const aiMatrix4x4& m)
+{
+  Eigen::Matrix4d matrix;
+  matrix << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4;
+  return Eigen::Affine3d(matrix);
+}
+
+void collectNode(const aiScene& scene, const aiNode& node, const Eigen::Affine3d& parent, TriangleMesh& mesh)
+{
+  const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
+  for (unsigned int n = 0; n < node.mNumMeshes; ++n)
+  {
+    const aiMesh& part = *scene.mMeshes[node.mMeshes[n]];
+    for (unsigned int f = 0; f < part.mNumFaces; ++f)
+    {
+      const aiFace& face = part.mFaces[f];
+      // After aiProcess_Triangulate only points and lines have another index count: no surface.
+      if (face.mNumIndices != 3)
+      {
+        continue;
+      }
+      Triangle triangle;
+      for (int v = 0; v < 3; ++v)
+      {
+        const aiVector3D& p = part.mVertices[face.mIndices[v]];
+        triangle[v] = world * Eigen::Vector3d(p.x, p.y, p.z);
+      }
+      mesh.triangles.push_back(triangle);
+    }
+  }
+  for (unsigned int c = 0; c < node.mNumChildren; ++c)
+  {
+    collectNode(scene, *node.mChildren[c], world, mesh);
+  }
+}
+
+/// The importer that read the scene as it names itself, else the one registered for the extension.
+std::string importerName(const Assimp::Importer& importer, const aiScene& scene, const std::string& ext)
+{
+  aiString name;
+  if (scene.mMetaData != nullptr && scene.mMetaData->Get(AI_METADATA_SOURCE_FORMAT, name) && name.length > 0)
+  {
+    return name.C_Str();
+  }
+  const std::size_t index = importer.GetImporterIndex(ext.c_str());
+  const aiImporterDesc* desc = index == static_cast<std::size_t>(-1) ? nullptr : importer.GetImporterInfo(index);
+  return desc != nullptr && desc->mName != nullptr ? desc->mName : "unknown importer";
+}
+
+}  // namespace
+
+TriangleMesh loadWithAssimp(const std::string& path, std::string& format)
+{
+  const std::string ext = lowerExtension(path);
+  Assimp::Importer importer;
+  // No aiProcess_FindDegenerates: zero-area triangles still touch cells and are kept.
+  const aiScene* scene = nullptr;
+  try
+  {
+    scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+  }
+  catch (const std::exception& e)
+  {
+    throw modelLoadError(path, std::string("assimp failed: ") + e.what());
+  }
+  if (scene == nullptr)
+  {
+    throw modelLoadError(path, std::string("assimp cannot read it: ") + importer.GetErrorString());
+  }
+  if (scene->mRootNode == nullptr)
+  {
+    throw modelLoadError(path, "assimp read no scene graph (no root node)");
+  }
+
+  format = "assimp: " + importerName(importer, *scene, ext);
+
+  Eigen::Affine3d up = Eigen::Affine3d::Identity();
+  if (importedYUp(ext))
+  {
+    Eigen::Matrix3d y_up_to_z_up;
+    y_up_to_z_up << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+    up.linear() = y_up_to_z_up;
+  }
+  TriangleMesh mesh;
+  collectNode(*scene, *scene->mRootNode, up, mesh);
+  return mesh;
+}
+
+}  // namespace detail
+}  // namespace map_builder

@@ -1,0 +1,26 @@
+#pragma once
+
+// Private to src/core: the two format back ends behind loadModel(). Each returns the model's
+// triangles in file coordinates (metres, Z up) before the user's placement is applied, and throws
+// ModelLoadError through modelLoadError() for anything it cannot read.
+
+#include "map_builder/core/errors.h"
+#include "map_builder/core/triangle_mesh.h"
+
+#include <string>
+
+namespace map_builder
+{
+namespace detail
+{
+/// The error every loader throws: `Cannot load model "<path>": <reason>`.
+ModelLoadError modelLoadError(const std::string& path, const std::string& reason);
+
+/// VRML97 through Coin3D. `format` receives a description such as "VRML97 (Coin3D)".
+TriangleMesh loadVrml(const std::string& path, std::string& format);
+
+/// Any format assimp reads. `format` receives "assimp: <importer name>".
+TriangleMesh loadWithAssimp(const std::string& path, std::string& format);
+
+}  // namespace detail
+}  // namespace map_builder
