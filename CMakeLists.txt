@@ -23,6 +23,7 @@ find_package(fcl REQUIRED)
 find_package(assimp REQUIRED)
 find_package(Coin REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 
 set(MB_ROS_COMPONENTS roscpp nodelet pluginlib roslib std_msgs geometry_msgs nav_msgs visualization_msgs
     octomap_msgs message_generation)
@@ -51,7 +52,7 @@ add_library(map_builder_core ${MB_CORE_SOURCES})
 target_include_directories(map_builder_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIR} ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(map_builder_core PUBLIC ${OCTOMAP_LIBRARIES} Threads::Threads
-  PRIVATE fcl assimp::assimp Coin::Coin)
+  PRIVATE fcl assimp::assimp Coin::Coin ZLIB::ZLIB)
 set_target_properties(map_builder_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Tools that need no roscore.

@@ -26,6 +26,7 @@
   <depend>assimp</depend>
   <depend>eigen</depend>
   <depend>coin</depend>
+  <depend>zlib</depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>

@@ -1,0 +1,412 @@
+#include "map_builder/core/map_files.h"
+
+#include "map_builder/core/errors.h"
+#include "map_builder/core/map_building.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fcntl.h>
+#include <filesystem>
+#include <locale>
+#include <sstream>
+#include <sys/stat.h>
+#include <system_error>
+#include <unistd.h>
+
+namespace map_builder
+{
+namespace
+{
+std::string fileName(const std::string& path)
+{
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+std::string directoryOf(const std::string& path)
+{
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what, int error)
+{
+  throw MapBuilderError("cannot write " + path + ": " + what + ": " + std::strerror(error));
+}
+
+/// The shortest decimal text that reads back as exactly `value` ("0.05", not 0.050000000000000003).
+std::string shortestText(double value)
+{
+  std::string text;
+  for (int precision = 15; precision <= 17; ++precision)
+  {
+    std::ostringstream out;
+    out.imbue(std::locale::classic());
+    out.precision(precision);
+    out << value;
+    text = out.str();
+    std::istringstream in(text);
+    in.imbue(std::locale::classic());
+    double back = 0.0;
+    if (in >> back && back == value)
+      break;
+  }
+  return text;
+}
+
+/// A YAML scalar for a file name: plain when that is unambiguous, else double-quoted.
+std::string yamlScalar(const std::string& text)
+{
+  const bool plain = !text.empty() && std::all_of(text.begin(), text.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-' || c == '+';
+  });
+  if (plain && text[0] != '-')
+    return text;
+  std::string quoted = "\"";
+  for (char c : text)
+  {
+    if (c == '"' || c == '\\')
+      quoted += std::string("\\") + c;
+    else if (static_cast<unsigned char>(c) < 0x20)
+    {
+      char escape[8];
+      std::snprintf(escape, sizeof(escape), "\\x%02x", unsigned(static_cast<unsigned char>(c)));
+      quoted += escape;
+    }
+    else
+      quoted += c;
+  }
+  return quoted + "\"";
+}
+
+void checkMap2d(const std::string& path, const GridSpec& spec, const std::vector<std::uint8_t>& map2d)
+{
+  if (spec.nx() < 1 || spec.ny() < 1 || map2d.size() != spec.layerCellCount())
+    throw MapBuilderError("cannot write " + path + ": the 2D map has " + std::to_string(map2d.size()) +
+                          " cells, the grid " + std::to_string(spec.nx()) + " x " + std::to_string(spec.ny()));
+}
+
+/// The map_saver pixel of a 2D map cell.
+inline std::uint8_t mapPixel(std::uint8_t cell) { return cell ? 0 : 254; }
+
+/// Run-length pairs of the binvox data section: (value, count) with 1 <= count <= 255.
+class RunLengthEncoder
+{
+public:
+  explicit RunLengthEncoder(std::string& out) : out_(out) {}
+  void add(std::uint8_t value, std::uint64_t count)
+  {
+    if (count == 0)
+      return;
+    if (value != value_)
+      flush();
+    value_ = value;
+    count_ += count;
+  }
+  void flush()
+  {
+    while (count_ > 0)
+    {
+      const std::uint64_t run = std::min<std::uint64_t>(count_, 255);
+      out_.push_back(char(value_));
+      out_.push_back(char(run));
+      count_ -= run;
+    }
+  }
+
+private:
+  std::string& out_;
+  std::uint8_t value_ = 0;
+  std::uint64_t count_ = 0;
+};
+
+void appendBigEndian32(std::string& out, std::uint32_t value)
+{
+  for (int shift = 24; shift >= 0; shift -= 8)
+    out.push_back(char((value >> shift) & 0xFF));
+}
+
+void appendPngChunk(std::string& png, const char* type, const char* data, std::size_t size)
+{
+  appendBigEndian32(png, std::uint32_t(size));
+  png.append(type, 4);
+  png.append(data, size);
+  uLong crc = crc32(0L, reinterpret_cast<const Bytef*>(type), 4);
+  if (size > 0)  // crc32() with a null buffer returns the initial value, not `crc`
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(data), uInt(size));
+  appendBigEndian32(png, std::uint32_t(crc));
+}
+}  // namespace
+
+void writeFileAtomically(const std::string& path, const std::string& bytes)
+{
+  std::string temp = directoryOf(path) + "/." + fileName(path) + ".XXXXXX";
+  const int fd = mkstemp(&temp[0]);
+  if (fd < 0)
+    fail(path, "cannot create a temporary file in " + directoryOf(path), errno);
+  std::size_t written = 0;
+  while (written < bytes.size())
+  {
+    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n < 0 && errno == EINTR)
+      continue;
+    if (n <= 0)
+    {
+      const int error = n < 0 ? errno : EIO;
+      ::close(fd);
+      ::unlink(temp.c_str());
+      fail(path, "write failed", error);
+    }
+    written += std::size_t(n);
+  }
+  if (::fsync(fd) != 0 || ::fchmod(fd, 0644) != 0)
+  {
+    const int error = errno;
+    ::close(fd);
+    ::unlink(temp.c_str());
+    fail(path, "fsync failed", error);
+  }
+  if (::close(fd) != 0)
+  {
+    const int error = errno;
+    ::unlink(temp.c_str());
+    fail(path, "close failed", error);
+  }
+  if (std::rename(temp.c_str(), path.c_str()) != 0)
+  {
+    const int error = errno;
+    ::unlink(temp.c_str());
+    fail(path, "rename failed", error);
+  }
+  // The rename is durable only once the directory entry is synced too; the file itself is
+  // complete either way, so a directory that cannot be synced is no reason to fail.
+  const int dir_fd = ::open(directoryOf(path).c_str(), O_RDONLY | O_DIRECTORY);
+  if (dir_fd >= 0)
+  {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
+}
+
+std::vector<std::string> writeMapServerFiles(const std::string& base, const GridSpec& spec,
+                                             const std::vector<std::uint8_t>& map2d)
+{
+  const int width = spec.nx(), height = spec.ny();
+  checkMap2d(base + ".pgm", spec, map2d);
+  std::string pgm = "P5\n# CREATOR: map_builder " + std::to_string(spec.grid_size) + " m/pix\n" +
+                    std::to_string(width) + " " + std::to_string(height) + "\n255\n";
+  const std::size_t header_size = pgm.size();
+  pgm.resize(header_size + std::size_t(width) * std::size_t(height));
+  // Image rows run from the top (highest y) down, as map_saver writes them.
+  for (int row = 0; row < height; ++row)
+  {
+    const int j = height - 1 - row;
+    for (int i = 0; i < width; ++i)
+      pgm[header_size + std::size_t(row) * std::size_t(width) + std::size_t(i)] =
+          char(mapPixel(map2d[std::size_t(i) + std::size_t(width) * std::size_t(j)]));
+  }
+
+  const std::string yaml = "image: " + yamlScalar(fileName(base) + ".pgm") +
+                           "\nresolution: " + shortestText(spec.grid_size) + "\norigin: [" +
+                           shortestText(spec.origin_x) + ", " + shortestText(spec.origin_y) +
+                           ", 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n\n";
+
+  writeFileAtomically(base + ".pgm", pgm);
+  writeFileAtomically(base + ".yaml", yaml);
+  return { base + ".pgm", base + ".yaml" };
+}
+
+void writeOctomapFile(const std::string& path, const octomap::OcTree& tree, bool binary)
+{
+  // The header is written here rather than by writeBinaryConst()/write(): those print to stderr
+  // (the core never prints) and round the resolution to 6 digits. Readers match the first line.
+  std::ostringstream stream;
+  stream << (binary ? "# Octomap OcTree binary file" : "# Octomap OcTree file")
+         << "\n# (feel free to add / change comments, but leave the first line as it is!)\n#\nid "
+         << tree.getTreeType() << "\nsize " << tree.size() << "\nres " << shortestText(tree.getResolution())
+         << "\ndata\n";
+  if (binary)
+    tree.writeBinaryData(stream);
+  else
+    tree.writeData(stream);
+  if (!stream)
+    throw MapBuilderError("cannot write " + path + ": OctoMap failed to serialise the tree");
+  writeFileAtomically(path, stream.str());
+}
+
+int binvoxDimension(const GridSpec& spec) { return std::max({ spec.nx(), spec.ny(), spec.nz() }); }
+
+void writeBinvox(const std::string& path, const DenseGrid& grid)
+{
+  const GridSpec& spec = grid.spec();
+  const int nx = spec.nx(), ny = spec.ny(), nz = spec.nz();
+  const int dim = binvoxDimension(spec);
+  if (nx < 1 || ny < 1 || nz < 1 || grid.cells().size() != spec.cellCount())
+    throw MapBuilderError("cannot write " + path + ": the grid " + spec.toString() + " has " +
+                          std::to_string(grid.cells().size()) + " cells");
+  if (dim > MAX_BINVOX_DIM)
+    throw MapBuilderError("cannot write " + path + ": binvox grids are cubic and the " + std::to_string(nx) + " x " +
+                          std::to_string(ny) + " x " + std::to_string(nz) + " grid would need " +
+                          std::to_string(dim) + "^3 voxels, more than the limit of " +
+                          std::to_string(MAX_BINVOX_DIM) + "^3");
+  const Eigen::Vector3d min = gridMin(spec);
+  std::string out = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " + std::to_string(dim) +
+                    "\ntranslate " + shortestText(min.x()) + " " + shortestText(min.y()) + " " +
+                    shortestText(min.z()) + "\nscale " + shortestText(double(dim) * spec.grid_size) + "\ndata\n";
+  RunLengthEncoder encoder(out);
+  const std::uint64_t d = std::uint64_t(dim);
+  // binvox runs y fastest, then z, then x, across the grid's x-fastest rows: gather a block of
+  // x columns in binvox order first so the grid is read sequentially, not with stride NX.
+  constexpr int BLOCK = 64;
+  std::vector<std::uint8_t> block;
+  const std::uint8_t* cells = grid.cells().data();
+  for (int x0 = 0; x0 < nx; x0 += BLOCK)
+  {
+    const int width = std::min(BLOCK, nx - x0);
+    block.resize(std::size_t(width) * std::size_t(ny) * std::size_t(nz));
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+      {
+        const std::uint8_t* row = cells + cellIndex(spec, x0, j, k);
+        for (int b = 0; b < width; ++b)
+          block[(std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny) + std::size_t(j)] = row[b];
+      }
+    for (int b = 0; b < width; ++b)
+    {
+      for (int k = 0; k < nz; ++k)
+      {
+        const std::uint8_t* column =
+            block.data() + (std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny);
+        for (int j = 0; j < ny; ++j)
+          encoder.add(column[j] ? 1 : 0, 1);
+        encoder.add(0, d - std::uint64_t(ny));
+      }
+      encoder.add(0, (d - std::uint64_t(nz)) * d);
+    }
+  }
+  encoder.add(0, (d - std::uint64_t(nx)) * d * d);
+  encoder.flush();
+  writeFileAtomically(path, out);
+}
+
+void writePng(const std::string& path, const GridSpec& spec, const std::vector<std::uint8_t>& map2d)
+{
+  checkMap2d(path, spec, map2d);
+  const int width = spec.nx(), height = spec.ny();
+
+  z_stream zs;
+  std::memset(&zs, 0, sizeof(zs));
+  if (deflateInit(&zs, Z_DEFAULT_COMPRESSION) != Z_OK)
+    throw MapBuilderError("cannot write " + path + ": zlib deflateInit failed");
+  std::string compressed;
+  std::vector<unsigned char> line(std::size_t(width) + 1);
+  unsigned char buffer[1 << 16];
+  auto pump = [&](int flush) {
+    int status = Z_OK;
+    do
+    {
+      zs.next_out = buffer;
+      zs.avail_out = sizeof(buffer);
+      status = deflate(&zs, flush);
+      if (status == Z_STREAM_ERROR)
+      {
+        deflateEnd(&zs);
+        throw MapBuilderError("cannot write " + path + ": zlib deflate failed");
+      }
+      compressed.append(reinterpret_cast<const char*>(buffer), sizeof(buffer) - zs.avail_out);
+    } while (zs.avail_out == 0);
+    return status;
+  };
+  // Image rows run from the top (highest y) down, like the PGM; filter type 0 (none) per row.
+  for (int row = 0; row < height; ++row)
+  {
+    const std::size_t j = std::size_t(height - 1 - row);
+    line[0] = 0;
+    for (int i = 0; i < width; ++i)
+      line[std::size_t(i) + 1] = mapPixel(map2d[std::size_t(i) + std::size_t(width) * j]);
+    zs.next_in = line.data();
+    zs.avail_in = uInt(line.size());
+    pump(Z_NO_FLUSH);
+  }
+  const int status = pump(Z_FINISH);
+  deflateEnd(&zs);
+  if (status != Z_STREAM_END)
+    throw MapBuilderError("cannot write " + path + ": zlib did not finish the stream");
+
+  std::string png("\x89PNG\r\n\x1a\n", 8);
+  std::string header;
+  appendBigEndian32(header, std::uint32_t(width));
+  appendBigEndian32(header, std::uint32_t(height));
+  header += std::string("\x08\x00\x00\x00\x00", 5);  // 8-bit grayscale, deflate, filter 0, no interlace
+  appendPngChunk(png, "IHDR", header.data(), header.size());
+  constexpr std::size_t IDAT_SIZE = 1 << 20;
+  for (std::size_t offset = 0; offset < compressed.size(); offset += IDAT_SIZE)
+    appendPngChunk(png, "IDAT", compressed.data() + offset, std::min(IDAT_SIZE, compressed.size() - offset));
+  appendPngChunk(png, "IEND", nullptr, 0);
+  writeFileAtomically(path, png);
+}
+
+void validateMapBasename(const std::string& basename)
+{
+  std::string reason;
+  if (basename.empty())
+    reason = "must not be empty";
+  else if (basename == "." || basename == "..")
+    reason = "must not be \".\" or \"..\"";
+  else if (basename.find('/') != std::string::npos)
+    reason = "must not contain '/'";
+  else if (std::any_of(basename.begin(), basename.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; }))
+    reason = "must not contain NUL or other control characters";
+  if (!reason.empty())
+  {
+    std::string shown;
+    for (char c : basename)
+      shown += static_cast<unsigned char>(c) < 0x20 ? '?' : c;
+    throw MapBuilderError("invalid map file basename \"" + shown + "\": " + reason);
+  }
+}
+
+std::vector<std::string> writeAllMapFiles(const std::string& directory, const std::string& basename,
+                                          const BuiltMaps& maps)
+{
+  validateMapBasename(basename);
+  if (directory.empty())
+    throw MapBuilderError("invalid output directory \"\": must not be empty");
+  const GridSpec& spec = maps.grid.spec();
+  if (spec.cellCount() == 0 || maps.grid.cells().size() != spec.cellCount())
+    throw MapBuilderError("cannot write the " + basename + " map files: the 3D grid has " +
+                          std::to_string(maps.grid.cells().size()) + " cells, its spec " +
+                          std::to_string(spec.cellCount()));
+  checkMap2d(basename + ".pgm", spec, maps.map2d);
+  if (!maps.octree)
+    throw MapBuilderError("cannot write " + basename + ".bt: no OctoMap was built");
+
+  std::error_code error;
+  std::filesystem::create_directories(directory, error);
+  if (error)
+    throw MapBuilderError("cannot create output directory " + directory + ": " + error.message());
+  if (!std::filesystem::is_directory(directory, error))
+    throw MapBuilderError("output directory " + directory + " is not a directory");
+
+  const std::string base = (directory.back() == '/' ? directory : directory + "/") + basename;
+  std::vector<std::string> written = writeMapServerFiles(base, spec, maps.map2d);
+  writeOctomapFile(base + ".bt", *maps.octree, true);
+  written.push_back(base + ".bt");
+  writeOctomapFile(base + ".ot", *maps.octree, false);
+  written.push_back(base + ".ot");
+  if (binvoxDimension(spec) <= MAX_BINVOX_DIM)
+  {
+    writeBinvox(base + ".binvox", maps.grid);
+    written.push_back(base + ".binvox");
+  }
+  writePng(base + ".png", spec, maps.map2d);
+  written.push_back(base + ".png");
+  return written;
+}
+
+}  // namespace map_builder

@@ -1,0 +1,393 @@
+// map_builder_cli: builds every map of one grid from a model file without ROS and writes them as
+// files (map_server PGM + YAML, OctoMap .bt/.ot, binvox, PNG), with the same core as the node.
+
+#include "map_builder/core/errors.h"
+#include "map_builder/core/map_builder_config.h"
+#include "map_builder/core/map_building.h"
+#include "map_builder/core/map_files.h"
+#include "map_builder/core/model_loader.h"
+#include "map_builder/core/octomap_conversion.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <new>
+#include <sstream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+namespace
+{
+using map_builder::GridSpec;
+using map_builder::MapBuilderError;
+
+constexpr int EXIT_OK = 0;
+constexpr int EXIT_FAILED = 1;
+constexpr int EXIT_USAGE = 2;
+
+const char* const USAGE =
+    "usage: map_builder_cli --model FILE --grid OX OY OZ G NX NY HI LO --out DIR [options]\n"
+    "\n"
+    "Builds the maps of one grid from an environment model, as map_builder's set_grid service does,\n"
+    "and writes DIR/NAME.pgm + NAME.yaml (map_server), NAME.bt + NAME.ot (OctoMap), NAME.binvox\n"
+    "(the dense 3D grid; left out for grids with a side over 2048 cells) and NAME.png (the 2D map).\n"
+    "\n"
+    "  --model FILE                  VRML97 (.wrl, .wrl.gz) or any mesh format assimp reads\n"
+    "  --grid OX OY OZ G NX NY HI LO origin_x origin_y origin_z grid_size [m], grid_number_x\n"
+    "                                grid_number_y grid_number_z_hi grid_number_z_lo (as SetGrid)\n"
+    "  --out DIR                     output directory, created if missing\n"
+    "  --basename NAME               output file name without extension (default: the model's stem)\n"
+    "  --model-pose X Y Z R P Y      model pose in the map frame [m, rad] (default 0 0 0 0 0 0)\n"
+    "  --model-scale S               uniform scale applied before the pose (default 1)\n"
+    "  --fill-interior               occupy cells enclosed by the model (default off)\n"
+    "  --ground-clearance M          2D map: ignore the model below origin_z + M [m] (default 0)\n"
+    "  --projection-max-height M     2D map: ignore the model above origin_z + M [m] (default 0 = none)\n"
+    "  --max-cells N                 largest grid accepted (default 500000000)\n"
+    "  --threads N                   voxeliser threads, 0 = one per core (default 0)\n"
+    "  --quiet                       print only errors\n"
+    "  --help                        this text\n"
+    "\n"
+    "Options set the map_builder parameters of the same name (model_pose, fill_interior, ...).\n"
+    "A progress bar is shown on a terminal for builds longer than a second.\n"
+    "Exit status: 0 maps written, 1 the model could not be loaded or a map not built or written,\n"
+    "2 usage error (unknown option, missing or malformed value, invalid grid or parameter).\n";
+
+const char* const GRID_FIELDS[8] = { "origin_x",      "origin_y",      "origin_z",         "grid_size",
+                                     "grid_number_x", "grid_number_y", "grid_number_z_hi", "grid_number_z_lo" };
+const char* const POSE_FIELDS[6] = { "x", "y", "z", "roll", "pitch", "yaw" };
+
+/// A command-line mistake; main() prints it with the usage hint and exits with EXIT_USAGE.
+struct UsageError
+{
+  std::string message;
+};
+
+/// What the command line asks for.
+struct Options
+{
+  std::string model;
+  std::string out;
+  std::string basename;
+  bool has_grid = false;
+  GridSpec grid;
+  map_builder::MapBuilderConfig config;
+  bool quiet = false;
+};
+
+std::string describe(const std::string& option, const std::string& field)
+{
+  return field.empty() ? option : option + " " + field;
+}
+
+double parseDouble(const std::string& option, const std::string& field, const std::string& text)
+{
+  errno = 0;
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || std::isspace(static_cast<unsigned char>(text[0])))
+    throw UsageError{ describe(option, field) + ": '" + text + "' is not a number" };
+  if (!std::isfinite(value) || errno == ERANGE)
+    throw UsageError{ describe(option, field) + ": '" + text + "' is not a finite number" };
+  return value;
+}
+
+long long parseInteger(const std::string& option, const std::string& field, const std::string& text, long long min,
+                       long long max)
+{
+  errno = 0;
+  char* end = nullptr;
+  const long long value = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || end != text.c_str() + text.size() || std::isspace(static_cast<unsigned char>(text[0])))
+    throw UsageError{ describe(option, field) + ": '" + text + "' is not an integer" };
+  if (errno == ERANGE || value < min || value > max)
+    throw UsageError{ describe(option, field) + ": " + text + " is out of range [" + std::to_string(min) + ", " +
+                      std::to_string(max) + "]" };
+  return value;
+}
+
+Options parseArguments(const std::vector<std::string>& args)
+{
+  Options options;
+  std::vector<std::string> seen;
+  for (std::size_t a = 0; a < args.size(); ++a)
+  {
+    const std::string& option = args[a];
+    if (std::find(seen.begin(), seen.end(), option) != seen.end())
+      throw UsageError{ option + " is given more than once" };
+    seen.push_back(option);
+    // Takes the option's n values; a following "--option" means the values are missing (a
+    // negative number has a single dash, so "--grid -3.25 ..." still works).
+    auto values = [&](std::size_t n, const char* what) {
+      std::vector<std::string> taken;
+      while (taken.size() < n && a + 1 < args.size() && args[a + 1].rfind("--", 0) != 0)
+        taken.push_back(args[++a]);
+      if (taken.size() < n)
+        throw UsageError{ option + " needs " + what + ", got " +
+                          (taken.empty() ? std::string("nothing") : std::to_string(taken.size()) + " value(s)") };
+      return taken;
+    };
+    if (option == "--model")
+      options.model = values(1, "a file")[0];
+    else if (option == "--out")
+      options.out = values(1, "a directory")[0];
+    else if (option == "--basename")
+      options.basename = values(1, "a name")[0];
+    else if (option == "--grid")
+    {
+      const std::vector<std::string> v = values(8, "8 values: OX OY OZ G NX NY HI LO");
+      GridSpec& g = options.grid;
+      g.origin_x = parseDouble(option, GRID_FIELDS[0], v[0]);
+      g.origin_y = parseDouble(option, GRID_FIELDS[1], v[1]);
+      g.origin_z = parseDouble(option, GRID_FIELDS[2], v[2]);
+      g.grid_size = parseDouble(option, GRID_FIELDS[3], v[3]);
+      std::int16_t* counts[4] = { &g.grid_number_x, &g.grid_number_y, &g.grid_number_z_hi, &g.grid_number_z_lo };
+      for (int c = 0; c < 4; ++c)
+        *counts[c] = std::int16_t(parseInteger(option, GRID_FIELDS[4 + c], v[std::size_t(4 + c)],
+                                               std::numeric_limits<std::int16_t>::min(),
+                                               std::numeric_limits<std::int16_t>::max()));
+      options.has_grid = true;
+    }
+    else if (option == "--model-pose")
+    {
+      const std::vector<std::string> v = values(6, "6 values: X Y Z ROLL PITCH YAW");
+      for (int c = 0; c < 6; ++c)
+        options.config.placement.pose[c] = parseDouble(option, POSE_FIELDS[c], v[std::size_t(c)]);
+    }
+    else if (option == "--model-scale")
+      options.config.placement.scale = parseDouble(option, "", values(1, "a number")[0]);
+    else if (option == "--fill-interior")
+      options.config.fill_interior = true;
+    else if (option == "--ground-clearance")
+      options.config.ground_clearance = parseDouble(option, "", values(1, "a number")[0]);
+    else if (option == "--projection-max-height")
+      options.config.projection_max_height = parseDouble(option, "", values(1, "a number")[0]);
+    else if (option == "--max-cells")
+      options.config.max_cells =
+          std::uint64_t(parseInteger(option, "", values(1, "a number")[0], 1, std::numeric_limits<long long>::max()));
+    else if (option == "--threads")
+      options.config.threads = int(parseInteger(option, "", values(1, "a number")[0], 0, 4096));
+    else if (option == "--quiet")
+      options.quiet = true;
+    else
+      throw UsageError{ "unknown option '" + option + "'" };
+  }
+  if (options.model.empty())
+    throw UsageError{ "--model is required" };
+  if (!options.has_grid)
+    throw UsageError{ "--grid is required" };
+  if (options.out.empty())
+    throw UsageError{ "--out is required" };
+  options.config.map_model = options.model;
+  if (options.basename.empty())
+    options.basename = map_builder::modelNameFromPath(options.model);
+  return options;
+}
+
+double secondsSince(std::chrono::steady_clock::time_point start)
+{
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+/// A one-line status on stderr (a terminal only): the voxeliser's progress bar, then the later
+/// stages, which report no progress. Nothing is drawn during the first second of a build.
+class ProgressLine
+{
+public:
+  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
+
+  void voxelizing(double fraction)
+  {
+    const auto now = std::chrono::steady_clock::now();
+    if (!enabled_ || now - start_ < std::chrono::seconds(1) || (fraction < 1.0 && now - drawn_ < DRAW_INTERVAL))
+      return;
+    constexpr int WIDTH = 40;
+    fraction = std::clamp(fraction, 0.0, 1.0);
+    const int filled = int(fraction * WIDTH);
+    std::string text = "voxelizing [" + std::string(std::size_t(filled), '#') +
+                       std::string(std::size_t(WIDTH - filled), ' ') + "] " + std::to_string(int(fraction * 100.0)) +
+                       "%";
+    if (fraction >= 1.0)
+      text += ", building the 2D map and the OctoMap ...";
+    draw(text);
+    drawn_ = now;
+  }
+
+  /// Shows a stage that reports no progress, once the build has taken more than a second.
+  void stage(const std::string& text)
+  {
+    if (enabled_ && (shown_ || std::chrono::steady_clock::now() - start_ >= std::chrono::seconds(1)))
+      draw(text);
+  }
+
+  /// Erases the line (the summary that follows gives every stage's time).
+  void clear()
+  {
+    if (shown_)
+      std::fputs("\r\033[K", stderr);
+    std::fflush(stderr);
+    shown_ = false;
+  }
+
+private:
+  static constexpr std::chrono::milliseconds DRAW_INTERVAL{ 100 };
+
+  void draw(const std::string& text)
+  {
+    std::fprintf(stderr, "\r\033[K%s", text.c_str());
+    std::fflush(stderr);
+    shown_ = true;
+  }
+
+  bool enabled_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point drawn_;
+  bool shown_ = false;
+};
+
+std::string seconds(double value)
+{
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << value << " s";
+  return out.str();
+}
+
+int fail(const std::string& message)
+{
+  std::cerr << "map_builder_cli: " << message << "\n";
+  return EXIT_FAILED;
+}
+
+int run(const Options& options)
+{
+  const GridSpec& spec = options.grid;
+  const map_builder::MapBuilderConfig& config = options.config;
+
+  // Fail on an unusable output directory before a possibly long build, not after it.
+  std::error_code error;
+  std::filesystem::create_directories(options.out, error);
+  if (error)
+    return fail("cannot create output directory " + options.out + ": " + error.message());
+  if (!std::filesystem::is_directory(options.out, error))
+    return fail("output directory " + options.out + " is not a directory");
+
+  auto start = std::chrono::steady_clock::now();
+  map_builder::LoadedModel model;
+  try
+  {
+    model = map_builder::loadModel(options.model, config.placement);
+  }
+  catch (const MapBuilderError& e)
+  {
+    return fail(e.what());
+  }
+  const double load_seconds = secondsSince(start);
+
+  map_builder::BuildOptions build;
+  build.voxelize.fill_interior = config.fill_interior;
+  build.voxelize.threads = config.threads;
+  build.projection.ground_clearance_m = config.ground_clearance;
+  build.projection.max_height_m = config.projection_max_height;
+  build.max_cells = config.max_cells;
+  ProgressLine progress(!options.quiet && isatty(STDERR_FILENO));
+  build.voxelize.progress = [&progress](double fraction) { progress.voxelizing(fraction); };
+
+  map_builder::BuiltMaps maps;
+  try
+  {
+    maps = map_builder::buildMaps(model.mesh, spec, build);
+  }
+  catch (const MapBuilderError& e)
+  {
+    progress.clear();
+    return fail(e.what());
+  }
+  catch (const std::bad_alloc&)
+  {
+    progress.clear();
+    return fail("out of memory building the " + std::to_string(spec.cellCount()) + "-cell grid");
+  }
+
+  progress.stage("writing the map files ...");
+  start = std::chrono::steady_clock::now();
+  std::vector<std::string> files;
+  try
+  {
+    files = map_builder::writeAllMapFiles(options.out, options.basename, maps);
+  }
+  catch (const MapBuilderError& e)
+  {
+    progress.clear();
+    return fail(e.what());
+  }
+  progress.clear();
+  const double write_seconds = secondsSince(start);
+
+  if (options.quiet)
+    return EXIT_OK;
+  if (!map_builder::isLatticeAligned(spec))
+    std::cerr << "map_builder_cli: warning: the origin is not a multiple of grid_size " << spec.grid_size
+              << ": the OctoMap (.bt, .ot) lattice is shifted from the grid by less than half a cell; the .binvox,"
+                 " .pgm and .png are exact\n";
+  std::cout << "model     " << model.summary() << "\n"
+            << "grid      " << spec.toString() << ", " << spec.cellCount() << " cells\n"
+            << "occupied  3D " << maps.occupied_3d << " of " << spec.cellCount() << " cells, 2D "
+            << maps.occupied_2d << " of " << spec.layerCellCount() << " cells\n"
+            << "time      load " << seconds(load_seconds) << ", voxelize " << seconds(maps.voxelize_seconds)
+            << ", project " << seconds(maps.project_seconds) << ", octomap " << seconds(maps.octomap_seconds)
+            << ", write " << seconds(write_seconds) << "\n";
+  for (std::size_t f = 0; f < files.size(); ++f)
+    std::cout << (f == 0 ? "files     " : "          ") << files[f] << "\n";
+  const int dim = map_builder::binvoxDimension(spec);
+  if (dim > map_builder::MAX_BINVOX_DIM)
+    std::cout << "          (no .binvox: its cube would be " << dim << "^3 voxels, over the limit of "
+              << map_builder::MAX_BINVOX_DIM << "^3)\n";
+  std::cout.flush();
+  if (!std::cout)
+    return fail("cannot write to standard output");
+  return EXIT_OK;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  if (std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "--help" || a == "-h"; }))
+  {
+    std::cout << USAGE;
+    std::cout.flush();
+    return std::cout ? EXIT_OK : EXIT_FAILED;
+  }
+  Options options;
+  try
+  {
+    options = parseArguments(args);
+    options.config.validate();
+    options.grid.validate(options.config.max_cells);
+    map_builder::validateMapBasename(options.basename);
+  }
+  catch (const UsageError& e)
+  {
+    std::cerr << "map_builder_cli: " << e.message << "\n"
+              << "usage: map_builder_cli --model FILE --grid OX OY OZ G NX NY HI LO --out DIR [options]"
+                 "   (--help for details)\n";
+    return EXIT_USAGE;
+  }
+  catch (const MapBuilderError& e)
+  {
+    std::cerr << "map_builder_cli: " << e.what() << "\n";
+    return EXIT_USAGE;
+  }
+  return run(options);
+}

@@ -1,0 +1,270 @@
+// map_builder_cli end to end: runs the built binary (found next to this test binary) on a box
+// written here, whose cells are worked out by hand, and on bad command lines.
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace
+{
+namespace fs = std::filesystem;
+
+std::string readBytes(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+std::string shellQuote(const std::string& text)
+{
+  std::string quoted = "'";
+  for (char c : text)
+    quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+struct CliRun
+{
+  int status = -1;
+  std::string out, err;
+};
+
+// The box [-0.4, 0.6] x [-0.2, 0.3] x [0.1, 0.6] as 12 outward-facing triangles. No face lies on
+// a plane of the test grid (origin (-1, -1, 0), g = 0.5), so the closed-box rule needs no tie-break.
+const char* const BOX_OBJ =
+    "v -0.4 -0.2 0.1\nv 0.6 -0.2 0.1\nv 0.6 0.3 0.1\nv -0.4 0.3 0.1\n"
+    "v -0.4 -0.2 0.6\nv 0.6 -0.2 0.6\nv 0.6 0.3 0.6\nv -0.4 0.3 0.6\n"
+    "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+
+// Grid: NX = 6 (x cells [-1 + 0.5 i, -0.5 + 0.5 i]), NY = 4, HI = 2, LO = 1 (z layers [-0.5, 0],
+// [0, 0.5], [0.5, 1]). The box spans x cells 1..3, y cells 1..2, z layers 1..2; each of those 12
+// cells contains a face (every cell row in y holds one of the faces y = -0.2, y = 0.3), so all 12
+// are occupied and the 2D map has the 6 cells i = 1..3, j = 1..2.
+const std::vector<std::string> GRID = { "--grid", "-1", "-1", "0", "0.5", "6", "4", "2", "1" };
+
+bool boxCell(int i, int j, int k) { return i >= 1 && i <= 3 && j >= 1 && j <= 2 && k >= 1 && k <= 2; }
+
+class Cli : public ::testing::Test
+{
+protected:
+  void SetUp() override
+  {
+    cli_ = (fs::read_symlink("/proc/self/exe").parent_path() / "map_builder_cli").string();
+    if (!fs::exists(cli_))
+      GTEST_SKIP() << "map_builder_cli not built next to the test binary (" << cli_ << ")";
+    char name[] = "/tmp/map_builder_cli_test_XXXXXX";
+    ASSERT_NE(mkdtemp(name), nullptr);
+    dir_ = name;
+    model_ = dir_ + "/box.obj";
+    std::ofstream(model_) << BOX_OBJ;
+  }
+
+  void TearDown() override
+  {
+    std::error_code ignored;
+    if (!dir_.empty())
+      fs::remove_all(dir_, ignored);
+  }
+
+  CliRun run(const std::vector<std::string>& args) const
+  {
+    std::string command = shellQuote(cli_);
+    for (const std::string& arg : args)
+      command += " " + shellQuote(arg);
+    command += " > " + shellQuote(dir_ + "/stdout") + " 2> " + shellQuote(dir_ + "/stderr") + " < /dev/null";
+    CliRun result;
+    const int status = std::system(command.c_str());
+    result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.out = readBytes(dir_ + "/stdout");
+    result.err = readBytes(dir_ + "/stderr");
+    return result;
+  }
+
+  std::vector<std::string> boxArgs(std::initializer_list<std::string> extra = {}) const
+  {
+    std::vector<std::string> args = { "--model", model_ };
+    args.insert(args.end(), GRID.begin(), GRID.end());
+    args.insert(args.end(), { "--out", dir_ + "/maps" });
+    args.insert(args.end(), extra);
+    return args;
+  }
+
+  std::string cli_, dir_, model_;
+};
+
+/// The 2D map in the PGM written for the 6 x 4 grid: true where occupied, index i + 6 j.
+std::vector<bool> pgmMap(const std::string& path)
+{
+  const std::string bytes = readBytes(path);
+  const std::string header = "P5\n# CREATOR: map_builder 0.500000 m/pix\n6 4\n255\n";
+  EXPECT_EQ(bytes.substr(0, header.size()), header);
+  EXPECT_EQ(bytes.size(), header.size() + 24);
+  std::vector<bool> map(24, false);
+  for (int row = 0; row < 4; ++row)
+    for (int i = 0; i < 6; ++i)
+    {
+      const unsigned char pixel = static_cast<unsigned char>(bytes[header.size() + std::size_t(row * 6 + i)]);
+      EXPECT_TRUE(pixel == 0 || pixel == 254) << int(pixel);
+      map[std::size_t(i + 6 * (3 - row))] = pixel == 0;  // image row 0 is the top, j = 3
+    }
+  return map;
+}
+
+TEST_F(Cli, HelpExitsZero)
+{
+  const CliRun r = run({ "--help" });
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("--grid OX OY OZ G NX NY HI LO"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err, "");
+}
+
+TEST_F(Cli, BuildsTheBoxMaps)
+{
+  const CliRun r = run(boxArgs());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");  // no progress bar: stderr is not a terminal, and the grid is on the lattice
+  EXPECT_NE(r.out.find("3D 12 of 72 cells, 2D 6 of 24 cells"), std::string::npos) << r.out;
+  for (const char* extension : { ".pgm", ".yaml", ".bt", ".ot", ".binvox", ".png" })
+  {
+    EXPECT_TRUE(fs::is_regular_file(dir_ + "/maps/box" + extension)) << extension;
+    EXPECT_NE(r.out.find(dir_ + "/maps/box" + extension), std::string::npos) << extension;
+  }
+
+  const std::vector<bool> map = pgmMap(dir_ + "/maps/box.pgm");
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 6; ++i)
+      EXPECT_EQ(map[std::size_t(i + 6 * j)], i >= 1 && i <= 3 && j >= 1 && j <= 2) << "cell " << i << ", " << j;
+  EXPECT_NE(readBytes(dir_ + "/maps/box.yaml").find("image: box.pgm\nresolution: 0.5\norigin: [-1, -1, 0.0]\n"),
+            std::string::npos);
+
+  // The whole 3D grid through the binvox file: D = 6, index x*36 + z*6 + y.
+  const std::string binvox = readBytes(dir_ + "/maps/box.binvox");
+  const std::string header = "#binvox 1\ndim 6 6 6\ntranslate -1 -1 -0.5\nscale 3\ndata\n";
+  ASSERT_EQ(binvox.substr(0, header.size()), header);
+  std::set<std::array<int, 3>> occupied, expected;
+  std::size_t index = 0;
+  for (std::size_t pos = header.size(); pos + 1 < binvox.size(); pos += 2)
+    for (int n = 0; n < static_cast<unsigned char>(binvox[pos + 1]); ++n, ++index)
+      if (binvox[pos])
+        occupied.insert({ int(index / 36), int(index % 6), int(index / 6 % 6) });
+  EXPECT_EQ(index, 216u);
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 6; ++i)
+        if (boxCell(i, j, k))
+          expected.insert({ i, j, k });
+  EXPECT_EQ(occupied, expected);
+}
+
+TEST_F(Cli, BasenameAndQuiet)
+{
+  const CliRun r = run(boxArgs({ "--basename", "lab", "--quiet" }));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err, "");
+  EXPECT_TRUE(fs::is_regular_file(dir_ + "/maps/lab.pgm"));
+  EXPECT_FALSE(fs::exists(dir_ + "/maps/box.pgm"));
+}
+
+TEST_F(Cli, ProjectionOptionsReachTheBuild)
+{
+  // The prism [oz + 0.5, oz + 1] still meets the box (top z = 0.6): the same 6 cells.
+  CliRun r = run(boxArgs({ "--ground-clearance", "0.5" }));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("2D 6 of 24 cells"), std::string::npos) << r.out;
+  // The prism [oz, oz + 0.05] lies under the box (bottom z = 0.1): nothing is occupied.
+  r = run(boxArgs({ "--projection-max-height", "0.05" }));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("3D 12 of 72 cells, 2D 0 of 24 cells"), std::string::npos) << r.out;
+  EXPECT_EQ(pgmMap(dir_ + "/maps/box.pgm"), std::vector<bool>(24, false));
+}
+
+struct BadInput
+{
+  std::vector<std::string> args;
+  int status;
+  std::vector<std::string> named;  // what the one-line message must name
+};
+
+TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
+{
+  const std::string plain_file = dir_ + "/plain";
+  std::ofstream(plain_file) << "x";
+  auto with = [&](std::vector<std::string> base, std::initializer_list<std::string> extra) {
+    base.insert(base.end(), extra);
+    return base;
+  };
+  // --model FILE, the box grid, then `rest`.
+  auto modelArgs = [&](const std::string& model, std::initializer_list<std::string> rest) {
+    std::vector<std::string> args = { "--model", model };
+    args.insert(args.end(), GRID.begin(), GRID.end());
+    args.insert(args.end(), rest);
+    return args;
+  };
+  auto grid = [&](std::initializer_list<std::string> values) {
+    std::vector<std::string> args = { "--model", model_, "--grid" };
+    args.insert(args.end(), values);
+    args.insert(args.end(), { "--out", dir_ + "/maps" });
+    return args;
+  };
+  const std::vector<BadInput> cases = {
+    { with(boxArgs(), { "--frobnicate" }), 2, { "--frobnicate" } },
+    { { "--model" }, 2, { "--model" } },
+    { { "--model", model_, "--out", dir_ + "/maps" }, 2, { "--grid" } },
+    { modelArgs(model_, {}), 2, { "--out" } },
+    { grid({ "-1", "-1", "0", "abc", "6", "4", "2", "1" }), 2, { "grid_size", "abc" } },
+    { grid({ "-1", "-1", "0", "0.5", "6", "4" }), 2, { "--grid", "8 values" } },
+    { grid({ "-1", "-1", "0", "-0.5", "6", "4", "2", "1" }), 2, { "grid_size", "-0.5" } },
+    { grid({ "-1", "-1", "0", "0.5", "40000", "4", "2", "1" }), 2, { "grid_number_x", "40000" } },
+    { grid({ "-1", "-1", "0", "0.5", "6", "0", "2", "1" }), 2, { "grid_number_y", "0" } },
+    { grid({ "nan", "-1", "0", "0.5", "6", "4", "2", "1" }), 2, { "origin_x", "nan" } },
+    { with(boxArgs(), { "--threads", "x" }), 2, { "--threads", "x" } },
+    { with(boxArgs(), { "--ground-clearance", "-1" }), 2, { "ground_clearance", "-1" } },
+    { with(boxArgs(), { "--model-scale", "0" }), 2, { "model_scale", "0" } },
+    { with(boxArgs(), { "--model-pose", "0", "0", "0", "0", "pi", "0" }), 2, { "pitch", "pi" } },
+    { with(boxArgs(), { "--max-cells", "71" }), 2, { "max_cells", "71" } },
+    { with(boxArgs(), { "--basename", ".." }), 2, { "basename", "\"..\"" } },
+    { with(boxArgs(), { "--basename", "a/b" }), 2, { "basename", "a/b" } },
+    { with(boxArgs(), { "--quiet", "--quiet" }), 2, { "--quiet" } },
+    { modelArgs(dir_ + "/missing.obj", { "--out", dir_ + "/maps" }), 1, { dir_ + "/missing.obj" } },
+    { modelArgs(std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/garbage.stl", { "--out", dir_ + "/maps" }),
+      1,
+      { "garbage.stl" } },
+  };
+  for (const BadInput& c : cases)
+  {
+    std::string shown;
+    for (const std::string& arg : c.args)
+      shown += " " + arg;
+    const CliRun r = run(c.args);
+    EXPECT_EQ(r.status, c.status) << shown << "\n" << r.err;
+    const std::string first_line = r.err.substr(0, r.err.find('\n'));
+    EXPECT_EQ(first_line.rfind("map_builder_cli: ", 0), 0u) << shown << "\n" << r.err;
+    for (const std::string& name : c.named)
+      EXPECT_NE(first_line.find(name), std::string::npos) << shown << ": message does not name " << name << "\n"
+                                                          << r.err;
+    EXPECT_EQ(r.out, "") << shown;
+    EXPECT_FALSE(fs::exists(dir_ + "/maps/box.pgm")) << shown;
+  }
+
+  // An output directory under a regular file: a build error naming the directory, nothing written.
+  const CliRun r = run(modelArgs(model_, { "--out", plain_file + "/maps" }));
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("output directory " + plain_file + "/maps"), std::string::npos) << r.err;
+  EXPECT_EQ(readBytes(plain_file), "x");
+}
+
+}  // namespace
