@@ -1,0 +1,31 @@
+# map_builder parameters (private, ~name) with their defaults. Loaded by launch/map_builder.launch.
+# A test checks that these values equal the defaults compiled into the node.
+
+# Environment model: VRML97 (.wrl) or any mesh assimp reads; absolute, relative or package://.
+# Empty: the package's models/EnvSampleWithBumpAndObstacle.wrl.
+map_model: ""
+# Pose of the model in frame_id: [x, y, z, roll, pitch, yaw] in metres and radians.
+model_pose: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+# Uniform scale applied before the pose (0.001 for a millimetre STL).
+model_scale: 1.0
+# Archive directory (map_output writes there), or one .map file to reuse when its grid matches.
+probability_data_file: "MapData/"
+# With a directory: reuse the newest archive whose model and grid match the set_grid request.
+reuse_latest_archive: false
+# Frame of every published map.
+frame_id: "map"
+# Also occupy cells enclosed by closed surfaces (solids become solid).
+fill_interior: false
+# 2D map: ignore geometry lower than this above origin_z [m] (drops a floor whose top is at origin_z).
+ground_clearance: 0.0
+# 2D map: ignore geometry higher than this above origin_z [m]; 0 means no limit.
+projection_max_height: 0.0
+# Largest grid (NX * NY * (HI + LO)) a set_grid may request.
+max_cells: 500000000
+# Publish occupied_cells_vis_array for rviz.
+publish_markers: true
+# Worker threads for voxelisation; 0 means one per core.
+threads: 0
+# Build this grid right after start-up (same fields as set_grid). Unset by default, e.g.:
+# initial_grid: {origin_x: -0.1, origin_y: -0.1, origin_z: 0.02, grid_size: 0.05,
+#                grid_number_x: 164, grid_number_y: 124, grid_number_z_hi: 24, grid_number_z_lo: 3}

@@ -1,0 +1,59 @@
+#pragma once
+
+#include "map_builder/core/dense_grid.h"
+#include "map_builder/core/grid_spec.h"
+#include "map_builder/core/probability_archive.h"
+
+#include <geometry_msgs/PointStamped.h>
+#include <map_builder/Grid3D.h>
+#include <map_builder/GridSpec.h>
+#include <map_builder/ProbabilityGrid.h>
+#include <map_builder/SetGrid.h>
+#include <nav_msgs/MapMetaData.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <octomap/OcTree.h>
+#include <octomap_msgs/Octomap.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace map_builder
+{
+/// The eight fields of a SetGrid request, in SPEC section 1's struct (no validation).
+core::GridSpec fromSetGridRequest(const SetGrid::Request& request);
+
+core::GridSpec fromMsg(const map_builder::GridSpec& msg);
+map_builder::GridSpec toMsg(const core::GridSpec& spec);
+
+/// Resolution g, NX x NY cells, origin (ox, oy, oz) with identity orientation: cell (i, j) of the
+/// map is column i, row j of SPEC section 1, so the OccupancyGrid's row-major data needs no flip.
+nav_msgs::MapMetaData toMapMetaData(const core::GridSpec& spec, const ros::Time& load_time);
+
+/// 100 where `map2d` is non-zero, 0 elsewhere (every cell inside the grid is known).
+nav_msgs::OccupancyGrid toOccupancyGrid(const core::GridSpec& spec, const std::vector<std::uint8_t>& map2d,
+                                        const std_msgs::Header& header);
+
+/// The dense grid as 0/1 bytes in SPEC section 1 order.
+Grid3D toGrid3D(const core::DenseGrid& grid, const std_msgs::Header& header);
+
+/// The grid origin (origin_x, origin_y, origin_z), for localisation.
+geometry_msgs::PointStamped toMapOffset(const core::GridSpec& spec, const std_msgs::Header& header);
+
+/// octomap_msgs/Octomap, binary (free/occupied bits, as octomap_server's octomap_binary) or full.
+/// @throws core::MapBuilderError if OctoMap fails to serialise.
+octomap_msgs::Octomap toOctomapMsg(const octomap::OcTree& tree, bool binary, const std_msgs::Header& header);
+
+/**
+ * rviz markers: a DELETEALL marker, then one CUBE_LIST (namespace "occupied_cells") of every
+ * occupied cell that is not hidden by six occupied neighbours (cells on the grid's border are
+ * always shown), coloured by height from blue (lowest layer) to red (highest).
+ */
+visualization_msgs::MarkerArray toMarkerArray(const core::DenseGrid& grid, const std_msgs::Header& header);
+
+/// An archive's probabilities (stored as float64) as the float32 message, with its time and path.
+ProbabilityGrid toProbabilityGrid(const core::ProbabilityArchive& archive, const std::string& source_file,
+                                  const std_msgs::Header& header);
+
+}  // namespace map_builder

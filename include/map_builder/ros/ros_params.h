@@ -1,0 +1,28 @@
+#pragma once
+
+#include "map_builder/core/map_builder_config.h"
+
+#include <ros/node_handle.h>
+
+#include <string>
+
+namespace map_builder
+{
+/**
+ * Reads every private parameter of SPEC section 7, each with core::MapBuilderConfig's field as its
+ * default, and validates the result.
+ * @throws core::ParameterError naming the parameter, its value and the reason (wrong type included).
+ */
+core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh);
+
+/**
+ * Resolves a model path: "package://pkg/rel" through the ROS package path, a relative path
+ * against the working directory, an empty one to this package's default sample world.
+ * @throws core::ParameterError when a package:// package is unknown.
+ */
+std::string resolveModelPath(const std::string& map_model);
+
+/// A relative path made absolute against the working directory; absolute paths unchanged.
+std::string absolutePath(const std::string& path);
+
+}  // namespace map_builder

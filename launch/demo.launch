@@ -1,0 +1,8 @@
+<launch>
+  <!-- The sample world's maps built at start-up, shown in rviz. -->
+  <arg name="rviz" default="true"/>
+  <include file="$(find map_builder)/launch/map_builder.launch">
+    <arg name="initial_grid" value="$(find map_builder)/config/demo_grid.yaml"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+</launch>

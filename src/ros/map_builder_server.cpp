@@ -1,0 +1,352 @@
+#include "map_builder/ros/map_builder_server.h"
+
+#include "map_builder/core/errors.h"
+#include "map_builder/core/map_building.h"
+#include "map_builder/core/octomap_conversion.h"
+#include "map_builder/core/probability_archive.h"
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/ros/ros_params.h"
+
+#include <geometry_msgs/PointStamped.h>
+#include <map_builder/Grid3D.h>
+#include <nav_msgs/MapMetaData.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <chrono>
+#include <cmath>
+#include <new>
+#include <unistd.h>
+
+namespace map_builder
+{
+namespace
+{
+bool endsWith(const std::string& text, const std::string& suffix)
+{
+  return text.size() >= suffix.size() && text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string parentDirectory(const std::string& path)
+{
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+}
+
+std::string archivePathFrom(const core::MapBuilderConfig& config)
+{
+  return absolutePath(config.probability_data_file);
+}
+}  // namespace
+
+MapBuilderServer::MapBuilderServer(ros::NodeHandle nh, ros::NodeHandle pnh)
+  : nh_(nh)
+  , pnh_(pnh)
+  , config_(loadConfig(pnh))
+  , model_path_(resolveModelPath(config_.map_model))
+  , archive_path_(archivePathFrom(config_))
+  , archive_dir_(endsWith(archive_path_, ".map") ? parentDirectory(archive_path_) : archive_path_)
+  , archive_is_file_(endsWith(archive_path_, ".map"))
+{
+  ROS_INFO_STREAM("map_builder: model " << model_path_ << ", archive "
+                                        << (archive_is_file_ ? "file " : "directory ") << archive_path_
+                                        << ", frame " << config_.frame_id);
+
+  map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
+  map_metadata_pub_ = nh_.advertise<nav_msgs::MapMetaData>("map_metadata", 1, true);
+  octomap_binary_pub_ = nh_.advertise<octomap_msgs::Octomap>("octomap_binary", 1, true);
+  octomap_full_pub_ = nh_.advertise<octomap_msgs::Octomap>("octomap_full", 1, true);
+  grid_3d_pub_ = nh_.advertise<Grid3D>("grid_3d", 1, true);
+  map_offset_pub_ = nh_.advertise<geometry_msgs::PointStamped>("map_offset", 1, true);
+  probability_pub_ = nh_.advertise<ProbabilityGrid>("probability_map", 1, true);
+  if (config_.publish_markers)
+    markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("occupied_cells_vis_array", 1, true);
+
+  static_map_srv_ = nh_.advertiseService("static_map", &MapBuilderServer::onStaticMap, this);
+  octomap_srv_ = nh_.advertiseService("octomap_binary", &MapBuilderServer::onGetOctomap, this);
+
+  // Build services get their own queue and thread: see the threading contract in the header.
+  ros::AdvertiseServiceOptions set_grid_options =
+      ros::AdvertiseServiceOptions::create<SetGrid>("set_grid",
+                                                    [this](SetGrid::Request& request, SetGrid::Response& response) { return onSetGrid(request, response); },
+                                                    ros::VoidConstPtr(), &build_queue_);
+  set_grid_srv_ = nh_.advertiseService(set_grid_options);
+  ros::AdvertiseServiceOptions map_output_options =
+      ros::AdvertiseServiceOptions::create<MapOutput>("map_output",
+                                                      [this](MapOutput::Request& request, MapOutput::Response& response) { return onMapOutput(request, response); },
+                                                      ros::VoidConstPtr(), &build_queue_);
+  map_output_srv_ = nh_.advertiseService(map_output_options);
+
+  worker_ = std::thread(&MapBuilderServer::startUp, this);
+  build_spinner_.reset(new ros::AsyncSpinner(1, &build_queue_));
+  build_spinner_->start();
+}
+
+MapBuilderServer::~MapBuilderServer()
+{
+  build_spinner_->stop();
+  if (worker_.joinable())
+    worker_.join();
+}
+
+void MapBuilderServer::startUp()
+{
+  std::shared_ptr<const core::LoadedModel> model;
+  std::string error;
+  try
+  {
+    model = std::make_shared<const core::LoadedModel>(core::loadModel(model_path_, config_.placement));
+    ROS_INFO_STREAM("map_builder: loaded " << model->summary());
+  }
+  catch (const std::exception& e)
+  {
+    error = std::string("model not loaded: ") + e.what();
+    ROS_ERROR_STREAM("map_builder: " << error << " (every set_grid will answer with this error)");
+  }
+  {
+    std::lock_guard<std::mutex> lock(model_mutex_);
+    model_ = model;
+    model_error_ = error;
+    model_done_ = true;
+  }
+  model_ready_.notify_all();
+
+  if (model && config_.has_initial_grid)
+  {
+    std::lock_guard<std::mutex> lock(build_mutex_);
+    SetGrid::Response response;
+    buildAndPublish(config_.initial_grid, response);
+    if (response.success)
+      ROS_INFO_STREAM("map_builder: initial_grid built: " << response.message);
+    else
+      ROS_ERROR_STREAM("map_builder: initial_grid failed: " << response.message);
+  }
+}
+
+std::shared_ptr<const core::LoadedModel> MapBuilderServer::waitForModel()
+{
+  std::unique_lock<std::mutex> lock(model_mutex_);
+  model_ready_.wait(lock, [this] { return model_done_; });
+  if (!model_)
+    throw core::ModelLoadError(model_error_);
+  return model_;
+}
+
+std::shared_ptr<const MapBuilderServer::Published> MapBuilderServer::published() const
+{
+  std::lock_guard<std::mutex> lock(published_mutex_);
+  return published_;
+}
+
+bool MapBuilderServer::onSetGrid(SetGrid::Request& request, SetGrid::Response& response)
+{
+  std::lock_guard<std::mutex> lock(build_mutex_);
+  buildAndPublish(fromSetGridRequest(request), response);
+  if (!response.success)
+    ROS_WARN_STREAM("map_builder: set_grid refused: " << response.message);
+  return true;
+}
+
+void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Response& response)
+{
+  const auto start = std::chrono::steady_clock::now();
+  response.success = false;
+  try
+  {
+    // Everything that can fail happens before the first publish, so a refused or failed
+    // request leaves the published maps as they were.
+    spec.validate(config_.max_cells);
+    std::shared_ptr<const core::LoadedModel> model = waitForModel();
+    if (!core::isLatticeAligned(spec))
+      ROS_WARN_STREAM("map_builder: origin is not a multiple of grid_size " << spec.grid_size
+                      << ": the OctoMap lattice is shifted from the grid by less than half a cell; grid_3d is exact");
+
+    core::BuildOptions options;
+    options.max_cells = config_.max_cells;
+    options.voxelize.fill_interior = config_.fill_interior;
+    options.voxelize.threads = config_.threads;
+    options.projection.ground_clearance_m = config_.ground_clearance;
+    options.projection.max_height_m = config_.projection_max_height;
+    const core::BuiltMaps maps = core::buildMaps(model->mesh, spec, options);
+
+    std_msgs::Header header;
+    header.frame_id = config_.frame_id;
+    header.stamp = ros::Time::now();
+    auto next = std::make_shared<Published>();
+    next->spec = spec;
+    next->map = toOccupancyGrid(spec, maps.map2d, header);
+    next->octomap_binary = toOctomapMsg(*maps.octree, true, header);
+    const octomap_msgs::Octomap octomap_full = toOctomapMsg(*maps.octree, false, header);
+    const Grid3D grid_3d = toGrid3D(maps.grid, header);
+    ProbabilityGrid probability;
+    const bool reused = findReusableArchive(spec, core::sanitizeModelName(model->name), probability);
+    if (reused)
+      probability.header = header;
+
+    map_pub_.publish(next->map);
+    map_metadata_pub_.publish(next->map.info);
+    octomap_binary_pub_.publish(next->octomap_binary);
+    octomap_full_pub_.publish(octomap_full);
+    grid_3d_pub_.publish(grid_3d);
+    map_offset_pub_.publish(toMapOffset(spec, header));
+    if (config_.publish_markers)
+      markers_pub_.publish(toMarkerArray(maps.grid, header));
+    if (reused)
+      probability_pub_.publish(probability);
+    {
+      std::lock_guard<std::mutex> lock(published_mutex_);
+      published_ = next;
+    }
+    has_grid_ = true;
+    current_spec_ = spec;
+
+    response.success = true;
+    response.occupied_cells_3d = maps.occupied_3d;
+    response.occupied_cells_2d = maps.occupied_2d;
+    response.probability_reused = reused;
+    response.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::ostringstream message;
+    message << "built " << spec.toString() << ": " << maps.occupied_3d << " of " << spec.cellCount()
+            << " cells occupied, " << maps.occupied_2d << " of " << spec.layerCellCount() << " in 2D; voxelise "
+            << maps.voxelize_seconds << " s, 2D " << maps.project_seconds << " s, octomap " << maps.octomap_seconds
+            << " s, total " << response.build_seconds << " s" << (reused ? "; archived probabilities reused" : "");
+    response.message = message.str();
+    ROS_INFO_STREAM("map_builder: " << response.message);
+  }
+  catch (const std::bad_alloc&)
+  {
+    response.message = "out of memory building " + spec.toString() + "; lower the cell count or raise the memory";
+  }
+  catch (const std::exception& e)
+  {
+    response.message = e.what();
+  }
+}
+
+bool MapBuilderServer::findReusableArchive(const core::GridSpec& spec, const std::string& model_name, ProbabilityGrid& out)
+{
+  std::vector<std::string> candidates;
+  if (archive_is_file_)
+    candidates.push_back(archive_path_);
+  else if (config_.reuse_latest_archive && access(archive_dir_.c_str(), F_OK) == 0)
+  {
+    try
+    {
+      candidates = core::listArchives(archive_dir_);
+    }
+    catch (const core::ArchiveError& e)
+    {
+      ROS_WARN_STREAM("map_builder: no archive reused: " << e.what());
+      return false;
+    }
+  }
+
+  bool found = false;
+  double newest = -1.0;
+  for (const std::string& path : candidates)
+  {
+    try
+    {
+      core::ProbabilityArchive archive = core::readArchive(path);
+      std::string difference;
+      if (archive.model_name != model_name)
+        difference = "model name '" + archive.model_name + "' (this model is '" + model_name + "')";
+      else if (!(archive.spec == spec))
+      {
+        const std::string field = archive.spec.firstDifference(spec);
+        difference = field + " (archive grid " + archive.spec.toString() + ", requested " + spec.toString() + ")";
+      }
+      if (!difference.empty())
+      {
+        if (archive_is_file_)
+          ROS_WARN_STREAM("map_builder: archive " << path << " not reused: it differs in " << difference);
+        continue;
+      }
+      // Later files win ties: names sort by time, then by the _N suffix.
+      const double time = archive.time.toUnixSeconds();
+      if (time >= newest)
+      {
+        newest = time;
+        out = toProbabilityGrid(archive, path, std_msgs::Header());
+        found = true;
+      }
+    }
+    catch (const core::ArchiveError& e)
+    {
+      ROS_WARN_STREAM("map_builder: archive not reused: " << e.what());
+    }
+  }
+  if (!found && !archive_is_file_ && config_.reuse_latest_archive)
+    ROS_WARN_STREAM("map_builder: no archive in " << archive_dir_ << " matches model '" << model_name << "' and grid "
+                                                  << spec.toString());
+  return found;
+}
+
+bool MapBuilderServer::onMapOutput(MapOutput::Request& request, MapOutput::Response& response)
+{
+  std::lock_guard<std::mutex> lock(build_mutex_);
+  response.success = false;
+  try
+  {
+    if (!has_grid_)
+      throw core::ArchiveError("map_output refused: no grid has been built yet (call set_grid first)");
+    if (request.num < 0 || std::size_t(request.num) != request.value.size())
+      throw core::ArchiveError("map_output refused: num = " + std::to_string(request.num) + " but value has " +
+                         std::to_string(request.value.size()) + " entries");
+    if (request.value.size() != current_spec_.cellCount())
+      throw core::ArchiveError("map_output refused: value has " + std::to_string(request.value.size()) +
+                         " entries but the current grid " + current_spec_.toString() + " has " +
+                         std::to_string(current_spec_.cellCount()) + " cells");
+    for (std::size_t i = 0; i < request.value.size(); ++i)
+    {
+      const float value = request.value[i];
+      if (!std::isfinite(value) || value < 0.0f || value > 1.0f)
+        throw core::ArchiveError("map_output refused: value[" + std::to_string(i) + "] = " + std::to_string(value) +
+                           " is not a probability in [0, 1]");
+    }
+    core::ProbabilityArchive archive;
+    archive.model_name = core::sanitizeModelName(waitForModel()->name);
+    archive.time = core::archiveTimeNow();
+    archive.spec = current_spec_;
+    archive.probability.assign(request.value.begin(), request.value.end());
+    response.archive_path = core::writeArchive(archive_dir_, archive);
+    response.success = true;
+    response.message = "archived " + std::to_string(archive.probability.size()) + " probabilities";
+    ROS_INFO_STREAM("map_builder: " << response.message << " in " << response.archive_path);
+  }
+  catch (const std::bad_alloc&)
+  {
+    response.message = "map_output refused: out of memory";
+  }
+  catch (const std::exception& e)
+  {
+    response.message = e.what();
+    ROS_WARN_STREAM("map_builder: " << response.message);
+  }
+  return true;
+}
+
+bool MapBuilderServer::onStaticMap(nav_msgs::GetMap::Request&, nav_msgs::GetMap::Response& response)
+{
+  const std::shared_ptr<const Published> current = published();
+  if (!current)
+  {
+    ROS_WARN_THROTTLE(5.0, "map_builder: static_map called before any set_grid succeeded");
+    return false;
+  }
+  response.map = current->map;
+  return true;
+}
+
+bool MapBuilderServer::onGetOctomap(octomap_msgs::GetOctomap::Request&, octomap_msgs::GetOctomap::Response& response)
+{
+  const std::shared_ptr<const Published> current = published();
+  if (!current)
+  {
+    ROS_WARN_THROTTLE(5.0, "map_builder: octomap_binary called before any set_grid succeeded");
+    return false;
+  }
+  response.map = current->octomap_binary;
+  return true;
+}
+
+}  // namespace map_builder

@@ -1,0 +1,178 @@
+#include "map_builder/ros/msg_conversions.h"
+
+#include "map_builder/core/errors.h"
+
+#include <octomap_msgs/conversions.h>
+
+#include <algorithm>
+
+namespace map_builder
+{
+core::GridSpec fromSetGridRequest(const SetGrid::Request& request)
+{
+  core::GridSpec spec;
+  spec.origin_x = request.origin_x;
+  spec.origin_y = request.origin_y;
+  spec.origin_z = request.origin_z;
+  spec.grid_size = request.grid_size;
+  spec.grid_number_x = request.grid_number_x;
+  spec.grid_number_y = request.grid_number_y;
+  spec.grid_number_z_hi = request.grid_number_z_hi;
+  spec.grid_number_z_lo = request.grid_number_z_lo;
+  return spec;
+}
+
+core::GridSpec fromMsg(const map_builder::GridSpec& msg)
+{
+  core::GridSpec spec;
+  spec.origin_x = msg.origin_x;
+  spec.origin_y = msg.origin_y;
+  spec.origin_z = msg.origin_z;
+  spec.grid_size = msg.grid_size;
+  spec.grid_number_x = msg.grid_number_x;
+  spec.grid_number_y = msg.grid_number_y;
+  spec.grid_number_z_hi = msg.grid_number_z_hi;
+  spec.grid_number_z_lo = msg.grid_number_z_lo;
+  return spec;
+}
+
+map_builder::GridSpec toMsg(const core::GridSpec& spec)
+{
+  map_builder::GridSpec msg;
+  msg.origin_x = spec.origin_x;
+  msg.origin_y = spec.origin_y;
+  msg.origin_z = spec.origin_z;
+  msg.grid_size = spec.grid_size;
+  msg.grid_number_x = spec.grid_number_x;
+  msg.grid_number_y = spec.grid_number_y;
+  msg.grid_number_z_hi = spec.grid_number_z_hi;
+  msg.grid_number_z_lo = spec.grid_number_z_lo;
+  return msg;
+}
+
+nav_msgs::MapMetaData toMapMetaData(const core::GridSpec& spec, const ros::Time& load_time)
+{
+  nav_msgs::MapMetaData info;
+  info.map_load_time = load_time;
+  info.resolution = float(spec.grid_size);
+  info.width = std::uint32_t(spec.nx());
+  info.height = std::uint32_t(spec.ny());
+  info.origin.position.x = spec.origin_x;
+  info.origin.position.y = spec.origin_y;
+  info.origin.position.z = spec.origin_z;
+  info.origin.orientation.w = 1.0;
+  return info;
+}
+
+nav_msgs::OccupancyGrid toOccupancyGrid(const core::GridSpec& spec, const std::vector<std::uint8_t>& map2d,
+                                        const std_msgs::Header& header)
+{
+  nav_msgs::OccupancyGrid grid;
+  grid.header = header;
+  grid.info = toMapMetaData(spec, header.stamp);
+  grid.data.resize(map2d.size());
+  std::transform(map2d.begin(), map2d.end(), grid.data.begin(),
+                 [](std::uint8_t cell) { return std::int8_t(cell ? 100 : 0); });
+  return grid;
+}
+
+Grid3D toGrid3D(const core::DenseGrid& grid, const std_msgs::Header& header)
+{
+  Grid3D msg;
+  msg.header = header;
+  msg.spec = toMsg(grid.spec());
+  msg.data = grid.cells();
+  return msg;
+}
+
+geometry_msgs::PointStamped toMapOffset(const core::GridSpec& spec, const std_msgs::Header& header)
+{
+  geometry_msgs::PointStamped offset;
+  offset.header = header;
+  offset.point.x = spec.origin_x;
+  offset.point.y = spec.origin_y;
+  offset.point.z = spec.origin_z;
+  return offset;
+}
+
+octomap_msgs::Octomap toOctomapMsg(const octomap::OcTree& tree, bool binary, const std_msgs::Header& header)
+{
+  octomap_msgs::Octomap msg;
+  msg.header = header;
+  const bool ok = binary ? octomap_msgs::binaryMapToMsg(tree, msg) : octomap_msgs::fullMapToMsg(tree, msg);
+  if (!ok)
+    throw core::MapBuilderError(std::string("OctoMap failed to serialise the ") + (binary ? "binary" : "full") + " tree");
+  return msg;
+}
+
+visualization_msgs::MarkerArray toMarkerArray(const core::DenseGrid& grid, const std_msgs::Header& header)
+{
+  visualization_msgs::MarkerArray markers;
+  visualization_msgs::Marker clear;
+  clear.header = header;
+  clear.action = visualization_msgs::Marker::DELETEALL;
+  markers.markers.push_back(clear);
+
+  const core::GridSpec& spec = grid.spec();
+  visualization_msgs::Marker cubes;
+  cubes.header = header;
+  cubes.ns = "occupied_cells";
+  cubes.id = 0;
+  cubes.type = visualization_msgs::Marker::CUBE_LIST;
+  cubes.action = visualization_msgs::Marker::ADD;
+  cubes.pose.orientation.w = 1.0;
+  cubes.scale.x = cubes.scale.y = cubes.scale.z = spec.grid_size;
+  cubes.color.a = 1.0;
+
+  const int nx = spec.nx(), ny = spec.ny(), nz = spec.nz();
+  const std::uint8_t* cells = grid.cells().data();
+  const std::size_t stride_y = std::size_t(nx), stride_z = std::size_t(nx) * std::size_t(ny);
+  for (int k = 0; k < nz; ++k)
+  {
+    // Height colour ramp blue -> green -> red over the grid's layers.
+    const double t = nz > 1 ? double(k) / double(nz - 1) : 0.0;
+    std_msgs::ColorRGBA color;
+    color.r = float(std::clamp(2.0 * t - 1.0, 0.0, 1.0));
+    color.g = float(1.0 - std::abs(2.0 * t - 1.0));
+    color.b = float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0));
+    color.a = 1.0f;
+    for (int j = 0; j < ny; ++j)
+    {
+      const std::uint8_t* row = cells + std::size_t(k) * stride_z + std::size_t(j) * stride_y;
+      for (int i = 0; i < nx; ++i)
+      {
+        if (!row[i])
+          continue;
+        const bool hidden = i > 0 && i + 1 < nx && j > 0 && j + 1 < ny && k > 0 && k + 1 < nz && row[i - 1] &&
+                            row[i + 1] && row[i - stride_y] && row[i + stride_y] && row[i - stride_z] &&
+                            row[i + stride_z];
+        if (hidden)
+          continue;
+        const Eigen::Vector3d center = core::cellCenter(spec, i, j, k);
+        geometry_msgs::Point point;
+        point.x = center.x();
+        point.y = center.y();
+        point.z = center.z();
+        cubes.points.push_back(point);
+        cubes.colors.push_back(color);
+      }
+    }
+  }
+  markers.markers.push_back(cubes);
+  return markers;
+}
+
+ProbabilityGrid toProbabilityGrid(const core::ProbabilityArchive& archive, const std::string& source_file,
+                                  const std_msgs::Header& header)
+{
+  ProbabilityGrid msg;
+  msg.header = header;
+  msg.spec = toMsg(archive.spec);
+  msg.model_name = archive.model_name;
+  msg.archived = ros::Time(archive.time.toUnixSeconds());
+  msg.source_file = source_file;
+  msg.probability.assign(archive.probability.begin(), archive.probability.end());
+  return msg;
+}
+
+}  // namespace map_builder

@@ -1,0 +1,182 @@
+#include "map_builder/ros/ros_params.h"
+
+#include "map_builder/core/errors.h"
+
+#include <ros/package.h>
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include <climits>
+#include <cmath>
+#include <sstream>
+#include <unistd.h>
+
+namespace map_builder
+{
+namespace
+{
+std::string describe(XmlRpc::XmlRpcValue& value)
+{
+  std::ostringstream out;
+  value.write(out);
+  return out.str();
+}
+
+[[noreturn]] void wrongType(const std::string& name, XmlRpc::XmlRpcValue& value, const std::string& expected)
+{
+  throw core::ParameterError("invalid parameter ~" + name + " = " + describe(value) + ": expected " + expected);
+}
+
+bool isNumber(const XmlRpc::XmlRpcValue& value)
+{
+  return value.getType() == XmlRpc::XmlRpcValue::TypeDouble || value.getType() == XmlRpc::XmlRpcValue::TypeInt;
+}
+
+double asDouble(XmlRpc::XmlRpcValue& value)
+{
+  return value.getType() == XmlRpc::XmlRpcValue::TypeInt ? double(int(value)) : double(value);
+}
+
+// Each reader leaves `field` (the struct default) untouched when the parameter is not set, and
+// throws instead of falling back when it is set to something unusable.
+void read(const ros::NodeHandle& nh, const std::string& name, double& field)
+{
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam(name, value))
+    return;
+  if (!isNumber(value))
+    wrongType(name, value, "a number");
+  field = asDouble(value);
+}
+
+void read(const ros::NodeHandle& nh, const std::string& name, bool& field)
+{
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam(name, value))
+    return;
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeBoolean)
+    wrongType(name, value, "true or false");
+  field = bool(value);
+}
+
+void read(const ros::NodeHandle& nh, const std::string& name, std::string& field)
+{
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam(name, value))
+    return;
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeString)
+    wrongType(name, value, "a string");
+  field = std::string(value);
+}
+
+// Integers also accept a double with an integral value (YAML "5e8" arrives as a double).
+long long readInteger(const ros::NodeHandle& nh, const std::string& name, long long fallback, long long min_value,
+                      long long max_value)
+{
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam(name, value))
+    return fallback;
+  if (!isNumber(value))
+    wrongType(name, value, "an integer");
+  const double number = asDouble(value);
+  if (!std::isfinite(number) || std::floor(number) != number || number < double(min_value) || number > double(max_value))
+    wrongType(name, value, "an integer from " + std::to_string(min_value) + " to " + std::to_string(max_value));
+  return (long long)number;
+}
+
+void readPose(const ros::NodeHandle& nh, core::ModelPlacement& placement)
+{
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam("model_pose", value))
+    return;
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeArray || value.size() != 6)
+    wrongType("model_pose", value, "a list of 6 numbers [x, y, z, roll, pitch, yaw]");
+  for (int i = 0; i < 6; ++i)
+  {
+    if (!isNumber(value[i]))
+      wrongType("model_pose", value, "a list of 6 numbers [x, y, z, roll, pitch, yaw]");
+    placement.pose[i] = asDouble(value[i]);
+  }
+}
+
+void readInitialGrid(const ros::NodeHandle& nh, core::MapBuilderConfig& config)
+{
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam("initial_grid", value))
+    return;
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeStruct)
+    wrongType("initial_grid", value, "a dictionary of the eight set_grid fields");
+  const char* doubles[] = { "origin_x", "origin_y", "origin_z", "grid_size" };
+  double* double_fields[] = { &config.initial_grid.origin_x, &config.initial_grid.origin_y,
+                              &config.initial_grid.origin_z, &config.initial_grid.grid_size };
+  for (int i = 0; i < 4; ++i)
+  {
+    if (!value.hasMember(doubles[i]) || !isNumber(value[doubles[i]]))
+      wrongType("initial_grid", value, std::string("a number in field ") + doubles[i]);
+    *double_fields[i] = asDouble(value[doubles[i]]);
+  }
+  const char* counts[] = { "grid_number_x", "grid_number_y", "grid_number_z_hi", "grid_number_z_lo" };
+  std::int16_t* count_fields[] = { &config.initial_grid.grid_number_x, &config.initial_grid.grid_number_y,
+                                   &config.initial_grid.grid_number_z_hi, &config.initial_grid.grid_number_z_lo };
+  for (int i = 0; i < 4; ++i)
+  {
+    if (!value.hasMember(counts[i]) || value[counts[i]].getType() != XmlRpc::XmlRpcValue::TypeInt ||
+        int(value[counts[i]]) < SHRT_MIN || int(value[counts[i]]) > SHRT_MAX)
+      wrongType("initial_grid", value, std::string("an int16 in field ") + counts[i]);
+    *count_fields[i] = std::int16_t(int(value[counts[i]]));
+  }
+  config.has_initial_grid = true;
+}
+}  // namespace
+
+core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
+{
+  core::MapBuilderConfig config;
+  read(private_nh, "map_model", config.map_model);
+  readPose(private_nh, config.placement);
+  read(private_nh, "model_scale", config.placement.scale);
+  read(private_nh, "probability_data_file", config.probability_data_file);
+  read(private_nh, "reuse_latest_archive", config.reuse_latest_archive);
+  read(private_nh, "frame_id", config.frame_id);
+  read(private_nh, "fill_interior", config.fill_interior);
+  read(private_nh, "ground_clearance", config.ground_clearance);
+  read(private_nh, "projection_max_height", config.projection_max_height);
+  config.max_cells = std::uint64_t(readInteger(private_nh, "max_cells", (long long)config.max_cells, 1, 1LL << 40));
+  read(private_nh, "publish_markers", config.publish_markers);
+  config.threads = int(readInteger(private_nh, "threads", config.threads, 0, 1024));
+  readInitialGrid(private_nh, config);
+  config.validate();
+  return config;
+}
+
+std::string absolutePath(const std::string& path)
+{
+  if (path.empty() || path[0] == '/')
+    return path;
+  char buffer[PATH_MAX];
+  if (!getcwd(buffer, sizeof(buffer)))
+    return path;
+  return std::string(buffer) + "/" + path;
+}
+
+std::string resolveModelPath(const std::string& map_model)
+{
+  if (map_model.empty())
+    return ros::package::getPath("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE;
+  const std::string scheme = "package://";
+  if (map_model.compare(0, scheme.size(), scheme) == 0)
+  {
+    const std::string rest = map_model.substr(scheme.size());
+    const std::size_t slash = rest.find('/');
+    const std::string package = rest.substr(0, slash);
+    const std::string package_path = ros::package::getPath(package);
+    if (package_path.empty())
+      throw core::ParameterError("invalid parameter ~map_model = " + map_model + ": ROS package '" + package +
+                           "' not found on ROS_PACKAGE_PATH");
+    return slash == std::string::npos ? package_path : package_path + rest.substr(slash);
+  }
+  if (map_model.compare(0, 7, "file://") == 0)
+    return absolutePath(map_model.substr(7));
+  return absolutePath(map_model);
+}
+
+}  // namespace map_builder

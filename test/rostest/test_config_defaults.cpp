@@ -1,0 +1,77 @@
+// config/map_builder.yaml, loaded as the launch file loads it, must equal the compiled defaults,
+// and name no parameter the node does not read.
+#include "map_builder/core/errors.h"
+#include "map_builder/core/map_builder_config.h"
+#include "map_builder/ros/ros_params.h"
+
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+
+#include <set>
+
+TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
+{
+  ros::NodeHandle pnh("~");
+  const map_builder::core::MapBuilderConfig loaded = map_builder::loadConfig(pnh);
+  const map_builder::core::MapBuilderConfig defaults;
+  EXPECT_EQ(loaded.map_model, defaults.map_model);
+  for (int i = 0; i < 6; ++i)
+    EXPECT_EQ(loaded.placement.pose[i], defaults.placement.pose[i]) << "model_pose[" << i << "]";
+  EXPECT_EQ(loaded.placement.scale, defaults.placement.scale);
+  EXPECT_EQ(loaded.probability_data_file, defaults.probability_data_file);
+  EXPECT_EQ(loaded.reuse_latest_archive, defaults.reuse_latest_archive);
+  EXPECT_EQ(loaded.frame_id, defaults.frame_id);
+  EXPECT_EQ(loaded.fill_interior, defaults.fill_interior);
+  EXPECT_EQ(loaded.ground_clearance, defaults.ground_clearance);
+  EXPECT_EQ(loaded.projection_max_height, defaults.projection_max_height);
+  EXPECT_EQ(loaded.max_cells, defaults.max_cells);
+  EXPECT_EQ(loaded.publish_markers, defaults.publish_markers);
+  EXPECT_EQ(loaded.threads, defaults.threads);
+  EXPECT_EQ(loaded.has_initial_grid, defaults.has_initial_grid);
+
+  // Every parameter of SPEC section 7 but the optional initial_grid is listed in the file.
+  const std::set<std::string> known = { "map_model", "model_pose", "model_scale", "probability_data_file",
+                                        "reuse_latest_archive", "frame_id", "fill_interior", "ground_clearance",
+                                        "projection_max_height", "max_cells", "publish_markers", "threads" };
+  for (const std::string& name : known)
+    EXPECT_TRUE(pnh.hasParam(name)) << name << " is missing from config/map_builder.yaml";
+  std::vector<std::string> all;
+  ASSERT_TRUE(ros::param::getParamNames(all));
+  const std::string prefix = pnh.getNamespace() + "/";
+  for (const std::string& name : all)
+    if (name.compare(0, prefix.size(), prefix) == 0)
+    {
+      const std::string local = name.substr(prefix.size());
+      const std::string top = local.substr(0, local.find('/'));
+      EXPECT_TRUE(known.count(top)) << "config/map_builder.yaml sets unknown parameter " << top;
+    }
+}
+
+TEST(MapBuilderConfigFile, InvalidParametersAreNamed)
+{
+  ros::NodeHandle nh("~invalid");
+  nh.setParam("ground_clearance", -1.0);
+  try
+  {
+    map_builder::loadConfig(nh);
+    FAIL() << "a negative ground_clearance was accepted";
+  }
+  catch (const map_builder::core::ParameterError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("ground_clearance"), std::string::npos) << e.what();
+  }
+  nh.deleteParam("ground_clearance");
+  nh.setParam("model_pose", std::vector<double>{ 1.0, 2.0 });
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+  nh.deleteParam("model_pose");
+  nh.setParam("threads", "many");
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+}
+
+int main(int argc, char** argv)
+{
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_config_defaults");
+  ros::NodeHandle nh;
+  return RUN_ALL_TESTS();
+}
