@@ -15,7 +15,7 @@
 #include <exception>
 #include <string>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace detail
 {
@@ -135,4 +135,4 @@ TriangleMesh loadWithAssimp(const std::string& path, std::string& format)
 }
 
 }  // namespace detail
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -7,7 +7,7 @@
 #include <limits>
 #include <sstream>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -145,4 +145,4 @@ int floorCell(double p, double lower, double grid_size)
   return int(cell);
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

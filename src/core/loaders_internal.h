@@ -9,7 +9,7 @@
 
 #include <string>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace detail
 {
@@ -23,4 +23,4 @@ TriangleMesh loadVrml(const std::string& path, std::string& format);
 TriangleMesh loadWithAssimp(const std::string& path, std::string& format);
 
 }  // namespace detail
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <sstream>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -57,4 +57,4 @@ void MapBuilderConfig::validate() const
   }
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

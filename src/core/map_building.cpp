@@ -4,7 +4,7 @@
 
 #include <chrono>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -37,4 +37,4 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   return maps;
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

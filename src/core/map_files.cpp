@@ -18,7 +18,7 @@
 #include <system_error>
 #include <unistd.h>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -409,4 +409,4 @@ std::vector<std::string> writeAllMapFiles(const std::string& directory, const st
   return written;
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

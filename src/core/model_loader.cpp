@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -182,4 +182,4 @@ std::string LoadedModel::summary() const
   return out.str();
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -294,4 +294,4 @@ bool isLatticeAligned(const GridSpec& spec)
   return true;
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -20,7 +20,7 @@
 #include <random>
 #include <sstream>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -614,4 +614,4 @@ std::vector<std::string> listArchives(const std::string& directory)
   return paths;
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -1,6 +1,6 @@
 #include "map_builder/core/triangle_mesh.h"
 
-namespace map_builder
+namespace map_builder::core
 {
 void TriangleMesh::append(const TriangleMesh& other)
 {
@@ -45,4 +45,4 @@ Eigen::Affine3d poseFromXYZRPY(double x, double y, double z, double roll, double
   return pose;
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

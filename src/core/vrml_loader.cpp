@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace detail
 {
@@ -302,4 +302,4 @@ TriangleMesh loadVrml(const std::string& path, std::string& format)
 }
 
 }  // namespace detail
-}  // namespace map_builder
+}  // namespace map_builder::core

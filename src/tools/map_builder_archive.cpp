@@ -17,8 +17,8 @@
 
 namespace
 {
-using map_builder::ArchiveError;
-using map_builder::ProbabilityArchive;
+using map_builder::core::ArchiveError;
+using map_builder::core::ProbabilityArchive;
 
 constexpr int EXIT_OK = 0;
 constexpr int EXIT_BAD_ARCHIVE = 1;
@@ -95,7 +95,7 @@ int listCommand(const std::string& directory)
   std::vector<std::string> paths;
   try
   {
-    paths = map_builder::listArchives(directory);
+    paths = map_builder::core::listArchives(directory);
   }
   catch (const ArchiveError& e)
   {
@@ -110,7 +110,7 @@ int listCommand(const std::string& directory)
     const std::string file = std::filesystem::path(path).filename().string();
     try
     {
-      const ProbabilityArchive archive = map_builder::readArchive(path);
+      const ProbabilityArchive archive = map_builder::core::readArchive(path);
       const Summary s = summarize(archive.probability);
       std::cout << file << "  model " << archive.model_name << "  " << archive.time.toString() << "  "
                 << archive.spec.toString() << "  " << archive.probability.size() << " cells  probability min "
@@ -131,7 +131,7 @@ int showCommand(const std::string& path)
   std::uintmax_t bytes = 0;
   try
   {
-    archive = map_builder::readArchive(path);
+    archive = map_builder::core::readArchive(path);
     bytes = std::filesystem::file_size(path);
   }
   catch (const ArchiveError& e)
@@ -145,7 +145,7 @@ int showCommand(const std::string& path)
     return EXIT_BAD_ARCHIVE;
   }
   const Summary s = summarize(archive.probability);
-  const map_builder::GridSpec& spec = archive.spec;
+  const map_builder::core::GridSpec& spec = archive.spec;
   std::cout << std::left;
   auto field = [](const char* name) -> std::ostream& { return std::cout << std::setw(18) << name; };
   field("file") << path << "\n";
@@ -170,7 +170,7 @@ int checkCommand(const std::string& path)
 {
   try
   {
-    const ProbabilityArchive archive = map_builder::readArchive(path);
+    const ProbabilityArchive archive = map_builder::core::readArchive(path);
     std::cout << "OK " << path << ": model " << archive.model_name << ", " << archive.time.toString() << ", "
               << gridShape(archive) << " grid, " << archive.probability.size() << " cells\n";
   }

@@ -29,8 +29,8 @@
 
 namespace
 {
-using map_builder::GridSpec;
-using map_builder::MapBuilderError;
+using map_builder::core::GridSpec;
+using map_builder::core::MapBuilderError;
 
 constexpr int EXIT_OK = 0;
 constexpr int EXIT_FAILED = 1;
@@ -81,7 +81,7 @@ struct Options
   std::string basename;
   bool has_grid = false;
   GridSpec grid;
-  map_builder::MapBuilderConfig config;
+  map_builder::core::MapBuilderConfig config;
   bool quiet = false;
 };
 
@@ -190,7 +190,7 @@ Options parseArguments(const std::vector<std::string>& args)
     throw UsageError{ "--out is required" };
   options.config.map_model = options.model;
   if (options.basename.empty())
-    options.basename = map_builder::modelNameFromPath(options.model);
+    options.basename = map_builder::core::modelNameFromPath(options.model);
   return options;
 }
 
@@ -271,7 +271,7 @@ int fail(const std::string& message)
 int run(const Options& options)
 {
   const GridSpec& spec = options.grid;
-  const map_builder::MapBuilderConfig& config = options.config;
+  const map_builder::core::MapBuilderConfig& config = options.config;
 
   // Fail on an unusable output directory before a possibly long build, not after it.
   std::error_code error;
@@ -282,10 +282,10 @@ int run(const Options& options)
     return fail("output directory " + options.out + " is not a directory");
 
   auto start = std::chrono::steady_clock::now();
-  map_builder::LoadedModel model;
+  map_builder::core::LoadedModel model;
   try
   {
-    model = map_builder::loadModel(options.model, config.placement);
+    model = map_builder::core::loadModel(options.model, config.placement);
   }
   catch (const MapBuilderError& e)
   {
@@ -293,7 +293,7 @@ int run(const Options& options)
   }
   const double load_seconds = secondsSince(start);
 
-  map_builder::BuildOptions build;
+  map_builder::core::BuildOptions build;
   build.voxelize.fill_interior = config.fill_interior;
   build.voxelize.threads = config.threads;
   build.projection.ground_clearance_m = config.ground_clearance;
@@ -302,10 +302,10 @@ int run(const Options& options)
   ProgressLine progress(!options.quiet && isatty(STDERR_FILENO));
   build.voxelize.progress = [&progress](double fraction) { progress.voxelizing(fraction); };
 
-  map_builder::BuiltMaps maps;
+  map_builder::core::BuiltMaps maps;
   try
   {
-    maps = map_builder::buildMaps(model.mesh, spec, build);
+    maps = map_builder::core::buildMaps(model.mesh, spec, build);
   }
   catch (const MapBuilderError& e)
   {
@@ -323,7 +323,7 @@ int run(const Options& options)
   std::vector<std::string> files;
   try
   {
-    files = map_builder::writeAllMapFiles(options.out, options.basename, maps);
+    files = map_builder::core::writeAllMapFiles(options.out, options.basename, maps);
   }
   catch (const MapBuilderError& e)
   {
@@ -335,7 +335,7 @@ int run(const Options& options)
 
   if (options.quiet)
     return EXIT_OK;
-  if (!map_builder::isLatticeAligned(spec))
+  if (!map_builder::core::isLatticeAligned(spec))
     std::cerr << "map_builder_cli: warning: the origin is not a multiple of grid_size " << spec.grid_size
               << ": the OctoMap (.bt, .ot) lattice is shifted from the grid by less than half a cell; the .binvox,"
                  " .pgm and .png are exact\n";
@@ -348,10 +348,10 @@ int run(const Options& options)
             << ", write " << seconds(write_seconds) << "\n";
   for (std::size_t f = 0; f < files.size(); ++f)
     std::cout << (f == 0 ? "files     " : "          ") << files[f] << "\n";
-  const int dim = map_builder::binvoxDimension(spec);
-  if (dim > map_builder::MAX_BINVOX_DIM)
+  const int dim = map_builder::core::binvoxDimension(spec);
+  if (dim > map_builder::core::MAX_BINVOX_DIM)
     std::cout << "          (no .binvox: its cube would be " << dim << "^3 voxels, over the limit of "
-              << map_builder::MAX_BINVOX_DIM << "^3)\n";
+              << map_builder::core::MAX_BINVOX_DIM << "^3)\n";
   std::cout.flush();
   if (!std::cout)
     return fail("cannot write to standard output");
@@ -375,7 +375,7 @@ int main(int argc, char** argv)
     options = parseArguments(args);
     options.config.validate();
     options.grid.validate(options.config.max_cells);
-    map_builder::validateMapBasename(options.basename);
+    map_builder::core::validateMapBasename(options.basename);
   }
   catch (const UsageError& e)
   {

@@ -24,7 +24,7 @@
 #include <tuple>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -642,4 +642,4 @@ TEST(MapFiles, WriteAllRejectsMismatchedMapsBeforeWriting)
 }
 
 }  // namespace
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -547,4 +547,4 @@ TEST(ModelLoaderOpenHrp, FurnitureInlinesDesk)
 }
 
 }  // namespace
-}  // namespace map_builder
+}  // namespace map_builder::core

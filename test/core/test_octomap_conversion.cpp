@@ -11,7 +11,7 @@
 #include <unordered_map>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -444,4 +444,4 @@ TEST(OctomapConversion, RejectsBadGrids)
   EXPECT_THROW(toOcTree(DenseGrid(makeSpec(4.0, 0, 0, 1e-4, 1, 1, 1, 0))), GridSpecError);
 }
 
-}  // namespace map_builder
+}  // namespace map_builder::core

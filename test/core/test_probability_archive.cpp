@@ -23,7 +23,7 @@
 #include <thread>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 namespace
 {
@@ -603,4 +603,4 @@ TEST_F(ProbabilityArchiveTest, TimeNowIsTheLocalClock)
 }
 
 }  // namespace
-}  // namespace map_builder
+}  // namespace map_builder::core

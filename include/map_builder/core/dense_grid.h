@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 /**
  * A dense 3D occupancy grid: one byte per cell, 0 free, 1 occupied, in SPEC section 1 order
@@ -36,4 +36,4 @@ private:
   std::vector<std::uint8_t> cells_;
 };
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace map_builder
+namespace map_builder::core
 {
 /// Base of every error the core throws. The message is complete and user-facing: it names the
 /// file, field or value at fault and the reason, so the ROS layer can pass it on unchanged.
@@ -41,4 +41,4 @@ public:
   using MapBuilderError::MapBuilderError;
 };
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-namespace map_builder
+namespace map_builder::core
 {
 /// Largest grid accepted unless configured otherwise (SPEC section 7, `max_cells`).
 constexpr std::uint64_t DEFAULT_MAX_CELLS = 500000000ULL;
@@ -88,4 +88,4 @@ Eigen::Vector3d gridMax(const GridSpec& spec);
  */
 int floorCell(double p, double lower, double grid_size);
 
-}  // namespace map_builder
+}  // namespace map_builder::core

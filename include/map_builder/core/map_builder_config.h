@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-namespace map_builder
+namespace map_builder::core
 {
 /**
  * Every setting of SPEC section 7 with its default. The defaults live here only: the ROS
@@ -37,4 +37,4 @@ struct MapBuilderConfig
 /// The default model's file name inside the package's models/ folder.
 constexpr const char* DEFAULT_MODEL_FILE = "EnvSampleWithBumpAndObstacle.wrl";
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -11,7 +11,7 @@
 #include <memory>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 /// What one grid build produces: the maps every deployment (node, CLI, benchmark) publishes.
 struct BuiltMaps
@@ -40,4 +40,4 @@ struct BuildOptions
  */
 BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildOptions& options);
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 struct BuiltMaps;
 
@@ -76,4 +76,4 @@ void validateMapBasename(const std::string& basename);
 std::vector<std::string> writeAllMapFiles(const std::string& directory, const std::string& basename,
                                           const BuiltMaps& maps);
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <string>
 
-namespace map_builder
+namespace map_builder::core
 {
 /// How a model file is placed in the map frame (SPEC section 7).
 struct ModelPlacement
@@ -55,4 +55,4 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement =
 /// The stem of a path, a trailing ".gz" dropped first ("a/b/EnvSample.wrl" and "EnvSample.wrl.gz" -> "EnvSample").
 std::string modelNameFromPath(const std::string& path);
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -6,7 +6,7 @@
 
 #include <memory>
 
-namespace map_builder
+namespace map_builder::core
 {
 /**
  * The OctoMap of SPEC section 4: resolution g; every grid cell sets the leaf that contains its
@@ -27,4 +27,4 @@ std::unique_ptr<octomap::OcTree> toOcTree(const DenseGrid& grid);
 /// True when every grid cell centre is the centre of an OctoMap leaf of resolution g (within 1e-9 g).
 bool isLatticeAligned(const GridSpec& spec);
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 /// Local calendar time stored in an archive header (SPEC section 5).
 struct ArchiveTime
@@ -62,4 +62,4 @@ ProbabilityArchive readArchive(const std::string& path);
 /// The `.map` files directly in `directory`, sorted by name. @throws ArchiveError if unreadable.
 std::vector<std::string> listArchives(const std::string& directory);
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 /// The 2D rule's options (SPEC section 3).
 struct ProjectionOptions
@@ -31,4 +31,4 @@ struct ProjectionOptions
 std::vector<std::uint8_t> project2d(const TriangleMesh& mesh, const DenseGrid& grid, const ProjectionOptions& options,
                                     bool interior_filled = false, int threads = 0);
 
-}  // namespace map_builder
+}  // namespace map_builder::core

@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace map_builder
+namespace map_builder::core
 {
 /// One triangle as three world-space vertices [m]. Zero-area triangles are allowed.
 using Triangle = std::array<Eigen::Vector3d, 3>;
@@ -43,4 +43,4 @@ bool isDegenerate(const Triangle& triangle);
  */
 Eigen::Affine3d poseFromXYZRPY(double x, double y, double z, double roll, double pitch, double yaw);
 
-}  // namespace map_builder
+}  // namespace map_builder::core

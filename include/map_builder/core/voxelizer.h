@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-namespace map_builder
+namespace map_builder::core
 {
 /// Options shared by every voxeliser (SPEC sections 2 and 7).
 struct VoxelizeOptions
@@ -69,7 +69,9 @@ public:
  * Triangle-driven exact voxeliser: each triangle is tested only against the cells its bounds
  * reach, with a separating-axis box/triangle test whose every sign is decided exactly (adaptive
  * floating-point filters with an exact fallback), so faces lying on cell planes count as touching
- * without any tolerance. Work is split into disjoint z slabs, one per thread: deterministic.
+ * without any tolerance. Zero-area triangles (segments, points) occupy the cells they touch;
+ * triangles with a non-finite coordinate are ignored. Work is split into disjoint y slabs handed
+ * out to the threads, so the result is identical for any thread count.
  */
 class FastVoxelizer : public Voxelizer
 {
@@ -91,4 +93,4 @@ void fillInterior(DenseGrid& grid);
 /// "reference" or "fast"; @throws ParameterError for any other name.
 std::unique_ptr<Voxelizer> makeVoxelizer(const std::string& name);
 
-}  // namespace map_builder
+}  // namespace map_builder::core
