@@ -2,6 +2,7 @@
 
 #include "map_builder/core/errors.h"
 #include "map_builder/core/map_building.h"
+#include "map_builder/core/map_files.h"
 #include "map_builder/core/octomap_conversion.h"
 #include "map_builder/core/probability_archive.h"
 #include "map_builder/ros/msg_conversions.h"
@@ -75,6 +76,10 @@ MapBuilderServer::MapBuilderServer(ros::NodeHandle nh, ros::NodeHandle pnh)
                                                       [this](MapOutput::Request& request, MapOutput::Response& response) { return onMapOutput(request, response); },
                                                       ros::VoidConstPtr(), &build_queue_);
   map_output_srv_ = nh_.advertiseService(map_output_options);
+  ros::AdvertiseServiceOptions save_map_options = ros::AdvertiseServiceOptions::create<SaveMap>(
+      "save_map", [this](SaveMap::Request& request, SaveMap::Response& response) { return onSaveMap(request, response); },
+      ros::VoidConstPtr(), &build_queue_);
+  save_map_srv_ = nh_.advertiseService(save_map_options);
 
   worker_ = std::thread(&MapBuilderServer::startUp, this);
   build_spinner_.reset(new ros::AsyncSpinner(1, &build_queue_));
@@ -166,7 +171,13 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     options.voxelize.threads = config_.threads;
     options.projection.ground_clearance_m = config_.ground_clearance;
     options.projection.max_height_m = config_.projection_max_height;
-    const core::BuiltMaps maps = core::buildMaps(model->mesh, spec, options);
+    // Only long builds report progress, at most once a second.
+    options.voxelize.progress = [start](double fraction) {
+      if (std::chrono::steady_clock::now() - start > std::chrono::seconds(1))
+        ROS_INFO_THROTTLE(1.0, "map_builder: voxelising, %.0f %% done", 100.0 * fraction);
+    };
+    auto built = std::make_shared<core::BuiltMaps>(core::buildMaps(model->mesh, spec, options));
+    const core::BuiltMaps& maps = *built;
 
     std_msgs::Header header;
     header.frame_id = config_.frame_id;
@@ -196,8 +207,7 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
       std::lock_guard<std::mutex> lock(published_mutex_);
       published_ = next;
     }
-    has_grid_ = true;
-    current_spec_ = spec;
+    current_maps_ = built;
 
     response.success = true;
     response.occupied_cells_3d = maps.occupied_3d;
@@ -287,15 +297,16 @@ bool MapBuilderServer::onMapOutput(MapOutput::Request& request, MapOutput::Respo
   response.success = false;
   try
   {
-    if (!has_grid_)
+    if (!current_maps_)
       throw core::ArchiveError("map_output refused: no grid has been built yet (call set_grid first)");
+    const core::GridSpec& current_spec = current_maps_->grid.spec();
     if (request.num < 0 || std::size_t(request.num) != request.value.size())
       throw core::ArchiveError("map_output refused: num = " + std::to_string(request.num) + " but value has " +
                          std::to_string(request.value.size()) + " entries");
-    if (request.value.size() != current_spec_.cellCount())
+    if (request.value.size() != current_spec.cellCount())
       throw core::ArchiveError("map_output refused: value has " + std::to_string(request.value.size()) +
-                         " entries but the current grid " + current_spec_.toString() + " has " +
-                         std::to_string(current_spec_.cellCount()) + " cells");
+                         " entries but the current grid " + current_spec.toString() + " has " +
+                         std::to_string(current_spec.cellCount()) + " cells");
     for (std::size_t i = 0; i < request.value.size(); ++i)
     {
       const float value = request.value[i];
@@ -306,7 +317,7 @@ bool MapBuilderServer::onMapOutput(MapOutput::Request& request, MapOutput::Respo
     core::ProbabilityArchive archive;
     archive.model_name = core::sanitizeModelName(waitForModel()->name);
     archive.time = core::archiveTimeNow();
-    archive.spec = current_spec_;
+    archive.spec = current_spec;
     archive.probability.assign(request.value.begin(), request.value.end());
     response.archive_path = core::writeArchive(archive_dir_, archive);
     response.success = true;
@@ -316,6 +327,32 @@ bool MapBuilderServer::onMapOutput(MapOutput::Request& request, MapOutput::Respo
   catch (const std::bad_alloc&)
   {
     response.message = "map_output refused: out of memory";
+  }
+  catch (const std::exception& e)
+  {
+    response.message = e.what();
+    ROS_WARN_STREAM("map_builder: " << response.message);
+  }
+  return true;
+}
+
+bool MapBuilderServer::onSaveMap(SaveMap::Request& request, SaveMap::Response& response)
+{
+  std::lock_guard<std::mutex> lock(build_mutex_);
+  response.success = false;
+  try
+  {
+    if (!current_maps_)
+      throw core::MapBuilderError("save_map refused: no grid has been built yet (call set_grid first)");
+    // map_saver's defaults: the working directory, and here the model's name.
+    const std::string directory = request.directory.empty() ? absolutePath(".") : absolutePath(request.directory);
+    const std::string basename =
+        request.basename.empty() ? core::sanitizeModelName(waitForModel()->name) : request.basename;
+    response.files = core::writeAllMapFiles(directory, basename, *current_maps_);
+    response.success = true;
+    response.message = "saved " + std::to_string(response.files.size()) + " files of " +
+                       current_maps_->grid.spec().toString() + " to " + directory;
+    ROS_INFO_STREAM("map_builder: " << response.message);
   }
   catch (const std::exception& e)
   {

@@ -1,11 +1,13 @@
 #pragma once
 
 #include "map_builder/core/grid_spec.h"
+#include "map_builder/core/map_building.h"
 #include "map_builder/core/map_builder_config.h"
 #include "map_builder/core/model_loader.h"
 
 #include <map_builder/MapOutput.h>
 #include <map_builder/ProbabilityGrid.h>
+#include <map_builder/SaveMap.h>
 #include <map_builder/SetGrid.h>
 #include <nav_msgs/GetMap.h>
 #include <nav_msgs/OccupancyGrid.h>
@@ -27,7 +29,7 @@ namespace map_builder
  * both run exactly this class (the node loads the nodelet).
  *
  * Threading contract:
- * - `set_grid` and `map_output` run one at a time on their own callback queue and
+ * - `set_grid`, `map_output` and `save_map` run one at a time on their own callback queue and
  *   spinner thread (build_queue_), so a long build never blocks `static_map` or `octomap_binary`,
  *   which run on the node handle's queue. A second `set_grid` waits for the first to finish.
  * - The model is loaded on worker_ at start-up (never in the constructor's thread, so onInit
@@ -58,6 +60,7 @@ private:
 
   bool onSetGrid(SetGrid::Request& request, SetGrid::Response& response);
   bool onMapOutput(MapOutput::Request& request, MapOutput::Response& response);
+  bool onSaveMap(SaveMap::Request& request, SaveMap::Response& response);
   bool onStaticMap(nav_msgs::GetMap::Request& request, nav_msgs::GetMap::Response& response);
   bool onGetOctomap(octomap_msgs::GetOctomap::Request& request, octomap_msgs::GetOctomap::Response& response);
 
@@ -86,11 +89,10 @@ private:
 
   // Build side: only touched under build_mutex_ (callbacks of build_queue_, and startUp()).
   std::mutex build_mutex_;
-  bool has_grid_ = false;
-  core::GridSpec current_spec_;
+  std::shared_ptr<const core::BuiltMaps> current_maps_;  ///< of the last successful set_grid
   ros::CallbackQueue build_queue_;
   std::unique_ptr<ros::AsyncSpinner> build_spinner_;
-  ros::ServiceServer set_grid_srv_, map_output_srv_;
+  ros::ServiceServer set_grid_srv_, map_output_srv_, save_map_srv_;
 
   // Model slot, filled once by the worker.
   std::mutex model_mutex_;
