@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.10)
+cmake_minimum_required(VERSION 3.13)
 project(map_builder)
 
 # MAP_BUILDER_CORE_ONLY builds the ROS-free core, its tools and its tests with plain CMake (no
@@ -41,17 +41,20 @@ if(NOT MAP_BUILDER_CORE_ONLY)
     CATKIN_DEPENDS roscpp nodelet std_msgs geometry_msgs nav_msgs visualization_msgs octomap_msgs message_runtime
     DEPENDS OCTOMAP EIGEN3
   )
+  set(MB_LIB_DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+  set(MB_BIN_DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 else()
-  set(CATKIN_PACKAGE_LIB_DESTINATION lib)
-  set(CATKIN_PACKAGE_BIN_DESTINATION bin)
+  set(MB_LIB_DESTINATION lib)
+  set(MB_BIN_DESTINATION bin)
 endif()
+# scripts/ are the repository's own commands (demo, tests, benchmarks), not package executables.
+#catkin_lint: ignore uninstalled_script
 
 # ---------------------------------------------------------------- ROS-free core
 file(GLOB MB_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
 add_library(map_builder_core ${MB_CORE_SOURCES})
-target_include_directories(map_builder_core PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIR} ${OCTOMAP_INCLUDE_DIRS})
-target_link_libraries(map_builder_core PUBLIC ${OCTOMAP_LIBRARIES} Threads::Threads
+target_include_directories(map_builder_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+target_link_libraries(map_builder_core PUBLIC Eigen3::Eigen octomap octomath Threads::Threads
   PRIVATE fcl assimp::assimp Coin::Coin ZLIB::ZLIB)
 set_target_properties(map_builder_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -60,7 +63,7 @@ foreach(tool map_builder_archive map_builder_bench map_builder_cli)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/tools/${tool}.cpp)
     add_executable(${tool} src/tools/${tool}.cpp)
     target_link_libraries(${tool} map_builder_core)
-    install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+    install(TARGETS ${tool} RUNTIME DESTINATION ${MB_BIN_DESTINATION})
   endif()
 endforeach()
 
@@ -127,6 +130,8 @@ if(NOT MAP_BUILDER_CORE_ONLY)
 else()
   find_package(GTest REQUIRED)
   enable_testing()
+  # catkin_lint evaluates both branches and sees the catkin branch's test_core first.
+  #catkin_lint: ignore_once order_violation
   add_executable(test_core ${MB_CORE_TESTS})
   target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GTest::gtest)
   target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})

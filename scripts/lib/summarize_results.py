@@ -17,6 +17,9 @@ def main(folder):
             print(f"unreadable result file {path}: {error}")
             failed += 1
             continue
+        # rostest writes a wrapper file per launch beside the test's own results: its single
+        # case passes when the test node ran; count it only when it failed (e.g. a crash).
+        wrapper = path.name.startswith("rostest-")
         for case in root.iter("testcase"):
             name = f"{case.get('classname')}.{case.get('name')}"
             if case.find("failure") is not None or case.find("error") is not None:
@@ -24,7 +27,7 @@ def main(folder):
                 print(f"FAILED: {name} ({path.name})")
             elif case.find("skipped") is not None or case.get("status") == "notrun" or case.get("result") == "skipped":
                 skipped += 1
-            else:
+            elif not wrapper:
                 passed += 1
     print(f"{passed} passed, {failed} failed, {skipped} skipped")
     return 1 if failed or passed == 0 else 0
