@@ -12,7 +12,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <exception>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 namespace map_builder::core
@@ -82,6 +85,50 @@ void collectNode(const aiScene& scene, const aiNode& node, const Eigen::Affine3d
   }
 }
 
+/**
+ * assimp 5.2's COLLADA reader never finishes a <p> index list that holds a character its integer
+ * parser does not consume: it appends zeros until memory runs out (a 1.5 kB file took 5 GB within
+ * a minute). Such a file is refused before assimp sees it. The check is conservative: between
+ * <p> and </p> only digits, signs, blanks and line ends pass (no entity, comment or CDATA).
+ */
+void checkColladaIndexLists(const std::string& path, const std::string& ext)
+{
+  std::ifstream file(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  std::string head = text.substr(0, 4096);
+  std::transform(head.begin(), head.end(), head.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext != "dae" && head.find("<collada") == std::string::npos)
+  {
+    return;
+  }
+  for (std::size_t tag = text.find("<p"); tag != std::string::npos; tag = text.find("<p", tag + 2))
+  {
+    const std::size_t after = tag + 2;
+    if (after >= text.size() || !(text[after] == '>' || std::isspace(static_cast<unsigned char>(text[after]))))
+    {
+      continue;  // <param>, <polylist>, ...
+    }
+    const std::size_t open_end = text.find('>', after);
+    if (open_end == std::string::npos || text[open_end - 1] == '/')
+    {
+      continue;
+    }
+    for (std::size_t i = open_end + 1; i < text.size() && text.compare(i, 3, "</p") != 0; ++i)
+    {
+      const unsigned char c = static_cast<unsigned char>(text[i]);
+      // Exactly what assimp's strtol10() and SkipSpacesAndLineEnd() step over.
+      if (!std::isdigit(c) && c != ' ' && c != '\t' && c != '\r' && c != '\n' && c != '-' && c != '+')
+      {
+        char shown[48];
+        std::snprintf(shown, sizeof(shown), std::isprint(c) ? "'%c'" : "byte 0x%02x", c);
+        throw modelLoadError(path, "COLLADA <p> index list at line " +
+                                       std::to_string(1 + std::count(text.begin(), text.begin() + long(i), '\n')) +
+                                       " holds " + shown + ": only integers are allowed there");
+      }
+    }
+  }
+}
+
 /// The importer that read the scene as it names itself, else the one registered for the extension.
 std::string importerName(const Assimp::Importer& importer, const aiScene& scene, const std::string& ext)
 {
@@ -100,6 +147,7 @@ std::string importerName(const Assimp::Importer& importer, const aiScene& scene,
 TriangleMesh loadWithAssimp(const std::string& path, std::string& format)
 {
   const std::string ext = lowerExtension(path);
+  checkColladaIndexLists(path, ext);
   Assimp::Importer importer;
   // No aiProcess_FindDegenerates: zero-area triangles still touch cells and are kept.
   const aiScene* scene = nullptr;

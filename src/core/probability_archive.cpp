@@ -401,6 +401,25 @@ bool linkNoReplace(const std::string& temp, const std::string& target)
   throw ArchiveError(inQuotes(target) + ": cannot create the archive file: " + errnoText(errno));
 }
 
+/**
+ * Gives the unnamed file `fd` (O_TMPFILE) the name `target` unless `target` exists.
+ * @returns false when it exists (EEXIST).
+ */
+bool linkAnonymousNoReplace(int fd, const std::string& target)
+{
+  const std::string proc_path = "/proc/self/fd/" + std::to_string(fd);
+  if (::linkat(AT_FDCWD, proc_path.c_str(), AT_FDCWD, target.c_str(), AT_SYMLINK_FOLLOW) == 0)
+    return true;
+  if (errno == EEXIST)
+    return false;
+  // Without /proc: AT_EMPTY_PATH, which needs CAP_DAC_READ_SEARCH.
+  if (::linkat(fd, "", AT_FDCWD, target.c_str(), AT_EMPTY_PATH) == 0)
+    return true;
+  if (errno == EEXIST)
+    return false;
+  throw ArchiveError(inQuotes(target) + ": cannot create the archive file: " + errnoText(errno));
+}
+
 }  // namespace
 
 std::string ArchiveTime::toString() const
@@ -495,6 +514,10 @@ std::string writeArchive(const std::string& directory, const ProbabilityArchive&
   const std::string stem = (fs::path(dir) / stem_name).string();
 
   TempFile temp;
+  // An unnamed file (O_TMPFILE) is named only once it is complete, so even SIGKILL or a power cut
+  // in the middle leaves nothing behind. Filesystems without it get a named temporary file.
+  temp.fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+  const bool anonymous = temp.fd >= 0;
   for (int attempt = 0; temp.fd < 0; ++attempt)
   {
     // Starts with '.' and ends with ".tmp": never taken for an archive, even when left by a crash.
@@ -509,23 +532,28 @@ std::string writeArchive(const std::string& directory, const ProbabilityArchive&
       throw ArchiveError(inQuotes(candidate) + ": cannot create a temporary file: " + errnoText(errno));
   }
 
+  // What error messages call the file being written.
+  const std::string written = anonymous ? stem + ".map (unnamed until complete)" : temp.path;
   const std::string header = encodeHeader(archive);
-  writeAll(temp.fd, header.data(), header.size(), temp.path);
+  writeAll(temp.fd, header.data(), header.size(), written);
   std::vector<unsigned char> buffer(8 * std::min(CHUNK_VALUES, archive.probability.size()));
   for (std::size_t first = 0; first < archive.probability.size(); first += CHUNK_VALUES)
   {
     const std::size_t count = std::min(CHUNK_VALUES, archive.probability.size() - first);
     for (std::size_t n = 0; n < count; ++n)
       putF64(&buffer[8 * n], archive.probability[first + n]);
-    writeAll(temp.fd, buffer.data(), 8 * count, temp.path);
+    writeAll(temp.fd, buffer.data(), 8 * count, written);
   }
   // The data must be on disk before the name appears, or a crash could leave a named partial file.
   if (::fsync(temp.fd) != 0)
-    throw ArchiveError(inQuotes(temp.path) + ": fsync failed: " + errnoText(errno));
-  const int fd = temp.fd;
-  temp.fd = -1;
-  if (::close(fd) != 0)
-    throw ArchiveError(inQuotes(temp.path) + ": close failed: " + errnoText(errno));
+    throw ArchiveError(inQuotes(written) + ": fsync failed: " + errnoText(errno));
+  if (!anonymous)
+  {
+    const int fd = temp.fd;
+    temp.fd = -1;
+    if (::close(fd) != 0)
+      throw ArchiveError(inQuotes(temp.path) + ": close failed: " + errnoText(errno));
+  }
 
   std::string target;
   for (int suffix = 0;; ++suffix)
@@ -534,12 +562,19 @@ std::string writeArchive(const std::string& directory, const ProbabilityArchive&
       throw ArchiveError(inQuotes(stem + ".map") + ": no free file name up to suffix _" +
                          std::to_string(MAX_NAME_SUFFIX));
     target = stem + (suffix == 0 ? "" : "_" + std::to_string(suffix)) + ".map";
-    if (linkNoReplace(temp.path, target))
+    if (anonymous ? linkAnonymousNoReplace(temp.fd, target) : linkNoReplace(temp.path, target))
       break;
+  }
+  // The data was synced before the name was given; closing cannot lose it any more.
+  if (anonymous)
+  {
+    ::close(temp.fd);
+    temp.fd = -1;
   }
   // The archive is complete under its final name now; a failing unlink would only leave a stale
   // temporary file, which is no reason to report the archive as not written.
-  ::unlink(temp.path.c_str());
+  if (!temp.path.empty())
+    ::unlink(temp.path.c_str());
   temp.path.clear();
 
   // Make the new directory entry durable too. EINVAL: the filesystem cannot sync directories.

@@ -21,7 +21,11 @@
 #include <Inventor/VRMLnodes/SoVRMLGroup.h>
 #include <Inventor/VRMLnodes/SoVRMLInline.h>
 
+#include <sys/stat.h>
+
+#include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -135,17 +139,19 @@ private:
 };
 
 /**
- * Sets Coin's global reading state for one load and puts it back afterwards: Inline children are
- * read while parsing (as SoFile does) instead of waiting for a browser to fetch them, and the
- * search directories, to which openFile()/pushFile() prepend each file's folder (that is how
- * relative Inline URLs resolve), are restored.
+ * Sets Coin's global reading state for one load and puts it back afterwards: Inline nodes are
+ * only parsed, not read (readInlines() reads them, guarded), and the search directories, to
+ * which openFile()/pushFile() prepend each file's folder, are restored.
  */
 class CoinReadState
 {
 public:
   CoinReadState() : read_inline_as_file_(SoVRMLInline::getReadAsSoFile())
   {
-    SoVRMLInline::setReadAsSoFile(TRUE);
+    // Coin would read an Inline'd file in the middle of parsing, and again with a fresh, unguarded
+    // SoInput whenever a url field changes (PROTO instancing does that), so a file that Inlines
+    // itself from inside a PROTO recursed until the stack overflowed.
+    SoVRMLInline::setReadAsSoFile(FALSE);
     const SbStringList& dirs = SoInput::getDirectories();
     for (int i = 0; i < dirs.getLength(); ++i)
     {
@@ -166,9 +172,135 @@ public:
   CoinReadState(const CoinReadState&) = delete;
   CoinReadState& operator=(const CoinReadState&) = delete;
 
+  const std::vector<std::string>& savedDirectories() const
+  {
+    return saved_;
+  }
+
 private:
   SbBool read_inline_as_file_;
   std::vector<std::string> saved_;
+};
+
+std::string canonicalName(const std::string& name)
+{
+  std::error_code error;
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(name, error);
+  return error ? name : canonical.string();
+}
+
+/**
+ * The files being read in one load, outermost first, and what may not be read next: a file that
+ * includes itself, directly or through others (Coin would recurse until the stack overflows), a
+ * FIFO or device such as /dev/zero (Coin would read forever), and runaway nesting or counts.
+ */
+struct ReadGuard
+{
+  static constexpr std::size_t MAX_NESTING = 32;
+  static constexpr std::size_t MAX_FILES = 10000;
+
+  std::vector<std::string> open_files;  ///< canonical names, the model file first
+  std::size_t files_read = 0;           ///< Inline and EXTERNPROTO files read so far
+
+  /// Why `path` must not be read now, or "" when it may.
+  std::string refusal(const std::string& path) const
+  {
+    struct stat info;
+    if (::stat(path.c_str(), &info) == 0 && !S_ISREG(info.st_mode))
+    {
+      return "it is not a regular file";
+    }
+    const std::string name = canonicalName(path);
+    if (std::find(open_files.begin(), open_files.end(), name) != open_files.end())
+    {
+      std::string chain;
+      for (const std::string& file : open_files)
+      {
+        chain += file + " -> ";
+      }
+      return "it is already being read (an Inline/EXTERNPROTO cycle: " + chain + name + ")";
+    }
+    if (open_files.size() >= MAX_NESTING)
+    {
+      return "Inline/EXTERNPROTO files nested more than " + std::to_string(MAX_NESTING) + " deep";
+    }
+    if (files_read >= MAX_FILES)
+    {
+      return "more than " + std::to_string(MAX_FILES) + " Inline/EXTERNPROTO files in one model";
+    }
+    return "";
+  }
+};
+
+/**
+ * An SoInput whose files take part in a ReadGuard. Coin opens each EXTERNPROTO file through
+ * pushFile() and closes it through popFile(); a refusal is posted as a read error, so the
+ * EXTERNPROTO stays undefined and the parse fails naming the file.
+ */
+class GuardedInput : public SoInput
+{
+public:
+  explicit GuardedInput(ReadGuard& guard) : guard_(guard)
+  {
+  }
+
+  ~GuardedInput() override
+  {
+    guard_.open_files.resize(guard_.open_files.size() - entries_);
+  }
+
+  GuardedInput(const GuardedInput&) = delete;
+  GuardedInput& operator=(const GuardedInput&) = delete;
+
+  SbBool openFile(const char* file_name, SbBool ok_if_not_found = FALSE) override
+  {
+    if (!SoInput::openFile(file_name, ok_if_not_found))
+    {
+      return FALSE;
+    }
+    guard_.open_files.push_back(canonicalName(getCurFileName()));
+    ++entries_;
+    return TRUE;
+  }
+
+  SbBool pushFile(const char* file_name) override
+  {
+    // The file Coin's own pushFile() will open: the first match in its search directories.
+    const SbString found = SoInput::searchForFile(file_name, SoInput::getDirectories(), SbStringList());
+    if (found.getLength() > 0)
+    {
+      const std::string reason = guard_.refusal(found.getString());
+      if (!reason.empty())
+      {
+        SoReadError::post(this, "refused to read \"%s\": %s", file_name, reason.c_str());
+        return FALSE;
+      }
+    }
+    if (!SoInput::pushFile(file_name))
+    {
+      return FALSE;
+    }
+    guard_.open_files.push_back(canonicalName(getCurFileName()));
+    ++guard_.files_read;
+    ++entries_;
+    return TRUE;
+  }
+
+protected:
+  SbBool popFile() override
+  {
+    const SbBool popped = SoInput::popFile();
+    if (popped && entries_ > 1)
+    {
+      guard_.open_files.pop_back();
+      --entries_;
+    }
+    return popped;
+  }
+
+private:
+  ReadGuard& guard_;
+  std::size_t entries_ = 0;  ///< this input's files in guard_.open_files
 };
 
 /// Owns one reference to a Coin node.
@@ -216,30 +348,107 @@ void collectTriangle(void* data, SoCallbackAction* action, const SoPrimitiveVert
   mesh->triangles.push_back(triangle);
 }
 
-/// The URL of the first Inline whose file Coin could not read, or "" when all were read.
-std::string firstUnreadInline(SoNode* root)
+std::string withCoinDetail(const std::string& reason, const CoinErrorCapture& capture)
 {
-  SoSearchAction search;
-  search.setType(SoVRMLInline::getClassTypeId());
-  search.setInterest(SoSearchAction::ALL);
-  search.setSearchingAll(TRUE);
-  search.apply(root);
-  const SoPathList& paths = search.getPaths();
-  for (int i = 0; i < paths.getLength(); ++i)
+  const std::string detail = capture.text();
+  return detail.empty() ? reason : reason + " (Coin3D: " + detail + ")";
+}
+
+/// The file an Inline url names: relative to the including file's folder, else to the folders
+/// of the files that include it, else along Coin's search directories (Coin's own order).
+std::string findInlineFile(const std::string& url, const ReadGuard& guard, const std::vector<std::string>& coin_dirs)
+{
+  namespace fs = std::filesystem;
+  std::error_code error;
+  if (fs::path(url).is_absolute())
   {
-    auto* inline_node = static_cast<SoVRMLInline*>(paths[i]->getTail());
-    if (inline_node->url.getNum() > 0 && inline_node->getChildData() == nullptr)
+    return fs::exists(url, error) ? url : "";
+  }
+  for (auto file = guard.open_files.rbegin(); file != guard.open_files.rend(); ++file)
+  {
+    const fs::path candidate = fs::path(*file).parent_path() / url;
+    if (fs::exists(candidate, error))
     {
-      return inline_node->url[0].getString();
+      return candidate.string();
+    }
+  }
+  for (const std::string& dir : coin_dirs)
+  {
+    const fs::path candidate = dir.empty() ? fs::path(url) : fs::path(dir) / url;
+    if (fs::exists(candidate, error))
+    {
+      return candidate.string();
     }
   }
   return "";
 }
 
-std::string withCoinDetail(const std::string& reason, const CoinErrorCapture& capture)
+/// Parses one VRML file (its Inlines unread). Throws the load error of `model_path`, `context` first.
+SoVRMLGroup* parseVrmlFile(const std::string& file, ReadGuard& guard, const std::string& model_path,
+                           const std::string& context, const CoinErrorCapture& capture)
 {
-  const std::string detail = capture.text();
-  return detail.empty() ? reason : reason + " (Coin3D: " + detail + ")";
+  GuardedInput input(guard);
+  if (!input.openFile(file.c_str(), TRUE))
+  {
+    throw modelLoadError(model_path, withCoinDetail(context + "Coin3D cannot open the file", capture));
+  }
+  if (!input.isValidFile())
+  {
+    throw modelLoadError(model_path, withCoinDetail(context + "not a VRML file (no valid header such as "
+                                                              "\"#VRML V2.0 utf8\")", capture));
+  }
+  SoVRMLGroup* root = SoDB::readAllVRML(&input);
+  if (root == nullptr)
+  {
+    throw modelLoadError(model_path, withCoinDetail(context + "cannot parse the VRML", capture));
+  }
+  return root;
+}
+
+/// Reads the file of every Inline in `node` (parsed from `file`) and, depth first, theirs.
+void readInlines(SoNode* node, const std::string& file, ReadGuard& guard, const std::vector<std::string>& coin_dirs,
+                 const std::string& model_path, const CoinErrorCapture& capture)
+{
+  guard.open_files.push_back(canonicalName(file));
+  SoSearchAction search;
+  search.setType(SoVRMLInline::getClassTypeId());
+  search.setInterest(SoSearchAction::ALL);
+  search.setSearchingAll(TRUE);
+  search.apply(node);
+  // Own the Inline nodes: reading their children must not free them from under the path list.
+  std::vector<SoVRMLInline*> inlines;
+  for (int i = 0; i < search.getPaths().getLength(); ++i)
+  {
+    inlines.push_back(static_cast<SoVRMLInline*>(search.getPaths()[i]->getTail()));
+  }
+  search.reset();
+  for (SoVRMLInline* inline_node : inlines)
+  {
+    // A USE'd Inline is found once per use but read once.
+    if (inline_node->url.getNum() == 0 || inline_node->getChildData() != nullptr)
+    {
+      continue;
+    }
+    const std::string url = inline_node->url[0].getString();
+    const std::string context = "cannot read the Inline url \"" + url + "\" (resolved relative to the including file " +
+                                file + "): ";
+    const std::string found = findInlineFile(url, guard, coin_dirs);
+    if (found.empty())
+    {
+      throw modelLoadError(model_path, withCoinDetail(context + "no such file", capture));
+    }
+    const std::string reason = guard.refusal(found);
+    if (!reason.empty())
+    {
+      throw modelLoadError(model_path, withCoinDetail(context + reason, capture));
+    }
+    ++guard.files_read;
+    SoVRMLGroup* child = parseVrmlFile(found, guard, model_path, context, capture);
+    NodeRef child_ref(child);
+    inline_node->setChildData(child);
+    readInlines(child, found, guard, coin_dirs, model_path, capture);
+  }
+  guard.open_files.pop_back();
 }
 
 }  // namespace
@@ -257,25 +466,8 @@ TriangleMesh loadVrml(const std::string& path, std::string& format)
   CoinErrorCapture capture;
   CoinReadState read_state;
 
-  SoVRMLGroup* vrml_root = nullptr;
-  {
-    SoInput input;
-    if (!input.openFile(path.c_str(), TRUE))
-    {
-      throw modelLoadError(path, withCoinDetail("Coin3D cannot open the file", capture));
-    }
-    if (!input.isValidFile())
-    {
-      throw modelLoadError(path,
-                           withCoinDetail("not a VRML file (no valid header such as \"#VRML V2.0 utf8\")", capture));
-    }
-    vrml_root = SoDB::readAllVRML(&input);
-    if (vrml_root == nullptr)
-    {
-      throw modelLoadError(path, withCoinDetail("cannot parse the VRML", capture));
-    }
-  }
-
+  ReadGuard guard;
+  SoVRMLGroup* vrml_root = parseVrmlFile(path, guard, path, "", capture);
   auto* root = new SoSeparator;
   NodeRef root_ref(root);
   auto* complexity = new SoComplexity;
@@ -283,14 +475,7 @@ TriangleMesh loadVrml(const std::string& path, std::string& format)
   complexity->value = VRML_COMPLEXITY;
   root->addChild(complexity);
   root->addChild(vrml_root);
-
-  const std::string unread = firstUnreadInline(root);
-  if (!unread.empty())
-  {
-    throw modelLoadError(path, withCoinDetail("cannot read the Inline url \"" + unread +
-                                                  "\" (resolved relative to the including file)",
-                                              capture));
-  }
+  readInlines(vrml_root, path, guard, read_state.savedDirectories(), path, capture);
 
   TriangleMesh mesh;
   SoCallbackAction action;

@@ -4,16 +4,20 @@
 #include <nodelet/loader.h>
 #include <ros/ros.h>
 
+#include <csignal>
+
 int main(int argc, char** argv)
 {
   ros::init(argc, argv, "map_builder");
+  // A file-size limit must fail the write (EFBIG), not kill the node.
+  std::signal(SIGXFSZ, SIG_IGN);
   // Held for the whole run: destroying the first NodeHandle would shut the node down.
   ros::NodeHandle private_nh("~");
   // A nodelet cannot stop its manager, so the node checks the parameters first and exits
   // with the error instead of running without services.
   try
   {
-    map_builder::loadConfig(private_nh);
+    map_builder::resolveSceneEntries(map_builder::loadConfig(private_nh));
   }
   catch (const std::exception& e)
   {

@@ -3,6 +3,7 @@
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 
+#include <csignal>
 #include <memory>
 
 namespace map_builder
@@ -12,6 +13,8 @@ class MapBuilderNodelet : public nodelet::Nodelet
 {
   void onInit() override
   {
+    // A file-size limit must fail an archive write (EFBIG), not kill the whole manager.
+    std::signal(SIGXFSZ, SIG_IGN);
     try
     {
       server_.reset(new MapBuilderServer(getMTNodeHandle(), getMTPrivateNodeHandle()));

@@ -347,7 +347,8 @@ TEST_F(ProbabilityArchiveTest, WriteFailureRemovesTheTemporaryFile)
     catch (const ArchiveError& e)
     {
       const std::string message = e.what();
-      _exit(contains(message, "/.ab_20240305_140709.") && contains(message, "File too large") ? 0 : 2);
+      // The file being written is unnamed (O_TMPFILE) or a hidden temporary one; either way it is named.
+      _exit(contains(message, "ab_20240305_140709.") && contains(message, "File too large") ? 0 : 2);
     }
     _exit(1);
   }
@@ -531,14 +532,25 @@ TEST_F(ProbabilityArchiveTest, KilledWriterLeavesNoArchive)
     _exit(0);
   }
 
-  // Kill the writer as soon as its temporary file (or, with a broken writer, any file) appears.
+  // Kill the writer as soon as it holds a file in dir_ open (an unnamed O_TMPFILE shows in /proc as
+  // "<dir>/#<inode> (deleted)") or, with a broken writer, any file appears there.
+  const auto writing = [&] {
+    std::error_code error;
+    for (const auto& fd : fs::directory_iterator("/proc/" + std::to_string(child) + "/fd", error))
+    {
+      const std::string target = fs::read_symlink(fd.path(), error).string();
+      if (!error && target.compare(0, dir_.size() + 1, dir_ + "/") == 0)
+        return true;
+    }
+    return !entries(dir_).empty();
+  };
   bool saw_file = false;
   bool exited = false;
   int status = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (!saw_file && std::chrono::steady_clock::now() < deadline)
   {
-    saw_file = !entries(dir_).empty();
+    saw_file = writing();
     if (!saw_file && waitpid(child, &status, WNOHANG) == child)
     {
       exited = true;
@@ -554,6 +566,7 @@ TEST_F(ProbabilityArchiveTest, KilledWriterLeavesNoArchive)
   ASSERT_TRUE(saw_file) << "the writer created no file";
   ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "the writer finished before it was killed";
 
+  // Nothing at all with O_TMPFILE; at most a hidden temporary file where the filesystem lacks it.
   for (const std::string& name : entries(dir_))
   {
     EXPECT_NE(name.substr(name.size() - 4), ".map") << "a killed write left " << name;
