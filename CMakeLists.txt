@@ -24,6 +24,8 @@ find_package(assimp REQUIRED)
 find_package(Coin REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(sdformat12 REQUIRED)
+find_package(console_bridge REQUIRED)
 
 set(MB_ROS_COMPONENTS roscpp nodelet pluginlib roslib std_msgs geometry_msgs nav_msgs visualization_msgs
     octomap_msgs message_generation)
@@ -55,7 +57,7 @@ file(GLOB MB_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp
 add_library(map_builder_core ${MB_CORE_SOURCES})
 target_include_directories(map_builder_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 target_link_libraries(map_builder_core PUBLIC Eigen3::Eigen octomap octomath Threads::Threads
-  PRIVATE fcl assimp::assimp Coin::Coin ZLIB::ZLIB)
+  PRIVATE fcl assimp::assimp Coin::Coin ZLIB::ZLIB sdformat12::sdformat12 console_bridge::console_bridge)
 set_target_properties(map_builder_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Tools that need no roscore.

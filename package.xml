@@ -27,6 +27,8 @@
   <depend>eigen</depend>
   <depend>coin</depend>
   <depend>zlib</depend>
+  <depend>sdformat</depend>
+  <depend>libconsole-bridge-dev</depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>

@@ -8,6 +8,18 @@ map_model: ""
 model_pose: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 # Uniform scale applied before the pose (0.001 for a millimetre STL).
 model_scale: 1.0
+# A scene composed of several files instead of map_model (then leave map_model, model_pose and
+# model_scale unset): entries {file: ..., pose: [x, y, z, roll, pitch, yaw], scale: s}, any mix of
+# VRML, meshes and Gazebo .world/.sdf files, e.g.
+# map_models: [{file: "package://my_sim/worlds/shop.world"},
+#              {file: "shelf.stl", pose: [2.0, 1.0, 0.0, 0.0, 0.0, 1.5708], scale: 0.001}]
+map_models: []
+# SDF worlds: models left out of the map (names or glob patterns, e.g. ["robot", "person_*"]).
+exclude_models: []
+# SDF worlds: map each link's "collision" or "visual" geometry.
+geometry_source: "collision"
+# Model name stored in the archive; empty: the stem of map_model (or of the first map_models file).
+scene_name: ""
 # Archive directory (map_output writes there), or one .map file to reuse when its grid matches.
 probability_data_file: "MapData/"
 # With a directory: reuse the newest archive whose model and grid match the set_grid request.

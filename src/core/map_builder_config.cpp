@@ -29,6 +29,34 @@ void MapBuilderConfig::validate() const
       refuse("model_pose[" + std::to_string(i) + "]", str(placement.pose[i]), "must be a finite number");
   if (!std::isfinite(placement.scale) || !(placement.scale > 0.0))
     refuse("model_scale", str(placement.scale), "must be a finite number greater than 0");
+  if (!map_models.empty())
+  {
+    if (!map_model.empty())
+      refuse("map_model", "\"" + map_model + "\"", "set either map_model or map_models, not both");
+    const ModelPlacement identity;
+    for (int i = 0; i < 6; ++i)
+      if (placement.pose[i] != identity.pose[i])
+        refuse("model_pose[" + std::to_string(i) + "]", str(placement.pose[i]),
+               "applies to map_model only; give each map_models entry its own pose");
+    if (placement.scale != identity.scale)
+      refuse("model_scale", str(placement.scale),
+             "applies to map_model only; give each map_models entry its own scale");
+  }
+  for (std::size_t e = 0; e < map_models.size(); ++e)
+  {
+    const std::string name = "map_models[" + std::to_string(e) + "]";
+    const SceneEntry& entry = map_models[e];
+    if (entry.file.empty())
+      refuse(name + ".file", "\"\"", "must name a model file");
+    for (int i = 0; i < 6; ++i)
+      if (!std::isfinite(entry.placement.pose[i]))
+        refuse(name + ".pose[" + std::to_string(i) + "]", str(entry.placement.pose[i]), "must be a finite number");
+    if (!std::isfinite(entry.placement.scale) || !(entry.placement.scale > 0.0))
+      refuse(name + ".scale", str(entry.placement.scale), "must be a finite number greater than 0");
+  }
+  for (std::size_t p = 0; p < model_options.exclude_models.size(); ++p)
+    if (model_options.exclude_models[p].empty())
+      refuse("exclude_models[" + std::to_string(p) + "]", "\"\"", "must be a model name or glob pattern");
   if (probability_data_file.empty())
     refuse("probability_data_file", "\"\"", "must name a directory or a .map file");
   if (frame_id.empty())
@@ -55,6 +83,16 @@ void MapBuilderConfig::validate() const
       throw ParameterError(std::string("invalid parameter initial_grid: ") + error.what());
     }
   }
+}
+
+std::vector<SceneEntry> MapBuilderConfig::sceneEntries() const
+{
+  if (!map_models.empty())
+    return map_models;
+  SceneEntry entry;
+  entry.file = map_model;
+  entry.placement = placement;
+  return { entry };
 }
 
 }  // namespace map_builder::core

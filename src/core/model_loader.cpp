@@ -1,6 +1,7 @@
 #include "map_builder/core/model_loader.h"
 
 #include "loaders_internal.h"
+#include "sdf_loader.h"
 
 #include <algorithm>
 #include <cctype>
@@ -9,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace map_builder::core
 {
@@ -101,8 +103,17 @@ void checkPlacement(const std::string& path, const ModelPlacement& placement)
   }
 }
 
-void checkCoordinates(const std::string& path, const TriangleMesh& mesh)
+void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const std::vector<InfinitePlane>& planes)
 {
+  for (const InfinitePlane& plane : planes)
+  {
+    const bool finite = plane.point.allFinite() && plane.normal.allFinite();
+    if (!finite || plane.point.cwiseAbs().maxCoeff() > MAX_ABS_COORDINATE_M)
+      throw detail::modelLoadError(path, "the plane of " + plane.source + " passes through (" +
+                                             formatNumber(plane.point.x()) + ", " + formatNumber(plane.point.y()) +
+                                             ", " + formatNumber(plane.point.z()) +
+                                             ") m after placement: not finite or beyond +-1e9 m");
+  }
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
   {
     for (int v = 0; v < 3; ++v)
@@ -131,7 +142,7 @@ ModelLoadError modelLoadError(const std::string& path, const std::string& reason
 
 }  // namespace detail
 
-LoadedModel loadModel(const std::string& path, const ModelPlacement& placement)
+LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
 {
   checkPlacement(path, placement);
   const std::string head = checkFileAndReadHead(path);
@@ -139,8 +150,11 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement)
   LoadedModel model;
   model.path = path;
   model.name = modelNameFromPath(path);
-  model.mesh = isVrml(path, head) ? detail::loadVrml(path, model.format) : detail::loadWithAssimp(path, model.format);
-  if (model.mesh.empty())
+  if (isSdfFile(path))
+    detail::loadSdf(path, options, model);
+  else
+    model.mesh = isVrml(path, head) ? detail::loadVrml(path, model.format) : detail::loadWithAssimp(path, model.format);
+  if (model.mesh.empty() && model.planes.empty())
   {
     throw detail::modelLoadError(path, "it contains no geometry (no triangles; points and lines are ignored)");
   }
@@ -151,11 +165,96 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement)
   {
     const Eigen::Affine3d pose = poseFromXYZRPY(placement.pose[0], placement.pose[1], placement.pose[2],
                                                 placement.pose[3], placement.pose[4], placement.pose[5]);
-    model.mesh.transform(pose * Eigen::Scaling(placement.scale));
+    const Eigen::Affine3d transform = pose * Eigen::Scaling(placement.scale);
+    model.mesh.transform(transform);
+    for (InfinitePlane& plane : model.planes)
+    {
+      plane.point = transform * plane.point;
+      plane.normal = (pose.linear() * plane.normal).normalized();
+    }
   }
-  checkCoordinates(path, model.mesh);
+  checkCoordinates(path, model.mesh, model.planes);
   model.degenerate_triangles = model.mesh.degenerateCount();
   return model;
+}
+
+bool isSdfFile(const std::string& path)
+{
+  const std::string name = lower(path);
+  return endsWith(name, ".world") || endsWith(name, ".sdf");
+}
+
+std::string toString(GeometrySource source)
+{
+  return source == GeometrySource::VISUAL ? "visual" : "collision";
+}
+
+GeometrySource parseGeometrySource(const std::string& text)
+{
+  if (text == "collision")
+    return GeometrySource::COLLISION;
+  if (text == "visual")
+    return GeometrySource::VISUAL;
+  throw ParameterError("invalid parameter geometry_source = \"" + text + "\": must be \"collision\" or \"visual\"");
+}
+
+TriangleMesh clipPlane(const InfinitePlane& plane, const Eigen::AlignedBox3d& box)
+{
+  TriangleMesh mesh;
+  const Eigen::Vector3d& n = plane.normal;
+  int w = 0;
+  n.cwiseAbs().maxCoeff(&w);
+  if (box.isEmpty() || n[w] == 0.0)
+    return mesh;
+  const int u = (w + 1) % 3, v = (w + 2) % 3;
+  const double d = n.dot(plane.point);
+  // The plane as a height field w(u, v) over the box's (u, v) rectangle; exact where n_u = n_v = 0.
+  auto height = [&](const Eigen::Vector2d& p) { return (d - n[u] * p.x() - n[v] * p.y()) / n[w]; };
+  std::vector<Eigen::Vector2d> polygon = { { box.min()[u], box.min()[v] }, { box.max()[u], box.min()[v] },
+                                           { box.max()[u], box.max()[v] }, { box.min()[u], box.max()[v] } };
+  // Keep the part where the height lies in [min_w, max_w] (Sutherland-Hodgman, one bound at a time).
+  for (int side = 0; side < 2 && !polygon.empty(); ++side)
+  {
+    auto inside = [&](const Eigen::Vector2d& p) {
+      return side == 0 ? height(p) - box.min()[w] : box.max()[w] - height(p);
+    };
+    std::vector<Eigen::Vector2d> clipped;
+    for (std::size_t i = 0; i < polygon.size(); ++i)
+    {
+      const Eigen::Vector2d& a = polygon[i];
+      const Eigen::Vector2d& b = polygon[(i + 1) % polygon.size()];
+      const double fa = inside(a), fb = inside(b);
+      if (fa >= 0.0)
+        clipped.push_back(a);
+      if ((fa >= 0.0) != (fb >= 0.0))
+        clipped.push_back(a + (b - a) * (fa / (fa - fb)));
+    }
+    polygon.swap(clipped);
+  }
+  if (polygon.size() < 3)
+    return mesh;
+  auto lift = [&](const Eigen::Vector2d& p) {
+    Eigen::Vector3d q;
+    q[u] = p.x();
+    q[v] = p.y();
+    q[w] = height(p);
+    return q;
+  };
+  for (std::size_t i = 1; i + 1 < polygon.size(); ++i)
+    mesh.triangles.push_back({ lift(polygon[0]), lift(polygon[i]), lift(polygon[i + 1]) });
+  return mesh;
+}
+
+const TriangleMesh& meshForGrid(const LoadedModel& model, const GridSpec& spec, TriangleMesh& storage)
+{
+  if (model.planes.empty())
+    return model.mesh;
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(spec.grid_size);
+  const Eigen::AlignedBox3d box(gridMin(spec) - margin, gridMax(spec) + margin);
+  storage = model.mesh;
+  for (const InfinitePlane& plane : model.planes)
+    storage.append(clipPlane(plane, box));
+  return storage;
 }
 
 std::string modelNameFromPath(const std::string& path)
@@ -172,6 +271,15 @@ std::string LoadedModel::summary() const
 {
   std::ostringstream out;
   out << path << ": " << format << ", " << mesh.size() << " triangles (" << degenerate_triangles << " degenerate)";
+  if (!planes.empty())
+    out << " and " << planes.size() << " infinite plane(s)";
+  if (!excluded_models.empty())
+  {
+    out << ", " << excluded_models.size() << " model(s) excluded (";
+    for (std::size_t i = 0; i < excluded_models.size(); ++i)
+      out << (i ? ", " : "") << excluded_models[i];
+    out << ")";
+  }
   if (!mesh.empty())
   {
     const Eigen::AlignedBox3d box = mesh.bounds();

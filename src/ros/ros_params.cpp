@@ -98,6 +98,72 @@ void readPose(const ros::NodeHandle& nh, core::ModelPlacement& placement)
   }
 }
 
+/// `map_models`: a list whose entries are a file name or a dict {file, pose: [6 numbers], scale}.
+void readMapModels(const ros::NodeHandle& nh, core::MapBuilderConfig& config)
+{
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam("map_models", value))
+    return;
+  const std::string expected = "a list of {file: ..., pose: [x, y, z, roll, pitch, yaw], scale: s} entries";
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeArray)
+    wrongType("map_models", value, expected);
+  for (int e = 0; e < value.size(); ++e)
+  {
+    const std::string name = "map_models[" + std::to_string(e) + "]";
+    XmlRpc::XmlRpcValue& item = value[e];
+    core::SceneEntry entry;
+    if (item.getType() == XmlRpc::XmlRpcValue::TypeString)
+    {
+      entry.file = std::string(item);
+      config.map_models.push_back(entry);
+      continue;
+    }
+    if (item.getType() != XmlRpc::XmlRpcValue::TypeStruct)
+      wrongType(name, item, "a file name or a dictionary {file, pose, scale}");
+    for (auto it = item.begin(); it != item.end(); ++it)
+      if (it->first != "file" && it->first != "pose" && it->first != "scale")
+        wrongType(name, item, "only the keys file, pose and scale (not '" + it->first + "')");
+    if (!item.hasMember("file") || item["file"].getType() != XmlRpc::XmlRpcValue::TypeString)
+      wrongType(name, item, "a string in field file");
+    entry.file = std::string(item["file"]);
+    if (item.hasMember("pose"))
+    {
+      XmlRpc::XmlRpcValue& pose = item["pose"];
+      if (pose.getType() != XmlRpc::XmlRpcValue::TypeArray || pose.size() != 6)
+        wrongType(name + ".pose", pose, "a list of 6 numbers [x, y, z, roll, pitch, yaw]");
+      for (int i = 0; i < 6; ++i)
+      {
+        if (!isNumber(pose[i]))
+          wrongType(name + ".pose", pose, "a list of 6 numbers [x, y, z, roll, pitch, yaw]");
+        entry.placement.pose[i] = asDouble(pose[i]);
+      }
+    }
+    if (item.hasMember("scale"))
+    {
+      if (!isNumber(item["scale"]))
+        wrongType(name + ".scale", item["scale"], "a number");
+      entry.placement.scale = asDouble(item["scale"]);
+    }
+    config.map_models.push_back(entry);
+  }
+}
+
+void readStringList(const ros::NodeHandle& nh, const std::string& name, std::vector<std::string>& field)
+{
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam(name, value))
+    return;
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeArray)
+    wrongType(name, value, "a list of strings");
+  field.clear();
+  for (int i = 0; i < value.size(); ++i)
+  {
+    if (value[i].getType() != XmlRpc::XmlRpcValue::TypeString)
+      wrongType(name, value, "a list of strings");
+    field.push_back(std::string(value[i]));
+  }
+}
+
 void readInitialGrid(const ros::NodeHandle& nh, core::MapBuilderConfig& config)
 {
   XmlRpc::XmlRpcValue value;
@@ -134,6 +200,15 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
   read(private_nh, "map_model", config.map_model);
   readPose(private_nh, config.placement);
   read(private_nh, "model_scale", config.placement.scale);
+  readMapModels(private_nh, config);
+  readStringList(private_nh, "exclude_models", config.model_options.exclude_models);
+  std::string geometry_source = core::toString(config.model_options.geometry_source);
+  read(private_nh, "geometry_source", geometry_source);
+  if (geometry_source != "collision" && geometry_source != "visual")
+    throw core::ParameterError("invalid parameter ~geometry_source = " + geometry_source +
+                               ": expected \"collision\" or \"visual\"");
+  config.model_options.geometry_source = core::parseGeometrySource(geometry_source);
+  read(private_nh, "scene_name", config.scene_name);
   read(private_nh, "probability_data_file", config.probability_data_file);
   read(private_nh, "reuse_latest_archive", config.reuse_latest_archive);
   read(private_nh, "frame_id", config.frame_id);
@@ -146,6 +221,25 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
   readInitialGrid(private_nh, config);
   config.validate();
   return config;
+}
+
+std::vector<core::SceneEntry> resolveSceneEntries(const core::MapBuilderConfig& config)
+{
+  std::vector<core::SceneEntry> entries = config.sceneEntries();
+  for (std::size_t e = 0; e < entries.size(); ++e)
+  {
+    try
+    {
+      entries[e].file = resolveModelPath(entries[e].file);
+    }
+    catch (const core::ParameterError& error)
+    {
+      if (config.map_models.empty())
+        throw;
+      throw core::ParameterError("map_models[" + std::to_string(e) + "]: " + error.what());
+    }
+  }
+  return entries;
 }
 
 std::string absolutePath(const std::string& path)

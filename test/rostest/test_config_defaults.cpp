@@ -18,6 +18,10 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   for (int i = 0; i < 6; ++i)
     EXPECT_EQ(loaded.placement.pose[i], defaults.placement.pose[i]) << "model_pose[" << i << "]";
   EXPECT_EQ(loaded.placement.scale, defaults.placement.scale);
+  EXPECT_TRUE(loaded.map_models.empty());
+  EXPECT_EQ(loaded.model_options.exclude_models, defaults.model_options.exclude_models);
+  EXPECT_EQ(loaded.model_options.geometry_source, defaults.model_options.geometry_source);
+  EXPECT_EQ(loaded.scene_name, defaults.scene_name);
   EXPECT_EQ(loaded.probability_data_file, defaults.probability_data_file);
   EXPECT_EQ(loaded.reuse_latest_archive, defaults.reuse_latest_archive);
   EXPECT_EQ(loaded.frame_id, defaults.frame_id);
@@ -30,7 +34,8 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   EXPECT_EQ(loaded.has_initial_grid, defaults.has_initial_grid);
 
   // Every parameter of SPEC section 7 but the optional initial_grid is listed in the file.
-  const std::set<std::string> known = { "map_model", "model_pose", "model_scale", "probability_data_file",
+  const std::set<std::string> known = { "map_model", "model_pose", "model_scale", "map_models", "exclude_models",
+                                        "geometry_source", "scene_name", "probability_data_file",
                                         "reuse_latest_archive", "frame_id", "fill_interior", "ground_clearance",
                                         "projection_max_height", "max_cells", "publish_markers", "threads" };
   for (const std::string& name : known)
@@ -65,6 +70,51 @@ TEST(MapBuilderConfigFile, InvalidParametersAreNamed)
   EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
   nh.deleteParam("model_pose");
   nh.setParam("threads", "many");
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+  nh.deleteParam("threads");
+  nh.setParam("geometry_source", "both");
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+  nh.deleteParam("geometry_source");
+  nh.setParam("exclude_models", "robot");  // a string, not a list
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+  nh.deleteParam("exclude_models");
+}
+
+TEST(MapBuilderConfigFile, SceneParametersAreRead)
+{
+  ros::NodeHandle nh("~scene");
+  XmlRpc::XmlRpcValue models;
+  models[0] = std::string("a.world");
+  models[1]["file"] = std::string("/abs/b.stl");
+  models[1]["scale"] = 0.001;
+  for (int i = 0; i < 6; ++i)
+    models[1]["pose"][i] = double(i);
+  nh.setParam("map_models", models);
+  nh.setParam("exclude_models", std::vector<std::string>{ "robot", "actor_*" });
+  nh.setParam("geometry_source", "visual");
+  nh.setParam("scene_name", "yard");
+  const map_builder::core::MapBuilderConfig config = map_builder::loadConfig(nh);
+  ASSERT_EQ(config.map_models.size(), 2u);
+  EXPECT_EQ(config.map_models[0].file, "a.world");
+  EXPECT_EQ(config.map_models[0].placement.scale, 1.0);
+  EXPECT_EQ(config.map_models[1].file, "/abs/b.stl");
+  EXPECT_EQ(config.map_models[1].placement.scale, 0.001);
+  EXPECT_EQ(config.map_models[1].placement.pose[5], 5.0);
+  EXPECT_EQ(config.model_options.exclude_models, (std::vector<std::string>{ "robot", "actor_*" }));
+  EXPECT_EQ(config.model_options.geometry_source, map_builder::core::GeometrySource::VISUAL);
+  EXPECT_EQ(config.scene_name, "yard");
+  const std::vector<map_builder::core::SceneEntry> entries = map_builder::resolveSceneEntries(config);
+  ASSERT_EQ(entries.size(), 2u);
+  EXPECT_EQ(entries[0].file, map_builder::absolutePath("a.world"));
+  EXPECT_EQ(entries[1].file, "/abs/b.stl");
+
+  models[1]["colour"] = std::string("red");
+  nh.setParam("map_models", models);
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+  // map_model and map_models together are refused.
+  models[1] = std::string("b.stl");
+  nh.setParam("map_models", models);
+  nh.setParam("map_model", "c.wrl");
   EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
 }
 

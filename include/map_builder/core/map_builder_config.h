@@ -2,9 +2,11 @@
 
 #include "map_builder/core/grid_spec.h"
 #include "map_builder/core/model_loader.h"
+#include "map_builder/core/scene.h"
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace map_builder::core
 {
@@ -18,6 +20,12 @@ struct MapBuilderConfig
   /// Environment model; empty means the package's models/EnvSampleWithBumpAndObstacle.wrl.
   std::string map_model;
   ModelPlacement placement;  ///< `model_pose` and `model_scale`
+  /// Composed scene (`map_models`): when non-empty it is loaded instead of map_model, and
+  /// map_model, model_pose and model_scale must keep their defaults. Files as given (unresolved).
+  std::vector<SceneEntry> map_models;
+  ModelLoadOptions model_options;  ///< `exclude_models` and `geometry_source`
+  /// The archive's model name (`scene_name`); empty means the first file's stem.
+  std::string scene_name;
   std::string probability_data_file = "MapData/";
   bool reuse_latest_archive = false;
   std::string frame_id = "map";
@@ -32,6 +40,12 @@ struct MapBuilderConfig
 
   /// Checks every value's range. @throws ParameterError naming the parameter, value and reason.
   void validate() const;
+
+  /**
+   * The scene to load: `map_models`, or else `map_model` with `model_pose` and `model_scale` as one
+   * entry. File names are as configured: the caller resolves package://, relative and empty ones.
+   */
+  std::vector<SceneEntry> sceneEntries() const;
 };
 
 /// The default model's file name inside the package's models/ folder.

@@ -1,9 +1,13 @@
 #pragma once
 
+#include "map_builder/core/grid_spec.h"
 #include "map_builder/core/triangle_mesh.h"
+
+#include <Eigen/Core>
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 namespace map_builder::core
 {
@@ -16,43 +20,117 @@ struct ModelPlacement
   double scale = 1.0;
 };
 
+/// Which geometry of an SDF world is mapped (parameter `geometry_source`).
+enum class GeometrySource
+{
+  COLLISION,  ///< every link's <collision> elements (default: what the robot bumps into)
+  VISUAL,     ///< every link's <visual> elements
+};
+
+/// "collision" or "visual".
+std::string toString(GeometrySource source);
+
+/// Parses "collision" or "visual". @throws ParameterError naming `geometry_source` and the value.
+GeometrySource parseGeometrySource(const std::string& text);
+
+/// Options that select what an SDF world contributes. VRML and mesh files ignore them.
+struct ModelLoadOptions
+{
+  /**
+   * Models left out of the map (parameter `exclude_models`): model names or fnmatch(3) glob
+   * patterns (`*`, `?`, `[...]`), each matched against a model's own name and against its scoped
+   * name `outer::inner`. An excluded model takes its nested models with it.
+   */
+  std::vector<std::string> exclude_models;
+  GeometrySource geometry_source = GeometrySource::COLLISION;
+};
+
+/**
+ * An infinite plane {p : normal . (p - point) = 0} in the map frame: an SDF <plane> collision,
+ * which is infinite in Gazebo's physics. It stays a plane until a grid is known; meshForGrid()
+ * turns it into the polygon that lies inside that grid's bounds plus one cell.
+ */
+struct InfinitePlane
+{
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   ///< a point of the plane [m]
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit normal
+  std::string source;                                 ///< e.g. "model 'ground_plane' link 'link' collision 'collision'"
+};
+
 /// A loaded model: the world-space triangles and what the user is told about them.
 struct LoadedModel
 {
   TriangleMesh mesh;
+  /// Infinite planes (SDF <plane> collisions), map frame; use meshForGrid() to voxelise them.
+  std::vector<InfinitePlane> planes;
   std::string path;        ///< the file that was read (as given, after package:// resolution)
-  std::string name;        ///< the file's stem, e.g. "EnvSampleWithBumpAndObstacle"
-  std::string format;      ///< "VRML97 (Coin3D)" or "assimp: <importer>"
+  std::string name;        ///< the file's stem, e.g. "EnvSampleWithBumpAndObstacle"; the archive's model name
+  std::string format;      ///< "VRML97 (Coin3D)", "assimp: <importer>" or "SDF <version> (sdformat ...)"
   std::size_t degenerate_triangles = 0;  ///< zero-area triangles, kept (they still touch cells)
+  /// Scoped names of the SDF models left out by `exclude_models`, in file order.
+  std::vector<std::string> excluded_models;
+  /// Things the user should be told but that do not stop the load (e.g. an exclude pattern that
+  /// matches no model); the ROS layer logs each as a warning.
+  std::vector<std::string> warnings;
 
-  /// One line: file, format, triangle count, degenerate count, bounding box.
+  /// One line: file, format, triangle count, degenerate count, planes, excluded models, bounding box.
   std::string summary() const;
 };
 
 /**
- * Loads a VRML97 file (`.wrl`, `.vrml`, `.wrz`, `.wrl.gz`, or any file starting with `#VRML`)
- * through Coin3D — PROTO, EXTERNPROTO where resolvable, Inline with URLs relative to the including
- * file, DEF/USE, nested Transforms (center, scale, scaleOrientation), IndexedFaceSet and the
- * Box/Cylinder/Sphere/Cone/ElevationGrid/Extrusion primitives — or any other format through
- * assimp, with every node transform applied (the root's too, which carries COLLADA's `<unit>`).
+ * Loads one model file into map-frame triangles.
+ *
+ * - VRML97 (`.wrl`, `.vrml`, `.wrz`, `.wrl.gz`, or any file starting with `#VRML`) through
+ *   Coin3D — PROTO, EXTERNPROTO where resolvable, Inline with URLs relative to the including
+ *   file, DEF/USE, nested Transforms (center, scale, scaleOrientation), IndexedFaceSet and the
+ *   Box/Cylinder/Sphere/Cone/ElevationGrid/Extrusion primitives.
+ * - Gazebo SDF (`.world`, `.sdf`; SDF 1.4 and later through sdformat) as described in
+ *   sdf_loader.cpp and the README: every model's collision (or, with
+ *   `options.geometry_source`, visual) geometry placed by the world, model, nested-model, link and
+ *   geometry poses; `options.exclude_models` drops models; <plane> collisions become `planes`.
+ * - Any other format through assimp, with every node transform applied (the root's too, which
+ *   carries COLLADA's `<unit>`).
  *
  * Conventions: metres, Z up. COLLADA and glTF, which assimp delivers Y-up, are turned Z-up by
  * (x, y, z) -> (x, -z, y), so a Z_UP COLLADA comes out as written and a Y_UP one stands on z;
  * OBJ, STL, PLY and the like are taken as written. Round VRML primitives are tessellated at a
  * fixed complexity: a Cylinder is a 20-sided prism (76 triangles), a Cone a 20-sided pyramid
  * (38), a Sphere 15 x 15 (390). Zero-area triangles are kept; points and lines are ignored.
- * `placement` is applied last: scale, then pose. Coin3D is used under a process-wide lock, so
- * concurrent calls are safe (VRML loads run one at a time).
+ * `placement` is applied last: scale, then pose (to the planes as well). Coin3D and sdformat are
+ * used under process-wide locks, so concurrent calls are safe.
  *
  * @param path an existing file path (the ROS layer resolves package:// before calling).
  * @throws ModelLoadError naming the file and the reason: missing, a directory, empty,
  *         unreadable or unparsable (with the parser's own message and line), an Inline that
- *         cannot be read, no triangles, an invalid `placement` (scale not finite and > 0, pose
- *         not finite), or after placement a non-finite coordinate or one beyond +-1e9 m.
+ *         cannot be read, no geometry (no triangles and no planes), an invalid `placement` (scale
+ *         not finite and > 0, pose not finite), or after placement a non-finite coordinate or one
+ *         beyond +-1e9 m; for SDF also an unresolved URI, an unknown or unsupported geometry
+ *         (naming the model), or no geometry left after `exclude_models`.
  */
-LoadedModel loadModel(const std::string& path, const ModelPlacement& placement = ModelPlacement());
+LoadedModel loadModel(const std::string& path, const ModelPlacement& placement = ModelPlacement(),
+                      const ModelLoadOptions& options = ModelLoadOptions());
+
+/// True for the file names loadModel() reads as SDF: `.world` and `.sdf` (any case).
+bool isSdfFile(const std::string& path);
 
 /// The stem of a path, a trailing ".gz" dropped first ("a/b/EnvSample.wrl" and "EnvSample.wrl.gz" -> "EnvSample").
 std::string modelNameFromPath(const std::string& path);
+
+/**
+ * The part of `plane` inside `box` (closed), as a fan of triangles over the convex polygon
+ * plane ∩ box; empty when they do not meet. Vertices are solved from the plane equation along the
+ * normal's largest axis, so an axis-aligned plane comes out exactly at its offset (a ground plane
+ * at z = 0 has every vertex at z = 0).
+ */
+TriangleMesh clipPlane(const InfinitePlane& plane, const Eigen::AlignedBox3d& box);
+
+/**
+ * The triangles to voxelise for `spec`: the model's mesh plus every infinite plane clipped to the
+ * grid's bounds grown by one cell on every side, [gridMin - g, gridMax + g] (so the boundary
+ * cells are wholly covered and nothing depends on how the plane ends). Without planes this is
+ * `model.mesh` itself (no copy); otherwise the combined mesh is built in `storage` and returned.
+ * Call it with the requested grid before buildMaps(); the spec must be valid.
+ */
+const TriangleMesh& meshForGrid(const LoadedModel& model, const GridSpec& spec, TriangleMesh& storage);
 
 }  // namespace map_builder::core

@@ -5,6 +5,7 @@
 #include <ros/node_handle.h>
 
 #include <string>
+#include <vector>
 
 namespace map_builder
 {
@@ -21,6 +22,13 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh);
  * @throws core::ParameterError when a package:// package is unknown.
  */
 std::string resolveModelPath(const std::string& map_model);
+
+/**
+ * The scene to load (core::MapBuilderConfig::sceneEntries(): `map_models`, or `map_model` with its
+ * pose and scale) with every file resolved by resolveModelPath(); pass it to core::loadScene().
+ * @throws core::ParameterError when a package:// package is unknown (naming the map_models entry).
+ */
+std::vector<core::SceneEntry> resolveSceneEntries(const core::MapBuilderConfig& config);
 
 /// A relative path made absolute against the working directory; absolute paths unchanged.
 std::string absolutePath(const std::string& path);
