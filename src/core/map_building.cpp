@@ -2,7 +2,17 @@
 
 #include "map_builder/core/octomap_conversion.h"
 
+#include "voxelizer_internal.h"
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+#include <algorithm>
+#include <bitset>
 #include <chrono>
+#include <cstdint>
+#include <vector>
 
 namespace map_builder::core
 {
@@ -11,6 +21,24 @@ namespace
 double secondsSince(std::chrono::steady_clock::time_point start)
 {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+/// DenseGrid::occupiedCount() in 32-bit partial sums, which the compiler vectorises (std::count's
+/// 64-bit count it does not: a cell per cycle, 5 ms on a 10M-cell grid).
+std::uint64_t countOccupied(const std::vector<std::uint8_t>& cells)
+{
+  constexpr std::size_t CHUNK = std::size_t(1) << 20;
+  std::uint64_t total = 0;
+  for (std::size_t begin = 0; begin < cells.size(); begin += CHUNK)
+  {
+    const std::uint8_t* __restrict data = cells.data() + begin;
+    const std::size_t count = std::min(CHUNK, cells.size() - begin);
+    std::uint32_t sum = 0;
+    for (std::size_t c = 0; c < count; ++c)
+      sum += data[c] != 0;
+    total += sum;
+  }
+  return total;
 }
 }  // namespace
 
@@ -21,20 +49,61 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
 
   auto start = std::chrono::steady_clock::now();
   maps.grid = FastVoxelizer().voxelize(mesh, spec, options.voxelize);
-  maps.occupied_3d = maps.grid.occupiedCount();
   maps.voxelize_seconds = secondsSince(start);
 
-  start = std::chrono::steady_clock::now();
-  maps.map2d = project2d(mesh, maps.grid, options.projection, options.voxelize.fill_interior, options.voxelize.threads);
-  maps.occupied_2d = 0;
-  for (std::uint8_t cell : maps.map2d)
-    maps.occupied_2d += cell != 0;
-  maps.project_seconds = secondsSince(start);
-
-  start = std::chrono::steady_clock::now();
-  maps.octree = toOcTree(maps.grid);
-  maps.octomap_seconds = secondsSince(start);
+  // The OctoMap, the 2D map and the caller's consumers only read the grid: on several cores they run
+  // side by side, handed out in this order to whichever thread is free (the OctoMap and the first
+  // consumer being the long ones). The OctoMap gets every thread when only the quick 2D map runs beside
+  // it, else one thread (both payloads in one walk).
+  const int threads = detail::resolveThreads(options.voxelize.threads);
+  const std::size_t consumers = options.grid_consumers.size();
+  const int octomap_threads = consumers ? std::max(1, threads - 1) : threads;
+  // The default 2D rule is one pass over the grid, quick on one thread beside the others; the exact
+  // prism rule (clearance or max height) rasterises the mesh again and gets every thread.
+  const bool exact_2d = options.projection.ground_clearance_m != 0.0 || options.projection.max_height_m != 0.0;
+  const int project_threads = exact_2d ? threads : 1;
+  const auto octomap = [&]() {
+    const auto begin = std::chrono::steady_clock::now();
+    maps.octomap = serializeOctomap(maps.grid, true, true, octomap_threads);
+    maps.octomap_seconds = secondsSince(begin);
+    maps.occupied_3d = countOccupied(maps.grid.cells());
+  };
+  const auto project = [&]() {
+    const auto begin = std::chrono::steady_clock::now();
+    maps.map2d = project2d(mesh, maps.grid, options.projection, options.voxelize.fill_interior, project_threads);
+    maps.occupied_2d = countOccupied(maps.map2d);
+    maps.project_seconds = secondsSince(begin);
+  };
+  // Tasks: the OctoMap, the consumers, then the 2D map.
+  detail::parallelFor(int(consumers) + 2, threads, [&](int task) {
+    if (task == 0)
+      octomap();
+    else if (std::size_t(task) <= consumers)
+      options.grid_consumers[task - 1](maps.grid);
+    else
+      project();
+  });
   return maps;
+}
+
+std::uint64_t countVisibleOccupiedCells(const DenseGrid& grid)
+{
+  std::uint64_t count = 0;
+  // One high bit per visible cell.
+  detail::forEachVisibleWord(grid, [&count](int, int, int, std::uint64_t visible) {
+    count += std::uint64_t(std::bitset<64>(visible).count());
+  });
+  return count;
+}
+
+bool keepFreedMemoryForReuse()
+{
+#if defined(__GLIBC__)
+  // Setting either value also stops glibc's own threshold adaptation, so both are set.
+  return mallopt(M_MMAP_THRESHOLD, int(REUSED_BUFFER_MAX_BYTES)) == 1 && mallopt(M_TRIM_THRESHOLD, 256 << 20) == 1;
+#else
+  return false;
+#endif
 }
 
 }  // namespace map_builder::core

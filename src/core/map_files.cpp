@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
@@ -221,15 +222,22 @@ std::vector<std::string> writeMapServerFiles(const std::string& base, const Grid
   return { base + ".pgm", base + ".yaml" };
 }
 
+namespace
+{
+// The header is written here rather than by writeBinaryConst()/write(): those print to stderr
+// (the core never prints) and round the resolution to 6 digits. Readers match the first line.
+std::string octomapHeader(bool binary, const std::string& id, std::uint64_t size, double resolution)
+{
+  return std::string(binary ? "# Octomap OcTree binary file" : "# Octomap OcTree file") +
+         "\n# (feel free to add / change comments, but leave the first line as it is!)\n#\nid " + id + "\nsize " +
+         std::to_string(size) + "\nres " + shortestText(resolution) + "\ndata\n";
+}
+}  // namespace
+
 void writeOctomapFile(const std::string& path, const octomap::OcTree& tree, bool binary)
 {
-  // The header is written here rather than by writeBinaryConst()/write(): those print to stderr
-  // (the core never prints) and round the resolution to 6 digits. Readers match the first line.
   std::ostringstream stream;
-  stream << (binary ? "# Octomap OcTree binary file" : "# Octomap OcTree file")
-         << "\n# (feel free to add / change comments, but leave the first line as it is!)\n#\nid "
-         << tree.getTreeType() << "\nsize " << tree.size() << "\nres " << shortestText(tree.getResolution())
-         << "\ndata\n";
+  stream << octomapHeader(binary, tree.getTreeType(), tree.size(), tree.getResolution());
   if (binary)
     tree.writeBinaryData(stream);
   else
@@ -237,6 +245,32 @@ void writeOctomapFile(const std::string& path, const octomap::OcTree& tree, bool
   if (!stream)
     throw MapBuilderError("cannot write " + path + ": OctoMap failed to serialise the tree");
   writeFileAtomically(path, stream.str());
+}
+
+namespace
+{
+/// A payload of a tree of payload.node_count nodes: it always has its root, 2 bytes of binary data
+/// per inner node, 5 bytes of full data per node.
+void checkOctomapPayload(const std::string& path, const OctomapPayload& payload, bool binary)
+{
+  const std::vector<std::int8_t>& data = binary ? payload.binary : payload.full;
+  const bool consistent = payload.node_count > 0 && payload.resolution > 0.0 &&
+                          (binary ? !data.empty() && data.size() % 2 == 0 && data.size() / 2 < payload.node_count
+                                  : data.size() == (sizeof(float) + 1) * payload.node_count);
+  if (!consistent)
+    throw MapBuilderError("cannot write " + path + ": the OctoMap payload holds " + std::to_string(data.size()) +
+                          " bytes of " + (binary ? "binary" : "full") + " data for " +
+                          std::to_string(payload.node_count) + " nodes");
+}
+}  // namespace
+
+void writeOctomapFile(const std::string& path, const OctomapPayload& payload, bool binary)
+{
+  checkOctomapPayload(path, payload, binary);
+  const std::vector<std::int8_t>& data = binary ? payload.binary : payload.full;
+  std::string bytes = octomapHeader(binary, OCTOMAP_TREE_ID, payload.node_count, payload.resolution);
+  bytes.append(reinterpret_cast<const char*>(data.data()), data.size());
+  writeFileAtomically(path, bytes);
 }
 
 int binvoxDimension(const GridSpec& spec) { return std::max({ spec.nx(), spec.ny(), spec.nz() }); }
@@ -383,8 +417,12 @@ std::vector<std::string> writeAllMapFiles(const std::string& directory, const st
                           std::to_string(maps.grid.cells().size()) + " cells, its spec " +
                           std::to_string(spec.cellCount()));
   checkMap2d(basename + ".pgm", spec, maps.map2d);
-  if (!maps.octree)
-    throw MapBuilderError("cannot write " + basename + ".bt: no OctoMap was built");
+  checkOctomapPayload(basename + ".bt", maps.octomap, true);
+  checkOctomapPayload(basename + ".ot", maps.octomap, false);
+  if (maps.octomap.resolution != spec.grid_size)
+    throw MapBuilderError("cannot write " + basename + ".bt: the OctoMap's resolution " +
+                          shortestText(maps.octomap.resolution) + " differs from the grid's " +
+                          shortestText(spec.grid_size));
 
   std::error_code error;
   std::filesystem::create_directories(directory, error);
@@ -393,19 +431,49 @@ std::vector<std::string> writeAllMapFiles(const std::string& directory, const st
   if (!std::filesystem::is_directory(directory, error))
     throw MapBuilderError("output directory " + directory + " is not a directory");
 
-  const std::string base = (directory.back() == '/' ? directory : directory + "/") + basename;
-  std::vector<std::string> written = writeMapServerFiles(base, spec, maps.map2d);
-  writeOctomapFile(base + ".bt", *maps.octree, true);
-  written.push_back(base + ".bt");
-  writeOctomapFile(base + ".ot", *maps.octree, false);
-  written.push_back(base + ".ot");
-  if (binvoxDimension(spec) <= MAX_BINVOX_DIM)
+  // All files are written into a hidden staging folder beside their final place, then renamed
+  // into place only when every one is complete: a failure (a full disk, a file-size limit) leaves
+  // the directory as it was, including any earlier files of the same name.
+  const std::string folder = directory.back() == '/' ? directory : directory + "/";
+  std::string staging = folder + "." + basename + ".XXXXXX";
+  if (!mkdtemp(&staging[0]))
+    throw MapBuilderError("cannot write the " + basename + " map files in " + directory + ": " +
+                          std::strerror(errno));
+  const std::string base = staging + "/" + basename;
+  std::vector<std::string> names;
+  try
   {
-    writeBinvox(base + ".binvox", maps.grid);
-    written.push_back(base + ".binvox");
+    for (const std::string& file : writeMapServerFiles(base, spec, maps.map2d))
+      names.push_back(file.substr(staging.size() + 1));
+    writeOctomapFile(base + ".bt", maps.octomap, true);
+    names.push_back(basename + ".bt");
+    writeOctomapFile(base + ".ot", maps.octomap, false);
+    names.push_back(basename + ".ot");
+    if (binvoxDimension(spec) <= MAX_BINVOX_DIM)
+    {
+      writeBinvox(base + ".binvox", maps.grid);
+      names.push_back(basename + ".binvox");
+    }
+    writePng(base + ".png", spec, maps.map2d);
+    names.push_back(basename + ".png");
   }
-  writePng(base + ".png", spec, maps.map2d);
-  written.push_back(base + ".png");
+  catch (...)
+  {
+    std::filesystem::remove_all(staging, error);
+    throw;
+  }
+  std::vector<std::string> written;
+  for (const std::string& name : names)
+  {
+    if (std::rename((staging + "/" + name).c_str(), (folder + name).c_str()) != 0)
+    {
+      const int rename_error = errno;
+      std::filesystem::remove_all(staging, error);
+      throw MapBuilderError("cannot move " + name + " into " + directory + ": " + std::strerror(rename_error));
+    }
+    written.push_back(folder + name);
+  }
+  std::filesystem::remove(staging, error);
   return written;
 }
 

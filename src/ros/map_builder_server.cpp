@@ -43,12 +43,14 @@ MapBuilderServer::MapBuilderServer(ros::NodeHandle nh, ros::NodeHandle pnh)
   : nh_(nh)
   , pnh_(pnh)
   , config_(loadConfig(pnh))
-  , model_path_(resolveModelPath(config_.map_model))
+  , scene_(resolveSceneEntries(config_))
   , archive_path_(archivePathFrom(config_))
   , archive_dir_(endsWith(archive_path_, ".map") ? parentDirectory(archive_path_) : archive_path_)
   , archive_is_file_(endsWith(archive_path_, ".map"))
 {
-  ROS_INFO_STREAM("map_builder: model " << model_path_ << ", archive "
+  for (const core::SceneEntry& entry : scene_)
+    ROS_INFO_STREAM("map_builder: model " << entry.file);
+  ROS_INFO_STREAM("map_builder: archive "
                                         << (archive_is_file_ ? "file " : "directory ") << archive_path_
                                         << ", frame " << config_.frame_id);
 
@@ -99,8 +101,11 @@ void MapBuilderServer::startUp()
   std::string error;
   try
   {
-    model = std::make_shared<const core::LoadedModel>(core::loadModel(model_path_, config_.placement));
+    model = std::make_shared<const core::LoadedModel>(
+        core::loadScene(scene_, config_.model_options, config_.scene_name));
     ROS_INFO_STREAM("map_builder: loaded " << model->summary());
+    for (const std::string& warning : model->warnings)
+      ROS_WARN_STREAM("map_builder: " << warning);
   }
   catch (const std::exception& e)
   {
@@ -176,7 +181,10 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
       if (std::chrono::steady_clock::now() - start > std::chrono::seconds(1))
         ROS_INFO_THROTTLE(1.0, "map_builder: voxelising, %.0f %% done", 100.0 * fraction);
     };
-    auto built = std::make_shared<core::BuiltMaps>(core::buildMaps(model->mesh, spec, options));
+    // Infinite planes (SDF ground planes) become triangles clipped to this grid.
+    core::TriangleMesh plane_storage;
+    auto built = std::make_shared<core::BuiltMaps>(
+        core::buildMaps(core::meshForGrid(*model, spec, plane_storage), spec, options));
     const core::BuiltMaps& maps = *built;
 
     std_msgs::Header header;
@@ -185,8 +193,8 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     auto next = std::make_shared<Published>();
     next->spec = spec;
     next->map = toOccupancyGrid(spec, maps.map2d, header);
-    next->octomap_binary = toOctomapMsg(*maps.octree, true, header);
-    const octomap_msgs::Octomap octomap_full = toOctomapMsg(*maps.octree, false, header);
+    next->octomap_binary = toOctomapMsg(maps.octomap, true, header);
+    const octomap_msgs::Octomap octomap_full = toOctomapMsg(maps.octomap, false, header);
     const Grid3D grid_3d = toGrid3D(maps.grid, header);
     ProbabilityGrid probability;
     const bool reused = findReusableArchive(spec, core::sanitizeModelName(model->name), probability);

@@ -2,7 +2,6 @@
 
 #include "map_builder/core/errors.h"
 
-#include <octomap_msgs/conversions.h>
 
 #include <algorithm>
 
@@ -95,13 +94,16 @@ geometry_msgs::PointStamped toMapOffset(const core::GridSpec& spec, const std_ms
   return offset;
 }
 
-octomap_msgs::Octomap toOctomapMsg(const octomap::OcTree& tree, bool binary, const std_msgs::Header& header)
+octomap_msgs::Octomap toOctomapMsg(const core::OctomapPayload& payload, bool binary, const std_msgs::Header& header)
 {
   octomap_msgs::Octomap msg;
   msg.header = header;
-  const bool ok = binary ? octomap_msgs::binaryMapToMsg(tree, msg) : octomap_msgs::fullMapToMsg(tree, msg);
-  if (!ok)
-    throw core::MapBuilderError(std::string("OctoMap failed to serialise the ") + (binary ? "binary" : "full") + " tree");
+  msg.binary = binary;
+  msg.id = core::OCTOMAP_TREE_ID;
+  msg.resolution = payload.resolution;
+  msg.data = binary ? payload.binary : payload.full;
+  if (msg.data.empty())
+    throw core::MapBuilderError(std::string("the ") + (binary ? "binary" : "full") + " OctoMap payload was not built");
   return msg;
 }
 

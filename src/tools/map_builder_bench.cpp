@@ -203,8 +203,7 @@ struct MemoryResult
   double peak_bytes = 0.0;      // peak RSS during the set_grid path
   double budget_bytes = 0.0;    // model + 2 bytes/cell + 64 MiB
   std::vector<StagePeak> stages;  // the same stages run one by one
-  double grid_bytes = 0.0, octree_bytes = 0.0, octomap_binary_bytes = 0.0, octomap_full_bytes = 0.0,
-         marker_bytes = 0.0;
+  double grid_bytes = 0.0, octomap_binary_bytes = 0.0, octomap_full_bytes = 0.0, marker_bytes = 0.0;
 
   double deltaBytes() const { return peak_bytes - baseline_bytes; }
   bool withinBudget() const { return deltaBytes() <= budget_bytes; }
@@ -458,8 +457,9 @@ std::vector<std::int8_t> toOccupancyData(const std::vector<std::uint8_t>& map2d)
   return data;
 }
 
-/// As octomap_msgs::binaryMapToMsg / fullMapToMsg: write to a stringstream, copy into int8 data.
-std::vector<std::int8_t> toOctomapData(const octomap::OcTree& tree, bool binary)
+/// What OcTree::writeBinaryData() / writeData() write for `tree` (the updateNode baseline's bytes, to
+/// compare the payloads with).
+std::vector<std::int8_t> treeBytes(const octomap::OcTree& tree, bool binary)
 {
   std::stringstream stream;
   if (!(binary ? tree.writeBinaryData(stream) : tree.writeData(stream)))
@@ -470,42 +470,44 @@ std::vector<std::int8_t> toOctomapData(const octomap::OcTree& tree, bool binary)
   return std::vector<std::int8_t>(bytes.begin(), bytes.end());
 }
 
-/// The occupied cells not hidden by six occupied neighbours, with a height colour ramp.
+/// As toMarkerArray() (src/ros/msg_conversions.cpp) builds the CUBE_LIST: the visible occupied cells
+/// counted (countVisibleOccupiedCells()), fresh arrays reserved for them, then filled
+/// (forEachVisibleOccupiedCell()) with the cell centres (cellCenter()) and a height colour ramp.
 void toMarkers(const mb::DenseGrid& grid, std::vector<MarkerPoint>& points, std::vector<MarkerColor>& colors)
 {
   const mb::GridSpec& spec = grid.spec();
-  const int nx = spec.nx(), ny = spec.ny(), nz = spec.nz();
-  const std::uint8_t* cells = grid.cells().data();
-  const std::size_t stride_y = std::size_t(nx), stride_z = std::size_t(nx) * std::size_t(ny);
-  points.clear();
-  colors.clear();
+  const int nz = spec.nz();
+  std::vector<MarkerColor> layer_colors(nz);
   for (int k = 0; k < nz; ++k)
   {
     const double t = nz > 1 ? double(k) / double(nz - 1) : 0.0;
-    const MarkerColor color{ float(std::clamp(2.0 * t - 1.0, 0.0, 1.0)), float(1.0 - std::abs(2.0 * t - 1.0)),
-                             float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0)), 1.0f };
-    for (int j = 0; j < ny; ++j)
-    {
-      const std::uint8_t* row = cells + std::size_t(k) * stride_z + std::size_t(j) * stride_y;
-      for (int i = 0; i < nx; ++i)
-      {
-        if (!row[i])
-        {
-          continue;
-        }
-        const bool hidden = i > 0 && i + 1 < nx && j > 0 && j + 1 < ny && k > 0 && k + 1 < nz && row[i - 1] &&
-                            row[i + 1] && row[i - stride_y] && row[i + stride_y] && row[i - stride_z] &&
-                            row[i + stride_z];
-        if (hidden)
-        {
-          continue;
-        }
-        const Eigen::Vector3d center = mb::cellCenter(spec, i, j, k);
-        points.push_back({ center.x(), center.y(), center.z() });
-        colors.push_back(color);
-      }
-    }
+    layer_colors[k] = { float(std::clamp(2.0 * t - 1.0, 0.0, 1.0)), float(1.0 - std::abs(2.0 * t - 1.0)),
+                        float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0)), 1.0f };
   }
+  // A centre coordinate depends on its own axis' index only: three small tables instead of a
+  // cellCenter() per cell.
+  std::vector<double> xs(spec.nx()), ys(spec.ny()), zs(nz);
+  for (int i = 0; i < spec.nx(); ++i)
+  {
+    xs[i] = mb::cellCenter(spec, i, 0, 0).x();
+  }
+  for (int j = 0; j < spec.ny(); ++j)
+  {
+    ys[j] = mb::cellCenter(spec, 0, j, 0).y();
+  }
+  for (int k = 0; k < nz; ++k)
+  {
+    zs[k] = mb::cellCenter(spec, 0, 0, k).z();
+  }
+  const std::uint64_t count = mb::countVisibleOccupiedCells(grid);
+  points = std::vector<MarkerPoint>();
+  colors = std::vector<MarkerColor>();
+  points.reserve(count);
+  colors.reserve(count);
+  mb::forEachVisibleOccupiedCell(grid, [&](int i, int j, int k) {
+    points.push_back({ xs[i], ys[j], zs[k] });
+    colors.push_back(layer_colors[k]);
+  });
 }
 
 struct MessageTimes
@@ -514,30 +516,41 @@ struct MessageTimes
   double total() const { return occupancy + octomap_binary + octomap_full + grid_3d + markers; }
 };
 
-void buildMessages(const mb::BuiltMaps& maps, Messages& messages, MessageTimes& times)
+/// octomap_msgs/Octomap.data from a payload: a copy, since the node keeps its BuiltMaps (map files
+/// are written from them later).
+std::vector<std::int8_t> toOctomapData(const std::vector<std::int8_t>& payload)
+{
+  return payload;
+}
+
+// The messages made from the 3D grid alone: the node builds them as buildMaps()'s grid_consumers,
+// beside the OctoMap.
+void buildMarkerMessage(const mb::DenseGrid& grid, Messages& messages, MessageTimes& times)
+{
+  const Clock::time_point start = Clock::now();
+  toMarkers(grid, messages.marker_points, messages.marker_colors);
+  times.markers = secondsSince(start);
+}
+
+void buildGrid3dMessage(const mb::DenseGrid& grid, Messages& messages, MessageTimes& times)
+{
+  const Clock::time_point start = Clock::now();
+  messages.grid_3d = grid.cells();
+  times.grid_3d = secondsSince(start);
+}
+
+/// The messages made from the finished maps.
+void buildMapMessages(const mb::BuiltMaps& maps, Messages& messages, MessageTimes& times)
 {
   Clock::time_point start = Clock::now();
   messages.occupancy = toOccupancyData(maps.map2d);
   times.occupancy = secondsSince(start);
   start = Clock::now();
-  messages.octomap_binary = toOctomapData(*maps.octree, true);
+  messages.octomap_binary = toOctomapData(maps.octomap.binary);
   times.octomap_binary = secondsSince(start);
   start = Clock::now();
-  messages.octomap_full = toOctomapData(*maps.octree, false);
+  messages.octomap_full = toOctomapData(maps.octomap.full);
   times.octomap_full = secondsSince(start);
-  start = Clock::now();
-  messages.grid_3d = maps.grid.cells();
-  times.grid_3d = secondsSince(start);
-  start = Clock::now();
-  toMarkers(maps.grid, messages.marker_points, messages.marker_colors);
-  times.markers = secondsSince(start);
-}
-
-mb::BuildOptions setGridOptions(int threads)
-{
-  mb::BuildOptions options;  // the node's defaults: surface mode, original 2D rule
-  options.voxelize.threads = threads;
-  return options;
 }
 
 /// What a set_grid does before publishing: validate, build every map, build every message.
@@ -552,8 +565,14 @@ void runSetGrid(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, int thre
 {
   spec.validate(mb::DEFAULT_MAX_CELLS);
   (void)mb::isLatticeAligned(spec);  // the node warns on it
-  run.maps = mb::buildMaps(mesh, spec, setGridOptions(threads));
-  buildMessages(run.maps, run.messages, run.message_times);
+  mb::BuildOptions options;  // the node's defaults: surface mode, original 2D rule
+  options.voxelize.threads = threads;
+  options.grid_consumers = {
+    [&run](const mb::DenseGrid& grid) { buildMarkerMessage(grid, run.messages, run.message_times); },
+    [&run](const mb::DenseGrid& grid) { buildGrid3dMessage(grid, run.messages, run.message_times); },
+  };
+  run.maps = mb::buildMaps(mesh, spec, options);
+  buildMapMessages(run.maps, run.messages, run.message_times);
 }
 
 // ------------------------------------------------------------------------------------------ octomap baseline
@@ -609,9 +628,9 @@ struct CaseResult
   std::uint64_t thread_differences = 0;  // cells differing between the N-thread and 1-thread grids
 
   Timing project;
-  Timing octomap;
+  Timing octomap;  // serializeOctomap(), both payloads, as buildMaps() calls it
   Timing octomap_update_node;
-  bool octomap_equal = false;
+  bool octomap_equal = false;  // payloads byte for byte the updateNode tree's, node counts equal
   std::size_t octree_nodes = 0;
 
   Timing msg_occupancy, msg_octomap_binary, msg_octomap_full, msg_grid_3d, msg_markers;
@@ -867,21 +886,31 @@ CaseResult measureCase(const Settings& settings, const Case& c)
   });
   result.occupied_2d = std::uint64_t(std::count_if(map2d.begin(), map2d.end(), [](std::uint8_t v) { return v; }));
 
-  std::unique_ptr<octomap::OcTree> tree;
-  result.octomap = timeRuns(runs, [&]() { tree = mb::toOcTree(grid); });
-  result.octree_nodes = tree->size();
+  mb::OctomapPayload payload;
+  result.octomap = timeRuns(runs, [&]() {
+    payload = mb::OctomapPayload();
+    payload = mb::serializeOctomap(grid, true, true, settings.threads);
+  });
+  result.octree_nodes = payload.node_count;
   progress(c.id + ": OctoMap by updateNode per cell");
   std::unique_ptr<octomap::OcTree> baseline;
   result.octomap_update_node = timeRuns(runs, [&]() { baseline = octreeByUpdateNode(grid); });
-  result.octomap_equal = *baseline == *tree;
+  result.octomap_equal = baseline->size() == payload.node_count && treeBytes(*baseline, true) == payload.binary &&
+                         treeBytes(*baseline, false) == payload.full;
   baseline.reset();
 
   std::vector<std::int8_t> bytes;
   result.msg_occupancy = timeRuns(runs, [&]() { bytes = toOccupancyData(map2d); });
   result.bytes_occupancy = bytes.size();
-  result.msg_octomap_binary = timeRuns(runs, [&]() { bytes = toOctomapData(*tree, true); });
+  result.msg_octomap_binary = timeRuns(runs, [&]() {
+    bytes = std::vector<std::int8_t>();
+    bytes = toOctomapData(payload.binary);
+  });
   result.bytes_octomap_binary = bytes.size();
-  result.msg_octomap_full = timeRuns(runs, [&]() { bytes = toOctomapData(*tree, false); });
+  result.msg_octomap_full = timeRuns(runs, [&]() {
+    bytes = std::vector<std::int8_t>();
+    bytes = toOctomapData(payload.full);
+  });
   result.bytes_octomap_full = bytes.size();
   bytes = std::vector<std::int8_t>();
   std::vector<std::uint8_t> grid_bytes;
@@ -894,7 +923,7 @@ CaseResult measureCase(const Settings& settings, const Case& c)
   result.bytes_markers = points.size() * sizeof(MarkerPoint) + colors.size() * sizeof(MarkerColor);
   points = std::vector<MarkerPoint>();
   colors = std::vector<MarkerColor>();
-  tree.reset();
+  payload = mb::OctomapPayload();
   map2d = std::vector<std::uint8_t>();
   grid = mb::DenseGrid();
 
@@ -1000,12 +1029,12 @@ int memoryChild(const std::string& source, const std::string& spec_text, int thr
       report += stageLine("voxelize", baseline);
       const std::vector<std::uint8_t> map2d = mb::project2d(mesh, grid, mb::ProjectionOptions(), false, threads);
       report += stageLine("project_2d", baseline);
-      const std::unique_ptr<octomap::OcTree> tree = mb::toOcTree(grid);
+      const mb::OctomapPayload payload = mb::serializeOctomap(grid, true, true, threads);
       report += stageLine("octomap", baseline);
       const std::vector<std::int8_t> occupancy = toOccupancyData(map2d);
-      const std::vector<std::int8_t> binary = toOctomapData(*tree, true);
+      const std::vector<std::int8_t> binary = toOctomapData(payload.binary);
       report += stageLine("msg_octomap_binary", baseline);
-      const std::vector<std::int8_t> full = toOctomapData(*tree, false);
+      const std::vector<std::int8_t> full = toOctomapData(payload.full);
       report += stageLine("msg_octomap_full", baseline);
       const std::vector<std::uint8_t> grid_3d = grid.cells();
       report += stageLine("msg_grid_3d", baseline);
@@ -1014,8 +1043,8 @@ int memoryChild(const std::string& source, const std::string& spec_text, int thr
       toMarkers(grid, points, colors);
       report += stageLine("msg_markers", baseline);
       std::ostringstream line;
-      line << "SIZES " << grid.cells().size() << ' ' << tree->memoryUsage() << ' ' << binary.size() << ' '
-           << full.size() << ' ' << points.size() * (sizeof(MarkerPoint) + sizeof(MarkerColor)) << '\n';
+      line << "SIZES " << grid.cells().size() << ' ' << binary.size() << ' ' << full.size() << ' '
+           << points.size() * (sizeof(MarkerPoint) + sizeof(MarkerColor)) << '\n';
       report += line.str();
     }
     std::cout << report << std::flush;
@@ -1117,8 +1146,8 @@ MemoryResult measureMemoryInChild(const Case& c, int threads)
       }
       else if (tag == "SIZES")
       {
-        fields >> result.grid_bytes >> result.octree_bytes >> result.octomap_binary_bytes >>
-            result.octomap_full_bytes >> result.marker_bytes;
+        fields >> result.grid_bytes >> result.octomap_binary_bytes >> result.octomap_full_bytes >>
+            result.marker_bytes;
       }
     }
   }
@@ -1398,7 +1427,6 @@ std::string jsonCase(const CaseResult& r, int indent)
                              .add("within_budget", m.measured && m.withinBudget())
                              .raw("stages", jsonArray(stages, in + 2))
                              .add("grid_bytes", m.grid_bytes)
-                             .add("octree_bytes", m.octree_bytes)
                              .add("octomap_binary_bytes", m.octomap_binary_bytes)
                              .add("octomap_full_bytes", m.octomap_full_bytes)
                              .add("marker_bytes", m.marker_bytes)
@@ -1590,8 +1618,9 @@ void printTables(const Settings& settings, const std::vector<CaseResult>& result
                  formatTiming(r.msg_octomap_binary), formatTiming(r.msg_octomap_full), formatTiming(r.msg_grid_3d),
                  formatTiming(r.msg_markers), formatMiB(message_bytes) });
   }
-  stages.print(out, "Stages (medians; octo speedup = updateNode-per-cell time / toOcTree time; octo equal = the two "
-                    "trees are node for node equal)");
+  stages.print(out, "Stages (medians; octomap = serializeOctomap, both payloads; octo speedup = updateNode-per-cell "
+                    "time / octomap time; octo equal = the payloads are byte for byte the updateNode tree's "
+                    "writeBinaryData / writeData, and the node counts equal)");
 
   Table path({ "case", "set_grid", "setgrid/vox", "cells/s", "voxelise", "2D", "octomap", "messages", "peak MiB",
                "budget MiB", "model MiB", "memory" });
@@ -1612,11 +1641,11 @@ void printTables(const Settings& settings, const std::vector<CaseResult>& result
                           : "error" });
   }
   path.print(out, "set_grid path (buildMaps + every message; setgrid/vox = set_grid time / fast voxelisation time; "
-                  "stage shares of the set_grid time; peak = peak RSS above the loaded model, in a child process; "
-                  "budget = model + 2 B/cell + 64 MiB)");
+                  "stage shares of the stages' summed times (OctoMap, 2D and the grid messages run side by side); "
+                  "peak = peak RSS above the loaded model, in a child process; budget = model + 2 B/cell + 64 MiB)");
 
   Table memory({ "case", "budget", "set_grid", "voxelise", "2D", "octomap", "+octo bin", "+octo full", "+grid3d",
-                 "+markers", "grid", "octree", "octo bin", "octo full", "markers" });
+                 "+markers", "grid", "octo bin", "octo full", "markers" });
   for (const CaseResult& r : results)
   {
     const MemoryResult& m = r.memory;
@@ -1630,14 +1659,14 @@ void printTables(const Settings& settings, const std::vector<CaseResult>& result
       row.push_back(formatMiB(stage.peak_bytes));
     }
     row.resize(10);
-    for (double bytes : { m.grid_bytes, m.octree_bytes, m.octomap_binary_bytes, m.octomap_full_bytes, m.marker_bytes })
+    for (double bytes : { m.grid_bytes, m.octomap_binary_bytes, m.octomap_full_bytes, m.marker_bytes })
     {
       row.push_back(formatMiB(bytes));
     }
     memory.add(row);
   }
   memory.print(out, "Memory, MiB (peak RSS above the loaded model after each stage, the stages run one by one with "
-                    "everything kept alive; then the sizes of the grid, the OcTree (memoryUsage) and the messages)");
+                    "everything kept alive; then the sizes of the grid and the messages)");
 }
 
 struct TargetLine
@@ -1739,7 +1768,7 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     lines.push_back(line);
   }
   {
-    TargetLine line{ "OctoMap build >= 20x faster than updateNode per cell (trees equal)", "n/a",
+    TargetLine line{ "OctoMap build >= 20x faster than updateNode per cell (bytes equal)", "n/a",
                      "no case with >= 1M cells" };
     double worst = 0.0;
     std::string worst_case;
@@ -1762,7 +1791,7 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     {
       line.status = worst >= TARGET_OCTOMAP_SPEEDUP && equal ? "PASS" : "FAIL";
       line.detail = "slowest " + formatRatio(worst) + " (" + worst_case + "), cases >= 1M cells" +
-                    (equal ? "" : "; a tree differs from the updateNode one");
+                    (equal ? "" : "; a payload differs from the updateNode tree's");
     }
     lines.push_back(line);
   }
@@ -2027,6 +2056,7 @@ void exportCase(const std::string& dir, const CaseResult& r, std::vector<std::st
 
 int main(int argc, char** argv)
 {
+  mb::keepFreedMemoryForReuse();  // as the node does at start-up: set_grid after set_grid reuses the heap
   const std::vector<std::string> args(argv + 1, argv + argc);
   if (args.size() == 5 && args[0] == "--memory-child")
   {
@@ -2199,6 +2229,8 @@ int main(int argc, char** argv)
   std::cout << "map_builder_bench: " << settings.resolved_threads << " threads, median of " << settings.runs
             << " runs per stage (a stage whose first run exceeds " << LONG_RUN_S << " s is run once)\n";
   std::cout << "grids: model bounds + margin, origin (0.37, 0.61, 0.23) cell off the lattice (generic position)\n";
+  std::cout << "allocator: freed buffers up to " << mb::REUSED_BUFFER_MAX_BYTES / (1024 * 1024)
+            << " MiB stay in the heap for reuse (keepFreedMemoryForReuse(), as the node)\n";
   for (const CaseResult& r : results)
   {
     if (!r.skipped.empty())

@@ -7,6 +7,7 @@
 #include "map_builder/core/map_files.h"
 #include "map_builder/core/model_loader.h"
 #include "map_builder/core/octomap_conversion.h"
+#include "map_builder/core/scene.h"
 
 #include <unistd.h>
 
@@ -38,12 +39,19 @@ constexpr int EXIT_USAGE = 2;
 
 const char* const USAGE =
     "usage: map_builder_cli --model FILE --grid OX OY OZ G NX NY HI LO --out DIR [options]\n"
+    "       map_builder_cli --add-model FILE X Y Z R P Y S [--add-model ...] --grid ... --out DIR [options]\n"
     "\n"
     "Builds the maps of one grid from an environment model, as map_builder's set_grid service does,\n"
     "and writes DIR/NAME.pgm + NAME.yaml (map_server), NAME.bt + NAME.ot (OctoMap), NAME.binvox\n"
     "(the dense 3D grid; left out for grids with a side over 2048 cells) and NAME.png (the 2D map).\n"
     "\n"
-    "  --model FILE                  VRML97 (.wrl, .wrl.gz) or any mesh format assimp reads\n"
+    "  --model FILE                  VRML97 (.wrl, .wrl.gz), a Gazebo world (.world, .sdf) or any mesh\n"
+    "                                format assimp reads\n"
+    "  --add-model FILE X Y Z R P Y S  one file of a composed scene (map_models) with its pose [m, rad]\n"
+    "                                and scale; repeat for every file, instead of --model\n"
+    "  --exclude-models A,B*         SDF models left out (names or glob patterns, comma-separated)\n"
+    "  --geometry-source collision|visual  SDF geometry mapped (default collision)\n"
+    "  --scene-name NAME             model name of the scene (default: the first file's stem)\n"
     "  --grid OX OY OZ G NX NY HI LO origin_x origin_y origin_z grid_size [m], grid_number_x\n"
     "                                grid_number_y grid_number_z_hi grid_number_z_lo (as SetGrid)\n"
     "  --out DIR                     output directory, created if missing\n"
@@ -123,7 +131,7 @@ Options parseArguments(const std::vector<std::string>& args)
   for (std::size_t a = 0; a < args.size(); ++a)
   {
     const std::string& option = args[a];
-    if (std::find(seen.begin(), seen.end(), option) != seen.end())
+    if (option != "--add-model" && std::find(seen.begin(), seen.end(), option) != seen.end())
       throw UsageError{ option + " is given more than once" };
     seen.push_back(option);
     // Takes the option's n values; a following "--option" means the values are missing (a
@@ -139,6 +147,31 @@ Options parseArguments(const std::vector<std::string>& args)
     };
     if (option == "--model")
       options.model = values(1, "a file")[0];
+    else if (option == "--add-model")
+    {
+      const std::vector<std::string> v = values(8, "8 values: FILE X Y Z ROLL PITCH YAW SCALE");
+      map_builder::core::SceneEntry entry;
+      entry.file = v[0];
+      for (int c = 0; c < 6; ++c)
+        entry.placement.pose[c] = parseDouble(option, POSE_FIELDS[c], v[std::size_t(1 + c)]);
+      entry.placement.scale = parseDouble(option, "scale", v[7]);
+      options.config.map_models.push_back(entry);
+    }
+    else if (option == "--exclude-models")
+    {
+      std::istringstream list(values(1, "a comma-separated list")[0]);
+      for (std::string pattern; std::getline(list, pattern, ',');)
+        options.config.model_options.exclude_models.push_back(pattern);
+    }
+    else if (option == "--geometry-source")
+    {
+      const std::string source = values(1, "collision or visual")[0];
+      if (source != "collision" && source != "visual")
+        throw UsageError{ option + ": '" + source + "' is not collision or visual" };
+      options.config.model_options.geometry_source = map_builder::core::parseGeometrySource(source);
+    }
+    else if (option == "--scene-name")
+      options.config.scene_name = values(1, "a name")[0];
     else if (option == "--out")
       options.out = values(1, "a directory")[0];
     else if (option == "--basename")
@@ -182,15 +215,19 @@ Options parseArguments(const std::vector<std::string>& args)
     else
       throw UsageError{ "unknown option '" + option + "'" };
   }
-  if (options.model.empty())
-    throw UsageError{ "--model is required" };
+  if (options.model.empty() && options.config.map_models.empty())
+    throw UsageError{ "--model (or --add-model) is required" };
+  if (!options.model.empty() && !options.config.map_models.empty())
+    throw UsageError{ "give either --model or --add-model, not both" };
   if (!options.has_grid)
     throw UsageError{ "--grid is required" };
   if (options.out.empty())
     throw UsageError{ "--out is required" };
   options.config.map_model = options.model;
   if (options.basename.empty())
-    options.basename = map_builder::core::modelNameFromPath(options.model);
+    options.basename = !options.config.scene_name.empty() ?
+                           options.config.scene_name :
+                           map_builder::core::modelNameFromPath(options.config.sceneEntries().front().file);
   return options;
 }
 
@@ -285,13 +322,16 @@ int run(const Options& options)
   map_builder::core::LoadedModel model;
   try
   {
-    model = map_builder::core::loadModel(options.model, config.placement);
+    model = map_builder::core::loadScene(config.sceneEntries(), config.model_options, config.scene_name);
   }
   catch (const MapBuilderError& e)
   {
     return fail(e.what());
   }
   const double load_seconds = secondsSince(start);
+  if (!options.quiet)
+    for (const std::string& warning : model.warnings)
+      std::cerr << "map_builder_cli: warning: " << warning << "\n";
 
   map_builder::core::BuildOptions build;
   build.voxelize.fill_interior = config.fill_interior;
@@ -305,7 +345,8 @@ int run(const Options& options)
   map_builder::core::BuiltMaps maps;
   try
   {
-    maps = map_builder::core::buildMaps(model.mesh, spec, build);
+    map_builder::core::TriangleMesh with_planes;
+    maps = map_builder::core::buildMaps(map_builder::core::meshForGrid(model, spec, with_planes), spec, build);
   }
   catch (const MapBuilderError& e)
   {

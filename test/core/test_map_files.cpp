@@ -547,7 +547,7 @@ BuiltMaps handMaps()
   maps.grid = DenseGrid(makeSpec(-3.25, 1.5, 0.0, 0.25, 7, 4, 2, 1));
   maps.grid.set(0, 0, 1, 1);
   maps.map2d = testMap2d();
-  maps.octree = std::make_shared<octomap::OcTree>(handTree());
+  maps.octomap = serializeOctomap(maps.grid);
   return maps;
 }
 
@@ -582,7 +582,7 @@ TEST(MapFiles, WriteAllLeavesOutBinvoxOverTheLimit)
   BuiltMaps maps;
   maps.grid = DenseGrid(makeSpec(0.0, 0.0, 0.0, 0.05, MAX_BINVOX_DIM + 1, 1, 1, 0));
   maps.map2d.assign(MAX_BINVOX_DIM + 1, 0);
-  maps.octree = std::make_shared<octomap::OcTree>(0.05);
+  maps.octomap = serializeOctomap(maps.grid);
   const std::vector<std::string> written = writeAllMapFiles(dir.path(), "long", maps);
   EXPECT_EQ(written.size(), 5u);
   EXPECT_FALSE(fs::exists(dir.file("long.binvox")));
@@ -636,7 +636,7 @@ TEST(MapFiles, WriteAllRejectsMismatchedMapsBeforeWriting)
   maps.map2d.pop_back();
   EXPECT_THROW(writeAllMapFiles(dir.file("out"), "lab", maps), MapBuilderError);
   maps = handMaps();
-  maps.octree.reset();
+  maps.octomap = OctomapPayload();
   EXPECT_THROW(writeAllMapFiles(dir.file("out"), "lab", maps), MapBuilderError);
   EXPECT_TRUE(directoryEntries(dir.path()).empty());
 }

@@ -4,10 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <memory>
 #include <random>
 #include <sstream>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -144,6 +148,72 @@ DenseGrid randomGrid(const GridSpec& spec, unsigned seed)
     grid.set(i, j, k, flip(rng) ? 1 - v : v);
   });
   return grid;
+}
+
+/// The tree SPEC section 4 describes for any grid, built independently of toOcTree(): each leaf that
+/// coordToKey() gives a cell centre is occupied if any cell rounding to it is, else free; then inner
+/// nodes and pruning. Off the half-cell shift this is referenceTree().
+std::unique_ptr<octomap::OcTree> leafwiseTree(const DenseGrid& grid)
+{
+  const GridSpec& spec = grid.spec();
+  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
+  std::unordered_map<octomap::OcTreeKey, bool, octomap::OcTreeKey::KeyHash> leaf_occupied;
+  forEachCell(spec, [&](int i, int j, int k) {
+    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+    const octomap::OcTreeKey key = tree->coordToKey(c.x(), c.y(), c.z());
+    leaf_occupied[key] = leaf_occupied[key] || grid.occupied(i, j, k);
+  });
+  for (const auto& leaf : leaf_occupied)
+  {
+    tree->setNodeValue(leaf.first, leaf.second ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog(),
+                       true);
+  }
+  tree->updateInnerOccupancy();
+  tree->prune();
+  return tree;
+}
+
+/// What OcTree::writeBinaryData() (binary) or writeData() (full) writes for `tree`.
+std::vector<std::int8_t> streamBytes(const octomap::OcTree& tree, bool binary)
+{
+  std::stringstream stream;
+  EXPECT_TRUE(binary ? tree.writeBinaryData(stream) : tree.writeData(stream));
+  const std::string bytes = stream.str();
+  return std::vector<std::int8_t>(bytes.begin(), bytes.end());
+}
+
+/// The first byte where two payloads differ, for a readable failure.
+std::string firstDifference(const std::vector<std::int8_t>& actual, const std::vector<std::int8_t>& expected)
+{
+  const std::size_t n = std::min(actual.size(), expected.size());
+  for (std::size_t b = 0; b < n; ++b)
+  {
+    if (actual[b] != expected[b])
+    {
+      return "byte " + std::to_string(b) + ": " + std::to_string(int(std::uint8_t(actual[b]))) + " instead of " +
+             std::to_string(int(std::uint8_t(expected[b])));
+    }
+  }
+  return actual.size() == expected.size() ? "none" :
+                                            "sizes " + std::to_string(actual.size()) + " and " +
+                                                std::to_string(expected.size());
+}
+
+/// serializeOctomap(grid) on 1 and 2 threads is byte for byte what `expected` writes, with its size.
+void expectPayloadOf(const DenseGrid& grid, const octomap::OcTree& expected)
+{
+  const std::vector<std::int8_t> binary = streamBytes(expected, true), full = streamBytes(expected, false);
+  ASSERT_FALSE(binary.empty());
+  for (int threads : { 1, 2 })
+  {
+    SCOPED_TRACE(std::to_string(threads) + " threads");
+    const OctomapPayload payload = serializeOctomap(grid, true, true, threads);
+    EXPECT_EQ(payload.resolution, grid.spec().grid_size);
+    EXPECT_EQ(payload.node_count, expected.size());
+    EXPECT_EQ(payload.node_count, expected.calcNumNodes());
+    EXPECT_TRUE(payload.binary == binary) << firstDifference(payload.binary, binary);
+    EXPECT_TRUE(payload.full == full) << firstDifference(payload.full, full);
+  }
 }
 
 }  // namespace
@@ -358,12 +428,12 @@ TEST(OctomapConversion, HalfCellShiftMergesCellsSharingALeaf)
   const DenseGrid grid = randomGrid(spec, 3);
   const auto tree = toOcTree(grid);
 
-  octomap::OcTree expected(spec.grid_size);
+  octomap::OcTree lattice(spec.grid_size);
   std::unordered_map<octomap::OcTreeKey, bool, octomap::OcTreeKey::KeyHash> leaf_occupied;
   std::size_t cells = 0;
   forEachCell(spec, [&](int i, int j, int k) {
     const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-    const octomap::OcTreeKey key = expected.coordToKey(c.x(), c.y(), c.z());
+    const octomap::OcTreeKey key = lattice.coordToKey(c.x(), c.y(), c.z());
     leaf_occupied[key] = leaf_occupied[key] || grid.occupied(i, j, k);
     ++cells;
   });
@@ -373,7 +443,7 @@ TEST(OctomapConversion, HalfCellShiftMergesCellsSharingALeaf)
     const Eigen::Vector3d c = cellCenter(spec, i, j, k);
     const octomap::OcTreeNode* node = tree->search(c.x(), c.y(), c.z());
     ASSERT_NE(node, nullptr) << "cell " << i << " " << j << " " << k;
-    EXPECT_EQ(tree->isNodeOccupied(node), leaf_occupied.at(expected.coordToKey(c.x(), c.y(), c.z())));
+    EXPECT_EQ(tree->isNodeOccupied(node), leaf_occupied.at(lattice.coordToKey(c.x(), c.y(), c.z())));
   });
   std::size_t covered_leaves = 0;
   for (auto it = tree->begin_leafs(); it != tree->end_leafs(); ++it)
@@ -382,14 +452,7 @@ TEST(OctomapConversion, HalfCellShiftMergesCellsSharingALeaf)
   }
   EXPECT_EQ(covered_leaves, leaf_occupied.size());  // skipped keys stay unknown
 
-  for (const auto& leaf : leaf_occupied)
-  {
-    expected.setNodeValue(leaf.first,
-                          leaf.second ? expected.getClampingThresMaxLog() : expected.getClampingThresMinLog(), true);
-  }
-  expected.updateInnerOccupancy();
-  expected.prune();
-  expectSameTree(*tree, expected);
+  expectSameTree(*tree, *leafwiseTree(grid));
   expectSettled(*tree);
 }
 
@@ -442,6 +505,218 @@ TEST(OctomapConversion, RejectsBadGrids)
   EXPECT_THROW(toOcTree(grid), GridSpecError);
   // Cell centre x = 4.05 m is beyond OctoMap's range of 32768 * 1e-4 m.
   EXPECT_THROW(toOcTree(DenseGrid(makeSpec(4.0, 0, 0, 1e-4, 1, 1, 1, 0))), GridSpecError);
+}
+
+// ------------------------------------------------------------------ serializeOctomap
+
+namespace
+{
+/// 5 bytes of writeData(): the float log-odds in native order, then the child mask.
+void appendFullNode(std::vector<std::int8_t>& out, float log_odds, std::uint8_t mask)
+{
+  std::int8_t bytes[sizeof(float)];
+  std::memcpy(bytes, &log_odds, sizeof(float));
+  out.insert(out.end(), bytes, bytes + sizeof(float));
+  out.push_back(std::int8_t(mask));
+}
+}  // namespace
+
+TEST(SerializeOctomap, TwoByTwoByTwoMixedByHand)
+{
+  // g = 1 at the origin: cells have keys 32768 + (i, j, k). Below the root (whose child 7 holds keys
+  // >= 32768 on every axis) the chain runs through child 0 at depths 1..14 to the depth-15 node of
+  // the 8 cells; cell (1, 0, 1) is child 1 + 4 = 5. Binary, 2 bits per child (01 free, 10 occupied,
+  // 11 inner): root 00 C0, 14 x 03 00, then 55 (children 0-3 free) and 59 (4, 6, 7 free, 5 occupied).
+  DenseGrid grid(makeSpec(0, 0, 0, 1.0, 2, 2, 2, 0));
+  grid.set(1, 0, 1, 1);
+  std::vector<std::int8_t> binary = { 0x00, std::int8_t(0xC0) };
+  for (int depth = 1; depth <= 14; ++depth)
+  {
+    binary.insert(binary.end(), { 0x03, 0x00 });
+  }
+  binary.insert(binary.end(), { 0x55, 0x59 });
+
+  const octomap::OcTree defaults(1.0);
+  const float occupied = defaults.getClampingThresMaxLog(), free = defaults.getClampingThresMinLog();
+  std::vector<std::int8_t> full;
+  appendFullNode(full, occupied, 0x80);  // inner nodes hold the maximum of their children
+  for (int depth = 1; depth <= 14; ++depth)
+  {
+    appendFullNode(full, occupied, 0x01);
+  }
+  appendFullNode(full, occupied, 0xFF);
+  for (unsigned child = 0; child < 8; ++child)
+  {
+    appendFullNode(full, child == 5 ? occupied : free, 0x00);
+  }
+
+  const OctomapPayload payload = serializeOctomap(grid);
+  EXPECT_EQ(payload.resolution, 1.0);
+  EXPECT_EQ(payload.node_count, 24u);
+  EXPECT_TRUE(payload.binary == binary) << firstDifference(payload.binary, binary);
+  EXPECT_TRUE(payload.full == full) << firstDifference(payload.full, full);
+  expectPayloadOf(grid, *referenceTree(grid));
+}
+
+TEST(SerializeOctomap, UniformTwoByTwoByTwoByHand)
+{
+  // The 8 alike cells are one depth-15 leaf: child 0 of the depth-14 node; 15 inner nodes, 16 nodes.
+  for (std::uint8_t value : { 0, 1 })
+  {
+    DenseGrid grid(makeSpec(0, 0, 0, 1.0, 2, 2, 2, 0));
+    std::fill(grid.cells().begin(), grid.cells().end(), value);
+    std::vector<std::int8_t> binary = { 0x00, std::int8_t(0xC0) };
+    for (int depth = 1; depth <= 13; ++depth)
+    {
+      binary.insert(binary.end(), { 0x03, 0x00 });
+    }
+    binary.insert(binary.end(), { std::int8_t(value ? 0x02 : 0x01), 0x00 });
+
+    const octomap::OcTree defaults(1.0);
+    const float leaf = value ? defaults.getClampingThresMaxLog() : defaults.getClampingThresMinLog();
+    std::vector<std::int8_t> full;
+    appendFullNode(full, leaf, 0x80);
+    for (int depth = 1; depth <= 14; ++depth)
+    {
+      appendFullNode(full, leaf, 0x01);
+    }
+    appendFullNode(full, leaf, 0x00);
+
+    const OctomapPayload payload = serializeOctomap(grid, true, true, 1);
+    EXPECT_EQ(payload.node_count, 16u);
+    EXPECT_TRUE(payload.binary == binary) << firstDifference(payload.binary, binary);
+    EXPECT_TRUE(payload.full == full) << firstDifference(payload.full, full);
+  }
+}
+
+TEST(SerializeOctomap, RandomGridsEqualThePerCellTreesBytes)
+{
+  // Odd and even first keys per axis, on and off the lattice, layers below origin_z, thin slabs.
+  const double g = 0.05;
+  for (const GridSpec& spec : { makeSpec(-1.55, 2.05, 0.3, g, 64, 48, 15, 5),
+                                makeSpec(0.0, 0.0, 0.0, g, 37, 29, 9, 0),
+                                makeSpec(-1.55 + 0.37 * g, 2.05 - 0.61 * g, 0.3 + 0.23 * g, g, 64, 48, 15, 5),
+                                makeSpec(0.37 * g, -0.61 * g, 0.77 * g, g, 50, 3, 1, 2),
+                                makeSpec(-0.8, -0.8, 0.0, 0.1, 16, 16, 8, 8),
+                                makeSpec(0.0, 0.0, 0.0, 0.3, 33, 31, 1, 0),
+                                makeSpec(5.0, -7.0, -1.0, 1.0, 1, 1, 1, 0) })
+  {
+    for (unsigned seed : { 1u, 2u, 3u })
+    {
+      SCOPED_TRACE(spec.toString() + " seed " + std::to_string(seed));
+      const DenseGrid grid = randomGrid(spec, seed);
+      expectPayloadOf(grid, *referenceTree(grid));
+    }
+  }
+}
+
+TEST(SerializeOctomap, UniformAndPatternedGrids)
+{
+  const std::vector<GridSpec> specs = {
+    makeSpec(0, 0, 0, 0.1, 16, 16, 16, 0),               // one aligned 16^3 leaf
+    makeSpec(-0.8, -0.8, 0.0, 0.1, 16, 16, 8, 8),        // across the root's split
+    makeSpec(0.037, 0.061, -0.077, 0.1, 21, 18, 5, 6),  // off the lattice
+    makeSpec(0.1, 0.0, 0.0, 0.1, 1, 1, 40, 0),           // one column
+  };
+  for (const GridSpec& spec : specs)
+  {
+    for (int pattern = 0; pattern < 4; ++pattern)
+    {
+      SCOPED_TRACE(spec.toString() + " pattern " + std::to_string(pattern));
+      DenseGrid grid(spec);
+      forEachCell(spec, [&](int i, int j, int k) {
+        // All free, all occupied, a checkerboard (no two neighbours alike: every block is mixed), and
+        // occupied layers alternating in pairs.
+        const int values[4] = { 0, 1, (i + j + k) % 2, (k / 2) % 2 };
+        grid.set(i, j, k, std::uint8_t(values[pattern]));
+      });
+      expectPayloadOf(grid, *referenceTree(grid));
+    }
+  }
+}
+
+TEST(SerializeOctomap, AnyNonZeroCellIsOccupied)
+{
+  DenseGrid grid = randomGrid(makeSpec(-1.55, 2.05, 0.3, 0.05, 64, 48, 15, 5), 6);
+  DenseGrid binary = grid;
+  std::mt19937 rng(8);
+  std::uniform_int_distribution<int> value(1, 255);
+  for (std::uint8_t& cell : grid.cells())
+  {
+    cell = cell ? std::uint8_t(value(rng)) : 0;
+  }
+  expectPayloadOf(grid, *referenceTree(binary));
+}
+
+TEST(SerializeOctomap, LargeGridOnBothThreads)
+{
+  // Large enough for the threaded pyramid levels and concurrent payloads (600k cells).
+  const double g = 0.05;
+  const DenseGrid grid = randomGrid(makeSpec(-2.0 + 0.37 * g, 1.0 + 0.61 * g, 0.23 * g, g, 100, 100, 50, 10), 11);
+  const auto tree = referenceTree(grid);
+  ASSERT_GT(tree->size(), 100000u);
+  expectPayloadOf(grid, *tree);
+}
+
+TEST(SerializeOctomap, HalfCellShiftEqualsTheLeafwiseTree)
+{
+  const GridSpec spec = makeSpec(-19.975, -19.925, 0.025, 0.05, 60, 40, 6, 4);
+  for (unsigned seed : { 3u, 4u })
+  {
+    const DenseGrid grid = randomGrid(spec, seed);
+    expectPayloadOf(grid, *leafwiseTree(grid));
+  }
+}
+
+TEST(SerializeOctomap, EitherPayloadAlone)
+{
+  const DenseGrid grid = randomGrid(makeSpec(-1.55, 2.05, 0.3, 0.05, 64, 48, 15, 5), 5);
+  const auto tree = referenceTree(grid);
+  const OctomapPayload binary_only = serializeOctomap(grid, true, false, 2);
+  EXPECT_EQ(binary_only.node_count, tree->size());
+  EXPECT_TRUE(binary_only.binary == streamBytes(*tree, true));
+  EXPECT_TRUE(binary_only.full.empty());
+  const OctomapPayload full_only = serializeOctomap(grid, false, true, 2);
+  EXPECT_EQ(full_only.node_count, tree->size());
+  EXPECT_TRUE(full_only.binary.empty());
+  EXPECT_TRUE(full_only.full == streamBytes(*tree, false));
+}
+
+TEST(SerializeOctomap, PayloadsReadBackAsTheTree)
+{
+  // The bytes are what OctoMap reads: readBinaryData() and readData() on a tree of the same resolution.
+  const DenseGrid grid = randomGrid(makeSpec(-1.55 + 0.37 * 0.05, 2.05, 0.3, 0.05, 64, 48, 15, 5), 9);
+  const OctomapPayload payload = serializeOctomap(grid);
+  const auto expected = referenceTree(grid);
+  {
+    std::stringstream stream(std::string(payload.binary.begin(), payload.binary.end()));
+    octomap::OcTree read(0.05);
+    ASSERT_TRUE(read.readBinaryData(stream));
+    expectSameTree(read, *expected);
+  }
+  {
+    std::stringstream stream(std::string(payload.full.begin(), payload.full.end()));
+    octomap::OcTree read(0.05);
+    read.readData(stream);
+    ASSERT_TRUE(stream.good());
+    expectSameTree(read, *expected);
+  }
+}
+
+TEST(SerializeOctomap, RejectsBadGrids)
+{
+  DenseGrid grid(makeSpec(0, 0, 0, 1.0, 2, 2, 2, 0));
+  grid.cells().pop_back();
+  EXPECT_THROW(serializeOctomap(grid), GridSpecError);
+  try
+  {
+    serializeOctomap(DenseGrid(makeSpec(4.0, 0, 0, 1e-4, 1, 1, 1, 0)));
+    FAIL() << "no exception";
+  }
+  catch (const GridSpecError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("origin_x = 4"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace map_builder::core

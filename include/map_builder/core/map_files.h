@@ -2,6 +2,7 @@
 
 #include "map_builder/core/dense_grid.h"
 #include "map_builder/core/grid_spec.h"
+#include "map_builder/core/octomap_conversion.h"
 
 #include <octomap/OcTree.h>
 
@@ -32,6 +33,14 @@ std::vector<std::string> writeMapServerFiles(const std::string& base, const Grid
  * is printed. @throws MapBuilderError naming the file and the reason.
  */
 void writeOctomapFile(const std::string& path, const octomap::OcTree& tree, bool binary);
+
+/**
+ * Writes an OctoMap file from a serialised tree (serializeOctomap()): the same header as the
+ * overload above (id OcTree, size = node_count, res = resolution in full precision), then
+ * `payload.binary` (`.bt`, when `binary`) or `payload.full` (`.ot`). Written atomically.
+ * @throws MapBuilderError naming the file: a payload inconsistent with its node count, or a write failure.
+ */
+void writeOctomapFile(const std::string& path, const OctomapPayload& payload, bool binary);
 
 /// Largest edge of the cube a `.binvox` file may have (its padding costs ~2 bytes per 255 cells).
 constexpr int MAX_BINVOX_DIM = 2048;
@@ -66,7 +75,7 @@ void validateMapBasename(const std::string& basename);
 
 /**
  * Writes every map of one build into `directory` (created with its parents if missing):
- * `<basename>.pgm` + `.yaml` (map_server), `.bt` and `.ot` (OctoMap), `.binvox` (dense grid;
+ * `<basename>.pgm` + `.yaml` (map_server), `.bt` and `.ot` (OctoMap, from `maps.octomap`), `.binvox` (dense grid;
  * left out when binvoxDimension() > MAX_BINVOX_DIM) and `.png` (2D map). Everything is checked
  * before the first file is written; each file is written atomically, so a failure part-way leaves
  * the files already written complete and the failing one absent.

@@ -4,7 +4,9 @@
 
 #include <octomap/OcTree.h>
 
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 namespace map_builder::core
 {
@@ -23,6 +25,34 @@ namespace map_builder::core
  *         OctoMap's key range.
  */
 std::unique_ptr<octomap::OcTree> toOcTree(const DenseGrid& grid);
+
+/// The tree id of every OctoMap built here: octomap_msgs/Octomap.id and the `id` line of .bt/.ot files.
+constexpr const char* OCTOMAP_TREE_ID = "OcTree";
+
+/**
+ * The tree toOcTree() builds, serialised: the `data` of the `octomap_binary` and `octomap_full`
+ * messages and the payload of `.bt` / `.ot` files. Int8 bytes, as octomap_msgs/Octomap.data holds
+ * them, so a message can take a payload by copy or move without conversion.
+ */
+struct OctomapPayload
+{
+  double resolution = 0.0;         ///< g [m]: the message's `resolution`, the files' `res`
+  std::uint64_t node_count = 0;    ///< OcTree::size() (inner nodes too): the files' `size`
+  std::vector<std::int8_t> binary;  ///< byte for byte OcTree::writeBinaryData(); empty if not asked for
+  std::vector<std::int8_t> full;    ///< byte for byte OcTree::writeData(); empty if not asked for
+};
+
+/**
+ * Serialises the OctoMap of toOcTree(grid) straight from the block pyramid, without creating a
+ * node: `binary` gets writeBinaryData()'s 2 bits per child, depth first (2 bytes per inner node);
+ * `full` gets writeData()'s float log-odds and child bit mask per node, depth first (5 bytes per
+ * node, native byte order as OctoMap writes it). Both are sized exactly before they are written.
+ * @param binary, full which payloads to produce; node_count and resolution are always set.
+ * @param threads 0 = all cores; with two or more the two payloads are written concurrently. The
+ *        bytes never depend on it.
+ * @throws GridSpecError as toOcTree().
+ */
+OctomapPayload serializeOctomap(const DenseGrid& grid, bool binary = true, bool full = true, int threads = 0);
 
 /// True when every grid cell centre is the centre of an OctoMap leaf of resolution g (within 1e-9 g).
 bool isLatticeAligned(const GridSpec& spec);

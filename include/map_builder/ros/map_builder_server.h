@@ -4,6 +4,7 @@
 #include "map_builder/core/map_building.h"
 #include "map_builder/core/map_builder_config.h"
 #include "map_builder/core/model_loader.h"
+#include "map_builder/core/scene.h"
 
 #include <map_builder/MapOutput.h>
 #include <map_builder/ProbabilityGrid.h>
@@ -21,6 +22,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace map_builder
 {
@@ -78,7 +80,7 @@ private:
   ros::NodeHandle nh_;
   ros::NodeHandle pnh_;
   const core::MapBuilderConfig config_;
-  const std::string model_path_;
+  const std::vector<core::SceneEntry> scene_;  ///< map_model or map_models, paths resolved
   const std::string archive_path_;    ///< resolved probability_data_file
   const std::string archive_dir_;     ///< where map_output writes
   const bool archive_is_file_;        ///< probability_data_file names a .map file

@@ -2,6 +2,7 @@
 
 #include "map_builder/core/dense_grid.h"
 #include "map_builder/core/grid_spec.h"
+#include "map_builder/core/octomap_conversion.h"
 #include "map_builder/core/probability_archive.h"
 
 #include <geometry_msgs/PointStamped.h>
@@ -41,9 +42,9 @@ Grid3D toGrid3D(const core::DenseGrid& grid, const std_msgs::Header& header);
 /// The grid origin (origin_x, origin_y, origin_z), for localisation.
 geometry_msgs::PointStamped toMapOffset(const core::GridSpec& spec, const std_msgs::Header& header);
 
-/// octomap_msgs/Octomap, binary (free/occupied bits, as octomap_server's octomap_binary) or full.
-/// @throws core::MapBuilderError if OctoMap fails to serialise.
-octomap_msgs::Octomap toOctomapMsg(const octomap::OcTree& tree, bool binary, const std_msgs::Header& header);
+/// octomap_msgs/Octomap from a serialised tree: binary (free/occupied bits, as octomap_server's
+/// octomap_binary) or full (log-odds). @throws core::MapBuilderError if that payload was not made.
+octomap_msgs::Octomap toOctomapMsg(const core::OctomapPayload& payload, bool binary, const std_msgs::Header& header);
 
 /**
  * rviz markers: a DELETEALL marker, then one CUBE_LIST (namespace "occupied_cells") of every

@@ -1,0 +1,439 @@
+#include "map_builder/core/map_building.h"
+
+#include "map_builder/core/errors.h"
+#include "map_builder/core/map_files.h"
+#include "map_builder/core/octomap_conversion.h"
+
+#include <gtest/gtest.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+#include <unistd.h>
+#include <octomap/AbstractOcTree.h>
+#include <octomap/OcTree.h>
+
+#include <array>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace map_builder::core
+{
+namespace
+{
+GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny, int hi, int lo)
+{
+  GridSpec spec;
+  spec.origin_x = ox;
+  spec.origin_y = oy;
+  spec.origin_z = oz;
+  spec.grid_size = g;
+  spec.grid_number_x = std::int16_t(nx);
+  spec.grid_number_y = std::int16_t(ny);
+  spec.grid_number_z_hi = std::int16_t(hi);
+  spec.grid_number_z_lo = std::int16_t(lo);
+  return spec;
+}
+
+/// The closed box [lo, hi] as 12 triangles.
+void addBox(TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
+{
+  const auto corner = [&](int c) {
+    return Eigen::Vector3d((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
+  };
+  const int faces[6][4] = {
+    { 0, 1, 3, 2 }, { 4, 5, 7, 6 }, { 0, 1, 5, 4 }, { 2, 3, 7, 6 }, { 0, 2, 6, 4 }, { 1, 3, 7, 5 },
+  };
+  for (const auto& f : faces)
+  {
+    mesh.triangles.push_back({ corner(f[0]), corner(f[1]), corner(f[2]) });
+    mesh.triangles.push_back({ corner(f[0]), corner(f[2]), corner(f[3]) });
+  }
+}
+
+/// Boxes and loose triangles at fixed pseudo-random places inside [0, 3] x [0, 2.5] x [-0.5, 1].
+TriangleMesh scatteredMesh()
+{
+  TriangleMesh mesh;
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> x(0.0, 3.0), y(0.0, 2.5), z(-0.5, 1.0), size(0.05, 0.6);
+  for (int b = 0; b < 12; ++b)
+  {
+    const Eigen::Vector3d lo(x(rng), y(rng), z(rng));
+    addBox(mesh, lo, lo + Eigen::Vector3d(size(rng), size(rng), size(rng)));
+  }
+  for (int t = 0; t < 20; ++t)
+  {
+    mesh.triangles.push_back({ Eigen::Vector3d(x(rng), y(rng), z(rng)), Eigen::Vector3d(x(rng), y(rng), z(rng)),
+                               Eigen::Vector3d(x(rng), y(rng), z(rng)) });
+  }
+  return mesh;
+}
+
+/// The SPEC section 4 tree by its definition: one lazy updateNode() per cell centre, inner nodes, prune.
+std::unique_ptr<octomap::OcTree> perCellTree(const DenseGrid& grid)
+{
+  const GridSpec& spec = grid.spec();
+  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
+  for (int k = 0; k < spec.nz(); ++k)
+    for (int j = 0; j < spec.ny(); ++j)
+      for (int i = 0; i < spec.nx(); ++i)
+      {
+        const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+        const float log_odds =
+            grid.occupied(i, j, k) ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog();
+        tree->updateNode(tree->coordToKey(c.x(), c.y(), c.z()), log_odds, true);
+      }
+  tree->updateInnerOccupancy();
+  tree->prune();
+  return tree;
+}
+
+std::vector<std::int8_t> streamBytes(const octomap::OcTree& tree, bool binary)
+{
+  std::stringstream stream;
+  EXPECT_TRUE(binary ? tree.writeBinaryData(stream) : tree.writeData(stream));
+  const std::string bytes = stream.str();
+  return std::vector<std::int8_t>(bytes.begin(), bytes.end());
+}
+
+void expectPayloadOfTree(const OctomapPayload& payload, const octomap::OcTree& tree)
+{
+  EXPECT_EQ(payload.resolution, tree.getResolution());
+  EXPECT_EQ(payload.node_count, tree.size());
+  EXPECT_TRUE(payload.binary == streamBytes(tree, true));
+  EXPECT_TRUE(payload.full == streamBytes(tree, false));
+}
+
+BuildOptions withThreads(int threads)
+{
+  BuildOptions options;
+  options.voxelize.threads = threads;
+  return options;
+}
+
+std::string readBytes(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_TRUE(in.good()) << path;
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+/// A fresh directory under /tmp, removed with everything in it at scope exit.
+class TempDir
+{
+public:
+  TempDir()
+  {
+    char name[] = "/tmp/map_building_test_XXXXXX";
+    if (!mkdtemp(name))
+      throw std::runtime_error("mkdtemp failed");
+    path_ = name;
+  }
+  ~TempDir()
+  {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+  const std::string& path() const { return path_; }
+
+private:
+  std::string path_;
+};
+
+}  // namespace
+
+TEST(MapBuilding, SquareByHand)
+{
+  // A square at z = 1.5 over x, y in [0.5, 1.5]; g = 1 at the origin, 3 x 3 x 2 cells. It meets the
+  // closed cells i, j in {0, 1} (x = 1 is their shared face) of layer k = 1 only.
+  TriangleMesh mesh;
+  const Eigen::Vector3d a(0.5, 0.5, 1.5), b(1.5, 0.5, 1.5), c(1.5, 1.5, 1.5), d(0.5, 1.5, 1.5);
+  mesh.triangles = { { a, b, c }, { a, c, d } };
+  const GridSpec spec = makeSpec(0, 0, 0, 1.0, 3, 3, 2, 0);
+  for (int threads : { 1, 2 })
+  {
+    SCOPED_TRACE(std::to_string(threads) + " threads");
+    const BuiltMaps maps = buildMaps(mesh, spec, withThreads(threads));
+    ASSERT_EQ(maps.grid.spec(), spec);
+    EXPECT_EQ(maps.occupied_3d, 4u);
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i)
+          EXPECT_EQ(maps.grid.at(i, j, k), (k == 1 && i < 2 && j < 2) ? 1 : 0) << i << " " << j << " " << k;
+    EXPECT_EQ(maps.occupied_2d, 4u);
+    EXPECT_EQ(maps.map2d, (std::vector<std::uint8_t>{ 1, 1, 0, 1, 1, 0, 0, 0, 0 }));
+    expectPayloadOfTree(maps.octomap, *perCellTree(maps.grid));
+    EXPECT_GE(maps.voxelize_seconds, 0.0);
+    EXPECT_GE(maps.project_seconds, 0.0);
+    EXPECT_GE(maps.octomap_seconds, 0.0);
+  }
+}
+
+TEST(MapBuilding, EveryMapIsTheStagesOwnAndIndependentOfThreads)
+{
+  const TriangleMesh mesh = scatteredMesh();
+  const double g = 0.05;
+  const GridSpec spec = makeSpec(-0.1 + 0.37 * g, -0.1 + 0.61 * g, 0.23 * g, g, 66, 56, 22, 12);
+  for (bool fill : { false, true })
+  {
+    SCOPED_TRACE(fill ? "interior fill" : "surface");
+    BuildOptions options = withThreads(1);
+    options.voxelize.fill_interior = fill;
+    const BuiltMaps one = buildMaps(mesh, spec, options);
+
+    VoxelizeOptions voxelize;
+    voxelize.fill_interior = fill;
+    voxelize.threads = 1;
+    const DenseGrid grid = FastVoxelizer().voxelize(mesh, spec, voxelize);
+    EXPECT_TRUE(one.grid == grid);
+    EXPECT_EQ(one.occupied_3d, grid.occupiedCount());
+    EXPECT_GT(one.occupied_3d, 1000u);
+    EXPECT_EQ(one.map2d, project2d(mesh, grid, ProjectionOptions(), fill, 1));
+    expectPayloadOfTree(one.octomap, *perCellTree(grid));
+
+    options.voxelize.threads = 2;
+    const BuiltMaps two = buildMaps(mesh, spec, options);
+    EXPECT_TRUE(two.grid == one.grid);
+    EXPECT_EQ(two.map2d, one.map2d);
+    EXPECT_EQ(two.occupied_2d, one.occupied_2d);
+    EXPECT_EQ(two.octomap.node_count, one.octomap.node_count);
+    EXPECT_TRUE(two.octomap.binary == one.octomap.binary);
+    EXPECT_TRUE(two.octomap.full == one.octomap.full);
+  }
+}
+
+TEST(MapBuilding, VisibleOccupiedCellsOnWideRows)
+{
+  // Rows long enough to be tested eight cells at a time. A solid bar i in [3, 30], j, k in [1, 3] in a
+  // 40 x 5 x 5 grid: 28 * 9 cells, of which the 26 on the axis (i in [4, 29], j = k = 2) are buried.
+  DenseGrid bar(makeSpec(0, 0, 0, 1.0, 40, 5, 5, 0));
+  for (int k = 1; k <= 3; ++k)
+    for (int j = 1; j <= 3; ++j)
+      for (int i = 3; i <= 30; ++i)
+        bar.set(i, j, k, 1);
+  std::uint64_t buried_seen = 0;
+  const auto countBuried = [&](int i, int j, int k) { buried_seen += j == 2 && k == 2 && i >= 4 && i <= 29; };
+  EXPECT_EQ(forEachVisibleOccupiedCell(bar, countBuried), 28u * 9u - 26u);
+  EXPECT_EQ(countVisibleOccupiedCells(bar), 28u * 9u - 26u);
+  EXPECT_EQ(buried_seen, 0u);
+
+  // Random grids, non-binary values included, against the rule cell by cell.
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> value(0, 9);
+  const GridSpec spec = makeSpec(0, 0, 0, 1.0, 53, 6, 7, 0);
+  for (int round = 0; round < 3; ++round)
+  {
+    DenseGrid grid(spec);
+    for (std::uint8_t& cell : grid.cells())
+      cell = std::uint8_t(value(rng) < 3 + 2 * round ? 0 : value(rng) + 1);
+    std::vector<std::array<int, 3>> expected, seen;
+    for (int k = 0; k < spec.nz(); ++k)
+      for (int j = 0; j < spec.ny(); ++j)
+        for (int i = 0; i < spec.nx(); ++i)
+        {
+          const auto occupied = [&](int a, int b, int c) {
+            return a >= 0 && b >= 0 && c >= 0 && a < spec.nx() && b < spec.ny() && c < spec.nz() && grid.at(a, b, c);
+          };
+          const bool buried = occupied(i - 1, j, k) && occupied(i + 1, j, k) && occupied(i, j - 1, k) &&
+                              occupied(i, j + 1, k) && occupied(i, j, k - 1) && occupied(i, j, k + 1);
+          if (grid.at(i, j, k) && !buried)
+            expected.push_back({ i, j, k });
+        }
+    const std::uint64_t calls =
+        forEachVisibleOccupiedCell(grid, [&](int i, int j, int k) { seen.push_back({ i, j, k }); });
+    EXPECT_EQ(calls, expected.size());
+    EXPECT_EQ(countVisibleOccupiedCells(grid), expected.size());
+    EXPECT_EQ(seen, expected) << "round " << round;
+  }
+}
+
+TEST(MapBuilding, GridConsumersSeeTheFinishedGridOnce)
+{
+  const TriangleMesh mesh = scatteredMesh();
+  const GridSpec spec = makeSpec(0.37 * 0.05, 0.61 * 0.05, 0.0, 0.05, 66, 56, 20, 10);
+  for (int threads : { 1, 2, 3 })
+  {
+    for (bool fill : { false, true })
+    {
+      SCOPED_TRACE(std::to_string(threads) + " threads" + (fill ? ", interior fill" : ""));
+      BuildOptions options = withThreads(threads);
+      options.voxelize.fill_interior = fill;
+      int calls[3] = { 0, 0, 0 };
+      DenseGrid seen[3];
+      for (int c = 0; c < 3; ++c)
+      {
+        options.grid_consumers.push_back([&, c](const DenseGrid& grid) {
+          ++calls[c];
+          seen[c] = grid;
+        });
+      }
+      const BuiltMaps maps = buildMaps(mesh, spec, options);
+      for (int c = 0; c < 3; ++c)
+      {
+        EXPECT_EQ(calls[c], 1) << "consumer " << c;
+        EXPECT_TRUE(seen[c] == maps.grid) << "consumer " << c;
+      }
+      expectPayloadOfTree(maps.octomap, *perCellTree(maps.grid));
+    }
+    BuildOptions failing = withThreads(threads);
+    failing.grid_consumers = {
+      [](const DenseGrid&) {},
+      [](const DenseGrid&) { throw ParameterError("consumer failed"); },
+    };
+    EXPECT_THROW(buildMaps(mesh, spec, failing), ParameterError);
+  }
+}
+
+TEST(MapBuilding, RefusesAnInvalidSpec)
+{
+  const TriangleMesh mesh = scatteredMesh();
+  EXPECT_THROW(buildMaps(mesh, makeSpec(0, 0, 0, 0.0, 4, 4, 4, 0), BuildOptions()), GridSpecError);
+  BuildOptions small;
+  small.max_cells = 63;
+  EXPECT_THROW(buildMaps(mesh, makeSpec(0, 0, 0, 0.1, 4, 4, 4, 0), small), GridSpecError);
+}
+
+TEST(MapBuilding, OctomapFilesFromThePayloadEqualTheTreeRoute)
+{
+  const TriangleMesh mesh = scatteredMesh();
+  const GridSpec spec = makeSpec(-0.1 + 0.37 * 0.05, -0.1, 0.0, 0.05, 66, 56, 20, 10);
+  const BuiltMaps maps = buildMaps(mesh, spec, BuildOptions());
+  TempDir dir;
+  const std::vector<std::string> written = writeAllMapFiles(dir.path(), "scene", maps);
+  ASSERT_EQ(written.size(), 6u);
+
+  const auto tree = perCellTree(maps.grid);
+  writeOctomapFile(dir.file("tree.bt"), *tree, true);
+  writeOctomapFile(dir.file("tree.ot"), *tree, false);
+  const std::string bt = readBytes(dir.file("scene.bt")), ot = readBytes(dir.file("scene.ot"));
+  EXPECT_EQ(bt, readBytes(dir.file("tree.bt")));
+  EXPECT_EQ(ot, readBytes(dir.file("tree.ot")));
+  const std::string size_line = "\nsize " + std::to_string(tree->size()) + "\nres 0.05\ndata\n";
+  EXPECT_EQ(bt.rfind("# Octomap OcTree binary file\n", 0), 0u);
+  EXPECT_NE(bt.find("\nid OcTree" + size_line), std::string::npos);
+  EXPECT_EQ(ot.rfind("# Octomap OcTree file\n", 0), 0u);
+  EXPECT_NE(ot.find("\nid OcTree" + size_line), std::string::npos);
+
+  // OctoMap's own readers take them back.
+  octomap::OcTree from_bt(0.1);
+  ASSERT_TRUE(from_bt.readBinary(dir.file("scene.bt")));
+  EXPECT_TRUE(from_bt == *tree);
+  std::unique_ptr<octomap::AbstractOcTree> from_ot(octomap::AbstractOcTree::read(dir.file("scene.ot")));
+  ASSERT_NE(from_ot, nullptr);
+  const auto* from_ot_tree = dynamic_cast<const octomap::OcTree*>(from_ot.get());
+  ASSERT_NE(from_ot_tree, nullptr);
+  EXPECT_TRUE(*from_ot_tree == *tree);
+}
+
+TEST(MapBuilding, OctomapFileRefusesAnInconsistentPayload)
+{
+  DenseGrid grid(makeSpec(0, 0, 0, 1.0, 2, 2, 2, 0));
+  OctomapPayload payload = serializeOctomap(grid);
+  payload.full.pop_back();
+  TempDir dir;
+  try
+  {
+    writeOctomapFile(dir.file("bad.ot"), payload, false);
+    FAIL() << "no exception";
+  }
+  catch (const MapBuilderError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find(dir.file("bad.ot")), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("79 bytes of full data for 16 nodes"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("bad.ot")));
+  payload = OctomapPayload();
+  EXPECT_THROW(writeOctomapFile(dir.file("empty.bt"), payload, true), MapBuilderError);
+}
+
+TEST(MapBuilding, VisibleOccupiedCellsSkipOnlyBuriedOnes)
+{
+  // A solid 5^3 cube inside a 7^3 grid shows its shell: 125 - 27 cells; a full 3^3 grid shows all but
+  // its centre; on a one-row grid every occupied cell is on a face.
+  struct Case
+  {
+    GridSpec spec;
+    std::vector<std::array<int, 3>> occupied;
+    std::uint64_t visible;
+  };
+  std::vector<Case> cases;
+  {
+    Case cube{ makeSpec(0, 0, 0, 1.0, 7, 7, 7, 0), {}, 98 };
+    for (int k = 1; k <= 5; ++k)
+      for (int j = 1; j <= 5; ++j)
+        for (int i = 1; i <= 5; ++i)
+          cube.occupied.push_back({ i, j, k });
+    cases.push_back(cube);
+    Case full{ makeSpec(0, 0, 0, 1.0, 3, 3, 3, 0), {}, 26 };
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i)
+          full.occupied.push_back({ i, j, k });
+    cases.push_back(full);
+    // Cells on both sides of 8-cell word borders.
+    const std::vector<std::array<int, 3>> row = { { 0, 0, 0 }, { 7, 0, 0 }, { 8, 0, 0 }, { 15, 0, 0 }, { 19, 0, 0 } };
+    cases.push_back({ makeSpec(0, 0, 0, 1.0, 20, 1, 1, 0), row, 5 });
+  }
+  for (const Case& c : cases)
+  {
+    SCOPED_TRACE(c.spec.toString());
+    DenseGrid grid(c.spec);
+    for (const auto& cell : c.occupied)
+      grid.set(cell[0], cell[1], cell[2], 1);
+    std::vector<std::array<int, 3>> seen;
+    const std::uint64_t calls =
+        forEachVisibleOccupiedCell(grid, [&](int i, int j, int k) { seen.push_back({ i, j, k }); });
+    EXPECT_EQ(calls, c.visible);
+    EXPECT_EQ(countVisibleOccupiedCells(grid), c.visible);
+    ASSERT_EQ(seen.size(), c.visible);
+    std::vector<std::array<int, 3>> expected;
+    for (const auto& cell : c.occupied)
+    {
+      const bool buried = c.visible == 98 ? (cell[0] > 1 && cell[0] < 5 && cell[1] > 1 && cell[1] < 5 && cell[2] > 1 &&
+                                             cell[2] < 5)
+                                          : (c.visible == 26 && cell == std::array<int, 3>{ 1, 1, 1 });
+      if (!buried)
+        expected.push_back(cell);
+    }
+    EXPECT_EQ(seen, expected);  // in index order, x fastest
+  }
+}
+
+/// The process's resident size [bytes], from /proc/self/statm.
+double residentBytes()
+{
+  std::ifstream statm("/proc/self/statm");
+  double pages_total = 0.0, pages_resident = 0.0;
+  statm >> pages_total >> pages_resident;
+  return pages_resident * double(sysconf(_SC_PAGESIZE));
+}
+
+TEST(MapBuilding, FreedBuffersStayForReuse)
+{
+#if !defined(__GLIBC__) || defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "the policy applies to glibc's allocator only";
+#else
+  ASSERT_TRUE(keepFreedMemoryForReuse());
+  // A freed 30 MiB buffer stays resident for the next build (by default glibc would unmap it).
+  malloc_trim(0);
+  const double before = residentBytes();
+  {
+    std::vector<char> buffer(std::size_t(30) << 20, 1);
+    ASSERT_EQ(buffer.back(), 1);
+  }
+  EXPECT_GT(residentBytes() - before, 25.0 * 1024 * 1024);
+  malloc_trim(0);
+#endif
+}
+
+}  // namespace map_builder::core
