@@ -1,3 +1,4 @@
+#include "map_builder/core/map_building.h"
 #include "map_builder/ros/map_builder_server.h"
 
 #include <nodelet/nodelet.h>
@@ -15,6 +16,8 @@ class MapBuilderNodelet : public nodelet::Nodelet
   {
     // A file-size limit must fail an archive write (EFBIG), not kill the whole manager.
     std::signal(SIGXFSZ, SIG_IGN);
+    // Freed build buffers stay in the process for the next set_grid (see map_building.h).
+    map_builder::core::keepFreedMemoryForReuse();
     try
     {
       server_.reset(new MapBuilderServer(getMTNodeHandle(), getMTPrivateNodeHandle()));

@@ -181,21 +181,25 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
       if (std::chrono::steady_clock::now() - start > std::chrono::seconds(1))
         ROS_INFO_THROTTLE(1.0, "map_builder: voxelising, %.0f %% done", 100.0 * fraction);
     };
+    std_msgs::Header header;
+    header.frame_id = config_.frame_id;
+    header.stamp = ros::Time::now();
+    // The messages made from the 3D grid alone are built beside the OctoMap and the 2D map.
+    Grid3D grid_3d;
+    visualization_msgs::MarkerArray markers;
+    if (config_.publish_markers)
+      options.grid_consumers.push_back([&](const core::DenseGrid& grid) { markers = toMarkerArray(grid, header); });
+    options.grid_consumers.push_back([&](const core::DenseGrid& grid) { grid_3d = toGrid3D(grid, header); });
     // Infinite planes (SDF ground planes) become triangles clipped to this grid.
     core::TriangleMesh plane_storage;
     auto built = std::make_shared<core::BuiltMaps>(
         core::buildMaps(core::meshForGrid(*model, spec, plane_storage), spec, options));
     const core::BuiltMaps& maps = *built;
-
-    std_msgs::Header header;
-    header.frame_id = config_.frame_id;
-    header.stamp = ros::Time::now();
     auto next = std::make_shared<Published>();
     next->spec = spec;
     next->map = toOccupancyGrid(spec, maps.map2d, header);
     next->octomap_binary = toOctomapMsg(maps.octomap, true, header);
     const octomap_msgs::Octomap octomap_full = toOctomapMsg(maps.octomap, false, header);
-    const Grid3D grid_3d = toGrid3D(maps.grid, header);
     ProbabilityGrid probability;
     const bool reused = findReusableArchive(spec, core::sanitizeModelName(model->name), probability);
     if (reused)
@@ -208,7 +212,7 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     grid_3d_pub_.publish(grid_3d);
     map_offset_pub_.publish(toMapOffset(spec, header));
     if (config_.publish_markers)
-      markers_pub_.publish(toMarkerArray(maps.grid, header));
+      markers_pub_.publish(markers);
     if (reused)
       probability_pub_.publish(probability);
     {

@@ -1,6 +1,7 @@
 #include "map_builder/ros/msg_conversions.h"
 
 #include "map_builder/core/errors.h"
+#include "map_builder/core/map_building.h"
 
 
 #include <algorithm>
@@ -126,40 +127,36 @@ visualization_msgs::MarkerArray toMarkerArray(const core::DenseGrid& grid, const
   cubes.scale.x = cubes.scale.y = cubes.scale.z = spec.grid_size;
   cubes.color.a = 1.0;
 
-  const int nx = spec.nx(), ny = spec.ny(), nz = spec.nz();
-  const std::uint8_t* cells = grid.cells().data();
-  const std::size_t stride_y = std::size_t(nx), stride_z = std::size_t(nx) * std::size_t(ny);
+  // One colour per layer (blue -> green -> red with height), one centre coordinate per index.
+  const int nz = spec.nz();
+  std::vector<std_msgs::ColorRGBA> layer_colors(static_cast<std::size_t>(nz));
+  std::vector<double> xs(static_cast<std::size_t>(spec.nx())), ys(static_cast<std::size_t>(spec.ny())),
+      zs(static_cast<std::size_t>(nz));
   for (int k = 0; k < nz; ++k)
   {
-    // Height colour ramp blue -> green -> red over the grid's layers.
     const double t = nz > 1 ? double(k) / double(nz - 1) : 0.0;
-    std_msgs::ColorRGBA color;
-    color.r = float(std::clamp(2.0 * t - 1.0, 0.0, 1.0));
-    color.g = float(1.0 - std::abs(2.0 * t - 1.0));
-    color.b = float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0));
-    color.a = 1.0f;
-    for (int j = 0; j < ny; ++j)
-    {
-      const std::uint8_t* row = cells + std::size_t(k) * stride_z + std::size_t(j) * stride_y;
-      for (int i = 0; i < nx; ++i)
-      {
-        if (!row[i])
-          continue;
-        const bool hidden = i > 0 && i + 1 < nx && j > 0 && j + 1 < ny && k > 0 && k + 1 < nz && row[i - 1] &&
-                            row[i + 1] && row[i - stride_y] && row[i + stride_y] && row[i - stride_z] &&
-                            row[i + stride_z];
-        if (hidden)
-          continue;
-        const Eigen::Vector3d center = core::cellCenter(spec, i, j, k);
-        geometry_msgs::Point point;
-        point.x = center.x();
-        point.y = center.y();
-        point.z = center.z();
-        cubes.points.push_back(point);
-        cubes.colors.push_back(color);
-      }
-    }
+    layer_colors[k].r = float(std::clamp(2.0 * t - 1.0, 0.0, 1.0));
+    layer_colors[k].g = float(1.0 - std::abs(2.0 * t - 1.0));
+    layer_colors[k].b = float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0));
+    layer_colors[k].a = 1.0f;
+    zs[k] = core::cellCenter(spec, 0, 0, k).z();
   }
+  for (int i = 0; i < spec.nx(); ++i)
+    xs[i] = core::cellCenter(spec, i, 0, 0).x();
+  for (int j = 0; j < spec.ny(); ++j)
+    ys[j] = core::cellCenter(spec, 0, j, 0).y();
+
+  const std::uint64_t count = core::countVisibleOccupiedCells(grid);
+  cubes.points.reserve(count);
+  cubes.colors.reserve(count);
+  core::forEachVisibleOccupiedCell(grid, [&](int i, int j, int k) {
+    geometry_msgs::Point point;
+    point.x = xs[i];
+    point.y = ys[j];
+    point.z = zs[k];
+    cubes.points.push_back(point);
+    cubes.colors.push_back(layer_colors[k]);
+  });
   markers.markers.push_back(cubes);
   return markers;
 }
