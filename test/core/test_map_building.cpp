@@ -1,3 +1,4 @@
+#include "test_helpers.h"
 #include "map_builder/core/map_building.h"
 
 #include "map_builder/core/errors.h"
@@ -27,19 +28,7 @@ namespace map_builder::core
 {
 namespace
 {
-GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny, int hi, int lo)
-{
-  GridSpec spec;
-  spec.origin_x = ox;
-  spec.origin_y = oy;
-  spec.origin_z = oz;
-  spec.grid_size = g;
-  spec.grid_number_x = std::int16_t(nx);
-  spec.grid_number_y = std::int16_t(ny);
-  spec.grid_number_z_hi = std::int16_t(hi);
-  spec.grid_number_z_lo = std::int16_t(lo);
-  return spec;
-}
+using test::makeSpec;
 
 /// The closed box [lo, hi] as 12 triangles.
 void addBox(TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)

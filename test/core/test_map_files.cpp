@@ -2,6 +2,7 @@
 // format's own rules (map_server's loader, the binvox spec, the PNG spec) or by the format's
 // reference tool (octomap, binvox2bt), and compared with cells chosen by hand.
 
+#include "test_helpers.h"
 #include "map_builder/core/errors.h"
 #include "map_builder/core/map_building.h"
 #include "map_builder/core/map_files.h"
@@ -30,19 +31,7 @@ namespace
 {
 namespace fs = std::filesystem;
 
-GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny, int hi, int lo)
-{
-  GridSpec spec;
-  spec.origin_x = ox;
-  spec.origin_y = oy;
-  spec.origin_z = oz;
-  spec.grid_size = g;
-  spec.grid_number_x = std::int16_t(nx);
-  spec.grid_number_y = std::int16_t(ny);
-  spec.grid_number_z_hi = std::int16_t(hi);
-  spec.grid_number_z_lo = std::int16_t(lo);
-  return spec;
-}
+using test::makeSpec;
 
 /// A fresh directory under /tmp, removed with everything in it at scope exit.
 class TempDir

@@ -2,6 +2,7 @@
 // box rule on grids whose bounds are exact binary fractions, so no rounding is involved; the fast voxeliser is then
 // compared with the FCL reference on meshes and models.
 
+#include "test_helpers.h"
 #include "map_builder/core/errors.h"
 #include "map_builder/core/model_loader.h"
 #include "map_builder/core/voxelizer.h"
@@ -28,35 +29,10 @@ namespace
 {
 using Vec = Eigen::Vector3d;
 
-GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny, int hi, int lo)
-{
-  GridSpec spec;
-  spec.origin_x = ox;
-  spec.origin_y = oy;
-  spec.origin_z = oz;
-  spec.grid_size = g;
-  spec.grid_number_x = std::int16_t(nx);
-  spec.grid_number_y = std::int16_t(ny);
-  spec.grid_number_z_hi = std::int16_t(hi);
-  spec.grid_number_z_lo = std::int16_t(lo);
-  return spec;
-}
+using test::makeSpec;
 
 /// The 12 triangles of the box [lo, hi] transformed by `pose`.
-TriangleMesh boxMesh(const Vec& lo, const Vec& hi, const Eigen::Affine3d& pose = Eigen::Affine3d::Identity())
-{
-  Vec c[8];
-  for (int n = 0; n < 8; ++n)
-    c[n] = pose * Vec(n & 1 ? hi.x() : lo.x(), n & 2 ? hi.y() : lo.y(), n & 4 ? hi.z() : lo.z());
-  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  TriangleMesh mesh;
-  for (const auto& f : faces)
-  {
-    mesh.triangles.push_back({c[f[0]], c[f[1]], c[f[2]]});
-    mesh.triangles.push_back({c[f[0]], c[f[2]], c[f[3]]});
-  }
-  return mesh;
-}
+using test::boxMesh;
 
 /// A UV sphere (closed), `rings` x `segments` quads split into triangles.
 TriangleMesh sphereMesh(const Vec& centre, double radius, int rings, int segments)
