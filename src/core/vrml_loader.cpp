@@ -26,6 +26,12 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <cctype>
+#include <iterator>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -383,6 +389,98 @@ std::string findInlineFile(const std::string& url, const ReadGuard& guard, const
   return "";
 }
 
+/**
+ * The chain of a PROTO whose body instantiates itself, directly or through other PROTOs of the
+ * same file ("A -> B -> A"), or "" if there is none. Coin3D expands such a PROTO until the stack
+ * overflows, so the text is checked first: comments and strings are skipped, a PROTO's body is
+ * its brace-matched `{...}` after the interface `[...]`, and a node use is a name followed by `{`.
+ */
+std::string recursiveProtoChain(const std::string& text)
+{
+  std::vector<std::string> tokens;  // names and the brackets, in order
+  for (std::size_t i = 0; i < text.size();)
+  {
+    const char c = text[i];
+    if (c == '#')
+      i = std::min(text.find('\n', i), text.size());
+    else if (c == '"')
+    {
+      for (++i; i < text.size() && text[i] != '"'; ++i)
+        if (text[i] == '\\')
+          ++i;
+      ++i;
+    }
+    else if (c == '{' || c == '}' || c == '[' || c == ']')
+    {
+      tokens.emplace_back(1, c);
+      ++i;
+    }
+    else if (std::isalpha(static_cast<unsigned char>(c)) || c == '_')
+    {
+      const std::size_t start = i;
+      while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' ||
+                                 text[i] == '-'))
+        ++i;
+      tokens.push_back(text.substr(start, i - start));
+    }
+    else
+      ++i;
+  }
+  // PROTO name [ interface ] { body }: the node types each body uses.
+  std::map<std::string, std::set<std::string>> uses;
+  for (std::size_t t = 0; t + 2 < tokens.size(); ++t)
+  {
+    if (tokens[t] != "PROTO" || tokens[t + 2] != "[")
+      continue;
+    const std::string& name = tokens[t + 1];
+    std::size_t b = t + 3;
+    for (int depth = 1; b < tokens.size() && depth > 0; ++b)
+      depth += tokens[b] == "[" ? 1 : (tokens[b] == "]" ? -1 : 0);
+    if (b >= tokens.size() || tokens[b] != "{")
+      continue;
+    std::set<std::string>& body = uses[name];
+    for (int depth = 1; ++b < tokens.size() && depth > 0;)
+    {
+      if (tokens[b] == "{" || tokens[b] == "}")
+        depth += tokens[b] == "{" ? 1 : -1;
+      else if (b + 1 < tokens.size() && tokens[b + 1] == "{")
+        body.insert(tokens[b]);
+    }
+  }
+  // Depth-first search for a cycle among the PROTOs.
+  std::map<std::string, int> state;  // 1 on the path, 2 done
+  std::vector<std::string> path;
+  std::function<bool(const std::string&)> visit = [&](const std::string& name) {
+    state[name] = 1;
+    path.push_back(name);
+    for (const std::string& used : uses[name])
+    {
+      if (!uses.count(used))
+        continue;
+      if (state[used] == 1)
+      {
+        path.push_back(used);
+        return true;
+      }
+      if (state[used] == 0 && visit(used))
+        return true;
+    }
+    path.pop_back();
+    state[name] = 2;
+    return false;
+  };
+  for (const auto& proto : uses)
+    if (state[proto.first] == 0 && visit(proto.first))
+    {
+      const auto first = std::find(path.begin(), path.end(), path.back());
+      std::string chain;
+      for (auto it = first; it != path.end(); ++it)
+        chain += (chain.empty() ? "" : " -> ") + *it;
+      return chain;
+    }
+  return "";
+}
+
 /// Parses one VRML file (its Inlines unread). Throws the load error of `model_path`, `context` first.
 SoVRMLGroup* parseVrmlFile(const std::string& file, ReadGuard& guard, const std::string& model_path,
                            const std::string& context, const CoinErrorCapture& capture)
@@ -396,6 +494,13 @@ SoVRMLGroup* parseVrmlFile(const std::string& file, ReadGuard& guard, const std:
   {
     throw modelLoadError(model_path, withCoinDetail(context + "not a VRML file (no valid header such as "
                                                               "\"#VRML V2.0 utf8\")", capture));
+  }
+  {
+    std::ifstream in(file, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string chain = recursiveProtoChain(text);
+    if (!chain.empty())
+      throw modelLoadError(model_path, context + "PROTO " + chain + " instantiates itself");
   }
   SoVRMLGroup* root = SoDB::readAllVRML(&input);
   if (root == nullptr)
