@@ -33,6 +33,8 @@
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rosservice</exec_depend>
+  <!-- optional: map_builder.launch rviz:=true and demo.launch open it -->
+  <exec_depend>rviz</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>
