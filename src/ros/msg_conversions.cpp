@@ -8,32 +8,33 @@
 
 namespace map_builder
 {
-core::GridSpec fromSetGridRequest(const SetGrid::Request& request)
+namespace
+{
+// SetGrid requests and GridSpec messages carry the same eight fields.
+template <class Fields>
+core::GridSpec gridSpecFrom(const Fields& fields)
 {
   core::GridSpec spec;
-  spec.origin_x = request.origin_x;
-  spec.origin_y = request.origin_y;
-  spec.origin_z = request.origin_z;
-  spec.grid_size = request.grid_size;
-  spec.grid_number_x = request.grid_number_x;
-  spec.grid_number_y = request.grid_number_y;
-  spec.grid_number_z_hi = request.grid_number_z_hi;
-  spec.grid_number_z_lo = request.grid_number_z_lo;
+  spec.origin_x = fields.origin_x;
+  spec.origin_y = fields.origin_y;
+  spec.origin_z = fields.origin_z;
+  spec.grid_size = fields.grid_size;
+  spec.grid_number_x = fields.grid_number_x;
+  spec.grid_number_y = fields.grid_number_y;
+  spec.grid_number_z_hi = fields.grid_number_z_hi;
+  spec.grid_number_z_lo = fields.grid_number_z_lo;
   return spec;
+}
+}  // namespace
+
+core::GridSpec fromSetGridRequest(const SetGrid::Request& request)
+{
+  return gridSpecFrom(request);
 }
 
 core::GridSpec fromMsg(const map_builder::GridSpec& msg)
 {
-  core::GridSpec spec;
-  spec.origin_x = msg.origin_x;
-  spec.origin_y = msg.origin_y;
-  spec.origin_z = msg.origin_z;
-  spec.grid_size = msg.grid_size;
-  spec.grid_number_x = msg.grid_number_x;
-  spec.grid_number_y = msg.grid_number_y;
-  spec.grid_number_z_hi = msg.grid_number_z_hi;
-  spec.grid_number_z_lo = msg.grid_number_z_lo;
-  return spec;
+  return gridSpecFrom(msg);
 }
 
 map_builder::GridSpec toMsg(const core::GridSpec& spec)

@@ -4,6 +4,7 @@
 #include "map_builder/core/map_builder_config.h"
 #include "map_builder/core/model_loader.h"
 #include "map_builder/core/voxelizer.h"
+#include "map_builder/ros/msg_conversions.h"
 
 #include <geometry_msgs/PointStamped.h>
 #include <gtest/gtest.h>
@@ -52,27 +53,13 @@ SetGrid::Request testGrid()
   return request;
 }
 
-core::GridSpec toSpec(const SetGrid::Request& r)
-{
-  core::GridSpec spec;
-  spec.origin_x = r.origin_x;
-  spec.origin_y = r.origin_y;
-  spec.origin_z = r.origin_z;
-  spec.grid_size = r.grid_size;
-  spec.grid_number_x = r.grid_number_x;
-  spec.grid_number_y = r.grid_number_y;
-  spec.grid_number_z_hi = r.grid_number_z_hi;
-  spec.grid_number_z_lo = r.grid_number_z_lo;
-  return spec;
-}
-
 // The reference grid for testGrid(), computed once.
 const core::DenseGrid& referenceGrid()
 {
   static const core::DenseGrid grid = [] {
     const core::LoadedModel model = core::loadModel(
         ros::package::getPath("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE);
-    return core::ReferenceVoxelizer().voxelize(model.mesh, toSpec(testGrid()));
+    return core::ReferenceVoxelizer().voxelize(model.mesh, map_builder::fromSetGridRequest(testGrid()));
   }();
   return grid;
 }
