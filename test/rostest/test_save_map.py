@@ -13,6 +13,7 @@ import tempfile
 import time
 import unittest
 
+import roslib.packages
 import rospy
 import rostest
 import yaml
@@ -119,7 +120,9 @@ class SaveMapTest(unittest.TestCase):
         cli_out = os.path.join(self.out, "cli")
         model = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
                              "models", "EnvSampleWithBumpAndObstacle.wrl")
-        subprocess.check_call(["rosrun", "map_builder", "map_builder_cli", "--model", model, "--grid"] +
+        # The built CLI of this workspace (rosrun would also see other builds below the checkout).
+        cli = roslib.packages.find_node("map_builder", "map_builder_cli")[0]
+        subprocess.check_call([cli, "--model", model, "--grid"] +
                               [str(v) for v in GRID] + ["--out", cli_out, "--quiet"])
         for ext in ("pgm", "yaml", "bt", "ot", "binvox", "png"):
             name = "EnvSampleWithBumpAndObstacle." + ext
