@@ -61,23 +61,7 @@ void collectNode(const aiScene& scene, const aiNode& node, const Eigen::Affine3d
   const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
   for (unsigned int n = 0; n < node.mNumMeshes; ++n)
   {
-    const aiMesh& part = *scene.mMeshes[node.mMeshes[n]];
-    for (unsigned int f = 0; f < part.mNumFaces; ++f)
-    {
-      const aiFace& face = part.mFaces[f];
-      // After aiProcess_Triangulate only points and lines have another index count: no surface.
-      if (face.mNumIndices != 3)
-      {
-        continue;
-      }
-      Triangle triangle;
-      for (int v = 0; v < 3; ++v)
-      {
-        const aiVector3D& p = part.mVertices[face.mIndices[v]];
-        triangle[v] = world * Eigen::Vector3d(p.x, p.y, p.z);
-      }
-      mesh.triangles.push_back(triangle);
-    }
+    appendAssimpMesh(*scene.mMeshes[node.mMeshes[n]], world, mesh);
   }
   for (unsigned int c = 0; c < node.mNumChildren; ++c)
   {
@@ -143,6 +127,24 @@ std::string importerName(const Assimp::Importer& importer, const aiScene& scene,
 }
 
 }  // namespace
+
+void appendAssimpMesh(const aiMesh& part, const Eigen::Affine3d& world, TriangleMesh& mesh)
+{
+  for (unsigned int f = 0; f < part.mNumFaces; ++f)
+  {
+    const aiFace& face = part.mFaces[f];
+    // After aiProcess_Triangulate only points and lines have another index count: no surface.
+    if (face.mNumIndices != 3)
+      continue;
+    Triangle triangle;
+    for (int v = 0; v < 3; ++v)
+    {
+      const aiVector3D& p = part.mVertices[face.mIndices[v]];
+      triangle[v] = world * Eigen::Vector3d(p.x, p.y, p.z);
+    }
+    mesh.triangles.push_back(triangle);
+  }
+}
 
 TriangleMesh loadWithAssimp(const std::string& path, std::string& format)
 {

@@ -9,6 +9,8 @@
 
 #include <string>
 
+struct aiMesh;
+
 namespace map_builder::core
 {
 namespace detail
@@ -21,6 +23,9 @@ TriangleMesh loadVrml(const std::string& path, std::string& format);
 
 /// Any format assimp reads. `format` receives "assimp: <importer name>".
 TriangleMesh loadWithAssimp(const std::string& path, std::string& format);
+
+/// Appends the triangles of one assimp mesh, moved by `world`; points and lines are skipped.
+void appendAssimpMesh(const aiMesh& part, const Eigen::Affine3d& world, TriangleMesh& mesh);
 
 }  // namespace detail
 }  // namespace map_builder::core

@@ -732,19 +732,7 @@ private:
         names.insert(part.mName.C_Str());
       if (!selected && name != part.mName.C_Str())
         continue;
-      for (unsigned int f = 0; f < part.mNumFaces; ++f)
-      {
-        const aiFace& face = part.mFaces[f];
-        if (face.mNumIndices != 3)
-          continue;
-        Triangle triangle;
-        for (int v = 0; v < 3; ++v)
-        {
-          const aiVector3D& p = part.mVertices[face.mIndices[v]];
-          triangle[v] = world * Eigen::Vector3d(p.x, p.y, p.z);
-        }
-        out.triangles.push_back(triangle);
-      }
+      detail::appendAssimpMesh(part, world, out);
     }
     for (unsigned int c = 0; c < node.mNumChildren; ++c)
       collectSubmesh(scene, *node.mChildren[c], world, name, selected, out, names);
