@@ -9,7 +9,6 @@
 #endif
 
 #include <algorithm>
-#include <bitset>
 #include <chrono>
 #include <cstdint>
 #include <vector>
@@ -67,6 +66,8 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
     maps.octomap = serializeOctomap(maps.grid, true, true, octomap_threads);
     maps.octomap_seconds = secondsSince(begin);
     maps.occupied_3d = countOccupied(maps.grid.cells());
+    if (options.octomap_consumer)
+      options.octomap_consumer(maps.octomap);
   };
   const auto project = [&]() {
     const auto begin = std::chrono::steady_clock::now();
@@ -84,16 +85,6 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
       project();
   });
   return maps;
-}
-
-std::uint64_t countVisibleOccupiedCells(const DenseGrid& grid)
-{
-  std::uint64_t count = 0;
-  // One high bit per visible cell.
-  detail::forEachVisibleWord(grid, [&count](int, int, int, std::uint64_t visible) {
-    count += std::uint64_t(std::bitset<64>(visible).count());
-  });
-  return count;
 }
 
 bool keepFreedMemoryForReuse()

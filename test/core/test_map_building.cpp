@@ -1,5 +1,6 @@
 #include "test_helpers.h"
 #include "map_builder/core/map_building.h"
+#include "map_builder/core/visible_cells.h"
 
 #include "map_builder/core/errors.h"
 #include "map_builder/core/map_files.h"
@@ -216,15 +217,18 @@ TEST(MapBuilding, VisibleOccupiedCellsOnWideRows)
   EXPECT_EQ(countVisibleOccupiedCells(bar), 28u * 9u - 26u);
   EXPECT_EQ(buried_seen, 0u);
 
-  // Random grids, non-binary values included, against the rule cell by cell.
+  // Random grids, non-binary values included, against the rule cell by cell: rows shorter than a
+  // 64-cell word, exactly two words, and ending two cells into a third.
   std::mt19937 rng(5);
   std::uniform_int_distribution<int> value(0, 9);
-  const GridSpec spec = makeSpec(0, 0, 0, 1.0, 53, 6, 7, 0);
-  for (int round = 0; round < 3; ++round)
+  const GridSpec specs[] = { makeSpec(0, 0, 0, 1.0, 53, 6, 7, 0), makeSpec(0, 0, 0, 1.0, 128, 4, 3, 2),
+                             makeSpec(0, 0, 0, 1.0, 130, 5, 2, 3) };
+  for (int round = 0; round < 9; ++round)
   {
+    const GridSpec& spec = specs[round % 3];
     DenseGrid grid(spec);
     for (std::uint8_t& cell : grid.cells())
-      cell = std::uint8_t(value(rng) < 3 + 2 * round ? 0 : value(rng) + 1);
+      cell = std::uint8_t(value(rng) < 1 + round ? 0 : value(rng) + 1);
     std::vector<std::array<int, 3>> expected, seen;
     for (int k = 0; k < spec.nz(); ++k)
       for (int j = 0; j < spec.ny(); ++j)
@@ -243,6 +247,10 @@ TEST(MapBuilding, VisibleOccupiedCellsOnWideRows)
     EXPECT_EQ(calls, expected.size());
     EXPECT_EQ(countVisibleOccupiedCells(grid), expected.size());
     EXPECT_EQ(seen, expected) << "round " << round;
+    std::vector<std::uint64_t> per_layer(std::size_t(spec.nz()), 0);
+    for (const auto& cell : expected)
+      ++per_layer[std::size_t(cell[2])];
+    EXPECT_EQ(VisibleCells(grid).layerCounts(), per_layer) << "round " << round;
   }
 }
 

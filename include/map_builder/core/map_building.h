@@ -8,7 +8,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <functional>
 #include <vector>
 
@@ -39,6 +38,10 @@ struct BuildOptions
   /// consumers are made from the same read-only grid. Put the longest first. An exception one
   /// throws fails the build.
   std::vector<std::function<void(const DenseGrid&)>> grid_consumers;
+  /// Optional work on the finished OctoMap payloads (e.g. building their messages), called once on
+  /// the OctoMap's thread right after it, while the grid consumers may still run. An exception it
+  /// throws fails the build.
+  std::function<void(const OctomapPayload&)> octomap_consumer;
 };
 
 /**
@@ -64,112 +67,5 @@ constexpr std::size_t REUSED_BUFFER_MAX_BYTES = std::size_t(32) << 20;
  * @returns whether the policy was applied.
  */
 bool keepFreedMemoryForReuse();
-
-namespace detail
-{
-/// The high bit of each byte of `bytes` that is not zero (byte-wise: the bytes keep their memory order).
-inline std::uint64_t nonZeroBytes(std::uint64_t bytes)
-{
-  constexpr std::uint64_t LOW7 = 0x7F7F7F7F7F7F7F7FULL;
-  return (((bytes & LOW7) + LOW7) | bytes) & ~LOW7;
-}
-
-inline std::uint64_t load8(const std::uint8_t* bytes)
-{
-  std::uint64_t word;
-  std::memcpy(&word, bytes, sizeof(word));
-  return word;
-}
-
-/**
- * The scan behind forEachVisibleOccupiedCell(): calls visit(i, j, k, visible) in index order for
- * runs of up to 8 cells of row (j, k) starting at cell i, where byte b of `visible` (in memory
- * order) is non-zero when cell i + b is an occupied cell not buried by six occupied neighbours.
- */
-template <typename Visit>
-void forEachVisibleWord(const DenseGrid& grid, Visit&& visit)
-{
-  const GridSpec& spec = grid.spec();
-  const int nx = spec.nx(), ny = spec.ny(), nz = spec.nz();
-  if (grid.cells().size() != spec.cellCount())
-    return;
-  const std::uint8_t* cells = grid.cells().data();
-  const std::ptrdiff_t stride_y = nx, stride_z = std::ptrdiff_t(nx) * ny;
-  std::uint64_t one_cell = 0;  // byte 0 set
-  std::memset(&one_cell, 0x80, 1);
-  for (int k = 0; k < nz; ++k)
-  {
-    for (int j = 0; j < ny; ++j)
-    {
-      const std::uint8_t* row = cells + stride_z * k + stride_y * j;
-      const bool inner_row = j > 0 && j + 1 < ny && k > 0 && k + 1 < nz;
-      int i = 0;
-      while (i < nx)
-      {
-        if (i + 8 <= nx)
-        {
-          const std::uint64_t occupied = nonZeroBytes(load8(row + i));
-          if (occupied == 0 || !inner_row)
-          {
-            if (occupied)
-              visit(i, j, k, occupied);  // on a face of the grid every occupied cell shows
-            i += 8;
-            continue;
-          }
-          if (i > 0 && i + 9 <= nx)
-          {
-            // Each neighbour word lines up byte for byte with the cells'.
-            const std::uint64_t buried =
-                nonZeroBytes(load8(row + i - 1)) & nonZeroBytes(load8(row + i + 1)) &
-                nonZeroBytes(load8(row + i - stride_y)) & nonZeroBytes(load8(row + i + stride_y)) &
-                nonZeroBytes(load8(row + i - stride_z)) & nonZeroBytes(load8(row + i + stride_z));
-            const std::uint64_t visible = occupied & ~buried;
-            if (visible)
-              visit(i, j, k, visible);
-            i += 8;
-            continue;
-          }
-        }
-        // The ends of the rows.
-        const bool buried = inner_row && i > 0 && i + 1 < nx && row[i - 1] && row[i + 1] && row[i - stride_y] &&
-                            row[i + stride_y] && row[i - stride_z] && row[i + stride_z];
-        if (row[i] && !buried)
-          visit(i, j, k, one_cell);
-        ++i;
-      }
-    }
-  }
-}
-}  // namespace detail
-
-/**
- * Calls f(i, j, k) for every occupied cell a CUBE_LIST marker of the grid shows, in index order
- * (SPEC section 1): every occupied cell except those whose six face neighbours are all occupied
- * (cells on the grid's faces always show). Eight cells are tested at a time, so on a mostly empty
- * grid this costs little more than the calls. Size the marker's arrays first with
- * countVisibleOccupiedCells().
- * @returns the number of calls.
- */
-template <typename F>
-std::uint64_t forEachVisibleOccupiedCell(const DenseGrid& grid, F&& f)
-{
-  std::uint64_t calls = 0;
-  detail::forEachVisibleWord(grid, [&](int i, int j, int k, std::uint64_t visible) {
-    std::uint8_t bytes[8];
-    std::memcpy(bytes, &visible, sizeof(bytes));
-    for (int b = 0; b < 8; ++b)
-    {
-      if (bytes[b])
-      {
-        f(i + b, j, k);
-        ++calls;
-      }
-    }
-  });
-  return calls;
-}
-
-/// The number of calls forEachVisibleOccupiedCell() makes, counted eight cells at a time.
-std::uint64_t countVisibleOccupiedCells(const DenseGrid& grid);
 
 }  // namespace map_builder::core
