@@ -7,6 +7,7 @@
 #include "map_builder/core/probability_archive.h"
 #include "map_builder/ros/msg_conversions.h"
 #include "map_builder/ros/ros_params.h"
+#include "map_builder/ros/set_grid_messages.h"
 
 #include <geometry_msgs/PointStamped.h>
 #include <map_builder/Grid3D.h>
@@ -184,42 +185,37 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     std_msgs::Header header;
     header.frame_id = config_.frame_id;
     header.stamp = ros::Time::now();
-    // The messages made from the 3D grid alone are built beside the OctoMap and the 2D map.
-    Grid3D grid_3d;
-    visualization_msgs::MarkerArray markers;
-    if (config_.publish_markers)
-      options.grid_consumers.push_back([&](const core::DenseGrid& grid) { markers = toMarkerArray(grid, header); });
-    options.grid_consumers.push_back([&](const core::DenseGrid& grid) { grid_3d = toGrid3D(grid, header); });
     // Infinite planes (SDF ground planes) become triangles clipped to this grid.
     core::TriangleMesh plane_storage;
-    auto built = std::make_shared<core::BuiltMaps>(
-        core::buildMaps(core::meshForGrid(*model, spec, plane_storage), spec, options));
-    const core::BuiltMaps& maps = *built;
+    SetGridMessages messages = buildSetGridMessages(core::meshForGrid(*model, spec, plane_storage), spec, options,
+                                                    header, config_.publish_markers);
+    const core::BuiltMaps& maps = *messages.maps;
     auto next = std::make_shared<Published>();
     next->spec = spec;
-    next->map = toOccupancyGrid(spec, maps.map2d, header);
-    next->octomap_binary = toOctomapMsg(maps.octomap, true, header);
-    const octomap_msgs::Octomap octomap_full = toOctomapMsg(maps.octomap, false, header);
+    next->header = header;
+    next->map = std::move(messages.map);
+    next->maps = messages.maps;
     ProbabilityGrid probability;
     const bool reused = findReusableArchive(spec, core::sanitizeModelName(model->name), probability);
     if (reused)
       probability.header = header;
 
+    // The large messages are already serialised: publish() sends their buffers as they are.
     map_pub_.publish(next->map);
     map_metadata_pub_.publish(next->map.info);
-    octomap_binary_pub_.publish(next->octomap_binary);
-    octomap_full_pub_.publish(octomap_full);
-    grid_3d_pub_.publish(grid_3d);
-    map_offset_pub_.publish(toMapOffset(spec, header));
+    octomap_binary_pub_.publish(messages.octomap_binary);
+    octomap_full_pub_.publish(messages.octomap_full);
+    grid_3d_pub_.publish(messages.grid_3d);
+    map_offset_pub_.publish(messages.map_offset);
     if (config_.publish_markers)
-      markers_pub_.publish(markers);
+      markers_pub_.publish(messages.markers);
     if (reused)
       probability_pub_.publish(probability);
     {
       std::lock_guard<std::mutex> lock(published_mutex_);
       published_ = next;
     }
-    current_maps_ = built;
+    current_maps_ = messages.maps;
 
     response.success = true;
     response.occupied_cells_3d = maps.occupied_3d;
@@ -394,7 +390,7 @@ bool MapBuilderServer::onGetOctomap(octomap_msgs::GetOctomap::Request&, octomap_
     ROS_WARN_THROTTLE(5.0, "map_builder: octomap_binary called before any set_grid succeeded");
     return false;
   }
-  response.map = current->octomap_binary;
+  response.map = toOctomapMsg(current->maps->octomap, true, current->header);
   return true;
 }
 

@@ -1,8 +1,6 @@
 #include "map_builder/ros/msg_conversions.h"
 
 #include "map_builder/core/errors.h"
-#include "map_builder/core/map_building.h"
-
 
 #include <algorithm>
 
@@ -77,15 +75,6 @@ nav_msgs::OccupancyGrid toOccupancyGrid(const core::GridSpec& spec, const std::v
   return grid;
 }
 
-Grid3D toGrid3D(const core::DenseGrid& grid, const std_msgs::Header& header)
-{
-  Grid3D msg;
-  msg.header = header;
-  msg.spec = toMsg(grid.spec());
-  msg.data = grid.cells();
-  return msg;
-}
-
 geometry_msgs::PointStamped toMapOffset(const core::GridSpec& spec, const std_msgs::Header& header)
 {
   geometry_msgs::PointStamped offset;
@@ -107,59 +96,6 @@ octomap_msgs::Octomap toOctomapMsg(const core::OctomapPayload& payload, bool bin
   if (msg.data.empty())
     throw core::MapBuilderError(std::string("the ") + (binary ? "binary" : "full") + " OctoMap payload was not built");
   return msg;
-}
-
-visualization_msgs::MarkerArray toMarkerArray(const core::DenseGrid& grid, const std_msgs::Header& header)
-{
-  visualization_msgs::MarkerArray markers;
-  visualization_msgs::Marker clear;
-  clear.header = header;
-  clear.action = visualization_msgs::Marker::DELETEALL;
-  markers.markers.push_back(clear);
-
-  const core::GridSpec& spec = grid.spec();
-  visualization_msgs::Marker cubes;
-  cubes.header = header;
-  cubes.ns = "occupied_cells";
-  cubes.id = 0;
-  cubes.type = visualization_msgs::Marker::CUBE_LIST;
-  cubes.action = visualization_msgs::Marker::ADD;
-  cubes.pose.orientation.w = 1.0;
-  cubes.scale.x = cubes.scale.y = cubes.scale.z = spec.grid_size;
-  cubes.color.a = 1.0;
-
-  // One colour per layer (blue -> green -> red with height), one centre coordinate per index.
-  const int nz = spec.nz();
-  std::vector<std_msgs::ColorRGBA> layer_colors(static_cast<std::size_t>(nz));
-  std::vector<double> xs(static_cast<std::size_t>(spec.nx())), ys(static_cast<std::size_t>(spec.ny())),
-      zs(static_cast<std::size_t>(nz));
-  for (int k = 0; k < nz; ++k)
-  {
-    const double t = nz > 1 ? double(k) / double(nz - 1) : 0.0;
-    layer_colors[k].r = float(std::clamp(2.0 * t - 1.0, 0.0, 1.0));
-    layer_colors[k].g = float(1.0 - std::abs(2.0 * t - 1.0));
-    layer_colors[k].b = float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0));
-    layer_colors[k].a = 1.0f;
-    zs[k] = core::cellCenter(spec, 0, 0, k).z();
-  }
-  for (int i = 0; i < spec.nx(); ++i)
-    xs[i] = core::cellCenter(spec, i, 0, 0).x();
-  for (int j = 0; j < spec.ny(); ++j)
-    ys[j] = core::cellCenter(spec, 0, j, 0).y();
-
-  const std::uint64_t count = core::countVisibleOccupiedCells(grid);
-  cubes.points.reserve(count);
-  cubes.colors.reserve(count);
-  core::forEachVisibleOccupiedCell(grid, [&](int i, int j, int k) {
-    geometry_msgs::Point point;
-    point.x = xs[i];
-    point.y = ys[j];
-    point.z = zs[k];
-    cubes.points.push_back(point);
-    cubes.colors.push_back(layer_colors[k]);
-  });
-  markers.markers.push_back(cubes);
-  return markers;
 }
 
 ProbabilityGrid toProbabilityGrid(const core::ProbabilityArchive& archive, const std::string& source_file,

@@ -198,12 +198,45 @@ TEST(MapBuilderRos, LatchedMapsArriveAndMatchTheReference)
 
   auto markers = waitForLatched<visualization_msgs::MarkerArray>("occupied_cells_vis_array");
   ASSERT_TRUE(markers);
-  ASSERT_EQ(markers->markers.size(), 2u);
+  // A DELETEALL, then one CUBE_LIST per layer with shown cells: every shown cell is an occupied
+  // cell of the reference grid, in its layer, and every occupied cell with an empty face neighbour
+  // (or on the grid's faces) is shown.
+  ASSERT_GE(markers->markers.size(), 2u);
   EXPECT_EQ(markers->markers[0].action, visualization_msgs::Marker::DELETEALL);
-  EXPECT_EQ(markers->markers[1].type, visualization_msgs::Marker::CUBE_LIST);
-  EXPECT_EQ(markers->markers[1].header.frame_id, frame);
-  EXPECT_LE(markers->markers[1].points.size(), expected.occupiedCount());
-  EXPECT_GT(markers->markers[1].points.size(), 0u);
+  std::vector<std::uint8_t> shown(spec.cellCount(), 0);
+  for (std::size_t m = 1; m < markers->markers.size(); ++m)
+  {
+    const visualization_msgs::Marker& layer = markers->markers[m];
+    EXPECT_EQ(layer.type, visualization_msgs::Marker::CUBE_LIST);
+    EXPECT_EQ(layer.ns, "occupied_cells");
+    EXPECT_EQ(layer.header.frame_id, frame);
+    EXPECT_DOUBLE_EQ(layer.scale.x, spec.grid_size);
+    EXPECT_FALSE(layer.points.empty());
+    for (const geometry_msgs::Point& p : layer.points)
+    {
+      const int i = int(std::floor((p.x - spec.origin_x) / spec.grid_size));
+      const int j = int(std::floor((p.y - spec.origin_y) / spec.grid_size));
+      const int k = int(std::floor((p.z - spec.origin_z) / spec.grid_size)) + spec.grid_number_z_lo;
+      ASSERT_TRUE(i >= 0 && j >= 0 && k >= 0 && i < spec.nx() && j < spec.ny() && k < spec.nz());
+      EXPECT_EQ(k, layer.id);
+      EXPECT_TRUE(expected.occupied(i, j, k)) << "shown cell " << i << ", " << j << ", " << k;
+      shown[core::cellIndex(spec, i, j, k)] = 1;
+    }
+  }
+  std::size_t missing = 0;
+  for (int k = 0; k < spec.nz(); ++k)
+    for (int j = 0; j < spec.ny(); ++j)
+      for (int i = 0; i < spec.nx(); ++i)
+      {
+        const auto occupied = [&](int a, int b, int c) {
+          return a >= 0 && b >= 0 && c >= 0 && a < spec.nx() && b < spec.ny() && c < spec.nz() &&
+                 expected.occupied(a, b, c);
+        };
+        const bool buried = occupied(i - 1, j, k) && occupied(i + 1, j, k) && occupied(i, j - 1, k) &&
+                            occupied(i, j + 1, k) && occupied(i, j, k - 1) && occupied(i, j, k + 1);
+        missing += expected.occupied(i, j, k) && !buried && !shown[core::cellIndex(spec, i, j, k)];
+      }
+  EXPECT_EQ(missing, 0u);
 
   auto full = waitForLatched<octomap_msgs::Octomap>("octomap_full");
   ASSERT_TRUE(full);

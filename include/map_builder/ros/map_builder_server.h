@@ -56,8 +56,9 @@ private:
   struct Published
   {
     core::GridSpec spec;
+    std_msgs::Header header;  ///< of the published messages
     nav_msgs::OccupancyGrid map;
-    octomap_msgs::Octomap octomap_binary;
+    std::shared_ptr<const core::BuiltMaps> maps;  ///< the OctoMap payloads are served from here
   };
 
   bool onSetGrid(SetGrid::Request& request, SetGrid::Response& response);

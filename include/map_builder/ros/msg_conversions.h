@@ -1,12 +1,10 @@
 #pragma once
 
-#include "map_builder/core/dense_grid.h"
 #include "map_builder/core/grid_spec.h"
 #include "map_builder/core/octomap_conversion.h"
 #include "map_builder/core/probability_archive.h"
 
 #include <geometry_msgs/PointStamped.h>
-#include <map_builder/Grid3D.h>
 #include <map_builder/GridSpec.h>
 #include <map_builder/ProbabilityGrid.h>
 #include <map_builder/SetGrid.h>
@@ -14,7 +12,6 @@
 #include <nav_msgs/OccupancyGrid.h>
 #include <octomap/OcTree.h>
 #include <octomap_msgs/Octomap.h>
-#include <visualization_msgs/MarkerArray.h>
 
 #include <cstdint>
 #include <string>
@@ -36,22 +33,12 @@ nav_msgs::MapMetaData toMapMetaData(const core::GridSpec& spec, const ros::Time&
 nav_msgs::OccupancyGrid toOccupancyGrid(const core::GridSpec& spec, const std::vector<std::uint8_t>& map2d,
                                         const std_msgs::Header& header);
 
-/// The dense grid as 0/1 bytes in SPEC section 1 order.
-Grid3D toGrid3D(const core::DenseGrid& grid, const std_msgs::Header& header);
-
 /// The grid origin (origin_x, origin_y, origin_z), for localisation.
 geometry_msgs::PointStamped toMapOffset(const core::GridSpec& spec, const std_msgs::Header& header);
 
 /// octomap_msgs/Octomap from a serialised tree: binary (free/occupied bits, as octomap_server's
 /// octomap_binary) or full (log-odds). @throws core::MapBuilderError if that payload was not made.
 octomap_msgs::Octomap toOctomapMsg(const core::OctomapPayload& payload, bool binary, const std_msgs::Header& header);
-
-/**
- * rviz markers: a DELETEALL marker, then one CUBE_LIST (namespace "occupied_cells") of every
- * occupied cell that is not hidden by six occupied neighbours (cells on the grid's border are
- * always shown), coloured by height from blue (lowest layer) to red (highest).
- */
-visualization_msgs::MarkerArray toMarkerArray(const core::DenseGrid& grid, const std_msgs::Header& header);
 
 /// An archive's probabilities (stored as float64) as the float32 message, with its time and path.
 ProbabilityGrid toProbabilityGrid(const core::ProbabilityArchive& archive, const std::string& source_file,

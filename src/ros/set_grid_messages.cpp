@@ -1,0 +1,51 @@
+#include "map_builder/ros/set_grid_messages.h"
+
+#include "map_builder/ros/msg_conversions.h"
+
+#include <atomic>
+#include <chrono>
+
+namespace map_builder
+{
+namespace
+{
+/// Adds the time `work` takes to `total` (the consumers run on several threads at once).
+template <class Work>
+void timed(std::atomic<std::int64_t>& total_ns, Work&& work)
+{
+  const auto start = std::chrono::steady_clock::now();
+  work();
+  total_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count();
+}
+}  // namespace
+
+SetGridMessages buildSetGridMessages(const core::TriangleMesh& mesh, const core::GridSpec& spec,
+                                     core::BuildOptions options, const std_msgs::Header& header, bool markers)
+{
+  SetGridMessages out;
+  std::atomic<std::int64_t> serialize_ns(0);
+  // The marker array is the longest consumer, so it goes first.
+  if (markers)
+    options.grid_consumers.insert(options.grid_consumers.begin(), [&](const core::DenseGrid& grid) {
+      timed(serialize_ns, [&] { out.markers = serializeOccupiedCellsMarkers(grid, header); });
+    });
+  options.grid_consumers.push_back([&](const core::DenseGrid& grid) {
+    timed(serialize_ns, [&] { out.grid_3d = serializeGrid3D(grid, header); });
+  });
+  options.octomap_consumer = [&](const core::OctomapPayload& payload) {
+    timed(serialize_ns, [&] {
+      out.octomap_binary = serializeOctomap(payload, true, header);
+      out.octomap_full = serializeOctomap(payload, false, header);
+    });
+  };
+  auto maps = std::make_shared<core::BuiltMaps>(core::buildMaps(mesh, spec, options));
+  timed(serialize_ns, [&] {
+    out.map = toOccupancyGrid(spec, maps->map2d, header);
+    out.map_offset = toMapOffset(spec, header);
+  });
+  out.maps = std::move(maps);
+  out.messages_seconds = double(serialize_ns.load()) * 1e-9;
+  return out;
+}
+
+}  // namespace map_builder
