@@ -61,7 +61,7 @@ target_link_libraries(map_builder_core PUBLIC Eigen3::Eigen octomap octomath Thr
 set_target_properties(map_builder_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Tools that need no roscore.
-foreach(tool map_builder_archive map_builder_bench map_builder_cli)
+foreach(tool map_builder_archive map_builder_cli)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/tools/${tool}.cpp)
     add_executable(${tool} src/tools/${tool}.cpp)
     target_link_libraries(${tool} map_builder_core)
@@ -94,11 +94,15 @@ if(NOT MAP_BUILDER_CORE_ONLY)
   add_executable(map_builder_saver src/nodelet/map_builder_saver.cpp)
   target_link_libraries(map_builder_saver map_builder_ros ${catkin_LIBRARIES})
 
+  # The benchmark times the node's own message serialisation (no roscore needed).
+  add_executable(map_builder_bench src/tools/map_builder_bench.cpp)
+  target_link_libraries(map_builder_bench map_builder_ros ${catkin_LIBRARIES})
+
   install(TARGETS map_builder_core map_builder_ros map_builder_nodelet
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(TARGETS map_builder_node map_builder_saver RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(TARGETS map_builder_node map_builder_saver map_builder_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
   install(DIRECTORY launch config models DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
   install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

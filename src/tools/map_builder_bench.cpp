@@ -12,6 +12,9 @@
 #include "map_builder/core/projection_2d.h"
 #include "map_builder/core/triangle_mesh.h"
 #include "map_builder/core/voxelizer.h"
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/ros/serialized_messages.h"
+#include "map_builder/ros/set_grid_messages.h"
 
 #include <octomap/OcTree.h>
 
@@ -42,6 +45,7 @@ namespace
 {
 namespace fs = std::filesystem;
 namespace mb = map_builder::core;
+namespace mr = map_builder;
 using Clock = std::chrono::steady_clock;
 
 constexpr const char* SAMPLE_WORLD = "models/EnvSampleWithBumpAndObstacle.wrl";
@@ -422,39 +426,14 @@ std::string formatCell(double g)
 
 // ------------------------------------------------------------------------------------------ messages
 
-// The payloads the ROS layer builds per set_grid (src/ros/msg_conversions.cpp), without ROS types:
-// same element types and sizes, same loops, so their cost is the node's.
-struct MarkerPoint
+// The node's own code (src/ros/set_grid_messages.cpp): every message serialised as publish() gets it.
+std_msgs::Header benchHeader()
 {
-  double x, y, z;  // geometry_msgs/Point
-};
-struct MarkerColor
-{
-  float r, g, b, a;  // std_msgs/ColorRGBA
-};
-
-struct Messages
-{
-  std::vector<std::int8_t> occupancy;       // nav_msgs/OccupancyGrid.data
-  std::vector<std::int8_t> octomap_binary;  // octomap_msgs/Octomap.data (binary)
-  std::vector<std::int8_t> octomap_full;    // octomap_msgs/Octomap.data (full)
-  std::vector<std::uint8_t> grid_3d;        // map_builder/Grid3D.data
-  std::vector<MarkerPoint> marker_points;   // the CUBE_LIST marker
-  std::vector<MarkerColor> marker_colors;
-
-  std::size_t bytes() const
-  {
-    return occupancy.size() + octomap_binary.size() + octomap_full.size() + grid_3d.size() +
-           marker_points.size() * sizeof(MarkerPoint) + marker_colors.size() * sizeof(MarkerColor);
-  }
-};
-
-std::vector<std::int8_t> toOccupancyData(const std::vector<std::uint8_t>& map2d)
-{
-  std::vector<std::int8_t> data(map2d.size());
-  std::transform(map2d.begin(), map2d.end(), data.begin(),
-                 [](std::uint8_t cell) { return std::int8_t(cell ? 100 : 0); });
-  return data;
+  std_msgs::Header header;
+  header.frame_id = "map";
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  header.stamp.fromNSec(std::uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count()));
+  return header;
 }
 
 /// What OcTree::writeBinaryData() / writeData() write for `tree` (the updateNode baseline's bytes, to
@@ -470,109 +449,32 @@ std::vector<std::int8_t> treeBytes(const octomap::OcTree& tree, bool binary)
   return std::vector<std::int8_t>(bytes.begin(), bytes.end());
 }
 
-/// As toMarkerArray() (src/ros/msg_conversions.cpp) builds the CUBE_LIST: the visible occupied cells
-/// counted (countVisibleOccupiedCells()), fresh arrays reserved for them, then filled
-/// (forEachVisibleOccupiedCell()) with the cell centres (cellCenter()) and a height colour ramp.
-void toMarkers(const mb::DenseGrid& grid, std::vector<MarkerPoint>& points, std::vector<MarkerColor>& colors)
+/// The bytes publish() sends for each message of a set_grid, kept as the latched topics keep them.
+struct PublishedBytes
 {
-  const mb::GridSpec& spec = grid.spec();
-  const int nz = spec.nz();
-  std::vector<MarkerColor> layer_colors(nz);
-  for (int k = 0; k < nz; ++k)
-  {
-    const double t = nz > 1 ? double(k) / double(nz - 1) : 0.0;
-    layer_colors[k] = { float(std::clamp(2.0 * t - 1.0, 0.0, 1.0)), float(1.0 - std::abs(2.0 * t - 1.0)),
-                        float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0)), 1.0f };
-  }
-  // A centre coordinate depends on its own axis' index only: three small tables instead of a
-  // cellCenter() per cell.
-  std::vector<double> xs(spec.nx()), ys(spec.ny()), zs(nz);
-  for (int i = 0; i < spec.nx(); ++i)
-  {
-    xs[i] = mb::cellCenter(spec, i, 0, 0).x();
-  }
-  for (int j = 0; j < spec.ny(); ++j)
-  {
-    ys[j] = mb::cellCenter(spec, 0, j, 0).y();
-  }
-  for (int k = 0; k < nz; ++k)
-  {
-    zs[k] = mb::cellCenter(spec, 0, 0, k).z();
-  }
-  const std::uint64_t count = mb::countVisibleOccupiedCells(grid);
-  points = std::vector<MarkerPoint>();
-  colors = std::vector<MarkerColor>();
-  points.reserve(count);
-  colors.reserve(count);
-  mb::forEachVisibleOccupiedCell(grid, [&](int i, int j, int k) {
-    points.push_back({ xs[i], ys[j], zs[k] });
-    colors.push_back(layer_colors[k]);
-  });
-}
-
-struct MessageTimes
-{
-  double occupancy = 0.0, octomap_binary = 0.0, octomap_full = 0.0, grid_3d = 0.0, markers = 0.0;
-  double total() const { return occupancy + octomap_binary + octomap_full + grid_3d + markers; }
+  mr::SetGridMessages messages;
+  std::vector<ros::SerializedMessage> sent;
 };
 
-/// octomap_msgs/Octomap.data from a payload: a copy, since the node keeps its BuiltMaps (map files
-/// are written from them later).
-std::vector<std::int8_t> toOctomapData(const std::vector<std::int8_t>& payload)
-{
-  return payload;
-}
-
-// The messages made from the 3D grid alone: the node builds them as buildMaps()'s grid_consumers,
-// beside the OctoMap.
-void buildMarkerMessage(const mb::DenseGrid& grid, Messages& messages, MessageTimes& times)
-{
-  const Clock::time_point start = Clock::now();
-  toMarkers(grid, messages.marker_points, messages.marker_colors);
-  times.markers = secondsSince(start);
-}
-
-void buildGrid3dMessage(const mb::DenseGrid& grid, Messages& messages, MessageTimes& times)
-{
-  const Clock::time_point start = Clock::now();
-  messages.grid_3d = grid.cells();
-  times.grid_3d = secondsSince(start);
-}
-
-/// The messages made from the finished maps.
-void buildMapMessages(const mb::BuiltMaps& maps, Messages& messages, MessageTimes& times)
-{
-  Clock::time_point start = Clock::now();
-  messages.occupancy = toOccupancyData(maps.map2d);
-  times.occupancy = secondsSince(start);
-  start = Clock::now();
-  messages.octomap_binary = toOctomapData(maps.octomap.binary);
-  times.octomap_binary = secondsSince(start);
-  start = Clock::now();
-  messages.octomap_full = toOctomapData(maps.octomap.full);
-  times.octomap_full = secondsSince(start);
-}
-
-/// What a set_grid does before publishing: validate, build every map, build every message.
-struct SetGridRun
-{
-  mb::BuiltMaps maps;
-  Messages messages;
-  MessageTimes message_times;
-};
-
-void runSetGrid(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, int threads, SetGridRun& run)
+/**
+ * What a set_grid does up to the network (MapBuilderServer::buildAndPublish()): validate, build
+ * every map and message (buildSetGridMessages()), then what publish() does with each: roscpp
+ * serialises the small structs, and takes the large messages' buffers as they are.
+ */
+PublishedBytes runSetGrid(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, int threads)
 {
   spec.validate(mb::DEFAULT_MAX_CELLS);
   (void)mb::isLatticeAligned(spec);  // the node warns on it
   mb::BuildOptions options;  // the node's defaults: surface mode, original 2D rule
   options.voxelize.threads = threads;
-  options.grid_consumers = {
-    [&run](const mb::DenseGrid& grid) { buildMarkerMessage(grid, run.messages, run.message_times); },
-    [&run](const mb::DenseGrid& grid) { buildGrid3dMessage(grid, run.messages, run.message_times); },
-  };
-  run.maps = mb::buildMaps(mesh, spec, options);
-  buildMapMessages(run.maps, run.messages, run.message_times);
+  PublishedBytes out{ mr::buildSetGridMessages(mesh, spec, options, benchHeader(), true), {} };
+  const mr::SetGridMessages& m = out.messages;
+  namespace ser = ros::serialization;
+  out.sent = { ser::serializeMessage(m.map),           ser::serializeMessage(m.map.info),
+               ser::serializeMessage(m.octomap_binary), ser::serializeMessage(m.octomap_full),
+               ser::serializeMessage(m.grid_3d),        ser::serializeMessage(m.map_offset),
+               ser::serializeMessage(m.markers) };
+  return out;
 }
 
 // ------------------------------------------------------------------------------------------ octomap baseline
@@ -899,30 +801,32 @@ CaseResult measureCase(const Settings& settings, const Case& c)
                          treeBytes(*baseline, false) == payload.full;
   baseline.reset();
 
-  std::vector<std::int8_t> bytes;
-  result.msg_occupancy = timeRuns(runs, [&]() { bytes = toOccupancyData(map2d); });
-  result.bytes_occupancy = bytes.size();
-  result.msg_octomap_binary = timeRuns(runs, [&]() {
-    bytes = std::vector<std::int8_t>();
-    bytes = toOctomapData(payload.binary);
+  // Each message as the node makes it for publish(): the small ones serialised by roscpp, the large
+  // ones straight from the maps (a fresh buffer per run, as publish() makes).
+  const std_msgs::Header header = benchHeader();
+  ros::SerializedMessage message;
+  const auto timeMessage = [&](auto make) {
+    return timeRuns(runs, [&]() {
+      message = ros::SerializedMessage();
+      message = make();
+    });
+  };
+  result.msg_occupancy = timeMessage([&]() {
+    const nav_msgs::OccupancyGrid map = mr::toOccupancyGrid(spec, map2d, header);
+    ros::serialization::serializeMessage(map.info);
+    ros::serialization::serializeMessage(mr::toMapOffset(spec, header));
+    return ros::serialization::serializeMessage(map);
   });
-  result.bytes_octomap_binary = bytes.size();
-  result.msg_octomap_full = timeRuns(runs, [&]() {
-    bytes = std::vector<std::int8_t>();
-    bytes = toOctomapData(payload.full);
-  });
-  result.bytes_octomap_full = bytes.size();
-  bytes = std::vector<std::int8_t>();
-  std::vector<std::uint8_t> grid_bytes;
-  result.msg_grid_3d = timeRuns(runs, [&]() { grid_bytes = grid.cells(); });
-  result.bytes_grid_3d = grid_bytes.size();
-  grid_bytes = std::vector<std::uint8_t>();
-  std::vector<MarkerPoint> points;
-  std::vector<MarkerColor> colors;
-  result.msg_markers = timeRuns(runs, [&]() { toMarkers(grid, points, colors); });
-  result.bytes_markers = points.size() * sizeof(MarkerPoint) + colors.size() * sizeof(MarkerColor);
-  points = std::vector<MarkerPoint>();
-  colors = std::vector<MarkerColor>();
+  result.bytes_occupancy = message.num_bytes;
+  result.msg_octomap_binary = timeMessage([&]() { return mr::serializeOctomap(payload, true, header).bytes; });
+  result.bytes_octomap_binary = message.num_bytes;
+  result.msg_octomap_full = timeMessage([&]() { return mr::serializeOctomap(payload, false, header).bytes; });
+  result.bytes_octomap_full = message.num_bytes;
+  result.msg_grid_3d = timeMessage([&]() { return mr::serializeGrid3D(grid, header).bytes; });
+  result.bytes_grid_3d = message.num_bytes;
+  result.msg_markers = timeMessage([&]() { return mr::serializeOccupiedCellsMarkers(grid, header).bytes; });
+  result.bytes_markers = message.num_bytes;
+  message = ros::SerializedMessage();
   payload = mb::OctomapPayload();
   map2d = std::vector<std::uint8_t>();
   grid = mb::DenseGrid();
@@ -930,12 +834,11 @@ CaseResult measureCase(const Settings& settings, const Case& c)
   progress(c.id + ": set_grid path");
   std::vector<double> voxelize_s, project_s, octomap_s, messages_s;
   result.setgrid = timeRuns(runs, [&]() {
-    SetGridRun run;
-    runSetGrid(mesh, spec, settings.threads, run);
-    voxelize_s.push_back(run.maps.voxelize_seconds);
-    project_s.push_back(run.maps.project_seconds);
-    octomap_s.push_back(run.maps.octomap_seconds);
-    messages_s.push_back(run.message_times.total());
+    const PublishedBytes run = runSetGrid(mesh, spec, settings.threads);
+    voxelize_s.push_back(run.messages.maps->voxelize_seconds);
+    project_s.push_back(run.messages.maps->project_seconds);
+    octomap_s.push_back(run.messages.maps->octomap_seconds);
+    messages_s.push_back(run.messages.messages_seconds);
   });
   auto median = [](const std::vector<double>& values) {
     Timing t;
@@ -1013,8 +916,7 @@ int memoryChild(const std::string& source, const std::string& spec_text, int thr
     std::string report;
     if (mode == "setgrid")
     {
-      SetGridRun run;
-      runSetGrid(mesh, spec, threads, run);
+      const PublishedBytes run = runSetGrid(mesh, spec, threads);
       const double peak = std::max(procStatusBytes("VmHWM"), procStatusBytes("VmRSS"));
       std::ostringstream line;
       line << std::setprecision(17) << "MEMORY " << double(mesh.size() * sizeof(mb::Triangle)) << ' ' << baseline
@@ -1031,20 +933,20 @@ int memoryChild(const std::string& source, const std::string& spec_text, int thr
       report += stageLine("project_2d", baseline);
       const mb::OctomapPayload payload = mb::serializeOctomap(grid, true, true, threads);
       report += stageLine("octomap", baseline);
-      const std::vector<std::int8_t> occupancy = toOccupancyData(map2d);
-      const std::vector<std::int8_t> binary = toOctomapData(payload.binary);
+      const std_msgs::Header header = benchHeader();
+      const ros::SerializedMessage occupancy =
+          ros::serialization::serializeMessage(mr::toOccupancyGrid(spec, map2d, header));
+      const ros::SerializedMessage binary = mr::serializeOctomap(payload, true, header).bytes;
       report += stageLine("msg_octomap_binary", baseline);
-      const std::vector<std::int8_t> full = toOctomapData(payload.full);
+      const ros::SerializedMessage full = mr::serializeOctomap(payload, false, header).bytes;
       report += stageLine("msg_octomap_full", baseline);
-      const std::vector<std::uint8_t> grid_3d = grid.cells();
+      const ros::SerializedMessage grid_3d = mr::serializeGrid3D(grid, header).bytes;
       report += stageLine("msg_grid_3d", baseline);
-      std::vector<MarkerPoint> points;
-      std::vector<MarkerColor> colors;
-      toMarkers(grid, points, colors);
+      const ros::SerializedMessage markers = mr::serializeOccupiedCellsMarkers(grid, header).bytes;
       report += stageLine("msg_markers", baseline);
       std::ostringstream line;
-      line << "SIZES " << grid.cells().size() << ' ' << binary.size() << ' ' << full.size() << ' '
-           << points.size() * (sizeof(MarkerPoint) + sizeof(MarkerColor)) << '\n';
+      line << "SIZES " << grid.cells().size() << ' ' << binary.num_bytes << ' ' << full.num_bytes << ' '
+           << markers.num_bytes << '\n';
       report += line.str();
     }
     std::cout << report << std::flush;
@@ -1620,7 +1522,8 @@ void printTables(const Settings& settings, const std::vector<CaseResult>& result
   }
   stages.print(out, "Stages (medians; octomap = serializeOctomap, both payloads; octo speedup = updateNode-per-cell "
                     "time / octomap time; octo equal = the payloads are byte for byte the updateNode tree's "
-                    "writeBinaryData / writeData, and the node counts equal)");
+                    "writeBinaryData / writeData, and the node counts equal; msg = each message serialised "
+                    "as the node hands it to publish(), occ = map + map_metadata + map_offset)");
 
   Table path({ "case", "set_grid", "setgrid/vox", "cells/s", "voxelise", "2D", "octomap", "messages", "peak MiB",
                "budget MiB", "model MiB", "memory" });
@@ -1640,7 +1543,7 @@ void printTables(const Settings& settings, const std::vector<CaseResult>& result
                m.measured ? (m.withinBudget() ? "ok" : "OVER") + std::string(m.peak_reset ? "" : " (no reset)")
                           : "error" });
   }
-  path.print(out, "set_grid path (buildMaps + every message; setgrid/vox = set_grid time / fast voxelisation time; "
+  path.print(out, "set_grid path (the node's buildSetGridMessages() + the bytes publish() sends for every topic; setgrid/vox = set_grid time / fast voxelisation time; "
                   "stage shares of the stages' summed times (OctoMap, 2D and the grid messages run side by side); "
                   "peak = peak RSS above the loaded model, in a child process; budget = model + 2 B/cell + 64 MiB)");
 
