@@ -571,15 +571,15 @@ void rasterizeTriangles(const TriangleMesh& mesh, const CellBounds& bounds, std:
     for (double b : bounds.axis[a])
       grid_safe = grid_safe && exact::inSafeRange(b);
   const int ny = bounds.count(1);
-  // Small meshes finish before a thread would start; the result is the same either way.
   const std::size_t n = mesh.triangles.size();
-  threads = int(std::min<std::size_t>({std::size_t(resolveThreads(threads)), std::size_t(ny), 1 + n / 256}));
-  const int slabs = threads == 1 ? 1 : std::min(ny, 4 * threads);
+  const int max_threads = std::min(resolveThreads(threads), ny);
 
-  // The y-range of every triangle, to hand each slab only the triangles reaching it.
+  // The y-range of every triangle, to hand each slab only the triangles reaching it, and the cells
+  // of the triangles' boxes, a measure of the work.
   std::vector<int> row_lo(n), row_hi(n);
-  const int chunks = int(std::min<std::size_t>(std::size_t(threads) * 4, n / 4096 + 1));
-  parallelFor(chunks, threads, [&](int chunk) {
+  const int chunks = int(std::min<std::size_t>(std::size_t(max_threads) * 4, n / 4096 + 1));
+  std::vector<double> box_cells(std::size_t(chunks), 0.0);
+  parallelFor(chunks, max_threads, [&](int chunk) {
     TriangleRasterizer probe(bounds, grid_safe, cells);
     int lo[3], hi[3];
     for (std::size_t t = n * std::size_t(chunk) / std::size_t(chunks); t < n * std::size_t(chunk + 1) / std::size_t(chunks); ++t)
@@ -588,6 +588,7 @@ void rasterizeTriangles(const TriangleMesh& mesh, const CellBounds& bounds, std:
       {
         row_lo[t] = lo[1];
         row_hi[t] = hi[1];
+        box_cells[std::size_t(chunk)] += double(hi[0] - lo[0] + 1) * double(hi[1] - lo[1] + 1) * double(hi[2] - lo[2] + 1);
       }
       else
       {
@@ -596,6 +597,14 @@ void rasterizeTriangles(const TriangleMesh& mesh, const CellBounds& bounds, std:
       }
     }
   });
+  // Little work finishes before a thread would start: a thread per 256 triangles or per 64k cells
+  // of their boxes, whichever gives more. The result is the same for any count.
+  double work_cells = 0.0;
+  for (const double c : box_cells)
+    work_cells += c;
+  const double wanted = 1.0 + std::max(double(n) / 256.0, work_cells / 65536.0);
+  threads = int(std::min(double(max_threads), wanted));
+  const int slabs = threads == 1 ? 1 : std::min(ny, 4 * threads);
   auto slabBegin = [&](int s) { return int(std::int64_t(ny) * s / slabs); };
   std::vector<int> slab_of_row(std::size_t(ny) + 1);
   for (int s = 0; s < slabs; ++s)
