@@ -20,6 +20,8 @@ import open3d as o3d
 
 TARGET_RATIO = 3.0
 LONG_RUN_S = 10.0
+SHORT_STAGE_S = 0.02  # shorter stages get more runs, up to MAX_SHORT_RUNS (as map_builder_bench)
+MAX_SHORT_RUNS = 200
 
 
 def read_ply(path):
@@ -84,10 +86,13 @@ def measure(mesh, case, runs, budget_s):
     predicted = probe_s * nx if honours_bounds else probe_s
     if predicted <= budget_s:
         seconds, grid = [], None
-        for r in range(runs):
+        # As map_builder_bench: runs of microseconds repeat until SHORT_STAGE_S have passed.
+        r = 0
+        while r < runs or (sum(seconds) < SHORT_STAGE_S and r < MAX_SHORT_RUNS):
             s, grid = timed(lambda: voxelize(mesh, g, lo, hi))
             seconds.append(s)
-            if (r == 0 and s > LONG_RUN_S) or sum(seconds) > budget_s:
+            r += 1
+            if (r == 1 and s > LONG_RUN_S) or sum(seconds) > budget_s:
                 break
         return {"mode": "full", "seconds": seconds, "median_s": statistics.median(seconds),
                 "predicted_s": predicted, "honours_max_bound": honours_bounds}, grid

@@ -64,6 +64,9 @@ constexpr std::size_t MAX_LISTED_MISMATCHES = 1000;
 constexpr std::size_t MAX_NOTED_MISMATCHES = 5;
 /// A stage whose first run takes longer than this is run once (the median of one run).
 constexpr double LONG_RUN_S = 10.0;
+/// Stages faster than this in all their runs get more runs (bench_peers times Open3D the same way).
+constexpr double SHORT_STAGE_S = 0.02;
+constexpr int MAX_SHORT_RUNS = 200;
 /// The grid origin sits this fraction of a cell off the g lattice (SPEC section 2, generic position).
 // Different shifts per axis: with one shift on all three, an edge along x = y through cell
 // corners stays on the lattice (the tests use the same generic position).
@@ -99,7 +102,8 @@ const char* const USAGE =
     "  --house             add the synthetic 20 m x 20 m x 3 m house at 0.05 m (10.2M cells)\n"
     "  --repo DIR          the map_builder checkout (default: $MAP_BUILDER_REPO, the current\n"
     "                      directory, or the source folder of the build folder holding this tool)\n"
-    "  --runs N            runs per stage, medians printed (default 5; 3 with --quick)\n"
+    "  --runs N            runs per stage, medians printed (default 5; 3 with --quick; stages of\n"
+    "                      microseconds repeat for 20 ms, up to 200 runs)\n"
     "  --threads N         worker threads, 0 = all cores (default 0)\n"
     "  --quick             fewer cases and a smaller reference sample (CI smoke)\n"
     "  --fast-only         time only the fast voxeliser (with --export-mesh, for scripts/bench_peers)\n"
@@ -141,11 +145,15 @@ template <typename Body>
 Timing timeRuns(int runs, Body body)
 {
   Timing timing;
-  for (int r = 0; r < runs; ++r)
+  double total = 0.0;
+  // A stage of microseconds is repeated until SHORT_STAGE_S have passed (up to MAX_SHORT_RUNS runs),
+  // so that one scheduler hiccup on these VMs is not its median.
+  for (int r = 0; r < runs || (runs > 1 && total < SHORT_STAGE_S && r < MAX_SHORT_RUNS); ++r)
   {
     const Clock::time_point start = Clock::now();
     body();
     timing.seconds.push_back(secondsSince(start));
+    total += timing.seconds.back();
     if (r == 0 && runs > 1 && timing.seconds[0] > LONG_RUN_S)
     {
       timing.single_long_run = true;
@@ -2130,7 +2138,9 @@ int main(int argc, char** argv)
   }
 
   std::cout << "map_builder_bench: " << settings.resolved_threads << " threads, median of " << settings.runs
-            << " runs per stage (a stage whose first run exceeds " << LONG_RUN_S << " s is run once)\n";
+            << " runs per stage (a stage whose first run exceeds " << LONG_RUN_S << " s is run once; one of "
+            << SHORT_STAGE_S * 1e3 << " ms or less in all is repeated for " << SHORT_STAGE_S * 1e3 << " ms, up to "
+            << MAX_SHORT_RUNS << " runs)\n";
   std::cout << "grids: model bounds + margin, origin (0.37, 0.61, 0.23) cell off the lattice (generic position)\n";
   std::cout << "allocator: freed buffers up to " << mb::REUSED_BUFFER_MAX_BYTES / (1024 * 1024)
             << " MiB stay in the heap for reuse (keepFreedMemoryForReuse(), as the node)\n";
