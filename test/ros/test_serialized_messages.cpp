@@ -7,6 +7,8 @@
 #include "map_builder/ros/serialized_messages.h"
 #include "map_builder/ros/set_grid_messages.h"
 
+#include "../core/test_helpers.h"
+
 #include <geometry_msgs/PointStamped.h>
 #include <gtest/gtest.h>
 #include <map_builder/Grid3D.h>
@@ -34,13 +36,7 @@ std_msgs::Header testHeader()
 // Origin 0 and g = 0.25 make every centre (n + 0.5) * 0.25 exact.
 core::GridSpec smallSpec()
 {
-  core::GridSpec spec;
-  spec.grid_size = 0.25;
-  spec.grid_number_x = 6;
-  spec.grid_number_y = 5;
-  spec.grid_number_z_hi = 3;
-  spec.grid_number_z_lo = 1;
-  return spec;
+  return core::test::makeSpec(0, 0, 0, 0.25, 6, 5, 3, 1);
 }
 
 /// A solid 3 x 3 x 3 block (its centre cell hidden by six occupied neighbours), a cell on the grid's
@@ -229,22 +225,8 @@ TEST(SerializedMessages, SetGridMessagesCarryEveryMapOfTheBuild)
 {
   // A 0.5 m cube from (0.3, 0.3, 0.3) in a 2 m grid of 0.25 m cells: cells 1..3 on each axis
   // (SPEC 2: a cell is occupied where the surface touches it).
-  core::TriangleMesh mesh;
-  const Eigen::Vector3d lo(0.3, 0.3, 0.3), hi(0.8, 0.8, 0.8);
-  Eigen::Vector3d c[8];
-  for (int n = 0; n < 8; ++n)
-    c[n] = Eigen::Vector3d(n & 1 ? hi.x() : lo.x(), n & 2 ? hi.y() : lo.y(), n & 4 ? hi.z() : lo.z());
-  const int faces[6][4] = { { 0, 2, 3, 1 }, { 4, 5, 7, 6 }, { 0, 1, 5, 4 }, { 2, 6, 7, 3 }, { 0, 4, 6, 2 }, { 1, 3, 7, 5 } };
-  for (const auto& f : faces)
-  {
-    mesh.triangles.push_back({ c[f[0]], c[f[1]], c[f[2]] });
-    mesh.triangles.push_back({ c[f[0]], c[f[2]], c[f[3]] });
-  }
-  core::GridSpec spec;
-  spec.grid_size = 0.25;
-  spec.grid_number_x = spec.grid_number_y = 8;
-  spec.grid_number_z_hi = 8;
-  spec.grid_number_z_lo = 0;
+  const core::TriangleMesh mesh = core::test::boxMesh(Eigen::Vector3d(0.3, 0.3, 0.3), Eigen::Vector3d(0.8, 0.8, 0.8));
+  const core::GridSpec spec = core::test::makeSpec(0, 0, 0, 0.25, 8, 8, 8, 0);
   const std_msgs::Header header = testHeader();
 
   for (const bool markers : { true, false })
