@@ -4,7 +4,6 @@
 #include "map_builder/core/visible_cells.h"
 #include "map_builder/ros/msg_conversions.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -170,7 +169,7 @@ Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const 
   ser::OStream stream = bodyStream(message);
   stream.next(markers);
   stream.next(clear);
-  for (int k = 0; k < nz; ++k)
+  for (int k = 0; k < int(shown.layerCounts().size()); ++k)  // NZ layers; none for a grid without cells
   {
     const std::uint64_t count = shown.layerCounts()[std::size_t(k)];
     if (!count)

@@ -166,6 +166,10 @@ TEST(SerializedMessages, EmptyGridGivesOnlyTheDeleteAllMarker)
   const auto array = deserialized(serializeOccupiedCellsMarkers(core::DenseGrid(smallSpec()), header));
   ASSERT_EQ(array.markers.size(), 1u);
   EXPECT_EQ(array.markers[0].action, visualization_msgs::Marker::DELETEALL);
+  // So does a grid whose cells are missing (a spec but no data).
+  core::DenseGrid no_cells(smallSpec());
+  no_cells.cells().clear();
+  EXPECT_EQ(deserialized(serializeOccupiedCellsMarkers(no_cells, header)).markers.size(), 1u);
 }
 
 TEST(SerializedMessages, FullGridShowsItsSurfaceOnly)
