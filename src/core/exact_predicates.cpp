@@ -239,6 +239,15 @@ bool allSafe(const double* values, int n)
   return true;
 }
 
+/// allSafe() for the coordinates of four 3D points.
+bool pointsSafe(const double* a, const double* b, const double* c, const double* x)
+{
+  for (const double* point : { a, b, c, x })
+    if (!allSafe(point, 3))
+      return false;
+  return true;
+}
+
 int orient2dBig(double pu, double pw, double qu, double qw, double xu, double xw)
 {
   const BigInt p_u(pu), p_w(pw);
@@ -294,15 +303,7 @@ int orient2d(double pu, double pw, double qu, double qw, double xu, double xw)
 
 int orient3dExact(const double* a, const double* b, const double* c, const double* x)
 {
-  double all[12];
-  for (int i = 0; i < 3; ++i)
-  {
-    all[i] = a[i];
-    all[3 + i] = b[i];
-    all[6 + i] = c[i];
-    all[9 + i] = x[i];
-  }
-  if (!allSafe(all, 12))
+  if (!pointsSafe(a, b, c, x))
     return orient3dBig(a, b, c, x);
   double u[3][2], w[3][2], d[3][2];
   int nu[3], nw[3], nd[3];
@@ -331,15 +332,7 @@ int orient3dExact(const double* a, const double* b, const double* c, const doubl
 
 int orient3d(const double* a, const double* b, const double* c, const double* x)
 {
-  double all[12];
-  for (int i = 0; i < 3; ++i)
-  {
-    all[i] = a[i];
-    all[3 + i] = b[i];
-    all[6 + i] = c[i];
-    all[9 + i] = x[i];
-  }
-  if (allSafe(all, 12))
+  if (pointsSafe(a, b, c, x))
   {
     const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
     const double wx = c[0] - a[0], wy = c[1] - a[1], wz = c[2] - a[2];

@@ -8,45 +8,36 @@ namespace map_builder
 {
 namespace
 {
-// SetGrid requests and GridSpec messages carry the same eight fields.
-template <class Fields>
-core::GridSpec gridSpecFrom(const Fields& fields)
+// SetGrid requests, GridSpec messages and core::GridSpec carry the same eight fields.
+template <class From, class To>
+To copyGridFields(const From& from)
 {
-  core::GridSpec spec;
-  spec.origin_x = fields.origin_x;
-  spec.origin_y = fields.origin_y;
-  spec.origin_z = fields.origin_z;
-  spec.grid_size = fields.grid_size;
-  spec.grid_number_x = fields.grid_number_x;
-  spec.grid_number_y = fields.grid_number_y;
-  spec.grid_number_z_hi = fields.grid_number_z_hi;
-  spec.grid_number_z_lo = fields.grid_number_z_lo;
-  return spec;
+  To to;
+  to.origin_x = from.origin_x;
+  to.origin_y = from.origin_y;
+  to.origin_z = from.origin_z;
+  to.grid_size = from.grid_size;
+  to.grid_number_x = from.grid_number_x;
+  to.grid_number_y = from.grid_number_y;
+  to.grid_number_z_hi = from.grid_number_z_hi;
+  to.grid_number_z_lo = from.grid_number_z_lo;
+  return to;
 }
 }  // namespace
 
 core::GridSpec fromSetGridRequest(const SetGrid::Request& request)
 {
-  return gridSpecFrom(request);
+  return copyGridFields<SetGrid::Request, core::GridSpec>(request);
 }
 
 core::GridSpec fromMsg(const map_builder::GridSpec& msg)
 {
-  return gridSpecFrom(msg);
+  return copyGridFields<map_builder::GridSpec, core::GridSpec>(msg);
 }
 
 map_builder::GridSpec toMsg(const core::GridSpec& spec)
 {
-  map_builder::GridSpec msg;
-  msg.origin_x = spec.origin_x;
-  msg.origin_y = spec.origin_y;
-  msg.origin_z = spec.origin_z;
-  msg.grid_size = spec.grid_size;
-  msg.grid_number_x = spec.grid_number_x;
-  msg.grid_number_y = spec.grid_number_y;
-  msg.grid_number_z_hi = spec.grid_number_z_hi;
-  msg.grid_number_z_lo = spec.grid_number_z_lo;
-  return msg;
+  return copyGridFields<core::GridSpec, map_builder::GridSpec>(spec);
 }
 
 nav_msgs::MapMetaData toMapMetaData(const core::GridSpec& spec, const ros::Time& load_time)
