@@ -1,6 +1,8 @@
 // map_builder_cli end to end: runs the built binary (found next to this test binary) on a box
 // written here, whose cells are worked out by hand, and on bad command lines.
 
+#include "test_helpers.h"
+
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -19,14 +21,7 @@
 namespace
 {
 namespace fs = std::filesystem;
-
-std::string readBytes(const std::string& path)
-{
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
+using map_builder::core::test::readBytes;
 
 std::string shellQuote(const std::string& text)
 {
@@ -65,18 +60,8 @@ protected:
     cli_ = (fs::read_symlink("/proc/self/exe").parent_path() / "map_builder_cli").string();
     if (!fs::exists(cli_))
       GTEST_SKIP() << "map_builder_cli not built next to the test binary (" << cli_ << ")";
-    char name[] = "/tmp/map_builder_cli_test_XXXXXX";
-    ASSERT_NE(mkdtemp(name), nullptr);
-    dir_ = name;
     model_ = dir_ + "/box.obj";
     std::ofstream(model_) << BOX_OBJ;
-  }
-
-  void TearDown() override
-  {
-    std::error_code ignored;
-    if (!dir_.empty())
-      fs::remove_all(dir_, ignored);
   }
 
   CliRun run(const std::vector<std::string>& args) const
@@ -102,7 +87,9 @@ protected:
     return args;
   }
 
-  std::string cli_, dir_, model_;
+  const map_builder::core::test::TempDir temp_{ "map_builder_cli_test" };
+  const std::string dir_ = temp_.path();
+  std::string cli_, model_;
 };
 
 /// The 2D map in the PGM written for the 6 x 4 grid: true where occupied, index i + 6 j.

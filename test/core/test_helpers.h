@@ -1,10 +1,22 @@
 #pragma once
-// Small builders shared by the core tests: a grid from its eight values and a box as triangles.
+// Small builders shared by the tests: a grid from its eight values, a box as triangles, a temporary
+// folder, a file's bytes and an OcTree's serialised bytes.
 
 #include "map_builder/core/grid_spec.h"
 #include "map_builder/core/triangle_mesh.h"
 
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+#include <stdlib.h>
+
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <vector>
 
 namespace map_builder::core::test
 {
@@ -39,6 +51,51 @@ inline TriangleMesh boxMesh(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi
     mesh.triangles.push_back({ c[f[0]], c[f[2]], c[f[3]] });
   }
   return mesh;
+}
+
+/// A fresh folder in gtest's temporary directory, removed with everything in it at scope exit.
+class TempDir
+{
+public:
+  explicit TempDir(const std::string& prefix = "map_builder_test")
+  {
+    std::string name = ::testing::TempDir() + prefix + "_XXXXXX";
+    if (!mkdtemp(&name[0]))
+      throw std::runtime_error("mkdtemp failed for " + name);
+    path_ = name;
+  }
+  ~TempDir()
+  {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+private:
+  std::string path_;
+};
+
+/// The whole content of the file at `path` (a failed expectation if it cannot be opened).
+inline std::string readBytes(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_TRUE(in.good()) << path;
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+/// What OcTree::writeBinaryData() (binary) or writeData() (full) writes for `tree`.
+inline std::vector<std::int8_t> streamBytes(const octomap::OcTree& tree, bool binary)
+{
+  std::stringstream stream;
+  EXPECT_TRUE(binary ? tree.writeBinaryData(stream) : tree.writeData(stream));
+  const std::string bytes = stream.str();
+  return std::vector<std::int8_t>(bytes.begin(), bytes.end());
 }
 
 }  // namespace map_builder::core::test

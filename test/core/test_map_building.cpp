@@ -30,6 +30,9 @@ namespace map_builder::core
 namespace
 {
 using test::makeSpec;
+using test::readBytes;
+using test::streamBytes;
+using test::TempDir;
 
 /// The closed box [lo, hi] as 12 triangles.
 void addBox(TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
@@ -85,14 +88,6 @@ std::unique_ptr<octomap::OcTree> perCellTree(const DenseGrid& grid)
   return tree;
 }
 
-std::vector<std::int8_t> streamBytes(const octomap::OcTree& tree, bool binary)
-{
-  std::stringstream stream;
-  EXPECT_TRUE(binary ? tree.writeBinaryData(stream) : tree.writeData(stream));
-  const std::string bytes = stream.str();
-  return std::vector<std::int8_t>(bytes.begin(), bytes.end());
-}
-
 void expectPayloadOfTree(const OctomapPayload& payload, const octomap::OcTree& tree)
 {
   EXPECT_EQ(payload.resolution, tree.getResolution());
@@ -107,38 +102,6 @@ BuildOptions withThreads(int threads)
   options.voxelize.threads = threads;
   return options;
 }
-
-std::string readBytes(const std::string& path)
-{
-  std::ifstream in(path, std::ios::binary);
-  EXPECT_TRUE(in.good()) << path;
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-/// A fresh directory under /tmp, removed with everything in it at scope exit.
-class TempDir
-{
-public:
-  TempDir()
-  {
-    char name[] = "/tmp/map_building_test_XXXXXX";
-    if (!mkdtemp(name))
-      throw std::runtime_error("mkdtemp failed");
-    path_ = name;
-  }
-  ~TempDir()
-  {
-    std::error_code ignored;
-    std::filesystem::remove_all(path_, ignored);
-  }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-  const std::string& path() const { return path_; }
-
-private:
-  std::string path_;
-};
 
 }  // namespace
 

@@ -32,38 +32,8 @@ namespace
 namespace fs = std::filesystem;
 
 using test::makeSpec;
-
-/// A fresh directory under /tmp, removed with everything in it at scope exit.
-class TempDir
-{
-public:
-  TempDir()
-  {
-    char name[] = "/tmp/map_files_test_XXXXXX";
-    if (!mkdtemp(name))
-      throw std::runtime_error("mkdtemp failed");
-    path_ = name;
-  }
-  ~TempDir()
-  {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  const std::string& path() const { return path_; }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-
-private:
-  std::string path_;
-};
-
-std::string readBytes(const std::string& path)
-{
-  std::ifstream in(path, std::ios::binary);
-  EXPECT_TRUE(in.good()) << path;
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
+using test::readBytes;
+using test::TempDir;
 
 std::vector<std::string> directoryEntries(const std::string& path)
 {

@@ -21,6 +21,7 @@ namespace map_builder::core
 namespace
 {
 using test::makeSpec;
+using test::streamBytes;
 
 /// Calls f(i, j, k) for every cell, x fastest.
 template <typename F>
@@ -160,15 +161,6 @@ std::unique_ptr<octomap::OcTree> leafwiseTree(const DenseGrid& grid)
   tree->updateInnerOccupancy();
   tree->prune();
   return tree;
-}
-
-/// What OcTree::writeBinaryData() (binary) or writeData() (full) writes for `tree`.
-std::vector<std::int8_t> streamBytes(const octomap::OcTree& tree, bool binary)
-{
-  std::stringstream stream;
-  EXPECT_TRUE(binary ? tree.writeBinaryData(stream) : tree.writeData(stream));
-  const std::string bytes = stream.str();
-  return std::vector<std::int8_t>(bytes.begin(), bytes.end());
 }
 
 /// The first byte where two payloads differ, for a readable failure.

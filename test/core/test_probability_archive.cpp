@@ -1,6 +1,8 @@
 #include "map_builder/core/errors.h"
 #include "map_builder/core/probability_archive.h"
 
+#include "test_helpers.h"
+
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -106,12 +108,6 @@ std::string hex(const std::string& bytes)
   return out;
 }
 
-std::string readFile(const std::string& path)
-{
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
 void writeFile(const std::string& path, const std::string& bytes)
 {
   std::ofstream out(path, std::ios::binary);
@@ -159,18 +155,6 @@ private:
 class ProbabilityArchiveTest : public ::testing::Test
 {
 protected:
-  void SetUp() override
-  {
-    std::string pattern = ::testing::TempDir() + "map_builder_archive_test.XXXXXX";
-    ASSERT_NE(mkdtemp(&pattern[0]), nullptr);
-    dir_ = pattern;
-  }
-  void TearDown() override
-  {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
   /// Every entry directly in `dir`, hidden ones included.
   static std::vector<std::string> entries(const std::string& dir)
   {
@@ -209,7 +193,8 @@ protected:
       EXPECT_TRUE(contains(message, part)) << "expected \"" << part << "\" in: " << message;
   }
 
-  std::string dir_;
+  const test::TempDir temp_{ "map_builder_archive_test" };
+  const std::string dir_ = temp_.path();
 };
 
 TEST_F(ProbabilityArchiveTest, EncodesTheSpecByteLayout)
@@ -223,7 +208,7 @@ TEST_F(ProbabilityArchiveTest, WritesNamedFileWithTheSpecBytesCreatingParents)
   const std::string dir = dir_ + "/MapData/nested";
   const std::string path = writeArchive(dir, sampleArchive());
   EXPECT_EQ(path, dir + "/ab_20240305_140709.map");
-  EXPECT_EQ(hex(readFile(path)), hex(sampleBytes()));
+  EXPECT_EQ(hex(test::readBytes(path)), hex(sampleBytes()));
   // Nothing else, in particular no temporary file, is left behind.
   EXPECT_EQ(entries(dir), std::vector<std::string>{ "ab_20240305_140709.map" });
 
@@ -244,15 +229,15 @@ TEST_F(ProbabilityArchiveTest, SameTimeGetsSuffixAndNeverOverwrites)
   const std::string second = writeArchive(dir_, sampleArchive());
   EXPECT_EQ(first, dir_ + "/ab_20240305_140709.map");
   EXPECT_EQ(second, dir_ + "/ab_20240305_140709_1.map");
-  EXPECT_EQ(hex(readFile(first)), hex(sampleBytes()));
-  EXPECT_EQ(hex(readFile(second)), hex(sampleBytes()));
+  EXPECT_EQ(hex(test::readBytes(first)), hex(sampleBytes()));
+  EXPECT_EQ(hex(test::readBytes(second)), hex(sampleBytes()));
 
   // A foreign file holding the next name is skipped, not replaced.
   writeFile(dir_ + "/ab_20240305_140709_2.map", "not mine");
   const std::string third = writeArchive(dir_, sampleArchive());
   EXPECT_EQ(third, dir_ + "/ab_20240305_140709_3.map");
-  EXPECT_EQ(readFile(dir_ + "/ab_20240305_140709_2.map"), "not mine");
-  EXPECT_EQ(hex(readFile(third)), hex(sampleBytes()));
+  EXPECT_EQ(test::readBytes(dir_ + "/ab_20240305_140709_2.map"), "not mine");
+  EXPECT_EQ(hex(test::readBytes(third)), hex(sampleBytes()));
   EXPECT_EQ(entries(dir_).size(), 4u);
 }
 
@@ -271,7 +256,7 @@ TEST_F(ProbabilityArchiveTest, LongestNameIsWrittenWithShortenedFileName)
   archive.model_name = std::string(255, 'm');  // the NUL is then byte 256, the last allowed
   const std::string path = writeArchive(dir_, archive);
   EXPECT_EQ(path, dir_ + "/" + std::string(200, 'm') + "_20240305_140709.map");
-  const std::string bytes = readFile(path);
+  const std::string bytes = test::readBytes(path);
   ASSERT_EQ(bytes.size(), 255 + SAMPLE_LENGTH - 2);
   EXPECT_EQ(bytes[255], '\0');
   EXPECT_EQ(readArchive(path).model_name, archive.model_name);
@@ -365,7 +350,7 @@ TEST_F(ProbabilityArchiveTest, WriterRefusesADirectoryThatIsAFile)
   writeFile(plain, "x");
   expectFault([&] { writeArchive(plain, sampleArchive()); }, plain, { "not a directory" });
   expectFault([&] { writeArchive(plain + "/sub", sampleArchive()); }, plain + "/sub", { "cannot create" });
-  EXPECT_EQ(readFile(plain), "x");
+  EXPECT_EQ(test::readBytes(plain), "x");
   EXPECT_EQ(entries(dir_), std::vector<std::string>{ "plain" });
 }
 
@@ -576,7 +561,7 @@ TEST_F(ProbabilityArchiveTest, KilledWriterLeavesNoArchive)
   EXPECT_TRUE(listArchives(dir_).empty());
 
   const std::string path = writeArchive(dir_, sampleArchive());
-  EXPECT_EQ(hex(readFile(path)), hex(sampleBytes()));
+  EXPECT_EQ(hex(test::readBytes(path)), hex(sampleBytes()));
   EXPECT_EQ(listArchives(dir_), std::vector<std::string>{ path });
   expectSameArchive(sampleArchive(), readArchive(path));
 }

@@ -4,6 +4,7 @@
 #include "map_builder/core/errors.h"
 #include "map_builder/core/map_builder_config.h"
 #include "map_builder/core/scene.h"
+#include "test_helpers.h"
 
 #include <gtest/gtest.h>
 
@@ -45,9 +46,6 @@ class SceneFiles : public ::testing::Test
 protected:
   void SetUp() override
   {
-    char name[] = "/tmp/map_builder_scene_test_XXXXXX";
-    ASSERT_NE(mkdtemp(name), nullptr);
-    dir_ = name;
     // A world with a ground plane at z = 0 and a 1 m cube model named robot at (0, 0, 0.5).
     world_ = dir_ + "/yard.world";
     std::ofstream(world_) << "<?xml version=\"1.0\"?><sdf version=\"1.7\"><world name=\"w\">"
@@ -57,12 +55,9 @@ protected:
                              "<geometry><box><size>1 1 1</size></box></geometry></collision></link></model>"
                              "</world></sdf>";
   }
-  void TearDown() override
-  {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-  std::string dir_, world_;
+  const test::TempDir temp_{ "map_builder_scene_test" };
+  const std::string dir_ = temp_.path();
+  std::string world_;
 };
 
 TEST_F(SceneFiles, MixesVrmlMeshAndSdfEachWithItsPlacement)
@@ -228,14 +223,8 @@ protected:
       command += " '" + arg + "'";
     command += " > " + dir_ + "/stdout 2> " + dir_ + "/stderr < /dev/null";
     const int status = std::system(command.c_str());
-    auto slurp = [](const std::string& path) {
-      std::ifstream in(path);
-      std::ostringstream text;
-      text << in.rdbuf();
-      return text.str();
-    };
-    out = slurp(dir_ + "/stdout");
-    err = slurp(dir_ + "/stderr");
+    out = test::readBytes(dir_ + "/stdout");
+    err = test::readBytes(dir_ + "/stderr");
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
   std::string cli_;

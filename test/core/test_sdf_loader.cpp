@@ -11,6 +11,7 @@
 #include "map_builder/core/voxelizer.h"
 
 #include "../../src/core/sdf_loader.h"
+#include "test_helpers.h"
 
 #include <gtest/gtest.h>
 
@@ -128,17 +129,6 @@ std::size_t differences(const DenseGrid& a, const DenseGrid& b)
 class SdfFiles : public ::testing::Test
 {
 protected:
-  void SetUp() override
-  {
-    char name[] = "/tmp/map_builder_sdf_test_XXXXXX";
-    ASSERT_NE(mkdtemp(name), nullptr);
-    dir_ = name;
-  }
-  void TearDown() override
-  {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
   std::string write(const std::string& name, const std::string& text)
   {
     const std::string path = dir_ + "/" + name;
@@ -169,7 +159,8 @@ protected:
       EXPECT_EQ(message.find('\n'), std::string::npos) << "multi-line message: " << message;
     }
   }
-  std::string dir_;
+  const test::TempDir temp_{ "map_builder_sdf_test" };
+  const std::string dir_ = temp_.path();
 };
 
 std::string boxModel(const std::string& name, const std::string& pose, const std::string& size, bool is_static = true)
