@@ -1,14 +1,13 @@
 #!/usr/bin/env python3
-"""map_output and archive reuse through the running node, with an independent .map parser.
+"""map_output and archive reuse through the running node, with the independent .map parser of
+hostile_common.
 
 The launch file starts a node in /writer with an archive directory. This test builds a grid,
 archives probabilities, then starts a second node process (a restart) whose
 probability_data_file names that archive, and checks reuse, mismatch warnings and refusals.
 """
 import glob
-import math
 import os
-import struct
 import subprocess
 import sys
 import time
@@ -18,31 +17,13 @@ import rospy
 import rostest
 from rosgraph_msgs.msg import Log
 
+from hostile_common import directory_entries, parse_map_file
 from map_builder.msg import ProbabilityGrid
 from map_builder.srv import MapOutput, SetGrid
 
 ARCHIVE_DIR = "/tmp/map_builder_rostest_archive"
 GRID = (-0.463, -0.463, 0.037, 0.1, 12, 9, 5, 2)  # origin off the lattice; 756 cells
 CELLS = 12 * 9 * 7
-
-
-def parse_map_file(path):
-    """Reads a .map archive by the byte table of the contract, independently of the node's code."""
-    data = open(path, "rb").read()
-    nul = data.index(b"\0")
-    name = data[:nul].decode("ascii")
-    pos = nul + 1
-    date = struct.unpack_from("<6H", data, pos)
-    pos += 12
-    origin_and_size = struct.unpack_from("<4d", data, pos)
-    pos += 32
-    counts = struct.unpack_from("<4H", data, pos)
-    pos += 8
-    cells = counts[0] * counts[1] * (counts[2] + counts[3])
-    if len(data) != pos + 8 * cells:
-        raise ValueError(f"{path}: {len(data)} bytes, header says {pos + 8 * cells}")
-    values = struct.unpack_from(f"<{cells}d", data, pos)
-    return name, date, origin_and_size + counts, values
 
 
 def sent_values():
@@ -55,7 +36,7 @@ def archive_files():
 
 
 def all_files():
-    return sorted(os.listdir(ARCHIVE_DIR)) if os.path.isdir(ARCHIVE_DIR) else []
+    return directory_entries(ARCHIVE_DIR)
 
 
 class ArchiveReuse(unittest.TestCase):
