@@ -34,6 +34,7 @@ find_library(FREEIMAGE_LIBRARY freeimage)
 if(NOT FREEIMAGE_INCLUDE_DIR OR NOT FREEIMAGE_LIBRARY)
   message(FATAL_ERROR "FreeImage not found (Debian package libfreeimage-dev)")
 endif()
+find_package(tinyxml2 REQUIRED)
 
 set(MB_ROS_COMPONENTS roscpp nodelet pluginlib roslib std_msgs geometry_msgs nav_msgs visualization_msgs
     octomap_msgs message_generation)
@@ -66,7 +67,7 @@ add_library(map_builder_core ${MB_CORE_SOURCES})
 target_include_directories(map_builder_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 target_link_libraries(map_builder_core PUBLIC Eigen3::Eigen octomap octomath Threads::Threads
   PRIVATE fcl assimp::assimp Coin::Coin ZLIB::ZLIB sdformat12::sdformat12 console_bridge::console_bridge
-  urdfdom::urdfdom_model GDAL::GDAL ${FREEIMAGE_LIBRARY})
+  urdfdom::urdfdom_model GDAL::GDAL ${FREEIMAGE_LIBRARY} tinyxml2::tinyxml2)
 target_include_directories(map_builder_core SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
 set_target_properties(map_builder_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

@@ -33,6 +33,7 @@
   <!-- heightmaps: DEMs and the image/DEM choice through GDAL, images through FreeImage (as Gazebo 11) -->
   <depend>gdal</depend>
   <depend>freeimage</depend>
+  <depend>tinyxml2</depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>

@@ -18,6 +18,9 @@ map_models: []
 exclude_models: []
 # SDF worlds: map each link's "collision" or "visual" geometry.
 geometry_source: "collision"
+# SDF worlds: refuse a world with a fault Gazebo tolerates (a mesh it cannot find or read, an
+# sdformat error that concerns no geometry) instead of mapping the rest with a warning.
+strict_world: false
 # Model name stored in the archive; empty: the stem of map_model (or of the first map_models file).
 scene_name: ""
 # Archive directory (map_output writes there), or one .map file to reuse when its grid matches.

@@ -13,7 +13,7 @@ MB_APT_PACKAGES=(
   ros-core-dev libnodeletlib-dev libnodeletlib-tools python3-nodelet pluginlib-dev libnav-msgs-dev libvisualization-msgs-dev libtf2-ros-dev
   librostest-dev python3-rostest python3-rosservice python3-rostopic python3-roslaunch rosbash
   python3-yaml python3-nav-msgs python3-geometry-msgs python3-visualization-msgs python3-std-msgs
-  liboctomap-dev octomap-tools libfcl-dev libassimp-dev libcoin-dev libsdformat-dev liburdfdom-dev libeigen3-dev libgtest-dev
+  liboctomap-dev octomap-tools libfcl-dev libassimp-dev libcoin-dev libsdformat-dev liburdfdom-dev libtinyxml2-dev libeigen3-dev libgtest-dev
   libgdal-dev libfreeimage-dev
 )
 
@@ -41,10 +41,30 @@ system_has_octomap_msgs() {
   [ -f /usr/share/octomap_msgs/package.xml ] || [ -f /opt/ros/noetic/share/octomap_msgs/package.xml ]
 }
 
+# $WS/src/map_builder: a folder of links to the checkout's top-level entries. A link to the
+# checkout itself would put $WS/src below the package it holds, and rosrun's `find -L` over the
+# package folder would print "File system loop detected" on every call.
+link_package() {
+  local pkg="$WS/src/map_builder" entry name ws_real
+  ws_real=$(realpath -m "$WS")
+  [ -L "$pkg" ] && rm -f "$pkg"   # the earlier layout: one link to the checkout
+  mkdir -p "$pkg"
+  for entry in "$pkg"/* "$pkg"/.[!.]*; do   # links to entries since removed from the checkout
+    if [ -L "$entry" ] && [ ! -e "$entry" ]; then rm -f "$entry"; fi
+  done
+  for entry in "$REPO"/* "$REPO"/.[!.]*; do
+    [ -e "$entry" ] || continue
+    name=$(basename "$entry")
+    case "$name" in .git | .ws | build* | demo_output | MapData) continue ;; esac
+    [ "$(realpath -m "$entry")" = "$ws_real" ] && continue
+    ln -sfn "$entry" "$pkg/$name"
+  done
+}
+
 # Lays out $WS/src with this repository (and its octomap_msgs where the system has none), builds it.
 build_workspace() {
   mkdir -p "$WS/src"
-  ln -sfn "$REPO" "$WS/src/map_builder"
+  link_package
   if system_has_octomap_msgs; then
     rm -f "$WS/src/octomap_msgs"
   else

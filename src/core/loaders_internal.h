@@ -5,6 +5,7 @@
 // ModelLoadError through modelLoadError() for anything it cannot read.
 
 #include "map_builder/core/errors.h"
+#include "map_builder/core/model_loader.h"
 #include "map_builder/core/triangle_mesh.h"
 
 #include <string>
@@ -17,6 +18,15 @@ namespace detail
 {
 /// The error every loader throws: `Cannot load model "<path>": <reason>`.
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason);
+
+/**
+ * A fault Gazebo 11 tolerates in a world (it logs an error and simulates the rest, e.g. a mesh it
+ * cannot find or read): appended to `model.warnings` as "<path>: <what>", or, with
+ * `options.strict_world`, thrown as the load error.
+ * @throws ModelLoadError through modelLoadError(path, ...) when `options.strict_world`.
+ */
+void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
+                   LoadedModel& model);
 
 /// VRML97 through Coin3D. `format` receives a description such as "VRML97 (Coin3D)".
 TriangleMesh loadVrml(const std::string& path, std::string& format);

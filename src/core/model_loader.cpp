@@ -1,5 +1,6 @@
 #include "map_builder/core/model_loader.h"
 
+#include "gazebo_paths.h"
 #include "loaders_internal.h"
 #include "sdf_loader.h"
 #include "urdf_loader.h"
@@ -141,6 +142,14 @@ ModelLoadError modelLoadError(const std::string& path, const std::string& reason
   return ModelLoadError("Cannot load model \"" + path + "\": " + reason);
 }
 
+void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
+                   LoadedModel& model)
+{
+  if (options.strict_world)
+    throw modelLoadError(path, what + " (refused: strict_world is set; Gazebo would simulate the world without it)");
+  model.warnings.push_back(path + ": " + what);
+}
+
 }  // namespace detail
 
 LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
@@ -179,6 +188,16 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
   checkCoordinates(path, model.mesh, model.planes);
   model.degenerate_triangles = model.mesh.degenerateCount();
   return model;
+}
+
+std::string resolveModelFileName(const std::string& name)
+{
+  std::error_code error;
+  if (name.empty() || name[0] == '/' || std::filesystem::exists(name, error))
+    return name;
+  std::string searched;
+  const std::string found = detail::GazeboPaths("").findResource(name, searched);
+  return found.empty() ? name : found;
 }
 
 bool isSdfFile(const std::string& path)

@@ -1,6 +1,6 @@
 // SDF back end of loadModel(): sdformat parses a Gazebo world (or a file with one model) and
 // resolves every pose through its frame graph; this file turns each model's collision (or visual)
-// geometry into map-frame triangles. Running sdformat is sdf_parsing.cpp, URI lookup sdf_uri.cpp,
+// geometry into map-frame triangles. Running sdformat is sdf_parsing.cpp, URI lookup gazebo_paths.cpp,
 // shape tessellation sdf_shapes.cpp, mesh files assimp_loader.cpp.
 //
 // Decisions, also in the README:
@@ -22,6 +22,7 @@
 
 #include "sdf_loader.h"
 
+#include "gazebo_paths.h"
 #include "heightmap.h"
 #include "loaders_internal.h"
 #include "map_builder/core/errors.h"
@@ -104,6 +105,9 @@ void readStateModels(const sdf::ElementPtr& parent, std::map<std::string, StateP
   }
 }
 
+/// How every tolerated mesh fault ends.
+constexpr const char* LEFT_OUT = "the collision is left out of the map, as Gazebo simulates the world without it";
+
 /// Everything one SDF load shares.
 class SdfReader
 {
@@ -114,13 +118,14 @@ public:
     , options_(options)
     , model_(model)
     , pattern_used_(options.exclude_models.size(), false)
+    , paths_(world_dir_)
   {
   }
 
   void read()
   {
     sdf::Root root;
-    parseSdfFile(path_, world_dir_, root);
+    parseSdfFile(path_, paths_, root);
     const std::string original = root.Element() ? root.Element()->OriginalVersion() : "";
     model_.format = "SDF " + (original.empty() ? root.Version() : original) + " (sdformat " SDF_VERSION_FULL "), " +
                     toString(options_.geometry_source) + " geometry";
@@ -355,7 +360,7 @@ private:
                                      fs::absolute(fs::path(heightmap.FilePath())).parent_path().string();
     std::string searched;
     HeightmapParams params;
-    params.file = resolveSdfUri(uri, file_dir, world_dir_, searched);
+    params.file = paths_.resolve(uri, file_dir, searched);
     if (params.file.empty())
       fail(where, "heightmap uri '" + uri + "' cannot be resolved (" + searched + ")");
     // Optional elements are in the DOM only when the file has them; sdformat 12 reports SDF 1.9's
@@ -456,9 +461,10 @@ private:
     const std::string file_dir =
         mesh.FilePath().empty() ? world_dir_ : fs::absolute(fs::path(mesh.FilePath())).parent_path().string();
     std::string searched;
-    const std::string file = resolveSdfUri(uri, file_dir, world_dir_, searched);
+    const std::string file = paths_.resolve(uri, file_dir, searched);
     if (file.empty())
-      fail(where, "mesh uri '" + uri + "' cannot be resolved (" + searched + ")");
+      return tolerateFault(path_, where + ": mesh uri '" + uri + "' cannot be resolved (" + searched + "); " + LEFT_OUT,
+                           options_, model_);
     if (isSdfFile(file))
       fail(where, "mesh uri '" + uri + "' names an SDF file, not a mesh");
     const Eigen::Vector3d scale = toEigen(mesh.Scale());
@@ -470,19 +476,37 @@ private:
     auto cached = meshes_.find(key);
     if (cached == meshes_.end())
     {
+      // A file Gazebo's MeshManager cannot read either is a tolerated fault; a <submesh> the file
+      // does not have stays an error (Gazebo refuses the model).
+      std::string unreadable;
       TriangleMesh triangles;
       try
       {
-        triangles = mesh.Submesh().empty() ? loadModel(file).mesh :
-                                             loadAssimpSubmesh(file, mesh.Submesh(), mesh.CenterSubmesh());
+        triangles = loadModel(file).mesh;
       }
       catch (const ModelLoadError& e)
       {
-        fail(where, "mesh uri '" + uri + "': " + e.what());
+        unreadable = e.what();
       }
-      cached = meshes_.emplace(key, std::move(triangles)).first;
+      if (unreadable.empty() && !mesh.Submesh().empty())
+      {
+        try
+        {
+          triangles = loadAssimpSubmesh(file, mesh.Submesh(), mesh.CenterSubmesh());
+        }
+        catch (const ModelLoadError& e)
+        {
+          fail(where, "mesh uri '" + uri + "': " + e.what());
+        }
+      }
+      cached = meshes_.emplace(key, CachedMesh{ std::move(triangles), unreadable }).first;
     }
-    addTriangles(cached->second, pose * Eigen::Scaling(scale));
+    if (!cached->second.unreadable.empty())
+      return tolerateFault(path_,
+                           where + ": mesh uri '" + uri + "' cannot be read: " + cached->second.unreadable + "; " +
+                               LEFT_OUT,
+                           options_, model_);
+    addTriangles(cached->second.triangles, pose * Eigen::Scaling(scale));
   }
 
   const std::string path_;
@@ -491,7 +515,13 @@ private:
   LoadedModel& model_;
   std::vector<bool> pattern_used_;
   StatePoses state_;
-  std::map<std::string, TriangleMesh> meshes_;
+  const GazeboPaths paths_;
+  struct CachedMesh
+  {
+    TriangleMesh triangles;
+    std::string unreadable;  ///< the loader's error for a file that cannot be read
+  };
+  std::map<std::string, CachedMesh> meshes_;  ///< by file, submesh and centring, so each file is read once
 };
 
 }  // namespace

@@ -63,14 +63,7 @@ TriangleMesh polylineTriangles(const std::vector<std::vector<Eigen::Vector2d>>& 
  */
 void loadSdf(const std::string& path, const ModelLoadOptions& options, LoadedModel& model);
 
-/**
- * Resolves a mesh or include URI to an existing path: `model://NAME/rest` through
- * GAZEBO_MODEL_PATH, SDF_PATH, the world file's folder, ~/.gazebo/models and finally a ROS
- * package NAME on ROS_PACKAGE_PATH; `package://PKG/rest` through ROS_PACKAGE_PATH, then as
- * model://; `file://` and plain paths as absolute paths or relative to `file_dir` (the SDF file
- * that names the URI) and then `world_dir`. Returns "" when nothing exists; `searched` then says
- * where it looked.
- */
+/// GazeboPaths(world_dir).resolve(uri, file_dir, searched): see gazebo_paths.h for the search order.
 std::string resolveSdfUri(const std::string& uri, const std::string& file_dir, const std::string& world_dir,
                           std::string& searched);
 

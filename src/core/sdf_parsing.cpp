@@ -6,11 +6,13 @@
 #include "sdf_loader.h"
 
 #include <console_bridge/console.h>
+#include <tinyxml2.h>
 
 #include <cctype>
 #include <filesystem>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 namespace map_builder::core
 {
@@ -94,6 +96,73 @@ private:
   std::ostringstream text_;
 };
 
+/**
+ * sdformat's findFile tries the URI paths of its ParserConfig first, then the working directory,
+ * and asks the find callback last. Gazebo never looks in the working directory for model://
+ * (a folder there named like a model must not shadow it), so every folder Gazebo searches is
+ * given to sdformat as a URI path, in Gazebo's order; the callback resolves what is left.
+ */
+sdf::ParserConfig parserConfig(const std::string& world_dir, const GazeboPaths& paths)
+{
+  sdf::ParserConfig config;
+  for (const std::string& dir : paths.modelDirs())
+    config.AddURIPath("model://", dir);
+  for (const auto& package : paths.packages().by_name)
+  {
+    config.AddURIPath("package://" + package.first + "/", package.second.dir);
+    config.AddURIPath("model://" + package.first + "/", package.second.dir);
+  }
+  std::vector<std::string> relative = { world_dir };
+  for (const std::string& dir : paths.resourceDirs())
+    for (const char* suffix : { "", "/models", "/media/models", "/Media/models" })
+      relative.push_back(dir + suffix);
+  for (const std::string& dir : relative)
+  {
+    config.AddURIPath("file://", dir);
+    config.AddURIPath("", dir);  // a plain relative <uri>: every name starts with ""
+  }
+  config.SetFindCallback([world_dir, &paths](const std::string& uri) {
+    std::string searched;
+    return paths.resolve(uri, world_dir, searched);
+  });
+  return config;
+}
+
+/**
+ * Every <include> of the world file must resolve through Gazebo's paths (see parserConfig()):
+ * one that does not is refused here, naming the places searched, before sdformat could find it
+ * in the working directory. A file tinyxml2 cannot read is left to sdformat's error.
+ */
+void checkIncludes(const std::string& path, const std::string& world_dir, const GazeboPaths& paths)
+{
+  tinyxml2::XMLDocument document;
+  if (document.LoadFile(path.c_str()) != tinyxml2::XML_SUCCESS)
+    return;
+  std::vector<const tinyxml2::XMLElement*> pending = { document.RootElement() };
+  while (!pending.empty())
+  {
+    const tinyxml2::XMLElement* element = pending.back();
+    pending.pop_back();
+    if (element == nullptr)
+      continue;
+    if (std::string(element->Name()) == "include")
+    {
+      const tinyxml2::XMLElement* uri = element->FirstChildElement("uri");
+      std::string text = uri != nullptr && uri->GetText() ? uri->GetText() : "";
+      text.erase(0, text.find_first_not_of(" \t\r\n"));
+      text.erase(text.find_last_not_of(" \t\r\n") + 1);
+      std::string searched;
+      if (!text.empty() && paths.resolve(text, world_dir, searched).empty())
+        throw modelLoadError(path, "line " + std::to_string(element->GetLineNum()) + ": <include> uri '" + text +
+                                       "' cannot be resolved (" + searched + ")");
+      continue;
+    }
+    for (const tinyxml2::XMLElement* child = element->FirstChildElement(); child != nullptr;
+         child = child->NextSiblingElement())
+      pending.push_back(child);
+  }
+}
+
 }  // namespace
 
 // sdformat's console and console_bridge (which its URDF fallback logs through) are process-wide,
@@ -121,13 +190,11 @@ std::string describeErrors(const sdf::Errors& errors)
   return text;
 }
 
-void parseSdfFile(const std::string& path, const std::string& world_dir, sdf::Root& root)
+void parseSdfFile(const std::string& path, const GazeboPaths& paths, sdf::Root& root)
 {
-  sdf::ParserConfig config;
-  config.SetFindCallback([&world_dir](const std::string& uri) {
-    std::string searched;
-    return resolveSdfUri(uri, world_dir, world_dir, searched);
-  });
+  const std::string world_dir = fs::absolute(fs::path(path)).parent_path().string();
+  checkIncludes(path, world_dir, paths);
+  const sdf::ParserConfig config = parserConfig(world_dir, paths);
   std::string console;
   sdf::Errors errors;
   {
@@ -154,12 +221,7 @@ void parseSdfFile(const std::string& path, const std::string& world_dir, sdf::Ro
     std::string printed = value == std::string::npos ? "" : console.substr(value);
     printed = printed.substr(0, printed.find("; "));
     const std::string reasons = describeErrors(errors);
-    const std::string hint = reasons.find("Unable to find uri[model://") == std::string::npos ?
-                                 "" :
-                                 " (model:// folders are searched in GAZEBO_MODEL_PATH, SDF_PATH, the world's "
-                                 "folder, ~/.gazebo/models and /usr/share/gazebo*/models)";
-    throw modelLoadError(path, "the SDF is not valid: " + reasons + (printed.empty() ? "" : " (" + printed + ")") +
-                                    hint);
+    throw modelLoadError(path, "the SDF is not valid: " + reasons + (printed.empty() ? "" : " (" + printed + ")"));
   }
 }
 

@@ -4,6 +4,8 @@
 // console_bridge it logs through are process-wide, so callers hold sdformatMutex() for the whole
 // load (parsing and reading the DOM).
 
+#include "gazebo_paths.h"
+
 #include <sdf/sdf.hh>
 
 #include <mutex>
@@ -20,11 +22,12 @@ std::mutex& sdformatMutex();
 std::string describeErrors(const sdf::Errors& errors);
 
 /**
- * Parses `path` into `root`, resolving <include> URIs with resolveSdfUri() relative to
- * `world_dir`. @throws ModelLoadError naming the file: malformed XML (with tinyxml2's reason and
- * line), an SDF value sdformat cannot read, an unresolved include, or any other sdformat error.
+ * Parses `path` into `root`, resolving <include> URIs through `paths` (Gazebo's folders, never
+ * the working directory). @throws ModelLoadError naming the file: an <include> of the world that
+ * cannot be resolved (with the folders searched), malformed XML (with tinyxml2's reason and line),
+ * an SDF value sdformat cannot read, or any other sdformat error.
  */
-void parseSdfFile(const std::string& path, const std::string& world_dir, sdf::Root& root);
+void parseSdfFile(const std::string& path, const GazeboPaths& paths, sdf::Root& root);
 
 }  // namespace detail
 }  // namespace map_builder::core

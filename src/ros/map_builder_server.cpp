@@ -111,6 +111,9 @@ void MapBuilderServer::startUp()
     ROS_INFO_STREAM("map_builder: loaded " << model->summary());
     for (const std::string& warning : model->warnings)
       ROS_WARN_STREAM("map_builder: " << warning);
+    if (!model->warnings.empty())
+      ROS_WARN_STREAM("map_builder: " << model->warnings.size()
+                                      << " load warning(s) above; every set_grid answer lists them");
   }
   catch (const std::exception& e)
   {
@@ -288,8 +291,16 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
             << " cells occupied, " << maps.occupied_2d << " of " << spec.layerCellCount() << " in 2D; voxelise "
             << maps.voxelize_seconds << " s, 2D " << maps.project_seconds << " s, octomap " << maps.octomap_seconds
             << " s, total " << response.build_seconds << " s" << (reused ? "; archived probabilities reused" : "");
+    ROS_INFO_STREAM("map_builder: " << message.str());
+    // The load warnings say what the map lacks (a mesh Gazebo cannot load either, ...): every
+    // answer carries them, so a client sees them without the node's log.
+    if (!model->warnings.empty())
+    {
+      message << "; " << model->warnings.size() << " load warning(s): ";
+      for (std::size_t w = 0; w < model->warnings.size(); ++w)
+        message << (w ? " | " : "") << model->warnings[w];
+    }
     response.message = message.str();
-    ROS_INFO_STREAM("map_builder: " << response.message);
   }
   catch (const std::bad_alloc&)
   {

@@ -1,6 +1,7 @@
 #include "map_builder/ros/ros_params.h"
 
 #include "map_builder/core/errors.h"
+#include "map_builder/core/model_loader.h"
 
 #include <ros/package.h>
 #include <xmlrpcpp/XmlRpcValue.h>
@@ -253,6 +254,7 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
     throw core::ParameterError("invalid parameter ~geometry_source = " + geometry_source +
                                ": expected \"collision\" or \"visual\"");
   config.model_options.geometry_source = core::parseGeometrySource(geometry_source);
+  read(private_nh, "strict_world", config.model_options.strict_world);
   read(private_nh, "scene_name", config.scene_name);
   read(private_nh, "probability_data_file", config.probability_data_file);
   read(private_nh, "reuse_latest_archive", config.reuse_latest_archive);
@@ -313,9 +315,10 @@ std::string resolveModelPath(const std::string& map_model)
                            "' not found on ROS_PACKAGE_PATH");
     return slash == std::string::npos ? package_path : package_path + rest.substr(slash);
   }
-  if (map_model.compare(0, 7, "file://") == 0)
-    return absolutePath(map_model.substr(7));
-  return absolutePath(map_model);
+  // A relative name that does not exist here is looked up as gzserver looks up the world it is
+  // given (worlds/empty.world through GAZEBO_RESOURCE_PATH and the gazebo_media_path exports).
+  const std::string name = map_model.compare(0, 7, "file://") == 0 ? map_model.substr(7) : map_model;
+  return absolutePath(core::resolveModelFileName(name));
 }
 
 }  // namespace map_builder

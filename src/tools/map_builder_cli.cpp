@@ -53,6 +53,8 @@ const char* const USAGE =
     "                                and scale; repeat for every file, instead of --model\n"
     "  --exclude-models A,B*         SDF models left out (names or glob patterns, comma-separated)\n"
     "  --geometry-source collision|visual  SDF geometry mapped (default collision)\n"
+    "  --strict                      refuse a Gazebo world with a fault Gazebo tolerates (a mesh it\n"
+    "                                cannot find or read, ...) instead of mapping the rest (strict_world)\n"
     "  --scene-name NAME             model name of the scene (default: the first file's stem)\n"
     "  --grid OX OY OZ G NX NY HI LO origin_x origin_y origin_z grid_size [m], grid_number_x\n"
     "                                grid_number_y grid_number_z_hi grid_number_z_lo (as SetGrid)\n"
@@ -70,10 +72,13 @@ const char* const USAGE =
     "  --projection-max-height M     2D map: ignore the model above origin_z + M [m] (default 0 = none)\n"
     "  --max-cells N                 largest grid accepted (default 500000000)\n"
     "  --threads N                   voxeliser threads, 0 = one per core (default 0)\n"
+    "  --verbose                     list every load warning (by default they are counted)\n"
     "  --quiet                       print only errors\n"
     "  --help                        this text\n"
     "\n"
     "Options set the map_builder parameters of the same name (model_pose, fill_interior, ...).\n"
+    "A FILE that does not exist, such as worlds/empty.world, is looked up as gzserver looks up its\n"
+    "world: in GAZEBO_RESOURCE_PATH and the gazebo_media_path exports of the ROS_PACKAGE_PATH packages.\n"
     "A progress bar is shown on a terminal for builds longer than a second.\n"
     "Exit status: 0 maps written, 1 the model could not be loaded or a map not built or written,\n"
     "2 usage error (unknown option, missing or malformed value, invalid grid or parameter, a refused\n"
@@ -101,6 +106,7 @@ struct Options
   map_builder::core::GridFitRequest fit;
   map_builder::core::MapBuilderConfig config;
   bool quiet = false;
+  bool verbose = false;
 };
 
 std::string describe(const std::string& option, const std::string& field)
@@ -237,6 +243,10 @@ Options parseArguments(const std::vector<std::string>& args)
       options.config.threads = int(parseInteger(option, "", values(1, "a number")[0], 0, 4096));
     else if (option == "--quiet")
       options.quiet = true;
+    else if (option == "--verbose")
+      options.verbose = true;
+    else if (option == "--strict")
+      options.config.model_options.strict_world = true;
     else
       throw UsageError{ "unknown option '" + option + "'" };
   }
@@ -251,6 +261,11 @@ Options parseArguments(const std::vector<std::string>& args)
       throw UsageError{ std::string(fit_option) + " needs --fit" };
   if (options.out.empty())
     throw UsageError{ "--out is required" };
+  if (options.quiet && options.verbose)
+    throw UsageError{ "give either --quiet or --verbose, not both" };
+  options.model = options.model.empty() ? "" : map_builder::core::resolveModelFileName(options.model);
+  for (map_builder::core::SceneEntry& entry : options.config.map_models)
+    entry.file = map_builder::core::resolveModelFileName(entry.file);
   options.config.map_model = options.model;
   if (options.basename.empty())
     options.basename = !options.config.scene_name.empty() ?
@@ -369,9 +384,12 @@ int run(const Options& options)
     return fail(e.what());
   }
   const double load_seconds = secondsSince(start);
-  if (!options.quiet)
+  if (options.verbose)
     for (const std::string& warning : model.warnings)
       std::cerr << "map_builder_cli: warning: " << warning << "\n";
+  else if (!options.quiet && !model.warnings.empty())
+    std::cerr << "map_builder_cli: warning: " << model.warnings.size()
+              << " load warning(s): the model is mapped without what they name (--verbose lists them)\n";
   std::string fit_summary;
   if (options.has_fit)
   {
@@ -443,6 +461,8 @@ int run(const Options& options)
               << "          (--grid " << exact(spec.origin_x) << " " << exact(spec.origin_y) << " "
               << exact(spec.origin_z) << " " << exact(spec.grid_size) << " " << spec.grid_number_x << " "
               << spec.grid_number_y << " " << spec.grid_number_z_hi << " " << spec.grid_number_z_lo << ")\n";
+  if (!model.warnings.empty())
+    std::cout << "warnings  " << model.warnings.size() << (options.verbose ? "" : " (--verbose lists them)") << "\n";
   std::cout << "grid      " << spec.toString() << ", " << spec.cellCount() << " cells\n"
             << "occupied  3D " << maps.occupied_3d << " of " << spec.cellCount() << " cells, 2D "
             << maps.occupied_2d << " of " << spec.layerCellCount() << " cells\n"

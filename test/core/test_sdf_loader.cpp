@@ -403,14 +403,20 @@ TEST_F(SdfFiles, UnresolvedMeshUriIsNamed)
       "w.world", "<model name=\"statue\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry>"
                  "<mesh><uri>model://no_such_model_anywhere/meshes/statue.dae</uri></mesh></geometry></collision>"
                  "</link></model>");
-  expectError(path, { "model 'statue' link 'l' collision 'c'", "model://no_such_model_anywhere/meshes/statue.dae",
-                      "cannot be resolved", dir_ });
+  // Gazebo simulates a world without a mesh it cannot find: a warning (test_gazebo_paths.cpp);
+  // strict_world refuses it, and with it the world.
+  ModelLoadOptions strict;
+  strict.strict_world = true;
+  expectError(path,
+              { "model 'statue' link 'l' collision 'c'", "model://no_such_model_anywhere/meshes/statue.dae",
+                "cannot be resolved", dir_, "strict_world" },
+              strict);
 }
 
 TEST_F(SdfFiles, UnresolvedIncludeIsNamed)
 {
   const std::string path = writeWorld("w.world", "<include><uri>model://no_such_model_anywhere</uri></include>");
-  expectError(path, { "not valid", "model://no_such_model_anywhere" });
+  expectError(path, { "line 4: <include> uri 'model://no_such_model_anywhere' cannot be resolved", dir_ });
 }
 
 TEST_F(SdfFiles, UnknownGeometryIsNamed)

@@ -21,6 +21,8 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   EXPECT_TRUE(loaded.map_models.empty());
   EXPECT_EQ(loaded.model_options.exclude_models, defaults.model_options.exclude_models);
   EXPECT_EQ(loaded.model_options.geometry_source, defaults.model_options.geometry_source);
+  EXPECT_EQ(loaded.model_options.strict_world, defaults.model_options.strict_world);
+  EXPECT_FALSE(loaded.model_options.strict_world);
   EXPECT_EQ(loaded.scene_name, defaults.scene_name);
   EXPECT_EQ(loaded.probability_data_file, defaults.probability_data_file);
   EXPECT_EQ(loaded.reuse_latest_archive, defaults.reuse_latest_archive);
@@ -35,7 +37,7 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
 
   // Every parameter of SPEC section 7 but the optional initial_grid is listed in the file.
   const std::set<std::string> known = { "map_model", "model_pose", "model_scale", "map_models", "exclude_models",
-                                        "geometry_source", "scene_name", "probability_data_file",
+                                        "geometry_source", "strict_world", "scene_name", "probability_data_file",
                                         "reuse_latest_archive", "frame_id", "fill_interior", "ground_clearance",
                                         "projection_max_height", "max_cells", "publish_markers", "threads" };
   for (const std::string& name : known)
@@ -78,6 +80,20 @@ TEST(MapBuilderConfigFile, InvalidParametersAreNamed)
   nh.setParam("exclude_models", "robot");  // a string, not a list
   EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
   nh.deleteParam("exclude_models");
+  nh.setParam("strict_world", "yes");  // a string, not a bool
+  try
+  {
+    map_builder::loadConfig(nh);
+    ADD_FAILURE() << "strict_world: \"yes\" was accepted";
+  }
+  catch (const map_builder::core::ParameterError& e)
+  {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("~strict_world = "), std::string::npos) << message;
+    EXPECT_NE(message.find("yes"), std::string::npos) << message;
+    EXPECT_NE(message.find("expected true or false"), std::string::npos) << message;
+  }
+  nh.deleteParam("strict_world");
 }
 
 TEST(MapBuilderConfigFile, SceneParametersAreRead)
@@ -93,6 +109,7 @@ TEST(MapBuilderConfigFile, SceneParametersAreRead)
   nh.setParam("exclude_models", std::vector<std::string>{ "robot", "actor_*" });
   nh.setParam("geometry_source", "visual");
   nh.setParam("scene_name", "yard");
+  nh.setParam("strict_world", true);
   const map_builder::core::MapBuilderConfig config = map_builder::loadConfig(nh);
   ASSERT_EQ(config.map_models.size(), 2u);
   EXPECT_EQ(config.map_models[0].file, "a.world");
@@ -103,6 +120,7 @@ TEST(MapBuilderConfigFile, SceneParametersAreRead)
   EXPECT_EQ(config.model_options.exclude_models, (std::vector<std::string>{ "robot", "actor_*" }));
   EXPECT_EQ(config.model_options.geometry_source, map_builder::core::GeometrySource::VISUAL);
   EXPECT_EQ(config.scene_name, "yard");
+  EXPECT_TRUE(config.model_options.strict_world);
   const std::vector<map_builder::core::SceneEntry> entries = map_builder::resolveSceneEntries(config);
   ASSERT_EQ(entries.size(), 2u);
   EXPECT_EQ(entries[0].file, map_builder::absolutePath("a.world"));

@@ -43,6 +43,12 @@ struct ModelLoadOptions
    */
   std::vector<std::string> exclude_models;
   GeometrySource geometry_source = GeometrySource::COLLISION;
+  /**
+   * Parameter `strict_world`: refuse a world with a fault Gazebo 11 tolerates (a mesh it cannot
+   * find or read, an sdformat error that concerns no geometry) instead of mapping it without what
+   * the fault concerns, with a warning, as Gazebo simulates it.
+   */
+  bool strict_world = false;
 };
 
 /**
@@ -113,6 +119,16 @@ struct LoadedModel
  */
 LoadedModel loadModel(const std::string& path, const ModelPlacement& placement = ModelPlacement(),
                       const ModelLoadOptions& options = ModelLoadOptions());
+
+/**
+ * The file a `map_model` or `map_models` name means: the name itself when it exists; otherwise,
+ * for a relative name, the first Gazebo resource folder that holds it, as gzserver finds the world
+ * it is given (`worlds/empty.world`): /usr/share/gazebo*, GAZEBO_RESOURCE_PATH and the
+ * `gazebo_media_path` exports of the packages on ROS_PACKAGE_PATH, each also with the suffixes
+ * `models`, `media/models` and `Media/models`. A name found nowhere is returned unchanged
+ * (loadModel() then says it does not exist).
+ */
+std::string resolveModelFileName(const std::string& name);
 
 /// True for the file names loadModel() reads as SDF: `.world` and `.sdf` (any case).
 bool isSdfFile(const std::string& path);
