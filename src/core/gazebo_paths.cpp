@@ -336,23 +336,26 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
     {
       if (pathExists(candidate))
         return candidate.lexically_normal().string();
-      tried.push_back(candidate);
+      tried.push_back(candidate.lexically_normal());
     }
     return "";
   };
-  auto list = [&tried]() {
+  auto join = [](const std::vector<std::string>& dirs) {
     std::string text;
-    for (const fs::path& path : tried)
-      text += (text.empty() ? "" : ", ") + path.string();
-    // A name that differs only in letter case is the usual reason (a world written on a
-    // case-insensitive file system); Gazebo does not find it either.
+    for (const std::string& dir : dirs)
+      text += (text.empty() ? "" : ", ") + dir;
+    return text.empty() ? std::string("(none)") : text;
+  };
+  // A name that differs only in letter case is the usual reason (a world written on a
+  // case-insensitive file system); Gazebo does not find it either.
+  auto caseHint = [&tried]() -> std::string {
     for (const fs::path& path : tried)
     {
-      const std::string variant = caseInsensitiveMatch(path.lexically_normal());
+      const std::string variant = caseInsensitiveMatch(path);
       if (!variant.empty())
-        return text + " (" + variant + " exists, in another letter case)";
+        return " (" + variant + " exists, in another letter case)";
     }
-    return text;
+    return "";
   };
 
   const std::size_t colon = uri.find("://");
@@ -381,7 +384,10 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
     if (found.empty() && scheme == "model")
       found = inPackage();
     if (found.empty())
-      searched = "looked in " + list() + (has_package ? "" : "; no ROS package '" + name + "' on ROS_PACKAGE_PATH");
+      searched = "looked for '" + rest + "' in " + join(model_dirs_) +
+                 (has_package ? " and in ROS package '" + name + "' (" + package->second.dir + ")" :
+                                "; no ROS package '" + name + "' on ROS_PACKAGE_PATH") +
+                 caseHint();
     return found;
   }
   if (!scheme.empty() && scheme != "file")
@@ -394,30 +400,30 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
     searched = "the URI names no file";
     return "";
   }
-  std::vector<fs::path> candidates;
   if (fs::path(rest).is_absolute())
   {
-    candidates.push_back(rest);
+    std::vector<fs::path> candidates = { rest };
     for (const std::string& dir : model_dirs_)
       candidates.push_back(fs::path(dir) / fs::path(rest).relative_path());
+    found = first(candidates);
+    if (found.empty())
+      searched = "looked for " + rest + ", also below " + join(model_dirs_) + caseHint();
+    return found;
   }
-  else
-  {
-    for (const std::string& dir : { file_dir, world_dir_ })
-      if (!dir.empty())
-        candidates.push_back(fs::path(dir) / rest);
-    for (const std::string& dir : resource_dirs_)
-      for (const char* suffix : { "", "models", "media/models", "Media/models" })
-        candidates.push_back(fs::path(dir) / suffix / rest);
-  }
-  // Duplicates (file_dir == world_dir) are looked at once.
-  std::vector<fs::path> unique;
-  for (const fs::path& candidate : candidates)
-    if (std::find(unique.begin(), unique.end(), candidate.lexically_normal()) == unique.end())
-      unique.push_back(candidate.lexically_normal());
-  found = first(unique);
+  std::vector<std::string> near;  // the naming file's folder and the world's, each once
+  for (const std::string& dir : { file_dir, world_dir_ })
+    if (!dir.empty() && std::find(near.begin(), near.end(), dir) == near.end())
+      near.push_back(dir);
+  std::vector<fs::path> candidates;
+  for (const std::string& dir : near)
+    candidates.push_back(fs::path(dir) / rest);
+  for (const std::string& dir : resource_dirs_)
+    for (const char* suffix : { "", "models", "media/models", "Media/models" })
+      candidates.push_back(fs::path(dir) / suffix / rest);
+  found = first(candidates);
   if (found.empty())
-    searched = "looked for " + list();
+    searched = "looked for '" + rest + "' in " + join(near) + ", then in the resource folders " +
+               join(resource_dirs_) + " (each also under models/, media/models/ and Media/models/)" + caseHint();
   return found;
 }
 

@@ -256,8 +256,9 @@ TEST_F(GazeboPathsTest, WrongCaseMeshIsAWarningAndTheRestIsMapped)
   const std::string& warning = world.warnings[0];
   for (const std::string& fragment : std::vector<std::string>{
            path + ": model 'statue' link 'body' collision 'stone'", "mesh uri 'file://models/statue/meshes/Statue.OBJ'",
-         "cannot be resolved", PACKAGE_DIR + "/worlds/models/statue/meshes/Statue.OBJ",
-         PACKAGE_DIR + "/models/statue/meshes/Statue.OBJ",
+         "cannot be resolved (looked for 'models/statue/meshes/Statue.OBJ' in " + PACKAGE_DIR +
+             "/worlds, then in the resource folders ",
+         PACKAGE_DIR + " (each also under models/, media/models/ and Media/models/)",
          "(" + PACKAGE_DIR + "/models/statue/meshes/statue.obj exists, in another letter case)",
          "left out of the map, as Gazebo simulates the world without it" })
     EXPECT_NE(warning.find(fragment), std::string::npos) << "'" << fragment << "' not in: " << warning;
@@ -364,8 +365,12 @@ TEST_F(GazeboPathsTest, FileUrisAreFoundThroughGazeboResourcePath)
   EXPECT_EQ(paths.resolve("file://media/a.obj", dir_ + "/world", searched), dir_ + "/res/media/a.obj");
   EXPECT_EQ(paths.resolve("b/b.obj", dir_ + "/world", searched), dir_ + "/res/models/b/b.obj");
   EXPECT_EQ(paths.resolve("file://media/c.obj", dir_ + "/world", searched), "");
-  EXPECT_NE(searched.find(dir_ + "/world/media/c.obj"), std::string::npos) << searched;
-  EXPECT_NE(searched.find(dir_ + "/res/Media/models/media/c.obj"), std::string::npos) << searched;
+  std::string resources;  // Gazebo's own folders first where it is installed, then these two
+  for (const std::string& dir : paths.resourceDirs())
+    resources += (resources.empty() ? "" : ", ") + dir;
+  EXPECT_NE(resources.find(dir_ + "/nothing, " + dir_ + "/res"), std::string::npos) << resources;
+  EXPECT_EQ(searched, "looked for 'media/c.obj' in " + dir_ + "/world, then in the resource folders " + resources +
+                          " (each also under models/, media/models/ and Media/models/)");
 }
 
 // ------------------------------------------------------------------ world names

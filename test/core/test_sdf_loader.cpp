@@ -630,7 +630,8 @@ TEST_F(SdfFiles, UriSchemes)
   EXPECT_EQ(detail::resolveSdfUri("https://fuel.example.org/a.obj", dir_, dir_, searched), "");
   EXPECT_NE(searched.find("not supported"), std::string::npos) << searched;
   EXPECT_EQ(detail::resolveSdfUri("meshes/b.obj", dir_, dir_, searched), "");
-  EXPECT_NE(searched.find(dir_ + "/meshes/b.obj"), std::string::npos) << searched;
+  EXPECT_NE(searched.find("looked for 'meshes/b.obj' in " + dir_ + ", then in the resource folders"), std::string::npos)
+      << searched;
 }
 
 TEST_F(SdfFiles, SubmeshIsSelectedAndCentred)
