@@ -365,11 +365,11 @@ TEST_F(GazeboPathsTest, FileUrisAreFoundThroughGazeboResourcePath)
   EXPECT_EQ(paths.resolve("file://media/a.obj", dir_ + "/world", searched), dir_ + "/res/media/a.obj");
   EXPECT_EQ(paths.resolve("b/b.obj", dir_ + "/world", searched), dir_ + "/res/models/b/b.obj");
   EXPECT_EQ(paths.resolve("file://media/c.obj", dir_ + "/world", searched), "");
-  std::string resources;  // Gazebo's own folders first where it is installed, then these two
+  std::string folders;  // Gazebo's own folders first where it is installed, then these two
   for (const std::string& dir : paths.resourceDirs())
-    resources += (resources.empty() ? "" : ", ") + dir;
-  EXPECT_NE(resources.find(dir_ + "/nothing, " + dir_ + "/res"), std::string::npos) << resources;
-  EXPECT_EQ(searched, "looked for 'media/c.obj' in " + dir_ + "/world, then in the resource folders " + resources +
+    folders += (folders.empty() ? "" : ", ") + dir;
+  EXPECT_NE(folders.find(dir_ + "/nothing, " + dir_ + "/res"), std::string::npos) << folders;
+  EXPECT_EQ(searched, "looked for 'media/c.obj' in " + dir_ + "/world, then in the resource folders " + folders +
                           " (each also under models/, media/models/ and Media/models/)");
 }
 
