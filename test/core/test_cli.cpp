@@ -64,9 +64,10 @@ protected:
     std::ofstream(model_) << BOX_OBJ;
   }
 
-  CliRun run(const std::vector<std::string>& args) const
+  /// Runs the CLI with `args`; `environment` (e.g. "env -i VAR=value") goes before it.
+  CliRun run(const std::vector<std::string>& args, const std::string& environment = "") const
   {
-    std::string command = shellQuote(cli_);
+    std::string command = "cd " + shellQuote(dir_) + " && " + environment + " " + shellQuote(cli_);
     for (const std::string& arg : args)
       command += " " + shellQuote(arg);
     command += " > " + shellQuote(dir_ + "/stdout") + " 2> " + shellQuote(dir_ + "/stderr") + " < /dev/null";
@@ -293,6 +294,44 @@ TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_NE(r.err.find("output directory " + plain_file + "/maps"), std::string::npos) << r.err;
   EXPECT_EQ(readBytes(plain_file), "x");
+}
+
+
+TEST_F(Cli, GazeboWorldFromAPlainShellCountsListsOrRefusesItsWarnings)
+{
+  // Only ROS_PACKAGE_PATH is set (the folder holding the fixture world package) and HOME is
+  // empty: worlds/wrong_case.world is found as gzserver finds it, through the package's
+  // gazebo_media_path export; its statue mesh is named in the wrong letter case.
+  const map_builder::core::test::TempDir home("map_builder_cli_home");
+  const std::string plain = "env -i PATH=/usr/bin:/bin HOME=" + shellQuote(home.path()) + " ROS_PACKAGE_PATH=" +
+                            shellQuote(std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/gazebo");
+  // Grid: x cells [-2.47 + 0.5 i, ...] for i < 10, y cells [-0.97 + 0.5 j, ...] for j < 4, z [0.01, 1.01].
+  const std::vector<std::string> args = { "--model", "worlds/wrong_case.world", "--grid", "-2.47", "-0.97", "0.01",
+                                          "0.5", "10", "4", "2", "0", "--out", dir_ + "/gazebo" };
+  CliRun counted = run(args, plain);
+  ASSERT_EQ(counted.status, 0) << counted.err;
+  // The crate [1.5, 2.5] x [-0.5, 0.5] x [0, 1] occupies columns 7..9 and rows 0..2: 9 cells. The
+  // statue ([-2.25, -1.75] x [-0.25, 0.25], columns 0..1, rows 1..2) is left out, as in Gazebo.
+  EXPECT_NE(counted.out.find("2D 9 of 40 cells"), std::string::npos) << counted.out;
+  EXPECT_NE(counted.out.find("warnings  1 (--verbose lists them)"), std::string::npos) << counted.out;
+  EXPECT_NE(counted.err.find("map_builder_cli: warning: 1 load warning(s)"), std::string::npos) << counted.err;
+  EXPECT_EQ(counted.err.find("Statue.OBJ"), std::string::npos) << counted.err;
+
+  std::vector<std::string> verbose = args;
+  verbose.push_back("--verbose");
+  const CliRun listed = run(verbose, plain);
+  ASSERT_EQ(listed.status, 0) << listed.err;
+  EXPECT_NE(listed.err.find("model 'statue' link 'body' collision 'stone': mesh uri "
+                            "'file://models/statue/meshes/Statue.OBJ' cannot be resolved"),
+            std::string::npos)
+      << listed.err;
+
+  std::vector<std::string> strict = args;
+  strict.push_back("--strict");
+  const CliRun refused = run(strict, plain);
+  EXPECT_EQ(refused.status, 1) << refused.err;
+  EXPECT_NE(refused.err.find("refused: strict_world is set"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("Statue.OBJ"), std::string::npos) << refused.err;
 }
 
 }  // namespace

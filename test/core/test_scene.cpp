@@ -249,8 +249,14 @@ TEST_F(SceneCli, AddModelExcludeModelsAndSceneName)
   args.insert(args.end(), { "--exclude-models", "robot,nobody", "--scene-name", "yard2" });
   ASSERT_EQ(run(args, out, err), 0) << err;
   EXPECT_NE(out.find("2D 9 of 120 cells"), std::string::npos) << out;
-  EXPECT_NE(err.find("'nobody' matches no model"), std::string::npos) << err;
+  // Load warnings are counted; --verbose lists them.
+  EXPECT_NE(err.find("1 load warning(s)"), std::string::npos) << err;
+  EXPECT_EQ(err.find("'nobody' matches no model"), std::string::npos) << err;
+  EXPECT_NE(out.find("warnings  1 (--verbose lists them)"), std::string::npos) << out;
   EXPECT_TRUE(fs::is_regular_file(dir_ + "/maps/yard2.pgm"));
+  args.push_back("--verbose");
+  ASSERT_EQ(run(args, out, err), 0) << err;
+  EXPECT_NE(err.find("'nobody' matches no model"), std::string::npos) << err;
 }
 
 TEST_F(SceneCli, BadSceneOptionsAreUsageErrors)
