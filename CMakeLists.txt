@@ -81,8 +81,10 @@ foreach(tool map_builder_archive map_builder_cli)
 endforeach()
 
 file(GLOB MB_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
-# The steering's shared/ folder lies beside the real checkout (not beside a workspace symlink).
-get_filename_component(MB_REAL_SOURCE_DIR ${PROJECT_SOURCE_DIR} REALPATH)
+# The steering's shared/ folder lies beside the real checkout, not beside a workspace's package
+# folder, which may be a link to the checkout or a folder of links to its files.
+get_filename_component(MB_REAL_PACKAGE_XML ${PROJECT_SOURCE_DIR}/package.xml REALPATH)
+get_filename_component(MB_REAL_SOURCE_DIR ${MB_REAL_PACKAGE_XML} DIRECTORY)
 set(MB_TEST_DEFINITIONS
   MAP_BUILDER_SOURCE_DIR="${MB_REAL_SOURCE_DIR}"
   MAP_BUILDER_SHARED_DIR="${MB_REAL_SOURCE_DIR}/../shared")

@@ -109,8 +109,10 @@ sdf::ParserConfig parserConfig(const std::string& world_dir, const GazeboPaths& 
     config.AddURIPath("model://", dir);
   for (const auto& package : paths.packages().by_name)
   {
+    // Keys are prefixes: "model://NAME" also matches model://NAMEx, whose rest ("x") is then looked
+    // for inside the package and is not there; the "model://" key with Gazebo's folders comes first.
     config.AddURIPath("package://" + package.first + "/", package.second.dir);
-    config.AddURIPath("model://" + package.first + "/", package.second.dir);
+    config.AddURIPath("model://" + package.first, package.second.dir);
   }
   std::vector<std::string> relative = { world_dir };
   for (const std::string& dir : paths.resourceDirs())
