@@ -12,7 +12,9 @@
 // - Shapes and their tessellation are the SDF loader's: URDF's cylinder, like SDF's, is centred
 //   on its origin along z. A mesh filename is resolved as an SDF mesh URI (package:// through
 //   ROS_PACKAGE_PATH first; relative names against the URDF's folder) and loaded like map_model,
-//   then scaled by its `scale` (negative factors mirror, as rviz draws them).
+//   then scaled by its `scale` (negative factors mirror, as rviz draws them). A mesh that cannot
+//   be found or read is a tolerated fault (rviz, MoveIt and Gazebo show the robot without it):
+//   a load warning, or the load error under strict_world.
 
 #include "urdf_loader.h"
 
@@ -233,7 +235,9 @@ public:
         for (std::size_t i = 0; i < model_.excluded_models.size(); ++i)
           reason += (i ? ", " : "") + model_.excluded_models[i];
       }
-      if (options_.geometry_source == GeometrySource::COLLISION && model_.excluded_models.empty())
+      if (left_out_ > 0)
+        reason += ", " + std::to_string(left_out_) + " mesh element(s) left out: " + model_.warnings.back();
+      else if (options_.geometry_source == GeometrySource::COLLISION && model_.excluded_models.empty())
         reason += " (geometry_source: visual maps its <visual> elements)";
       throw modelLoadError(path_, reason);
     }
@@ -352,24 +356,38 @@ private:
     auto cached = meshes_.find(mesh.filename);
     if (cached == meshes_.end())
     {
-      std::string searched;
+      // A mesh that cannot be found or read is what rviz, MoveIt and Gazebo leave out of the
+      // robot with an error while showing the rest: a tolerated fault, as in an SDF world.
+      std::string searched, unreadable;
+      TriangleMesh triangles;
       const std::string file = resolveSdfUri(mesh.filename, dir_, dir_, searched);
       if (file.empty())
-        fail(where, "mesh " + quoted(mesh.filename) + " cannot be resolved (" + searched + ")");
-      if (isSdfFile(file) || isUrdfFile(file))
+        unreadable = "cannot be resolved (" + searched + ")";
+      else if (isSdfFile(file) || isUrdfFile(file))
         fail(where, "mesh " + quoted(mesh.filename) + " names a world or robot description, not a mesh");
-      TriangleMesh triangles;
-      try
+      else
       {
-        triangles = loadModel(file).mesh;
+        try
+        {
+          triangles = loadModel(file).mesh;
+        }
+        catch (const ModelLoadError& e)
+        {
+          unreadable = std::string("cannot be read: ") + e.what();
+        }
       }
-      catch (const ModelLoadError& e)
-      {
-        fail(where, "mesh " + quoted(mesh.filename) + ": " + e.what());
-      }
-      cached = meshes_.emplace(mesh.filename, std::move(triangles)).first;
+      cached = meshes_.emplace(mesh.filename, CachedMesh{ std::move(triangles), unreadable }).first;
     }
-    addTriangles(cached->second, pose * Eigen::Scaling(scale));
+    if (!cached->second.unreadable.empty())
+    {
+      ++left_out_;
+      return tolerateFault(path_,
+                           where + ": mesh " + quoted(mesh.filename) + " " + cached->second.unreadable +
+                               "; the element is left out of the map, as rviz, MoveIt and Gazebo show the "
+                               "robot without it",
+                           options_, model_);
+    }
+    addTriangles(cached->second.triangles, pose * Eigen::Scaling(scale));
   }
 
   const std::string path_;
@@ -377,7 +395,13 @@ private:
   const ModelLoadOptions& options_;
   LoadedModel& model_;
   std::vector<bool> pattern_used_;
-  std::map<std::string, TriangleMesh> meshes_;
+  struct CachedMesh
+  {
+    TriangleMesh triangles;
+    std::string unreadable;  ///< why the file could not be used; empty when it loaded
+  };
+  std::map<std::string, CachedMesh> meshes_;
+  std::size_t left_out_ = 0;  ///< mesh elements left out as tolerated faults
 };
 
 }  // namespace

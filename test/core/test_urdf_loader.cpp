@@ -194,10 +194,15 @@ TEST_F(Urdf, PackageMeshesResolveThroughRosPackagePath)
   // A relative filename is relative to the URDF's folder; file:// is absolute.
   const std::string relative = write("relative.urdf", R"(<robot name="r"><link name="l"><collision><geometry>
     <mesh filename="meshes/guard.obj"/></geometry></collision></link></robot>)");
-  EXPECT_NE(loadError(relative).find("link 'l' collision #1: mesh 'meshes/guard.obj' cannot be resolved (looked for " +
-                                     temp_.path() + "/meshes/guard.obj"),
+  // Not there yet: a warning naming link, collision, filename and folder; alone it leaves no geometry.
+  std::string message = loadError(relative);
+  EXPECT_NE(message.find("link 'l' collision #1: mesh 'meshes/guard.obj' cannot be resolved (looked for "
+                         "'meshes/guard.obj' in " + temp_.path()),
             std::string::npos)
-      << loadError(relative);
+      << message;
+  EXPECT_NE(message.find("no geometry to map: 1 link(s) with no collision geometry, 1 mesh element(s) left out"),
+            std::string::npos)
+      << message;
   std::filesystem::create_directories(temp_.file("meshes"));
   std::filesystem::copy_file(urdfFile("packages/workcell_meshes/meshes/guard.obj"), temp_.file("meshes/guard.obj"));
   EXPECT_EQ(loadModel(relative).mesh.size(), GUARD);
@@ -208,14 +213,46 @@ TEST_F(Urdf, PackageMeshesResolveThroughRosPackagePath)
   // An unknown package is named, with where it was looked for.
   const std::string unknown = write("unknown.urdf", R"(<robot name="u"><link name="l"><collision><geometry>
     <mesh filename="package://no_such_package/m.stl"/></geometry></collision></link></robot>)");
-  const std::string message = loadError(unknown);
+  message = loadError(unknown);
   EXPECT_NE(message.find("mesh 'package://no_such_package/m.stl' cannot be resolved"), std::string::npos) << message;
   EXPECT_NE(message.find("no ROS package 'no_such_package' on ROS_PACKAGE_PATH"), std::string::npos) << message;
   // A mesh that is no mesh: the loader's own error, under the link's name.
   const std::string garbage = write("garbage.urdf", "<robot name=\"x\"><link name=\"l\"><collision><geometry><mesh "
                                                     "filename=\"" + std::string(MAP_BUILDER_SOURCE_DIR) +
                                                     "/test/data/garbage.stl\"/></geometry></collision></link></robot>");
-  EXPECT_NE(loadError(garbage).find("link 'l' collision #1: mesh '"), std::string::npos) << loadError(garbage);
+  message = loadError(garbage);
+  EXPECT_NE(message.find("link 'l' collision #1: mesh '"), std::string::npos) << message;
+  EXPECT_NE(message.find("cannot be read: Cannot load model"), std::string::npos) << message;
+}
+
+TEST_F(Urdf, MissingMeshIsLeftOutWithAWarningOrRefusedUnderStrictWorld)
+{
+  // The guard found, a second link's mesh missing (wrong letter case): the guard alone is mapped,
+  // as rviz and MoveIt show the robot without the missing mesh.
+  const std::string path = write("half.urdf", R"(<robot name="h">
+    <link name="base"><collision><geometry><mesh filename="package://workcell_meshes/meshes/guard.obj"/></geometry></collision></link>
+    <joint name="j" type="fixed"><parent link="base"/><child link="cover"/><origin xyz="0 0 1"/></joint>
+    <link name="cover"><collision name="lid"><geometry><mesh filename="package://workcell_meshes/meshes/Guard.obj"/></geometry></collision>
+      <collision name="again"><geometry><mesh filename="package://workcell_meshes/meshes/Guard.obj"/></geometry></collision></link>
+  </robot>)");
+  const LoadedModel model = loadModel(path);
+  EXPECT_EQ(model.mesh.size(), GUARD);
+  EXPECT_TRUE(model.mesh.bounds().max().isApprox(Eigen::Vector3d(0.5, 0.25, 0.125), 1e-6));
+  ASSERT_EQ(model.warnings.size(), 2u);  // one per element, each naming it
+  EXPECT_NE(model.warnings[0].find(path + ": link 'cover' collision 'lid': mesh "
+                                   "'package://workcell_meshes/meshes/Guard.obj' cannot be resolved"),
+            std::string::npos)
+      << model.warnings[0];
+  EXPECT_NE(model.warnings[1].find("link 'cover' collision 'again'"), std::string::npos) << model.warnings[1];
+
+  ModelLoadOptions strict;
+  strict.strict_world = true;
+  const std::string message = loadError(path, strict);
+  EXPECT_NE(message.find("link 'cover' collision 'lid': mesh 'package://workcell_meshes/meshes/Guard.obj' cannot be "
+                         "resolved"),
+            std::string::npos)
+      << message;
+  EXPECT_NE(message.find("strict_world"), std::string::npos) << message;
 }
 
 TEST_F(Urdf, ExcludeModelsAndGeometrySource)
