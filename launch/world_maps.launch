@@ -16,6 +16,8 @@
   <arg name="grid_size" default="0.05" doc="cell edge [m]"/>
   <arg name="margin" default="0.5" doc="free space kept around the world's geometry on every side [m]"/>
   <arg name="origin_z" default="" doc="origin_z, a multiple of grid_size [m]; empty: from the ground plane (a floor that is a mesh needs it)"/>
+  <arg name="z_min" default="" doc="lowest height the grid covers [m]; empty: the geometry's lowest point minus the margin"/>
+  <arg name="z_max" default="" doc="highest height the grid covers [m]; empty: the geometry's highest point plus the margin"/>
   <arg name="ground_clearance" default="0.0" doc="2D map: geometry lower than this above origin_z is ignored [m]"/>
   <arg name="projection_max_height" default="0.0" doc="2D map: geometry higher than this above origin_z is ignored [m]; 0 = none"/>
   <arg name="exclude_models" default="" doc="models left out of the map (the robot): names or glob patterns, separated by commas or spaces"/>
@@ -35,7 +37,7 @@
     <param name="projection_max_height" value="$(arg projection_max_height)"/>
     <param name="frame_id" value="$(arg frame_id)"/>
     <param name="probability_data_file" value="$(arg probability_data_file)"/>
-    <rosparam if="$(eval origin_z == '')" param="initial_grid" subst_value="true">{fit: true, grid_size: $(arg grid_size), margin: $(arg margin)}</rosparam>
-    <rosparam unless="$(eval origin_z == '')" param="initial_grid" subst_value="true">{fit: true, grid_size: $(arg grid_size), margin: $(arg margin), origin_z: $(arg origin_z)}</rosparam>
+    <!-- {fit: true, grid_size: g, margin: m} plus origin_z, z_min and z_max where given. -->
+    <rosparam param="initial_grid" subst_value="true">$(eval '{fit: true, grid_size: %s, margin: %s%s%s%s}' % (arg('grid_size'), arg('margin'), ', origin_z: %s' % arg('origin_z') if str(arg('origin_z')) != '' else '', ', z_min: %s' % arg('z_min') if str(arg('z_min')) != '' else '', ', z_max: %s' % arg('z_max') if str(arg('z_max')) != '' else ''))</rosparam>
   </node>
 </launch>

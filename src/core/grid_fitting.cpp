@@ -361,6 +361,14 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
                  dimensions(*finest) + ")";
     else
       message += "; no grid_size gives a grid that fits";
+    // Real worlds hold the odd model placed kilometres away (a prop dropped from the sky): the
+    // spans and the two ways round it save the user a search through the world file.
+    const Eigen::AlignedBox3d& box = in.geometry;
+    message += ". The finite geometry spans x [" + number(box.min().x(), 6) + ", " + number(box.max().x(), 6) +
+               "] y [" + number(box.min().y(), 6) + ", " + number(box.max().y(), 6) + "] z [" +
+               number(box.min().z(), 6) + ", " + number(box.max().z(), 6) +
+               "] m; if a model far from the rest stretches it, leave that model out with exclude_models, "
+               "or fit a band of heights with z_min / z_max";
     throw GridSpecError(message);
   }
 

@@ -267,6 +267,11 @@ TEST(GridFitting, TooFineACellNamesTheCountAndTheFinestThatFits)
   EXPECT_NE(wide.find("grid_number_x would be 40000, more than SetGrid's int16 allows (32767)"), std::string::npos)
       << wide;
   EXPECT_NE(wide.find("the finest grid_size that fits is 0.123 (32521 x 9 x 9"), std::string::npos) << wide;
+  EXPECT_NE(wide.find("The finite geometry spans x [0, 4000] y [0, 1] z [0, 1] m; if a model far from the rest "
+                      "stretches it, leave that model out with exclude_models, or fit a band of heights with "
+                      "z_min / z_max"),
+            std::string::npos)
+      << wide;
   EXPECT_THROW(fitGrid(long_box, request(0.122, 0.0), 0.0, DEFAULT_MAX_CELLS), GridSpecError);
 
   // With origin_z 1 the cell must divide it: 1 / 10 = 0.1 fits, 1 / 11 does not.

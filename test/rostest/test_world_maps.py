@@ -25,9 +25,10 @@ import room_fixture
 # 45 columns; y [-2.375, 2.375] -> -2.375 and 38 rows; z [-0.25, 1.25] with the ground plane at 0:
 # origin_z 0.125, 3 layers below, 9 above.
 FITTED = (-2.375, -2.375, 0.125, 0.125, 45, 38, 9, 3)
-# Without the duct too, origin_z 0: x [-2.375, 2.375] -> 38 columns; z [-0.25, 1.25] from 0 is
-# 2 layers below and 10 above; ground_clearance 0.05 keeps the floor at origin_z out of the 2D map.
-WITHOUT_DUCT = (-2.375, -2.375, 0.0, 0.125, 38, 38, 10, 2)
+# Without the duct too, origin_z 0: x [-2.375, 2.375] -> 38 columns; z given as [-0.125, 0.5]
+# from 0 is 1 layer below and 4 above (the walls, 0 to 1 m, still reach into it);
+# ground_clearance 0.05 keeps the floor at origin_z out of the 2D map.
+WITHOUT_DUCT = (-2.375, -2.375, 0.0, 0.125, 38, 38, 4, 1)
 
 TOPICS = [("map", OccupancyGrid), ("map_metadata", MapMetaData), ("octomap_binary", Octomap),
           ("octomap_full", Octomap), ("grid_3d", Grid3D), ("map_offset", PointStamped),
@@ -107,7 +108,8 @@ class WorldMapsTest(unittest.TestCase):
         listener.close()
         self.assertEqual(rospy.get_param("without_duct/map_builder/exclude_models"), ["robot", "duct"])
         self.assertEqual(rospy.get_param("without_duct/map_builder/initial_grid"),
-                         {"fit": True, "grid_size": 0.125, "margin": 0.25, "origin_z": 0})
+                         {"fit": True, "grid_size": 0.125, "margin": 0.25, "origin_z": 0, "z_min": -0.125,
+                          "z_max": 0.5})
         self.assertEqual(rospy.get_param("without_duct/map_builder/ground_clearance"), 0.05)
         self.assertEqual(room_fixture.fields(listener.messages["grid_3d"][0].spec), WITHOUT_DUCT)
         grid_map = listener.messages["map"][0]
