@@ -1,11 +1,11 @@
-// Mesh-format back end of loadModel(): assimp reads the file, the node hierarchy is walked with
-// every node transform (the root's too: it carries COLLADA's <unit> scale), and formats that
-// assimp hands over Y-up are turned Z-up.
+// Mesh files through assimp: how their axes and units become map coordinates (readMeshScene(),
+// the one place for it), the whole file, and its parts as Gazebo names them (SDF <submesh>).
 
 #include "loaders_internal.h"
 
 #include <assimp/Importer.hpp>
 #include <assimp/commonMetaData.h>
+#include <assimp/config.h>
 #include <assimp/importerdesc.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -18,6 +18,7 @@
 #include <iterator>
 #include <set>
 #include <string>
+#include <utility>
 
 namespace map_builder::core
 {
@@ -25,6 +26,9 @@ namespace detail
 {
 namespace
 {
+/// assimp's name for a COLLADA node without a `name` attribute when it is told to keep COLLADA names.
+const char* const COLLADA_AUTO_NAME = "$ColladaAutoName$_";
+
 std::string lowerExtension(const std::string& path)
 {
   const std::size_t slash = path.find_last_of('/');
@@ -38,36 +42,15 @@ std::string lowerExtension(const std::string& path)
   return ext;
 }
 
-/**
- * assimp's convention is Y up: its COLLADA importer rotates Z_UP / X_UP files to Y up through the
- * root node, and glTF is Y up by its specification. ROS maps are Z up, so these get the
- * rotation +90 deg about x, (x, y, z) -> (x, -z, y): a Z_UP COLLADA comes back exactly as
- * written and the authored up axis of the others becomes z. Other formats (OBJ, STL, PLY, ...)
- * carry no up axis and are taken as written, Z up.
- */
-bool importedYUp(const std::string& ext)
-{
-  return ext == "dae" || ext == "zae" || ext == "gltf" || ext == "glb";
-}
+bool isCollada(const std::string& ext) { return ext == "dae" || ext == "zae"; }
+
+bool isGltf(const std::string& ext) { return ext == "gltf" || ext == "glb"; }
 
 Eigen::Affine3d toEigen(const aiMatrix4x4& m)
 {
   Eigen::Matrix4d matrix;
   matrix << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4;
   return Eigen::Affine3d(matrix);
-}
-
-void collectNode(const aiScene& scene, const aiNode& node, const Eigen::Affine3d& parent, TriangleMesh& mesh)
-{
-  const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
-  for (unsigned int n = 0; n < node.mNumMeshes; ++n)
-  {
-    appendAssimpMesh(*scene.mMeshes[node.mMeshes[n]], world, mesh);
-  }
-  for (unsigned int c = 0; c < node.mNumChildren; ++c)
-  {
-    collectNode(scene, *node.mChildren[c], world, mesh);
-  }
 }
 
 /**
@@ -115,27 +98,6 @@ void checkColladaIndexLists(const std::string& path, const std::string& ext)
 }
 
 
-/// Collects the meshes named `name` or attached to a node named `name` (or below one), and every name seen.
-void collectSubmesh(const aiScene& scene, const aiNode& node, const Eigen::Affine3d& parent, const std::string& name,
-                    bool node_selected, TriangleMesh& out, std::set<std::string>& names)
-{
-  const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
-  const bool selected = node_selected || name == node.mName.C_Str();
-  if (node.mName.length > 0)
-    names.insert(node.mName.C_Str());
-  for (unsigned int n = 0; n < node.mNumMeshes; ++n)
-  {
-    const aiMesh& part = *scene.mMeshes[node.mMeshes[n]];
-    if (part.mName.length > 0)
-      names.insert(part.mName.C_Str());
-    if (!selected && name != part.mName.C_Str())
-      continue;
-    appendAssimpMesh(part, world, out);
-  }
-  for (unsigned int c = 0; c < node.mNumChildren; ++c)
-    collectSubmesh(scene, *node.mChildren[c], world, name, selected, out, names);
-}
-
 /// The importer that read the scene as it names itself, else the one registered for the extension.
 std::string importerName(const Assimp::Importer& importer, const aiScene& scene, const std::string& ext)
 {
@@ -147,6 +109,121 @@ std::string importerName(const Assimp::Importer& importer, const aiScene& scene,
   const std::size_t index = importer.GetImporterIndex(ext.c_str());
   const aiImporterDesc* desc = index == static_cast<std::size_t>(-1) ? nullptr : importer.GetImporterInfo(index);
   return desc != nullptr && desc->mName != nullptr ? desc->mName : "unknown importer";
+}
+
+/// A mesh file read by assimp, and the transform from its scene's root frame to map axes.
+struct MeshScene
+{
+  Assimp::Importer importer;
+  const aiScene* scene = nullptr;
+  Eigen::Affine3d to_map = Eigen::Affine3d::Identity();
+  std::string format;
+};
+
+/**
+ * Reads `path` with the one convention every mesh path uses (map_model, map_models, SDF meshes
+ * and SDF submeshes), so a file means what the ROS tools make of it:
+ *
+ * - COLLADA (.dae, .zae): the vertices as written, through every node transform, scaled by
+ *   `<unit meter>`; `<up_axis>` is ignored. Gazebo classic loads it so
+ *   (gazebo/common/ColladaLoader.cc: Load() applies only `<unit meter>`, LoadNode() the node
+ *   transforms), and so do rviz (src/rviz/mesh_loader.cpp: buildMesh() skips assimp's root
+ *   transform, which holds its up-axis turn, and getMeshUnitRescale() applies `<unit>`) and
+ *   MoveIt's collision meshes (geometric_shapes src/mesh_operations.cpp resets the root transform
+ *   for the same reason). assimp 5.2 would turn Z_UP and X_UP files Y-up through its root node,
+ *   which is the `<visual_scene>` itself, never an authored node;
+ *   AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION leaves that root with the `<unit>` scale only, so
+ *   walking every node transform from the root gives Gazebo's vertices. COLLADA names are kept
+ *   (AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES) for colladaParts().
+ * - glTF (.gltf, .glb): Y up by its specification, turned Z up by +90 deg about x,
+ *   (x, y, z) -> (x, -z, y), as ROS 2's rviz does.
+ * - Everything else (OBJ, STL, PLY, ...): as written, metres and Z up, as Gazebo's and rviz's loaders.
+ *
+ * No aiProcess_FindDegenerates: zero-area triangles still touch cells and are kept.
+ */
+void readMeshScene(const std::string& path, MeshScene& mesh)
+{
+  const std::string ext = lowerExtension(path);
+  checkColladaIndexLists(path, ext);
+  mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);
+  try
+  {
+    mesh.scene = mesh.importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+  }
+  catch (const std::exception& e)
+  {
+    throw modelLoadError(path, std::string("assimp failed: ") + e.what());
+  }
+  if (mesh.scene == nullptr)
+    throw modelLoadError(path, std::string("assimp cannot read it: ") + mesh.importer.GetErrorString());
+  if (mesh.scene->mRootNode == nullptr)
+    throw modelLoadError(path, "assimp read no scene graph (no root node)");
+  mesh.format = "assimp: " + importerName(mesh.importer, *mesh.scene, ext);
+  if (isGltf(ext))
+  {
+    Eigen::Matrix3d y_up_to_z_up;
+    y_up_to_z_up << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+    mesh.to_map.linear() = y_up_to_z_up;
+  }
+}
+
+/**
+ * COLLADA parts as Gazebo classic's ColladaLoader names its submeshes (ColladaLoader.cc:
+ * LoadNode(), LoadTriangles(), LoadPolylist()): every primitive group of a node's geometry is a
+ * submesh named after the `name` attribute of the node LoadNode() entered last. LoadNode()
+ * records a node's name, then loads its child nodes, and only then its own geometry, so a
+ * node's geometry takes the name of its last named descendant, and a node without a `name` the
+ * name of the node loaded before it; ids never count. Gazebo's Mesh::GetSubMesh() returns the
+ * first submesh of a name, so parts are listed in that loading order and each has one name.
+ * assimp names nodes after the `name` attribute, nameless ones COLLADA_AUTO_NAME<n>; its root is
+ * the `<visual_scene>`, which Gazebo does not name. (Known difference: assimp also loads the
+ * geometry of a node that has an `<instance_node>`, and every such instance; Gazebo only the first
+ * instance.)
+ */
+void colladaParts(const aiScene& scene, const aiNode& node, const Eigen::Affine3d& parent, std::string& current,
+                  std::vector<MeshPart>& parts)
+{
+  const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
+  const std::string name = node.mName.C_Str();
+  if (&node != scene.mRootNode && name.compare(0, std::char_traits<char>::length(COLLADA_AUTO_NAME),
+                                               COLLADA_AUTO_NAME) != 0)
+    current = name;
+  for (unsigned int c = 0; c < node.mNumChildren; ++c)
+    colladaParts(scene, *node.mChildren[c], world, current, parts);
+  for (unsigned int n = 0; n < node.mNumMeshes; ++n)
+  {
+    MeshPart part;
+    part.names = { current };
+    appendAssimpMesh(*scene.mMeshes[node.mMeshes[n]], world, part.triangles);
+    parts.push_back(std::move(part));
+  }
+}
+
+/**
+ * Parts of any other format: one per assimp mesh, named after the mesh and after its node and
+ * every node above it (an OBJ object `o part_a` is a node of that name with one mesh per material).
+ */
+void otherParts(const aiScene& scene, const aiNode& node, const Eigen::Affine3d& parent,
+                std::vector<std::string>& node_names, std::vector<MeshPart>& parts)
+{
+  const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
+  if (node.mName.length > 0)
+    node_names.push_back(node.mName.C_Str());
+  for (unsigned int n = 0; n < node.mNumMeshes; ++n)
+  {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[n]];
+    MeshPart part;
+    part.names = node_names;
+    if (mesh.mName.length > 0)
+      part.names.push_back(mesh.mName.C_Str());
+    appendAssimpMesh(mesh, world, part.triangles);
+    parts.push_back(std::move(part));
+  }
+  for (unsigned int c = 0; c < node.mNumChildren; ++c)
+    otherParts(scene, *node.mChildren[c], world, node_names, parts);
+  if (node.mName.length > 0)
+    node_names.pop_back();
 }
 
 }  // namespace
@@ -169,69 +246,57 @@ void appendAssimpMesh(const aiMesh& part, const Eigen::Affine3d& world, Triangle
   }
 }
 
-TriangleMesh loadWithAssimp(const std::string& path, std::string& format)
+MeshParts loadMeshParts(const std::string& path)
 {
-  const std::string ext = lowerExtension(path);
-  checkColladaIndexLists(path, ext);
-  Assimp::Importer importer;
-  // No aiProcess_FindDegenerates: zero-area triangles still touch cells and are kept.
-  const aiScene* scene = nullptr;
-  try
+  MeshScene mesh;
+  readMeshScene(path, mesh);
+  MeshParts result;
+  result.format = mesh.format;
+  result.first_match_only = isCollada(lowerExtension(path));
+  if (result.first_match_only)
   {
-    scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+    std::string current;
+    colladaParts(*mesh.scene, *mesh.scene->mRootNode, mesh.to_map, current, result.parts);
   }
-  catch (const std::exception& e)
+  else
   {
-    throw modelLoadError(path, std::string("assimp failed: ") + e.what());
+    std::vector<std::string> node_names;
+    otherParts(*mesh.scene, *mesh.scene->mRootNode, mesh.to_map, node_names, result.parts);
   }
-  if (scene == nullptr)
-  {
-    throw modelLoadError(path, std::string("assimp cannot read it: ") + importer.GetErrorString());
-  }
-  if (scene->mRootNode == nullptr)
-  {
-    throw modelLoadError(path, "assimp read no scene graph (no root node)");
-  }
+  return result;
+}
 
-  format = "assimp: " + importerName(importer, *scene, ext);
-
-  Eigen::Affine3d up = Eigen::Affine3d::Identity();
-  if (importedYUp(ext))
-  {
-    Eigen::Matrix3d y_up_to_z_up;
-    y_up_to_z_up << 1, 0, 0, 0, 0, -1, 0, 1, 0;
-    up.linear() = y_up_to_z_up;
-  }
+TriangleMesh MeshParts::all() const
+{
   TriangleMesh mesh;
-  collectNode(*scene, *scene->mRootNode, up, mesh);
+  std::size_t count = 0;
+  for (const MeshPart& part : parts)
+    count += part.triangles.size();
+  mesh.triangles.reserve(count);
+  for (const MeshPart& part : parts)
+    mesh.append(part.triangles);
   return mesh;
 }
 
-TriangleMesh loadAssimpSubmesh(const std::string& path, const std::string& name, bool center)
+TriangleMesh MeshParts::submesh(const std::string& path, const std::string& name, bool center) const
 {
-  // The whole file goes through loadWithAssimp() first, so it meets the same checks (and gives the
-  // same errors) as any mesh before assimp reads it again here for its parts' names.
-  std::string format;
-  loadWithAssimp(path, format);
-  Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
-  if (scene == nullptr || scene->mRootNode == nullptr)
-    throw modelLoadError(path, std::string("assimp cannot read it: ") + importer.GetErrorString());
-  Eigen::Affine3d up = Eigen::Affine3d::Identity();
-  if (importedYUp(lowerExtension(path)))
-  {
-    Eigen::Matrix3d y_up_to_z_up;
-    y_up_to_z_up << 1, 0, 0, 0, 0, -1, 0, 1, 0;
-    up.linear() = y_up_to_z_up;
-  }
   TriangleMesh triangles;
   std::set<std::string> names;
-  collectSubmesh(*scene, *scene->mRootNode, up, name, false, triangles, names);
+  for (const MeshPart& part : parts)
+  {
+    names.insert(part.names.begin(), part.names.end());
+    if (std::find(part.names.begin(), part.names.end(), name) == part.names.end())
+      continue;
+    triangles.append(part.triangles);
+    if (first_match_only)
+      break;
+  }
   if (triangles.empty())
   {
     std::string available;
     for (const std::string& n : names)
-      available += (available.empty() ? "'" : ", '") + n + "'";
+      if (!n.empty())
+        available += (available.empty() ? "'" : ", '") + n + "'";
     throw modelLoadError(path, "it has no submesh '" + name + "' with triangles (names: " +
                                    (available.empty() ? "none" : available) + ")");
   }
@@ -242,6 +307,13 @@ TriangleMesh loadAssimpSubmesh(const std::string& path, const std::string& name,
     triangles.transform(shift);
   }
   return triangles;
+}
+
+TriangleMesh loadWithAssimp(const std::string& path, std::string& format)
+{
+  const MeshParts parts = loadMeshParts(path);
+  format = parts.format;
+  return parts.all();
 }
 
 }  // namespace detail

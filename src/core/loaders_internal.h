@@ -9,6 +9,7 @@
 #include "map_builder/core/triangle_mesh.h"
 
 #include <string>
+#include <vector>
 
 struct aiMesh;
 
@@ -34,12 +35,37 @@ TriangleMesh loadVrml(const std::string& path, std::string& format);
 /// Any format assimp reads. `format` receives "assimp: <importer name>".
 TriangleMesh loadWithAssimp(const std::string& path, std::string& format);
 
-/**
- * The triangles of a mesh file's part `name` (an SDF <submesh>), in the same frame as
- * loadWithAssimp(); with `center` moved so that their bounding box is centred on the origin.
- * @throws ModelLoadError when the file cannot be read or has no part of that name (listing the names).
- */
-TriangleMesh loadAssimpSubmesh(const std::string& path, const std::string& name, bool center);
+/// One part of a mesh file (see MeshParts) and the names it answers to.
+struct MeshPart
+{
+  std::vector<std::string> names;
+  TriangleMesh triangles;
+};
+
+/// A mesh file's triangles in map axes (readMeshScene() in assimp_loader.cpp), by parts.
+struct MeshParts
+{
+  std::string format;  ///< "assimp: <importer name>"
+  /**
+   * COLLADA: one part per primitive group, named as Gazebo's ColladaLoader names submeshes, in
+   * its loading order. Other formats: one part per assimp mesh, named after it and its nodes.
+   */
+  std::vector<MeshPart> parts;
+  /// COLLADA: a <submesh> is the first part of its name, as Gazebo's Mesh::GetSubMesh(); else every part of it.
+  bool first_match_only = false;
+
+  /// Every part, in order.
+  TriangleMesh all() const;
+  /**
+   * The SDF <submesh> `name` of the file `path`; with `center` moved so that its bounding box is
+   * centred on the origin (Gazebo's SubMesh::Center()).
+   * @throws ModelLoadError naming `path` when no part of that name has triangles (listing the names).
+   */
+  TriangleMesh submesh(const std::string& path, const std::string& name, bool center) const;
+};
+
+/// Reads a mesh file through assimp. @throws ModelLoadError naming the file and assimp's reason.
+MeshParts loadMeshParts(const std::string& path);
 
 /// Appends the triangles of one assimp mesh, moved by `world`; points and lines are skipped.
 void appendAssimpMesh(const aiMesh& part, const Eigen::Affine3d& world, TriangleMesh& mesh);

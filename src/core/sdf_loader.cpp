@@ -14,8 +14,8 @@
 //   meshForGrid(). A <plane> visual is the finite size x size rectangle Gazebo draws.
 // - Round shapes are tessellated as sdf_loader.h says; <polyline> as Gazebo extrudes it (z = 0 to
 //   the first polyline's height, nested polylines are holes); meshes go through loadModel()'s
-//   assimp/VRML path, with <scale> and <submesh> (name matched against assimp's mesh and node
-//   names; <center> moves the submesh's bounding-box centre to the origin before scaling).
+//   assimp/VRML path, with <scale> and <submesh> (named as Gazebo's ColladaLoader names COLLADA
+//   submeshes, see MeshParts; <center> moves the submesh's bounding-box centre to the origin before scaling).
 // - <heightmap> terrains are built and placed as Gazebo 11 simulates them (heightmap.h); the
 //   deprecated <image> is refused as unsupported, naming the model; an element that is no SDF
 //   geometry at all is refused as unknown.
@@ -480,19 +480,23 @@ private:
       // does not have stays an error (Gazebo refuses the model).
       std::string unreadable;
       TriangleMesh triangles;
+      const MeshParts* parts = nullptr;
       try
       {
-        triangles = loadModel(file).mesh;
+        if (mesh.Submesh().empty())
+          triangles = loadModel(file).mesh;
+        else
+          parts = &meshParts(file);
       }
       catch (const ModelLoadError& e)
       {
         unreadable = e.what();
       }
-      if (unreadable.empty() && !mesh.Submesh().empty())
+      if (parts != nullptr)
       {
         try
         {
-          triangles = loadAssimpSubmesh(file, mesh.Submesh(), mesh.CenterSubmesh());
+          triangles = parts->submesh(file, mesh.Submesh(), mesh.CenterSubmesh());
         }
         catch (const ModelLoadError& e)
         {
@@ -509,6 +513,15 @@ private:
     addTriangles(cached->second.triangles, pose * Eigen::Scaling(scale));
   }
 
+  /// The parts of a mesh file, read once however many of its submeshes the world uses.
+  const MeshParts& meshParts(const std::string& file)
+  {
+    auto cached = mesh_parts_.find(file);
+    if (cached == mesh_parts_.end())
+      cached = mesh_parts_.emplace(file, loadMeshParts(file)).first;
+    return cached->second;
+  }
+
   const std::string path_;
   const std::string world_dir_;
   const ModelLoadOptions& options_;
@@ -522,6 +535,7 @@ private:
     std::string unreadable;  ///< the loader's error for a file that cannot be read
   };
   std::map<std::string, CachedMesh> meshes_;  ///< by file, submesh and centring, so each file is read once
+  std::map<std::string, MeshParts> mesh_parts_;
 };
 
 }  // namespace

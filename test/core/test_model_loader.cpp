@@ -3,17 +3,23 @@
 
 #include "map_builder/core/errors.h"
 #include "map_builder/core/model_loader.h"
+#include "map_builder/core/voxelizer.h"
+
+#include "test_helpers.h"
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <initializer_list>
 #include <limits>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace map_builder::core
@@ -96,6 +102,57 @@ TriangleMesh inside(const TriangleMesh& mesh, const Eigen::Vector3d& min, const 
   return part;
 }
 
+/// Writes a ZIP archive of uncompressed ("stored") entries, as a ZAE is: local headers, data, central directory.
+void writeStoredZip(const std::string& path, const std::vector<std::pair<std::string, std::string>>& entries)
+{
+  std::string zip, central;
+  auto u16 = [](std::string& out, unsigned v) { out += char(v & 0xff); out += char((v >> 8) & 0xff); };
+  auto u32 = [&u16](std::string& out, unsigned long v) { u16(out, unsigned(v & 0xffff)); u16(out, unsigned(v >> 16)); };
+  for (const auto& [name, data] : entries)
+  {
+    const unsigned long crc = crc32(0L, reinterpret_cast<const Bytef*>(data.data()), uInt(data.size()));
+    const unsigned long offset = zip.size();
+    for (std::string* header : { &zip, &central })
+    {
+      const bool is_central = header == &central;
+      u32(*header, is_central ? 0x02014b50 : 0x04034b50);
+      if (is_central)
+        u16(*header, 20);  // version made by
+      u16(*header, 20);    // version needed
+      u16(*header, 0);     // flags
+      u16(*header, 0);     // method: stored
+      u16(*header, 0);     // time
+      u16(*header, 0x21);  // date: 1980-01-01
+      u32(*header, crc);
+      u32(*header, data.size());
+      u32(*header, data.size());
+      u16(*header, unsigned(name.size()));
+      u16(*header, 0);  // extra length
+      if (is_central)
+      {
+        u16(*header, 0);  // comment length
+        u16(*header, 0);  // disk
+        u16(*header, 0);  // internal attributes
+        u32(*header, 0);  // external attributes
+        u32(*header, offset);
+      }
+      *header += name;
+    }
+    zip += data;
+  }
+  const unsigned long central_offset = zip.size();
+  zip += central;
+  u32(zip, 0x06054b50);
+  u16(zip, 0);
+  u16(zip, 0);
+  u16(zip, unsigned(entries.size()));
+  u16(zip, unsigned(entries.size()));
+  u32(zip, central.size());
+  u32(zip, central_offset);
+  u16(zip, 0);
+  std::ofstream(path, std::ios::binary) << zip;
+}
+
 // ------------------------------------------------------------------------------------- assimp
 
 TEST(ModelLoaderAssimp, ObjQuadCubeIsTriangulated)
@@ -121,14 +178,70 @@ TEST(ModelLoaderAssimp, MillimetreStlScaledToMetres)
   expectBox(model.mesh.bounds(), {1.0, 0.0, 0.0}, {1.1, 0.2, 0.05}, 1e-9);
 }
 
-TEST(ModelLoaderAssimp, YUpCentimetreColladaLandsZUpInMetres)
+TEST(ModelLoaderAssimp, ColladaUpAxisIsIgnoredAsGazeboAndRvizDo)
 {
-  // Authored Y-up in cm: x [100, 200] (after the node's 100 cm shift), y (up) [0, 200], z [0, 300].
-  // In metres and Z-up, (x, y, z) -> (x, -z, y): x [1, 2], y [-3, 0], z [0, 2].
-  const LoadedModel model = loadModel(dataFile("box_y_up_cm.dae"));
+  // wall_y_up_cm.dae declares Y_UP but is Z-up, in cm, and its node turns it 90 deg about z and
+  // moves it by (100, 50, 0) cm: x [0.8, 1.0], y [0.5, 4.5], z [0, 2.5] m (its header works it out).
+  const LoadedModel model = loadModel(dataFile("wall_y_up_cm.dae"));
   EXPECT_EQ(model.mesh.size(), 12u);
   EXPECT_EQ(model.degenerate_triangles, 0u);
-  expectBox(model.mesh.bounds(), {1, -3, 0}, {2, 0, 2});
+  expectBox(model.mesh.bounds(), {0.8, 0.5, 0}, {1.0, 4.5, 2.5});
+  EXPECT_NE(model.format.find("Collada"), std::string::npos) << model.format;
+}
+
+TEST(ModelLoaderAssimp, ColladaLandsTheSameWhateverUpAxisItDeclares)
+{
+  // Z_UP, X_UP, no <up_axis> at all, and the same file zipped as ZAE: every vertex exactly as the Y_UP file's.
+  const test::TempDir dir;
+  const std::string y_up = test::readBytes(dataFile("wall_y_up_cm.dae"));
+  const LoadedModel reference = loadModel(dataFile("wall_y_up_cm.dae"));
+  auto replaced = [&y_up](const std::string& with) {
+    std::string text = y_up;
+    const std::string tag = "<up_axis>Y_UP</up_axis>";
+    text.replace(text.find(tag), tag.size(), with);
+    return text;
+  };
+  std::vector<std::string> files;
+  for (const auto& [name, up] : std::vector<std::pair<std::string, std::string>>{
+           { "z_up.dae", "<up_axis>Z_UP</up_axis>" }, { "x_up.dae", "<up_axis>X_UP</up_axis>" }, { "none.dae", "" } })
+  {
+    std::ofstream(dir.file(name), std::ios::binary) << replaced(up);
+    files.push_back(dir.file(name));
+  }
+  files.push_back(dir.file("wall.zae"));
+  writeStoredZip(files.back(), { { "manifest.xml", "<?xml version=\"1.0\"?><dae_root>./wall.dae</dae_root>" },
+                                 { "wall.dae", y_up } });
+  for (const std::string& file : files)
+  {
+    const LoadedModel model = loadModel(file);
+    ASSERT_EQ(model.mesh.size(), reference.mesh.size()) << file;
+    for (std::size_t t = 0; t < model.mesh.size(); ++t)
+      EXPECT_EQ(model.mesh.triangles[t], reference.mesh.triangles[t]) << file << " triangle " << t;
+  }
+}
+
+TEST(ModelLoaderAssimp, YUpDeclaredColladaWallStandsInTheGrid)
+{
+  // The wall x [0.8, 1.0], y [0.5, 4.5], z [0, 2.5] on a 0.1 m grid whose cell planes
+  // (0.05 + 0.1 i in x and y, -0.05 + 0.1 k in z) meet none of its faces. A cell is occupied
+  // exactly when it overlaps the box without lying strictly between two opposite faces, i.e.
+  // it touches the surface: along x cells 7..9 overlap, only cell 8 lies strictly inside; along y
+  // cells 4..44 (5..43 inside); along z layers 0..25 (1..24 inside).
+  // 3 * 41 * 26 - 1 * 39 * 24 = 3198 - 936 = 2262 cells; the 2D map: the 3 x 41 columns.
+  const LoadedModel model = loadModel(dataFile("wall_y_up_cm.dae"));
+  const GridSpec spec = test::makeSpec(0.05, 0.05, -0.05, 0.1, 12, 47, 28, 0);
+  const DenseGrid grid = FastVoxelizer().voxelize(model.mesh, spec);
+  std::size_t occupied = 0;
+  for (int k = 0; k < spec.nz(); ++k)
+    for (int j = 0; j < spec.ny(); ++j)
+      for (int i = 0; i < spec.nx(); ++i)
+      {
+        const bool overlaps = i >= 7 && i <= 9 && j >= 4 && j <= 44 && k <= 25;
+        const bool inside = i == 8 && j >= 5 && j <= 43 && k >= 1 && k <= 24;
+        EXPECT_EQ(grid.occupied(i, j, k), overlaps && !inside) << i << " " << j << " " << k;
+        occupied += grid.occupied(i, j, k);
+      }
+  EXPECT_EQ(occupied, 2262u);
 }
 
 TEST(ModelLoaderAssimp, YUpGltfLandsZUp)

@@ -22,6 +22,7 @@
 #include <initializer_list>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace map_builder::core
@@ -657,6 +658,63 @@ TEST_F(SdfFiles, SubmeshIsSelectedAndCentred)
   EXPECT_EQ(centred.mesh.bounds().min(), Eigen::Vector3d(-1, -2, -6));
   EXPECT_EQ(centred.mesh.bounds().max(), Eigen::Vector3d(1, 2, 6));
   expectError(world("<submesh><name>part_c</name></submesh>"), { "no submesh 'part_c'", "'part_a'" });
+}
+
+TEST_F(SdfFiles, ColladaMeshesAndSubmeshesFollowTheOneMeshConvention)
+{
+  // The Y_UP-declared wall (test/data/wall_y_up_cm.dae: x [0.8, 1.0], y [0.5, 4.5], z [0, 2.5] m)
+  // as a world's mesh, as its submesh "Wall", and in a composed scene: the same triangles as
+  // map_model gives, moved by the model pose (10, 0, 0).
+  const std::string dae = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/wall_y_up_cm.dae";
+  auto world = [&](const std::string& name, const std::string& submesh) {
+    return writeWorld(name, "<model name=\"wall\"><static>true</static><pose>10 0 0 0 0 0</pose><link name=\"l\">"
+                            "<collision name=\"c\"><geometry><mesh><uri>file://" + dae + "</uri>" + submesh +
+                                "</mesh></geometry></collision></link></model>");
+  };
+  const LoadedModel alone = loadModel(dae, pose(10, 0, 0, 0, 0, 0));
+  const LoadedModel in_scene = loadScene({ SceneEntry{ dae, pose(10, 0, 0, 0, 0, 0) },
+                                           SceneEntry{ world("scene.world", "<submesh><name>Wall</name></submesh>"),
+                                                       ModelPlacement() } });
+  for (const LoadedModel& model :
+       { loadModel(world("mesh.world", "")), loadModel(world("submesh.world", "<submesh><name>Wall</name></submesh>")) })
+  {
+    ASSERT_EQ(model.mesh.size(), 12u);
+    for (std::size_t t = 0; t < 12; ++t)
+      for (int v = 0; v < 3; ++v)
+        EXPECT_TRUE(model.mesh.triangles[t][v].isApprox(alone.mesh.triangles[t][v], 1e-12)) << t << " " << v;
+  }
+  EXPECT_NEAR(alone.mesh.bounds().min().x(), 10.8, 1e-5);
+  EXPECT_NEAR(alone.mesh.bounds().max().z(), 2.5, 1e-5);
+  ASSERT_EQ(in_scene.mesh.size(), 24u);
+  for (std::size_t t = 0; t < 12; ++t)
+    EXPECT_EQ(in_scene.mesh.triangles[t], alone.mesh.triangles[t]);
+}
+
+TEST_F(SdfFiles, SubmeshesAreNamedAsGazebosColladaLoaderNamesThem)
+{
+  // test/data/submesh_names.dae: each primitive group is one triangle (x0, 0, 0) (x0 + 1, 0, 0)
+  // (x0, 1, 0). "Steering_Wheel" is the node name (its nameless child holds the geometry, whose
+  // id is geom-Steering_Wheel): x0 = 0. "Bed" is the first of its node's two groups: x0 = 10, not
+  // 20. "Tail_Gate" is the first group of that name, the child's x0 = 30, not its parent Frame's
+  // own geometry (x0 = 40), which Gazebo loads after the child and so also calls "Tail_Gate".
+  const std::string dae = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/submesh_names.dae";
+  auto world = [&](const std::string& name) {
+    return writeWorld(name + ".world", "<model name=\"m\"><static>true</static><link name=\"l\"><collision "
+                                       "name=\"c\"><geometry><mesh><uri>file://" + dae + "</uri><submesh><name>" +
+                                           name + "</name></submesh></mesh></geometry></collision></link></model>");
+  };
+  for (const auto& [name, x0] : std::vector<std::pair<std::string, double>>{
+           { "Steering_Wheel", 0.0 }, { "Bed", 10.0 }, { "Tail_Gate", 30.0 } })
+  {
+    const LoadedModel model = loadModel(world(name));
+    ASSERT_EQ(model.mesh.size(), 1u) << name;
+    EXPECT_EQ(model.mesh.bounds().min(), Eigen::Vector3d(x0, 0, 0)) << name;
+    EXPECT_EQ(model.mesh.bounds().max(), Eigen::Vector3d(x0 + 1, 1, 0)) << name;
+  }
+  EXPECT_EQ(loadModel(dae).mesh.size(), 5u);
+  // Ids and geometry names are not submesh names to Gazebo, nor is a node whose geometry took a child's name.
+  for (const std::string name : { "geom-Steering_Wheel", "Steering_Wheel_mesh", "node-Bed", "Frame" })
+    expectError(world(name), { "no submesh '" + name + "'", "'Bed', 'Steering_Wheel', 'Tail_Gate'" });
 }
 
 // ------------------------------------------------------------------------------- shapes

@@ -101,11 +101,15 @@ struct LoadedModel
  * - Any other format through assimp, with every node transform applied (the root's too, which
  *   carries COLLADA's `<unit>`).
  *
- * Conventions: metres, Z up. COLLADA and glTF, which assimp delivers Y-up, are turned Z-up by
- * (x, y, z) -> (x, -z, y), so a Z_UP COLLADA comes out as written and a Y_UP one stands on z;
- * OBJ, STL, PLY and the like are taken as written. Round VRML primitives are tessellated at a
- * fixed complexity: a Cylinder is a 20-sided prism (76 triangles), a Cone a 20-sided pyramid
- * (38), a Sphere 15 x 15 (390). Zero-area triangles are kept; points and lines are ignored.
+ * Conventions (SPEC section 8): metres, Z up, as the ROS tools load each format. COLLADA
+ * (`.dae`, `.zae`): the vertices as written through the node transforms, scaled by `<unit meter>`,
+ * `<up_axis>` ignored, as Gazebo's ColladaLoader, rviz and MoveIt load it. glTF (`.gltf`, `.glb`),
+ * Y-up by its specification, is turned Z-up by (x, y, z) -> (x, -z, y). OBJ, STL, PLY and the
+ * like are taken as written. The same rule holds for meshes inside SDF worlds and their
+ * `<submesh>`es (COLLADA submeshes named as Gazebo's ColladaLoader names them). Round VRML
+ * primitives are tessellated at a fixed complexity: a Cylinder is a 20-sided prism (76
+ * triangles), a Cone a 20-sided pyramid (38), a Sphere 15 x 15 (390). Zero-area triangles are
+ * kept; points and lines are ignored.
  * `placement` is applied last: scale, then pose (to the planes as well). Coin3D and sdformat are
  * used under process-wide locks, so concurrent calls are safe.
  *
