@@ -124,7 +124,7 @@ if(NOT MAP_BUILDER_CORE_ONLY)
   if(CATKIN_ENABLE_TESTING)
     find_package(rostest REQUIRED)
     catkin_add_gtest(test_core ${MB_CORE_TESTS})
-    target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY})
+    target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY} sdformat12::sdformat12)
     target_include_directories(test_core SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
     target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})
 
@@ -154,7 +154,8 @@ else()
   # catkin_lint evaluates both branches and sees the catkin branch's test_core first.
   #catkin_lint: ignore_once order_violation
   add_executable(test_core ${MB_CORE_TESTS})
-  target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY} GTest::gtest)
+  target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY} sdformat12::sdformat12
+    GTest::gtest)
   target_include_directories(test_core SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
   target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})
   add_test(NAME test_core COMMAND test_core)

@@ -21,13 +21,15 @@ namespace detail
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason);
 
 /**
- * A fault Gazebo 11 tolerates in a world (it logs an error and simulates the rest, e.g. a mesh it
- * cannot find or read): appended to `model.warnings` as "<path>: <what>", or, with
- * `options.strict_world`, thrown as the load error.
+ * A fault Gazebo 11 tolerates in a world (it logs an error and simulates the rest: a mesh it
+ * cannot find or read, an sdformat 12 check it does not make, see sdf_tolerance.h): appended to
+ * `model.warnings` as "<path>: <what>" (with " (tolerated: <why>)" when `why` is given), or, with
+ * `options.strict_world`, thrown as the load error. Every tolerated fault of every loader goes
+ * through here, so that they are listed, counted and refused alike.
  * @throws ModelLoadError through modelLoadError(path, ...) when `options.strict_world`.
  */
 void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
-                   LoadedModel& model);
+                   LoadedModel& model, const std::string& why = "");
 
 /// VRML97 through Coin3D. `format` receives a description such as "VRML97 (Coin3D)".
 TriangleMesh loadVrml(const std::string& path, std::string& format);

@@ -7,9 +7,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -143,17 +145,21 @@ ModelLoadError modelLoadError(const std::string& path, const std::string& reason
 }
 
 void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
-                   LoadedModel& model)
+                   LoadedModel& model, const std::string& why)
 {
   if (options.strict_world)
-    throw modelLoadError(path, what + " (refused: strict_world is set; Gazebo would simulate the world without it)");
-  model.warnings.push_back(path + ": " + what);
+    throw modelLoadError(path, what + " (refused: strict_world is set; Gazebo 11 tolerates it" +
+                                   (why.empty() ? std::string() : ": " + why) + ")");
+  model.warnings.push_back(path + ": " + what + (why.empty() ? std::string() : " (tolerated: " + why + ")"));
 }
 
 }  // namespace detail
 
 LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
 {
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  const Clock::time_point start = Clock::now();
   checkPlacement(path, placement);
   const std::string head = checkFileAndReadHead(path);
 
@@ -161,11 +167,20 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
   model.path = path;
   model.name = modelNameFromPath(path);
   if (isSdfFile(path))
+  {
     detail::loadSdf(path, options, model);
+  }
   else if (isUrdfFile(path))
+  {
     detail::loadUrdf(path, options, model);
+    model.stages.push_back({ "parse", since(start), model.format });
+  }
   else
+  {
     model.mesh = isVrml(path, head) ? detail::loadVrml(path, model.format) : detail::loadWithAssimp(path, model.format);
+    model.stages.push_back({ "parse", since(start), model.format });
+  }
+  const Clock::time_point placed = Clock::now();
   if (model.mesh.empty() && model.planes.empty())
   {
     throw detail::modelLoadError(path, "it contains no geometry (no triangles; points and lines are ignored)");
@@ -187,6 +202,15 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
   }
   checkCoordinates(path, model.mesh, model.planes);
   model.degenerate_triangles = model.mesh.degenerateCount();
+  // Placing and checking the triangles belongs to the triangles stage.
+  const double placing = since(placed);
+  auto triangles = std::find_if(model.stages.begin(), model.stages.end(),
+                                [](const LoadStage& stage) { return stage.name == "triangles"; });
+  if (triangles == model.stages.end())
+    model.stages.push_back({ "triangles", placing, std::to_string(model.mesh.size()) + " triangles" });
+  else
+    triangles->seconds += placing;
+  model.load_seconds = since(start);
   return model;
 }
 
@@ -297,6 +321,19 @@ std::string modelNameFromPath(const std::string& path)
     file.resize(file.size() - 6);  // "cell.urdf.xacro" -> "cell"
   }
   return std::filesystem::path(file).stem().string();
+}
+
+std::string LoadedModel::timingSummary() const
+{
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(2) << "loaded in " << load_seconds << " s";
+  for (std::size_t s = 0; s < stages.size(); ++s)
+  {
+    out << (s ? ", " : ": ") << stages[s].name << " " << stages[s].seconds << " s";
+    if (!stages[s].detail.empty())
+      out << " (" << stages[s].detail << ")";
+  }
+  return out.str();
 }
 
 std::string LoadedModel::summary() const

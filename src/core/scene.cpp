@@ -2,6 +2,7 @@
 
 #include "map_builder/core/errors.h"
 
+#include <algorithm>
 #include <string>
 
 namespace map_builder::core
@@ -39,6 +40,19 @@ LoadedModel loadScene(const std::vector<SceneEntry>& entries, const ModelLoadOpt
     scene.planes.insert(scene.planes.end(), part.planes.begin(), part.planes.end());
     scene.excluded_models.insert(scene.excluded_models.end(), part.excluded_models.begin(), part.excluded_models.end());
     scene.warnings.insert(scene.warnings.end(), part.warnings.begin(), part.warnings.end());
+    for (const LoadStage& stage : part.stages)
+    {
+      auto same = std::find_if(scene.stages.begin(), scene.stages.end(),
+                               [&stage](const LoadStage& other) { return other.name == stage.name; });
+      if (same == scene.stages.end())
+        scene.stages.push_back(stage);
+      else
+      {
+        same->seconds += stage.seconds;
+        same->detail += "; " + stage.detail;
+      }
+    }
+    scene.load_seconds += part.load_seconds;
   }
   scene.degenerate_triangles = scene.mesh.degenerateCount();
   return scene;

@@ -26,13 +26,17 @@
 #include "heightmap.h"
 #include "loaders_internal.h"
 #include "map_builder/core/errors.h"
+#include "sdf_diagnostics.h"
 #include "sdf_parsing.h"
+#include "sdf_tolerance.h"
 
 #include <fnmatch.h>
 #include <sdf/sdf.hh>
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
+#include <deque>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -108,6 +112,44 @@ void readStateModels(const sdf::ElementPtr& parent, std::map<std::string, StateP
 /// How every tolerated mesh fault ends.
 constexpr const char* LEFT_OUT = "the collision is left out of the map, as Gazebo simulates the world without it";
 
+/**
+ * The DOM objects of `parent`'s `tag` children, in file order. sdformat keeps only the first of
+ * several children of one name (DUPLICATE_NAME); Gazebo 11 loads every one, so the others are
+ * loaded here on their own into `standalone` (they have no frame graph: their poses are taken
+ * relative to their parent).
+ */
+template <typename T, typename ByName, typename Load>
+std::vector<std::pair<const T*, bool>> everyChild(const sdf::ElementPtr& parent, const std::string& tag,
+                                                  const ByName& by_name, const Load& load, std::deque<T>& standalone)
+{
+  std::vector<std::pair<const T*, bool>> children;  // the object, and whether sdformat's graph holds it
+  if (!parent)
+    return children;
+  for (sdf::ElementPtr element = parent->GetFirstElement(); element; element = element->GetNextElement())
+  {
+    if (element->GetName() != tag)
+      continue;
+    const std::string name = element->GetAttribute("name") ? element->GetAttribute("name")->GetAsString() : "";
+    const T* dom = by_name(name);
+    if (dom != nullptr && dom->Element() == element)
+    {
+      children.emplace_back(dom, true);
+      continue;
+    }
+    standalone.emplace_back();
+    load(standalone.back(), element);
+    children.emplace_back(&standalone.back(), false);
+  }
+  return children;
+}
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start)
+{
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
 /// Everything one SDF load shares.
 class SdfReader
 {
@@ -124,12 +166,18 @@ public:
 
   void read()
   {
-    sdf::Root root;
-    parseSdfFile(path_, paths_, root);
+    const Clock::time_point start = Clock::now();
+    parseSdfFile(path_, paths_, parsed_);
+    for (const ParsedSdf::Fault& fault : parsed_.faults)
+      tolerateSdfFault(fault.fault, path_, fault.what, options_, model_);
+    reviewSdfErrors(parsed_, path_, options_, model_);
+    const double parse_seconds = secondsSince(start);
+    const sdf::Root& root = parsed_.root;
     const std::string original = root.Element() ? root.Element()->OriginalVersion() : "";
     model_.format = "SDF " + (original.empty() ? root.Version() : original) + " (sdformat " SDF_VERSION_FULL "), " +
                     toString(options_.geometry_source) + " geometry";
 
+    const Clock::time_point walk = Clock::now();
     std::size_t models = 0;
     if (root.WorldCount() > 0)
     {
@@ -140,14 +188,16 @@ public:
       const sdf::ElementPtr state = world.Element() ? world.Element()->FindElement("state") : nullptr;
       if (state)
         readStateModels(state, state_.models);
-      for (uint64_t m = 0; m < world.ModelCount(); ++m)
-        addModel(*world.ModelByIndex(m), Eigen::Affine3d::Identity(), "", state_.models, models);
+      for (const auto& [child, in_graph] : models_of(world.Element(), [&world](const std::string& name) {
+             return world.ModelByName(name);
+           }))
+        addModel(*child, in_graph, Eigen::Affine3d::Identity(), "", state_.models, models);
     }
     else if (root.Model() != nullptr)
     {
       // A model file: its own <pose> places it in the world, as when Gazebo spawns it.
       const Eigen::Affine3d pose = toEigen(root.Model()->RawPose());
-      addModel(*root.Model(), pose, "", state_.models, models, true);
+      addModel(*root.Model(), true, pose, "", state_.models, models, true);
     }
     else
     {
@@ -171,9 +221,28 @@ public:
       }
       throw modelLoadError(path_, reason);
     }
+    const double walk_seconds = secondsSince(walk);
+    model_.stages.push_back({ "parse", parse_seconds,
+                              "sdformat " SDF_VERSION_FULL ", " + std::to_string(parsed_.files) + " SDF file" +
+                                  (parsed_.files == 1 ? "" : "s") });
+    model_.stages.push_back({ "meshes", mesh_seconds_,
+                              std::to_string(mesh_files_) + " mesh file" + (mesh_files_ == 1 ? "" : "s") });
+    model_.stages.push_back({ "triangles", std::max(0.0, walk_seconds - mesh_seconds_),
+                              std::to_string(model_.mesh.size()) + " triangles, " + std::to_string(models) +
+                                  " model" + (models == 1 ? "" : "s") });
   }
 
 private:
+  template <typename ByName>
+  std::vector<std::pair<const sdf::Model*, bool>> models_of(const sdf::ElementPtr& parent, const ByName& by_name)
+  {
+    return everyChild<sdf::Model>(parent, "model", by_name,
+                                  [](sdf::Model& model, const sdf::ElementPtr& element) {
+                                    model.Load(element, sdf::ParserConfig());
+                                  },
+                                  standalone_models_);
+  }
+
   bool excluded(const std::string& name, const std::string& scoped)
   {
     bool any = false;
@@ -191,20 +260,32 @@ private:
     throw modelLoadError(path_, where + ": " + reason);
   }
 
-  Eigen::Affine3d resolve(const sdf::SemanticPose& pose, const std::string& where) const
+  /**
+   * The pose of an object in its parent's frame as sdformat's frame graph resolves it (so
+   * relative_to and <frame>s count). Where the graph cannot resolve it — a graph fault
+   * sdformat reported, or an object it dropped as a duplicate (`in_graph` false) — its <pose> is
+   * taken relative to its parent, as Gazebo 11 places objects of SDF before 1.7.
+   */
+  Eigen::Affine3d resolve(const sdf::SemanticPose& pose, const ignition::math::Pose3d& raw, bool in_graph,
+                          const std::string& where)
   {
     ignition::math::Pose3d resolved;
     const sdf::Errors errors = pose.Resolve(resolved);
-    if (!errors.empty())
-      fail(where, "its pose cannot be resolved: " + describeErrors(errors));
-    return toEigen(resolved);
+    if (errors.empty())
+      return toEigen(resolved);
+    if (in_graph)
+      tolerateSdfFault(SdfFault::FRAME_GRAPH, path_,
+                       where + ": its pose cannot be resolved through the frame graph (" + describeErrors(errors) +
+                           "); placed by its <pose> relative to its parent",
+                       options_, model_);
+    return toEigen(raw);
   }
 
   /**
    * Adds `model` and its nested models. `parent` is the world pose of the frame sdformat resolves
    * the model's pose in (the world, or the parent model); `is_root` when the pose is already in it.
    */
-  void addModel(const sdf::Model& model, const Eigen::Affine3d& parent, const std::string& scope,
+  void addModel(const sdf::Model& model, bool in_graph, const Eigen::Affine3d& parent, const std::string& scope,
                 const std::map<std::string, StatePoses>& states, std::size_t& count, bool is_root = false)
   {
     const std::string scoped = scope.empty() ? model.Name() : scope + "::" + model.Name();
@@ -222,41 +303,58 @@ private:
       fail(where, "its <state> scale (" + number(shape_scale.x()) + ", " + number(shape_scale.y()) + ", " +
                       number(shape_scale.z()) + ") must be finite and > 0");
 
-    const Eigen::Affine3d model_pose = state != nullptr && state->has_pose ?
-                                           state->pose :
-                                           (is_root ? parent : parent * resolve(model.SemanticPose(), where));
-    for (uint64_t l = 0; l < model.LinkCount(); ++l)
+    const Eigen::Affine3d model_pose =
+        state != nullptr && state->has_pose ?
+            state->pose :
+            (is_root ? parent : parent * resolve(model.SemanticPose(), model.RawPose(), in_graph, where));
+    const auto links = everyChild<sdf::Link>(
+        model.Element(), "link", [&model](const std::string& name) { return model.LinkByName(name); },
+        [](sdf::Link& link, const sdf::ElementPtr& element) { link.Load(element); }, standalone_links_);
+    for (const auto& [link_ptr, link_in_graph] : links)
     {
-      const sdf::Link& link = *model.LinkByIndex(l);
+      const sdf::Link& link = *link_ptr;
+      const bool graph = in_graph && link_in_graph;
       const std::string link_where = where + " link " + quoted(link.Name());
       const auto link_state = state == nullptr ? nullptr : &state->links;
       const bool moved = link_state != nullptr && link_state->count(link.Name()) > 0;
       const Eigen::Affine3d link_pose =
-          moved ? link_state->at(link.Name()) : model_pose * resolve(link.SemanticPose(), link_where);
+          moved ? link_state->at(link.Name()) :
+                  model_pose * resolve(link.SemanticPose(), link.RawPose(), graph, link_where);
       if (options_.geometry_source == GeometrySource::COLLISION)
       {
-        for (uint64_t c = 0; c < link.CollisionCount(); ++c)
+        const auto collisions = everyChild<sdf::Collision>(
+            link.Element(), "collision", [&link](const std::string& name) { return link.CollisionByName(name); },
+            [](sdf::Collision& collision, const sdf::ElementPtr& element) { collision.Load(element); },
+            standalone_collisions_);
+        for (const auto& [collision, collision_in_graph] : collisions)
         {
-          const sdf::Collision& collision = *link.CollisionByIndex(c);
-          const std::string geometry_where = link_where + " collision " + quoted(collision.Name());
-          addGeometry(collision.Geom(), link_pose * resolve(collision.SemanticPose(), geometry_where), shape_scale,
-                      true, collision.Element(), geometry_where);
+          const std::string geometry_where = link_where + " collision " + quoted(collision->Name());
+          addGeometry(collision->Geom(),
+                      link_pose * resolve(collision->SemanticPose(), collision->RawPose(), graph && collision_in_graph,
+                                          geometry_where),
+                      shape_scale, true, collision->Element(), geometry_where);
         }
       }
       else
       {
-        for (uint64_t v = 0; v < link.VisualCount(); ++v)
+        const auto visuals = everyChild<sdf::Visual>(
+            link.Element(), "visual", [&link](const std::string& name) { return link.VisualByName(name); },
+            [](sdf::Visual& visual, const sdf::ElementPtr& element) { visual.Load(element); }, standalone_visuals_);
+        for (const auto& [visual, visual_in_graph] : visuals)
         {
-          const sdf::Visual& visual = *link.VisualByIndex(v);
-          const std::string geometry_where = link_where + " visual " + quoted(visual.Name());
-          addGeometry(visual.Geom(), link_pose * resolve(visual.SemanticPose(), geometry_where), shape_scale,
-                      false, visual.Element(), geometry_where);
+          const std::string geometry_where = link_where + " visual " + quoted(visual->Name());
+          addGeometry(visual->Geom(),
+                      link_pose * resolve(visual->SemanticPose(), visual->RawPose(), graph && visual_in_graph,
+                                          geometry_where),
+                      shape_scale, false, visual->Element(), geometry_where);
         }
       }
     }
     static const std::map<std::string, StatePoses> NO_STATES;
-    for (uint64_t n = 0; n < model.ModelCount(); ++n)
-      addModel(*model.ModelByIndex(n), model_pose, scoped, state == nullptr ? NO_STATES : state->models, count);
+    for (const auto& [nested, nested_in_graph] :
+         models_of(model.Element(), [&model](const std::string& name) { return model.ModelByName(name); }))
+      addModel(*nested, in_graph && nested_in_graph, model_pose, scoped, state == nullptr ? NO_STATES : state->models,
+               count);
   }
 
   void addTriangles(TriangleMesh shape, const Eigen::Affine3d& pose)
@@ -458,8 +556,9 @@ private:
   void addMesh(const sdf::Mesh& mesh, const Eigen::Affine3d& pose, const std::string& where)
   {
     const std::string uri = mesh.Uri();
-    const std::string file_dir =
-        mesh.FilePath().empty() ? world_dir_ : fs::absolute(fs::path(mesh.FilePath())).parent_path().string();
+    const std::string file_dir = mesh.FilePath().empty() ?
+                                     world_dir_ :
+                                     fs::absolute(fs::path(parsed_.original(mesh.FilePath()))).parent_path().string();
     std::string searched;
     const std::string file = paths_.resolve(uri, file_dir, searched);
     if (file.empty())
@@ -478,15 +577,21 @@ private:
     {
       // A file Gazebo's MeshManager cannot read either is a tolerated fault; a <submesh> the file
       // does not have stays an error (Gazebo refuses the model).
+      const Clock::time_point start = Clock::now();
       std::string unreadable;
       TriangleMesh triangles;
       const MeshParts* parts = nullptr;
       try
       {
         if (mesh.Submesh().empty())
+        {
           triangles = loadModel(file).mesh;
+          ++mesh_files_;
+        }
         else
+        {
           parts = &meshParts(file);
+        }
       }
       catch (const ModelLoadError& e)
       {
@@ -504,6 +609,7 @@ private:
         }
       }
       cached = meshes_.emplace(key, CachedMesh{ std::move(triangles), unreadable }).first;
+      mesh_seconds_ += secondsSince(start);
     }
     if (!cached->second.unreadable.empty())
       return tolerateFault(path_,
@@ -518,7 +624,10 @@ private:
   {
     auto cached = mesh_parts_.find(file);
     if (cached == mesh_parts_.end())
+    {
       cached = mesh_parts_.emplace(file, loadMeshParts(file)).first;
+      ++mesh_files_;
+    }
     return cached->second;
   }
 
@@ -536,6 +645,14 @@ private:
   };
   std::map<std::string, CachedMesh> meshes_;  ///< by file, submesh and centring, so each file is read once
   std::map<std::string, MeshParts> mesh_parts_;
+  ParsedSdf parsed_;
+  // Children sdformat dropped as duplicates, loaded on their own (deques keep their addresses).
+  std::deque<sdf::Model> standalone_models_;
+  std::deque<sdf::Link> standalone_links_;
+  std::deque<sdf::Collision> standalone_collisions_;
+  std::deque<sdf::Visual> standalone_visuals_;
+  double mesh_seconds_ = 0.0;
+  std::size_t mesh_files_ = 0;
 };
 
 }  // namespace
@@ -543,6 +660,8 @@ private:
 void loadSdf(const std::string& path, const ModelLoadOptions& options, LoadedModel& model)
 {
   std::lock_guard<std::mutex> lock(sdformatMutex());
+  // sdformat prints while its objects are built and looked at too, not only while it parses.
+  const SdformatOutputCapture quiet;
   SdfReader(path, options, model).read();
 }
 

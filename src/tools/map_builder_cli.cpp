@@ -42,6 +42,7 @@ const char* const USAGE =
     "usage: map_builder_cli --model FILE --grid OX OY OZ G NX NY HI LO --out DIR [options]\n"
     "       map_builder_cli --model FILE --fit CELL [--margin M] [--z-range LO HI] --out DIR [options]\n"
     "       map_builder_cli --add-model FILE X Y Z R P Y S [--add-model ...] --grid ... --out DIR [options]\n"
+    "       map_builder_cli --load-only --model FILE [--strict] [--verbose] [--exclude-models ...]\n"
     "\n"
     "Builds the maps of one grid from an environment model, as map_builder's set_grid service does,\n"
     "and writes DIR/NAME.pgm + NAME.yaml (map_server), NAME.bt + NAME.ot (OctoMap), NAME.binvox\n"
@@ -73,6 +74,8 @@ const char* const USAGE =
     "  --max-cells N                 largest grid accepted (default 500000000)\n"
     "  --threads N                   voxeliser threads, 0 = one per core (default 0)\n"
     "  --verbose                     list every load warning (by default they are counted)\n"
+    "  --load-only                   only load the model: print its summary, load time and warnings\n"
+    "                                (no --grid, no --out; exit 0 loaded, 1 refused)\n"
     "  --quiet                       print only errors\n"
     "  --help                        this text\n"
     "\n"
@@ -107,6 +110,7 @@ struct Options
   map_builder::core::MapBuilderConfig config;
   bool quiet = false;
   bool verbose = false;
+  bool load_only = false;
 };
 
 std::string describe(const std::string& option, const std::string& field)
@@ -247,6 +251,8 @@ Options parseArguments(const std::vector<std::string>& args)
       options.verbose = true;
     else if (option == "--strict")
       options.config.model_options.strict_world = true;
+    else if (option == "--load-only")
+      options.load_only = true;
     else
       throw UsageError{ "unknown option '" + option + "'" };
   }
@@ -254,13 +260,21 @@ Options parseArguments(const std::vector<std::string>& args)
     throw UsageError{ "--model (or --add-model) is required" };
   if (!options.model.empty() && !options.config.map_models.empty())
     throw UsageError{ "give either --model or --add-model, not both" };
-  if (options.has_grid == options.has_fit)
-    throw UsageError{ options.has_grid ? "give either --grid or --fit, not both" : "--grid (or --fit) is required" };
+  if (options.load_only)
+  {
+    if (options.has_grid || options.has_fit || !options.out.empty())
+      throw UsageError{ "--load-only builds no map: it takes no --grid, --fit or --out" };
+  }
+  else
+  {
+    if (options.has_grid == options.has_fit)
+      throw UsageError{ options.has_grid ? "give either --grid or --fit, not both" : "--grid (or --fit) is required" };
+    if (options.out.empty())
+      throw UsageError{ "--out is required" };
+  }
   for (const char* fit_option : { "--margin", "--z-range", "--origin-z" })
     if (!options.has_fit && std::find(seen.begin(), seen.end(), fit_option) != seen.end())
       throw UsageError{ std::string(fit_option) + " needs --fit" };
-  if (options.out.empty())
-    throw UsageError{ "--out is required" };
   if (options.quiet && options.verbose)
     throw UsageError{ "give either --quiet or --verbose, not both" };
   options.model = options.model.empty() ? "" : map_builder::core::resolveModelFileName(options.model);
@@ -360,8 +374,42 @@ std::string exact(double value)
   }
 }
 
+/// The load warnings on stderr: every one with --verbose, else their count (none with --quiet).
+void reportWarnings(const Options& options, const map_builder::core::LoadedModel& model)
+{
+  if (options.verbose)
+    for (const std::string& warning : model.warnings)
+      std::cerr << "map_builder_cli: warning: " << warning << "\n";
+  else if (!options.quiet && !model.warnings.empty())
+    std::cerr << "map_builder_cli: warning: " << model.warnings.size()
+              << " load warning(s): the model is mapped without what they name (--verbose lists them)\n";
+}
+
+/// --load-only: the model's summary, load stages and warnings, nothing built.
+int loadOnly(const Options& options)
+{
+  map_builder::core::LoadedModel model;
+  try
+  {
+    model = map_builder::core::loadScene(options.config.sceneEntries(), options.config.model_options,
+                                         options.config.scene_name);
+  }
+  catch (const MapBuilderError& e)
+  {
+    return fail(e.what());
+  }
+  reportWarnings(options, model);
+  std::cout << "model     " << model.summary() << "\n"
+            << "load      " << model.timingSummary() << "\n"
+            << "warnings  " << model.warnings.size() << "\n";
+  std::cout.flush();
+  return std::cout ? EXIT_OK : fail("cannot write to standard output");
+}
+
 int run(const Options& options)
 {
+  if (options.load_only)
+    return loadOnly(options);
   GridSpec spec = options.grid;
   const map_builder::core::MapBuilderConfig& config = options.config;
 
@@ -384,12 +432,7 @@ int run(const Options& options)
     return fail(e.what());
   }
   const double load_seconds = secondsSince(start);
-  if (options.verbose)
-    for (const std::string& warning : model.warnings)
-      std::cerr << "map_builder_cli: warning: " << warning << "\n";
-  else if (!options.quiet && !model.warnings.empty())
-    std::cerr << "map_builder_cli: warning: " << model.warnings.size()
-              << " load warning(s): the model is mapped without what they name (--verbose lists them)\n";
+  reportWarnings(options, model);
   std::string fit_summary;
   if (options.has_fit)
   {
@@ -455,7 +498,8 @@ int run(const Options& options)
     std::cerr << "map_builder_cli: warning: the origin is not a multiple of grid_size " << spec.grid_size
               << ": the OctoMap (.bt, .ot) lattice is shifted from the grid by less than half a cell; the .binvox,"
                  " .pgm and .png are exact\n";
-  std::cout << "model     " << model.summary() << "\n";
+  std::cout << "model     " << model.summary() << "\n"
+            << "load      " << model.timingSummary() << "\n";
   if (options.has_fit)
     std::cout << "fit       " << fit_summary << "\n"
               << "          (--grid " << exact(spec.origin_x) << " " << exact(spec.origin_y) << " "
@@ -499,7 +543,7 @@ int main(int argc, char** argv)
     options.config.validate();
     if (options.has_fit)
       options.fit.validate();
-    else
+    else if (options.has_grid)
       options.grid.validate(options.config.max_cells);
     map_builder::core::validateMapBasename(options.basename);
   }

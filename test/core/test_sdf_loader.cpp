@@ -11,6 +11,7 @@
 #include "map_builder/core/voxelizer.h"
 
 #include "../../src/core/sdf_loader.h"
+#include "sdf_test_helpers.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
@@ -30,6 +31,8 @@ namespace map_builder::core
 namespace
 {
 namespace fs = std::filesystem;
+using test::boxModel;
+using test::SdfFiles;
 const double PI = 3.14159265358979323846;
 
 std::string sdfData(const std::string& name)
@@ -125,50 +128,6 @@ std::size_t differences(const DenseGrid& a, const DenseGrid& b)
   for (std::size_t c = 0; c < a.cells().size(); ++c)
     count += a.cells()[c] != b.cells()[c];
   return count;
-}
-
-class SdfFiles : public ::testing::Test
-{
-protected:
-  std::string write(const std::string& name, const std::string& text)
-  {
-    const std::string path = dir_ + "/" + name;
-    fs::create_directories(fs::path(path).parent_path());
-    std::ofstream(path) << text;
-    return path;
-  }
-  /// A world file of `models` (SDF elements inside <world>).
-  std::string writeWorld(const std::string& name, const std::string& models, const std::string& version = "1.7")
-  {
-    return write(name, "<?xml version=\"1.0\"?>\n<sdf version=\"" + version + "\">\n<world name=\"w\">\n" + models +
-                           "\n</world>\n</sdf>\n");
-  }
-  void expectError(const std::string& path, std::initializer_list<std::string> fragments,
-                   const ModelLoadOptions& options = ModelLoadOptions())
-  {
-    try
-    {
-      loadModel(path, ModelPlacement(), options);
-      ADD_FAILURE() << "no ModelLoadError for " << path;
-    }
-    catch (const ModelLoadError& e)
-    {
-      const std::string message = e.what();
-      EXPECT_NE(message.find(path), std::string::npos) << message;
-      for (const std::string& fragment : fragments)
-        EXPECT_NE(message.find(fragment), std::string::npos) << "'" << fragment << "' not in: " << message;
-      EXPECT_EQ(message.find('\n'), std::string::npos) << "multi-line message: " << message;
-    }
-  }
-  const test::TempDir temp_{ "map_builder_sdf_test" };
-  const std::string dir_ = temp_.path();
-};
-
-std::string boxModel(const std::string& name, const std::string& pose, const std::string& size, bool is_static = true)
-{
-  return "<model name=\"" + name + "\"><static>" + (is_static ? "true" : "false") + "</static><pose>" + pose +
-         "</pose><link name=\"link\"><collision name=\"collision\"><geometry><box><size>" + size +
-         "</size></box></geometry></collision></link></model>\n";
 }
 
 const char* const GROUND_PLANE =

@@ -63,6 +63,14 @@ struct InfinitePlane
   std::string source;                                 ///< e.g. "model 'ground_plane' link 'link' collision 'collision'"
 };
 
+/// One stage of loading a model and its time, for the load log (node and CLI).
+struct LoadStage
+{
+  std::string name;     ///< "parse" (reading the files), "meshes" (mesh files of an SDF world), "triangles"
+  double seconds = 0.0; ///< wall-clock time of the stage [s]
+  std::string detail;   ///< what it handled, e.g. "sdformat 12.3.0, 92 SDF files", "14 mesh files"
+};
+
 /// A loaded model: the world-space triangles and what the user is told about them.
 struct LoadedModel
 {
@@ -78,9 +86,14 @@ struct LoadedModel
   /// Things the user should be told but that do not stop the load (e.g. an exclude pattern that
   /// matches no model); the ROS layer logs each as a warning.
   std::vector<std::string> warnings;
+  /// Where the load spent its time, stage by stage (a scene sums its entries' stages of the same name).
+  std::vector<LoadStage> stages;
+  double load_seconds = 0.0;  ///< the whole load [s]
 
   /// One line: file, format, triangle count, degenerate count, planes, excluded models, bounding box.
   std::string summary() const;
+  /// One line: "loaded in 5.21 s: parse 4.80 s (sdformat 12.3.0, 92 SDF files), meshes 0.35 s (14 mesh files), ...".
+  std::string timingSummary() const;
 };
 
 /**

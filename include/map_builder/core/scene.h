@@ -21,7 +21,8 @@ struct SceneEntry
  *
  * The result's `name` (the archive's model name) is `scene_name` when non-empty, else the first
  * entry's stem (modelNameFromPath()); `path` and `format` list the entries; `planes`,
- * `excluded_models` and `warnings` are collected from every entry.
+ * `excluded_models`, `warnings` and `stages` (summed per stage name, with `load_seconds`) are
+ * collected from every entry.
  *
  * @throws ModelLoadError when `entries` is empty, or the first entry's error prefixed with
  *         `map_models[<index>]: ` (scenes of several entries only).
