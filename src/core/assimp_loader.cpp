@@ -177,9 +177,11 @@ void readMeshScene(const std::string& path, MeshScene& mesh)
  * name of the node loaded before it; ids never count. Gazebo's Mesh::GetSubMesh() returns the
  * first submesh of a name, so parts are listed in that loading order and each has one name.
  * assimp names nodes after the `name` attribute, nameless ones COLLADA_AUTO_NAME<n>; its root is
- * the `<visual_scene>`, which Gazebo does not name. (Known difference: assimp also loads the
- * geometry of a node that has an `<instance_node>`, and every such instance; Gazebo only the first
- * instance.)
+ * the `<visual_scene>`, which Gazebo does not name. Known differences, both rare in model files:
+ * within one geometry Gazebo loads all `<triangles>` groups before the `<polylist>` ones where
+ * assimp keeps the file's order, so "first" can differ when a geometry mixes both; and assimp
+ * also loads the geometry of a node that has an `<instance_node>`, and every instance, where
+ * Gazebo loads only the first instance.
  */
 void colladaParts(const aiScene& scene, const aiNode& node, const Eigen::Affine3d& parent, std::string& current,
                   std::vector<MeshPart>& parts)
