@@ -124,7 +124,8 @@ if(NOT MAP_BUILDER_CORE_ONLY)
   if(CATKIN_ENABLE_TESTING)
     find_package(rostest REQUIRED)
     catkin_add_gtest(test_core ${MB_CORE_TESTS})
-    target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY} sdformat12::sdformat12)
+    target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY}
+      sdformat12::sdformat12)
     target_include_directories(test_core SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
     target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})
 
