@@ -255,6 +255,12 @@ private:
     return any;
   }
 
+  /// The folder of the SDF file an element comes from (`file_path`, maybe a repaired copy), for relative URIs.
+  std::string sourceDir(const std::string& file_path) const
+  {
+    return file_path.empty() ? world_dir_ : fs::absolute(fs::path(parsed_.original(file_path))).parent_path().string();
+  }
+
   [[noreturn]] void fail(const std::string& where, const std::string& reason) const
   {
     throw modelLoadError(path_, where + ": " + reason);
@@ -453,9 +459,7 @@ private:
                     const std::string& where)
   {
     const std::string uri = heightmap.Uri();
-    const std::string file_dir = heightmap.FilePath().empty() ?
-                                     world_dir_ :
-                                     fs::absolute(fs::path(heightmap.FilePath())).parent_path().string();
+    const std::string file_dir = sourceDir(heightmap.FilePath());
     std::string searched;
     HeightmapParams params;
     params.file = paths_.resolve(uri, file_dir, searched);
@@ -556,9 +560,7 @@ private:
   void addMesh(const sdf::Mesh& mesh, const Eigen::Affine3d& pose, const std::string& where)
   {
     const std::string uri = mesh.Uri();
-    const std::string file_dir = mesh.FilePath().empty() ?
-                                     world_dir_ :
-                                     fs::absolute(fs::path(parsed_.original(mesh.FilePath()))).parent_path().string();
+    const std::string file_dir = sourceDir(mesh.FilePath());
     std::string searched;
     const std::string file = paths_.resolve(uri, file_dir, searched);
     if (file.empty())
