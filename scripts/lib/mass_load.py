@@ -142,12 +142,15 @@ def main():
     with_collision = count("collision")
     mapped = count("collision", "mapped")
     print()
-    print("models %d: with collision geometry %d, heightmap %d, files missing from this collection %d, "
-          "no collision geometry %d" % (len(names), with_collision, count("heightmap"), count("files missing"),
-                                        count("no collision")))
-    print("with collision geometry: mapped %d, refused %d, crashed %d, timed out %d: %.1f %% mapped"
-          % (mapped, count("collision", "error"), count("collision", "crash"), count("collision", "timeout"),
-             100.0 * mapped / with_collision if with_collision else 0.0))
+    print("models %d: with collision geometry %d, heightmap %d (mapped %d), files missing from this collection %d "
+          "(mapped %d), no collision geometry %d" % (len(names), with_collision, count("heightmap"),
+                                                     count("heightmap", "mapped"), count("files missing"),
+                                                     count("files missing", "mapped"), count("no collision")))
+    print("with collision geometry: mapped %d (%d of them with warnings), refused %d, crashed %d, timed out %d: "
+          "%.1f %% mapped" % (mapped, sum(1 for n in names if kinds[n] == "collision" and rows[n][0] == "mapped"
+                                              and not rows[n][2].startswith("0 ")),
+                              count("collision", "error"), count("collision", "crash"), count("collision", "timeout"),
+                              100.0 * mapped / with_collision if with_collision else 0.0))
     print("all models: crashed %d, timed out %d; slowest load %.1f s"
           % (count(result="crash"), count(result="timeout"), max(r[3] for r in rows.values())))
     return 0 if count(result="crash") == 0 and count(result="timeout") == 0 else 1
