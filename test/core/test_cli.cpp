@@ -334,4 +334,40 @@ TEST_F(Cli, GazeboWorldFromAPlainShellCountsListsOrRefusesItsWarnings)
   EXPECT_NE(refused.err.find("Statue.OBJ"), std::string::npos) << refused.err;
 }
 
+TEST_F(Cli, SdformatFaultsGazeboToleratesAreCountedListedOrRefused)
+{
+  // invalid_inertia.world: one link whose inertia sdformat 12 refuses; its collision is the box
+  // x [0, 2], y [1.5, 2.5], z [0, 0.5].
+  const std::string world = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/sdf/tolerance/invalid_inertia.world";
+  // Grid: x cells [-0.27 + 0.5 i, ...] (i = 0..4 overlap [0, 2]), y cells [1.03 + 0.5 j, ...]
+  // (j = 0..2 overlap [1.5, 2.5]), one z layer [0.01, 0.51] holding the top face: 15 of 24 cells.
+  const std::vector<std::string> grid = { "--model", world, "--grid", "-0.27", "1.03", "0.01", "0.5", "6", "4",
+                                          "1",       "0",   "--out",  dir_ + "/inertia" };
+  const CliRun built = run(grid);
+  ASSERT_EQ(built.status, 0) << built.err;
+  EXPECT_NE(built.out.find("2D 15 of 24 cells"), std::string::npos) << built.out;
+  EXPECT_NE(built.out.find("warnings  1 (--verbose lists them)"), std::string::npos) << built.out;
+  EXPECT_NE(built.out.find("load      loaded in "), std::string::npos) << built.out;
+  EXPECT_NE(built.err.find("map_builder_cli: warning: 1 load warning(s)"), std::string::npos) << built.err;
+
+  const CliRun loaded = run({ "--load-only", "--model", world, "--verbose" });
+  ASSERT_EQ(loaded.status, 0) << loaded.err;
+  EXPECT_NE(loaded.out.find("warnings  1\n"), std::string::npos) << loaded.out;
+  EXPECT_NE(loaded.out.find("parse "), std::string::npos) << loaded.out;
+  EXPECT_NE(loaded.err.find("map_builder_cli: warning: " + world +
+                            ": line 13: model 'cart' link 'chassis': A link named chassis has invalid inertia"),
+            std::string::npos)
+      << loaded.err;
+
+  const CliRun refused = run({ "--load-only", "--model", world, "--strict" });
+  EXPECT_EQ(refused.status, 1) << refused.err;
+  EXPECT_NE(refused.err.find("invalid inertia"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("refused: strict_world is set"), std::string::npos) << refused.err;
+  EXPECT_EQ(refused.out, "");
+
+  const CliRun misused = run({ "--load-only", "--model", world, "--out", dir_ + "/x" });
+  EXPECT_EQ(misused.status, 2) << misused.err;
+  EXPECT_NE(misused.err.find("--load-only"), std::string::npos) << misused.err;
+}
+
 }  // namespace

@@ -73,7 +73,7 @@ TEST(SdfTolerance, InvalidInertiaLoadsWithAWarningNamingFileModelAndLink)
   const LoadedModel model = loadModel(path);
   EXPECT_EQ(model.mesh.size(), 12u);
   expectBounds(model.mesh, { 0, 1.5, 0 }, { 2, 2.5, 0.5 });
-  const auto warnings = warningsWith(model, { path + " line 13", "model 'cart' link 'chassis'", "invalid inertia",
+  const auto warnings = warningsWith(model, { path + ": line 13:", "model 'cart' link 'chassis'", "invalid inertia",
                                               "tolerated" });
   EXPECT_EQ(warnings.size(), 1u) << allWarnings(model);
   EXPECT_EQ(model.warnings.size(), 1u) << allWarnings(model);
@@ -86,13 +86,13 @@ TEST(SdfTolerance, ValuesOutOfSdformatsRangesOutsideGeometryAreLeftOut)
   const LoadedModel model = loadModel(path);
   EXPECT_EQ(model.mesh.size(), 24u);
   expectBounds(model.mesh, { -0.5, -0.5, 0 }, { 3.5, 0.5, 1 });
-  EXPECT_EQ(warningsWith(model, { path + " line 20", "collision 'first'", "<mu>", "minimum allowed value of [0]",
+  EXPECT_EQ(warningsWith(model, { path + ": line 20:", "collision 'first'", "<mu>", "minimum allowed value of [0]",
                                   "1 more <mu>" })
                 .size(),
             1u)
       << allWarnings(model);
-  EXPECT_EQ(warningsWith(model, { path + " line 21", "<mu2>" }).size(), 1u) << allWarnings(model);
-  EXPECT_EQ(warningsWith(model, { path + " line 41", "sensor 'camera'", "<near>" }).size(), 1u) << allWarnings(model);
+  EXPECT_EQ(warningsWith(model, { path + ": line 21:", "<mu2>" }).size(), 1u) << allWarnings(model);
+  EXPECT_EQ(warningsWith(model, { path + ": line 41:", "sensor 'camera'", "<near>" }).size(), 1u) << allWarnings(model);
   EXPECT_EQ(model.warnings.size(), 3u) << allWarnings(model);
 }
 
@@ -105,7 +105,7 @@ TEST_F(SdfFiles, UnreadableValuesOutsideGeometryAreLeftOut)
                  "</ode></friction></surface></collision></link></model>");
   const LoadedModel model = loadModel(path);
   expectBounds(model.mesh, { -0.5, -0.5, 0 }, { 0.5, 0.5, 1 });
-  EXPECT_EQ(warningsWith(model, { path + " line 5", "<mu>", "slippery", "left out" }).size(), 1u)
+  EXPECT_EQ(warningsWith(model, { path + ": line 5:", "<mu>", "slippery", "left out" }).size(), 1u)
       << allWarnings(model);
 }
 
@@ -228,9 +228,45 @@ TEST_F(SdfFiles, MaterialsWithoutUriAndModelsWithoutLinksAreWarnings)
                  "<model name=\"empty\"><pose>3 0 0 0 0 0</pose></model>");
   const LoadedModel model = loadModel(path);
   EXPECT_EQ(model.mesh.size(), 12u);
-  EXPECT_EQ(warningsWith(model, { path + " line", "model 'm' link 'l' visual 'v'", "<script>", "<uri>" }).size(), 1u)
+  EXPECT_EQ(warningsWith(model, { path + ": line 4: model 'm' link 'l' visual 'v'", "<script>", "<uri>" }).size(), 1u)
       << allWarnings(model);
   EXPECT_FALSE(warningsWith(model, { "at least one link", "tolerated" }).empty()) << allWarnings(model);
+}
+
+TEST_F(SdfFiles, StrictWorldRefusesEveryToleratedSdformatFault)
+{
+  // One world per kind of tolerated fault (the table's warning rows): each loads by default, with
+  // its warning, and strict_world refuses it with the same text and the world's name.
+  ModelLoadOptions strict;
+  strict.strict_world = true;
+  const std::string lenient =
+      write("lenient.world", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"><world name=\"w\">\n<model name=crate>"
+                             "<static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box><size>1 1 1"
+                             "</size></box></geometry></collision></link></model></world></sdf>\n");
+  const std::string friction = writeWorld(
+      "friction.world", "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box>"
+                        "<size>1 1 1</size></box></geometry>\n<surface><friction><ode><mu>-1</mu></ode></friction>"
+                        "</surface></collision></link></model>");
+  const std::string duplicate = writeWorld(
+      "duplicate.world", boxModel("crate", "0 0 0.5 0 0 0", "1 1 1") + boxModel("crate", "5 0 0.5 0 0 0", "1 1 1"));
+  const struct
+  {
+    std::string path;
+    std::string fault;
+  } cases[] = {
+    { toleranceData("invalid_inertia.world"),
+      "line 13: model 'cart' link 'chassis': A link named chassis has invalid inertia" },
+    { lenient, "line 3: unquoted attribute value name=crate" },
+    { friction, "line 5: world 'w' model 'm' link 'l' collision 'c' <surface><friction><ode><mu>" },
+    { duplicate, "already exists" },
+  };
+  for (const auto& c : cases)
+  {
+    SCOPED_TRACE(c.path);
+    const LoadedModel model = loadModel(c.path);
+    EXPECT_EQ(warningsWith(model, { c.path + ": ", c.fault, "(tolerated: " }).size(), 1u) << allWarnings(model);
+    expectError(c.path, { c.fault, "refused: strict_world is set; Gazebo 11 tolerates it: " }, strict);
+  }
 }
 
 // ------------------------------------------------------------------------ still refused
@@ -264,14 +300,16 @@ TEST_F(SdfFiles, MalformedXmlInAnIncludedModelNamesThatFile)
 TEST_F(SdfFiles, UnresolvedNestedIncludeIsRefused)
 {
   // sdformat 12 only prints the error of an <include> inside an included file and leaves the
-  // model out; a whole model would be missing from the map, so the load is refused.
+  // model out; a whole model would be missing from the map, so the load is refused, naming the
+  // included file, the line of its <include> and the folders searched.
   write("outer/model.config", "<?xml version=\"1.0\"?><model><name>outer</name><sdf version=\"1.6\">model.sdf</sdf>"
                               "</model>");
   write("outer/model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">" +
                                modelWith("outer", "<include><uri>model://no_such_inner_model</uri></include>") +
                                "</sdf>\n");
   const std::string path = writeWorld("w.world", "<include><uri>model://outer</uri></include>", "1.6");
-  expectError(path, { "not valid", "model://no_such_inner_model" });
+  expectError(path, { dir_ + "/outer/model.sdf line 2: <include> uri 'model://no_such_inner_model' cannot be resolved",
+                      "looked for 'no_such_inner_model' in ", dir_ });
 }
 
 TEST_F(SdfFiles, NestedIncludesResolveThroughTheWorldsModelPaths)
