@@ -219,6 +219,14 @@ public:
           reason += (i ? ", " : "") + model_.excluded_models[i];
         reason += ")";
       }
+      // What was left out is what the user needs to see (e.g. a mesh of a model the collection lacks).
+      if (!model_.warnings.empty())
+      {
+        std::string first = model_.warnings.front();
+        if (first.compare(0, path_.size() + 2, path_ + ": ") == 0)
+          first.erase(0, path_.size() + 2);
+        reason += "; " + std::to_string(model_.warnings.size()) + " load warning(s), the first: " + first;
+      }
       throw modelLoadError(path_, reason);
     }
     const double walk_seconds = secondsSince(walk);

@@ -305,7 +305,9 @@ TEST_F(GazeboPathsTest, AWorldWhoseOnlyMeshIsMissingHasNoGeometry)
   write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><model name=\"b\"><static>true"
                "</static><link name=\"l\"><collision name=\"c\"><geometry><mesh><uri>meshes/gone.dae</uri></mesh>"
                "</geometry></collision></link></model></world></sdf>");
-  expectLoadError(world, { "no geometry to map" });
+  // The error says why: the warning of the mesh left out.
+  expectLoadError(world, { "no geometry to map", "; 1 load warning(s), the first: model 'b' link 'l' collision 'c': "
+                                                 "mesh uri 'meshes/gone.dae' cannot be resolved" });
 }
 
 // ------------------------------------------------------------------ URIs
