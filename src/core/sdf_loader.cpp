@@ -109,8 +109,6 @@ void readStateModels(const sdf::ElementPtr& parent, std::map<std::string, StateP
   }
 }
 
-/// How every tolerated mesh fault ends.
-constexpr const char* LEFT_OUT = "the collision is left out of the map, as Gazebo simulates the world without it";
 
 /**
  * The DOM objects of `parent`'s `tag` children, in file order. sdformat keeps only the first of
@@ -572,8 +570,9 @@ private:
     std::string searched;
     const std::string file = paths_.resolve(uri, file_dir, searched);
     if (file.empty())
-      return tolerateFault(path_, where + ": mesh uri '" + uri + "' cannot be resolved (" + searched + "); " + LEFT_OUT,
-                           options_, model_);
+      return tolerateSdfFault(SdfFault::MESH_MISSING, path_,
+                              where + ": mesh uri '" + uri + "' cannot be resolved (" + searched + ")", options_,
+                              model_);
     if (isSdfFile(file))
       fail(where, "mesh uri '" + uri + "' names an SDF file, not a mesh");
     const Eigen::Vector3d scale = toEigen(mesh.Scale());
@@ -585,8 +584,8 @@ private:
     auto cached = meshes_.find(key);
     if (cached == meshes_.end())
     {
-      // A file Gazebo's MeshManager cannot read either is a tolerated fault; a <submesh> the file
-      // does not have stays an error (Gazebo refuses the model).
+      // A file Gazebo's MeshManager cannot read either is tolerated (MESH_MISSING); a <submesh> the
+      // file does not have is not (SUBMESH_MISSING).
       const Clock::time_point start = Clock::now();
       std::string unreadable;
       TriangleMesh triangles;
@@ -615,17 +614,17 @@ private:
         }
         catch (const ModelLoadError& e)
         {
-          fail(where, "mesh uri '" + uri + "': " + e.what());
+          fail(where,
+               "mesh uri '" + uri + "': " + e.what() + " (" + toleranceRule(SdfFault::SUBMESH_MISSING).why + ")");
         }
       }
       cached = meshes_.emplace(key, CachedMesh{ std::move(triangles), unreadable }).first;
       mesh_seconds_ += secondsSince(start);
     }
     if (!cached->second.unreadable.empty())
-      return tolerateFault(path_,
-                           where + ": mesh uri '" + uri + "' cannot be read: " + cached->second.unreadable + "; " +
-                               LEFT_OUT,
-                           options_, model_);
+      return tolerateSdfFault(SdfFault::MESH_MISSING, path_,
+                              where + ": mesh uri '" + uri + "' cannot be read: " + cached->second.unreadable,
+                              options_, model_);
     addTriangles(cached->second.triangles, pose * Eigen::Scaling(scale));
   }
 

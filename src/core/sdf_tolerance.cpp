@@ -74,6 +74,14 @@ const ToleranceRule TOLERANCE_TABLE[] = {
   { SdfFault::DEPRECATED, Tolerance::WARNING,
     "a deprecated element, attribute or version", "ELEMENT_DEPRECATED, ATTRIBUTE_DEPRECATED, VERSION_DEPRECATED",
     "sdformat still reads it" },
+  { SdfFault::MESH_MISSING, Tolerance::WARNING,
+    "a mesh file that cannot be found (also one named in another letter case) or read", "none (map_builder's own "
+    "lookup, GazeboPaths; assimp's or Coin3D's error)",
+    "Gazebo 11 logs an error and loads the rest: the collision is left out of the map, as Gazebo simulates the "
+    "world without it" },
+  { SdfFault::SUBMESH_MISSING, Tolerance::ERROR,
+    "a <submesh> the mesh file does not have", "none (the file's COLLADA node names)",
+    "Gazebo 11 refuses the model" },
   { SdfFault::UNKNOWN, Tolerance::ERROR,
     "an error code this table does not know", "any other",
     "refused rather than guessed" },

@@ -1,7 +1,7 @@
 #pragma once
 
-// Private to src/core: what an SDF load does with each fault sdformat 12 reports — refuse the
-// world, or map it with a warning — decided once, in one table (sdf_tolerance.cpp, mirrored in
+// Private to src/core: what an SDF load does with each fault sdformat 12 reports, and with a mesh
+// it cannot load — refuse the world, or map it with a warning — decided once, in one table (sdf_tolerance.cpp, mirrored in
 // the README's "What is tolerated" table). The rule: the map holds the collision geometry Gazebo
 // 11 simulates; a fault that leaves that geometry unknown is an error, any other a warning.
 
@@ -34,6 +34,8 @@ enum class SdfFault
   MODEL_WITHOUT_LINK,   ///< a non-static model with no link
   ELEMENT_ELSEWHERE,    ///< element and attribute faults outside geometry: materials, sensors, plugins, physics, lights
   DEPRECATED,           ///< deprecated elements, attributes and versions
+  MESH_MISSING,         ///< a mesh file that cannot be found (GazeboPaths) or read
+  SUBMESH_MISSING,      ///< a <submesh> the mesh file does not have
   UNKNOWN,              ///< an error code this table does not know
 };
 

@@ -354,7 +354,7 @@ TEST(SdfToleranceTable, EveryFaultHasOneRuleWithAReason)
                               SdfFault::PARSE_OTHER,      SdfFault::GEOMETRY_INVALID,   SdfFault::INERTIA,
                               SdfFault::JOINT,            SdfFault::FRAME_GRAPH,        SdfFault::NAMES,
                               SdfFault::MODEL_WITHOUT_LINK, SdfFault::ELEMENT_ELSEWHERE, SdfFault::DEPRECATED,
-                              SdfFault::UNKNOWN };
+                              SdfFault::MESH_MISSING,     SdfFault::SUBMESH_MISSING,    SdfFault::UNKNOWN };
   for (SdfFault fault : faults)
   {
     EXPECT_EQ(detail::toleranceRule(fault).fault, fault);
@@ -362,7 +362,7 @@ TEST(SdfToleranceTable, EveryFaultHasOneRuleWithAReason)
   }
   // Geometry is never guessed: faults that leave it unknown are errors.
   for (SdfFault fault : { SdfFault::MALFORMED_XML, SdfFault::VALUE_IN_GEOMETRY, SdfFault::INCLUDE_UNRESOLVED,
-                          SdfFault::GEOMETRY_INVALID, SdfFault::UNKNOWN })
+                          SdfFault::GEOMETRY_INVALID, SdfFault::SUBMESH_MISSING, SdfFault::UNKNOWN })
     EXPECT_EQ(detail::toleranceRule(fault).decision, Tolerance::ERROR);
   EXPECT_EQ(detail::domFault(sdf::ErrorCode::LINK_INERTIA_INVALID, false), SdfFault::INERTIA);
   EXPECT_EQ(detail::domFault(sdf::ErrorCode::ELEMENT_MISSING, true), SdfFault::GEOMETRY_INVALID);
