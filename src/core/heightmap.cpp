@@ -3,6 +3,8 @@
 
 #include "heightmap.h"
 
+#include "loaders_internal.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -13,14 +15,6 @@ namespace detail
 {
 namespace
 {
-std::string number(double value)
-{
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
-
 std::string vector3(const Eigen::Vector3d& v)
 {
   return "(" + number(v.x()) + ", " + number(v.y()) + ", " + number(v.z()) + ")";

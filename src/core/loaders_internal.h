@@ -17,6 +17,10 @@ namespace map_builder::core
 {
 namespace detail
 {
+/// How the loaders' messages name things and print numbers: 'name', and 9 significant digits.
+inline std::string quoted(const std::string& text) { return "'" + text + "'"; }
+std::string number(double value);
+
 /// The error every loader throws: `Cannot load model "<path>": <reason>`.
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason);
 

@@ -139,6 +139,14 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
 
 namespace detail
 {
+std::string number(double value)
+{
+  std::ostringstream out;
+  out.precision(9);
+  out << value;
+  return out.str();
+}
+
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason)
 {
   return ModelLoadError("Cannot load model \"" + path + "\": " + reason);

@@ -52,16 +52,6 @@ namespace
 {
 namespace fs = std::filesystem;
 
-std::string quoted(const std::string& text) { return "'" + text + "'"; }
-
-std::string number(double value)
-{
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
-
 Eigen::Affine3d toEigen(const ignition::math::Pose3d& pose)
 {
   Eigen::Affine3d transform = Eigen::Affine3d::Identity();

@@ -56,16 +56,6 @@ namespace
 {
 namespace fs = std::filesystem;
 
-std::string quoted(const std::string& text) { return "'" + text + "'"; }
-
-std::string number(double value)
-{
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
-
 /// Text without terminal colour codes and surrounding white space.
 std::string plainText(const std::string& text)
 {
