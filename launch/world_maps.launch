@@ -15,7 +15,7 @@
   <arg name="world_name" default="worlds/empty.world" doc="the world, as gazebo_ros's empty_world.launch takes it"/>
   <arg name="grid_size" default="0.05" doc="cell edge [m]"/>
   <arg name="margin" default="0.5" doc="free space kept around the world's geometry on every side [m]"/>
-  <arg name="origin_z" default="" doc="origin_z, a multiple of grid_size [m]; empty: from the ground plane (a floor that is a mesh needs it)"/>
+  <arg name="origin_z" default="" doc="origin_z, a multiple of grid_size [m]; empty: from the ground plane, else from a floor at z = 0 (a floor elsewhere needs it)"/>
   <arg name="z_min" default="" doc="lowest height the grid covers [m]; empty: the geometry's lowest point minus the margin"/>
   <arg name="z_max" default="" doc="highest height the grid covers [m]; empty: the geometry's highest point plus the margin"/>
   <arg name="ground_clearance" default="0.0" doc="2D map: geometry lower than this above origin_z is ignored [m]"/>

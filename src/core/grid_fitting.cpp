@@ -148,15 +148,19 @@ Attempt attemptFit(const FitInputs& in, double g)
   else
   {
     const double bottom = latticeFloor(zlo, g) * g;
-    if (in.floor_z)
+    // Without a ground plane, z = 0 is the floor when it lies inside the z range: Gazebo worlds
+    // whose floor is a mesh, URDF environments and OpenHRP models all stand on it.
+    const bool floor_at_zero = !in.floor_z && zlo < 0.0 && 0.0 < zhi;
+    if (in.floor_z || floor_at_zero)
     {
       // The 2D prism starts at origin_z + ground_clearance and is closed: the floor leaves it when it lies below.
-      const double h = *in.floor_z;
+      const double h = in.floor_z ? *in.floor_z : 0.0;
       const double k = latticeFloor(h, g);
       oz = k * g;
       if (!(h < oz + in.ground_clearance_m))
         oz = (k + 1.0) * g;
-      a.origin_z_rule = "origin_z " + number(oz) + ": the lowest multiple of grid_size at which the ground plane at z = " +
+      a.origin_z_rule = "origin_z " + number(oz) + ": the lowest multiple of grid_size at which the " +
+                        (in.floor_z ? "ground plane" : "floor (no ground plane; 0 is inside the z range)") + " at z = " +
                         number(h) + " leaves the 2D map (ground_clearance " + number(in.ground_clearance_m) + ")";
       const double top = bottom + cellsUpTo(bottom, zhi, g) * g;
       if (oz < bottom || oz > top)
@@ -169,7 +173,8 @@ Attempt attemptFit(const FitInputs& in, double g)
     else
     {
       oz = bottom;
-      a.origin_z_rule = "origin_z " + number(oz) + ": the grid's bottom (no ground plane: all of it is in the 2D map)";
+      a.origin_z_rule = "origin_z " + number(oz) + ": the grid's bottom (no ground plane and 0 not inside the z range: "
+                        "all of it is in the 2D map)";
     }
   }
   const double lo_layers = cellsDownTo(oz, zlo, g);

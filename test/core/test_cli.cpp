@@ -194,10 +194,11 @@ TEST_F(Cli, FitsTheGridToTheModel)
   for (const char* extension : { ".pgm", ".yaml", ".bt", ".ot", ".binvox", ".png" })
     EXPECT_EQ(readBytes(dir_ + "/fitted/box" + extension), readBytes(dir_ + "/given/box" + extension)) << extension;
 
-  // A margin of 0.5: x [-0.9, 1.1] -> -1 and 5 cells, y [-0.7, 0.8] -> -1 and 4, z [-0.4, 1.1] -> -0.5 and 4.
+  // A margin of 0.5: x [-0.9, 1.1] -> -1 and 5 cells, y [-0.7, 0.8] -> -1 and 4; z [-0.4, 1.1] has 0
+  // inside, the floor, which leaves the 2D map at origin_z 0.5: 2 layers below (-0.5), 2 above (1.5).
   r = run({ "--model", model_, "--fit", "0.5", "--margin", "0.5", "--out", dir_ + "/fitted" });
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("(--grid -1 -1 -0.5 0.5 5 4 4 0)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(--grid -1 -1 0.5 0.5 5 4 2 2)"), std::string::npos) << r.out;
   // A z range of [0, 0.5]: one layer.
   r = run({ "--model", model_, "--fit", "0.5", "--z-range", "0", "0.5", "--out", dir_ + "/fitted" });
   ASSERT_EQ(r.status, 0) << r.err;

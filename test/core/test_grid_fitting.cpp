@@ -93,11 +93,21 @@ const Eigen::Vector3d BOX_LO(0.12, -0.41, 0.0), BOX_HI(0.93, 0.27, 0.8);
 
 TEST(GridFitting, ByHandWithoutAGroundPlane)
 {
-  const FittedGrid fit = fitGrid(boxModel(BOX_LO, BOX_HI), request(0.1, 0.05), 0.0, DEFAULT_MAX_CELLS);
-  EXPECT_EQ(fit.spec, makeSpec(0.0, -0.5, -0.1, 0.1, 10, 9, 10, 0)) << fit.spec.toString();
+  // z [0, 0.8] with the margin is [-0.05, 0.85]: 0 is inside it, and is the floor, treated as a
+  // ground plane at 0 (origin_z 0.1 with ground_clearance 0; 2 layers below, 8 above).
+  FittedGrid fit = fitGrid(boxModel(BOX_LO, BOX_HI), request(0.1, 0.05), 0.0, DEFAULT_MAX_CELLS);
+  EXPECT_EQ(fit.spec, makeSpec(0.0, -0.5, 0.1, 0.1, 10, 9, 8, 2)) << fit.spec.toString();
+  expectTightCover(fit.spec, fit.covered);
+  EXPECT_NE(fit.origin_z_rule.find("floor (no ground plane; 0 is inside the z range) at z = 0"), std::string::npos)
+      << fit.origin_z_rule;
+  EXPECT_FALSE(fit.floor_z);  // no ground plane set it
+  // Raised to z [0.3, 0.8]: [0.25, 0.85] does not hold 0, so origin_z is the grid's bottom, 0.2,
+  // and 7 layers reach 0.9 >= 0.85.
+  fit = fitGrid(boxModel({ 0.12, -0.41, 0.3 }, BOX_HI), request(0.1, 0.05), 0.0, DEFAULT_MAX_CELLS);
+  EXPECT_EQ(fit.spec, makeSpec(0.0, -0.5, 0.2, 0.1, 10, 9, 7, 0)) << fit.spec.toString();
   expectTightCover(fit.spec, fit.covered);
   EXPECT_NE(fit.origin_z_rule.find("bottom"), std::string::npos) << fit.origin_z_rule;
-  EXPECT_NE(fit.summary().find("10 x 9 x (10 above + 0 below)"), std::string::npos) << fit.summary();
+  EXPECT_NE(fit.summary().find("10 x 9 x (7 above + 0 below)"), std::string::npos) << fit.summary();
 }
 
 TEST(GridFitting, GroundPlaneSetsOriginZAndWidensNothing)
@@ -122,12 +132,16 @@ TEST(GridFitting, GroundPlaneSetsOriginZAndWidensNothing)
   addFloor(raised, 0.013);
   EXPECT_EQ(fitGrid(raised, request(0.1, 0.05), 0.02, DEFAULT_MAX_CELLS).spec.origin_z, 0.0);
   EXPECT_EQ(fitGrid(raised, request(0.1, 0.05), 0.01, DEFAULT_MAX_CELLS).spec.origin_z, 0.1);
-  // A tilted plane bounds nothing and sets nothing; the highest upward plane is the floor.
+  // A tilted plane bounds nothing and sets nothing (the grid is the one without planes, z = 0 then
+  // being the floor); the highest upward plane is the floor.
   LoadedModel tilted = boxModel(BOX_LO, BOX_HI);
   InfinitePlane slope;
   slope.normal = Eigen::Vector3d(0.0, 0.6, 0.8);
+  slope.point = Eigen::Vector3d(0.0, 0.0, 0.4);
   tilted.planes.push_back(slope);
-  EXPECT_EQ(fitGrid(tilted, request(0.1, 0.05), 0.0, DEFAULT_MAX_CELLS).spec, makeSpec(0.0, -0.5, -0.1, 0.1, 10, 9, 10, 0));
+  EXPECT_EQ(fitGrid(tilted, request(0.1, 0.05), 0.0, DEFAULT_MAX_CELLS).spec,
+            fitGrid(boxModel(BOX_LO, BOX_HI), request(0.1, 0.05), 0.0, DEFAULT_MAX_CELLS).spec);
+  EXPECT_FALSE(fitGrid(tilted, request(0.1, 0.05), 0.0, DEFAULT_MAX_CELLS).floor_z);
   addFloor(tilted, -3.0);
   addFloor(tilted, 0.0);
   EXPECT_EQ(fitGrid(tilted, request(0.1, 0.05), 0.0, DEFAULT_MAX_CELLS).spec.origin_z, 0.1);
@@ -152,6 +166,30 @@ TEST(GridFitting, TheFloorStaysOutOfTheTwoDimensionalMap)
     for (int j = 0; j < fit.spec.ny(); ++j)
       for (int i = 0; i < fit.spec.nx(); ++i)
         ASSERT_EQ(maps.grid.at(i, j, k), 1) << i << " " << j << " " << k;
+  }
+}
+
+TEST(GridFitting, AFloorMadeOfTrianglesAtZeroStaysOutOfTheTwoDimensionalMap)
+{
+  // The box on a floor slab x [-0.3, 1.3], y [-0.6, 0.4], z [-0.04, 0] (a world whose floor is a
+  // mesh): x [-0.35, 1.35] -> origin -0.4, 18 columns; y [-0.65, 0.45] -> -0.7, 12 rows. The box's
+  // footprint is columns 5..13 ([0.1, 0.2] ... [0.9, 1.0]) times rows 2..9 ([-0.5, -0.4] ...
+  // [0.2, 0.3]): 72 cells; with the slab's top in the 2D map it would be all 216.
+  LoadedModel model = boxModel(BOX_LO, BOX_HI);
+  model.mesh.append(boxMesh({ -0.3, -0.6, -0.04 }, { 1.3, 0.4, 0.0 }));
+  for (double clearance : { 0.0, 0.02 })
+  {
+    const FittedGrid fit = fitGrid(model, request(0.1, 0.05), clearance, DEFAULT_MAX_CELLS);
+    EXPECT_EQ(fit.spec, makeSpec(-4 * 0.1, -7 * 0.1, clearance == 0.0 ? 0.1 : 0.0, 0.1, 18, 12, clearance == 0.0 ? 8 : 9,
+                                 clearance == 0.0 ? 2 : 1))
+        << clearance << " " << fit.spec.toString();
+    BuildOptions options;
+    options.projection.ground_clearance_m = clearance;
+    const BuiltMaps maps = buildMaps(model.mesh, fit.spec, options);
+    EXPECT_EQ(maps.occupied_2d, 72u) << "ground_clearance " << clearance;
+    for (int j = 0; j < fit.spec.ny(); ++j)
+      for (int i = 0; i < fit.spec.nx(); ++i)
+        ASSERT_EQ(maps.map2d[std::size_t(i + fit.spec.nx() * j)] != 0, i >= 5 && i <= 13 && j >= 2 && j <= 9) << i << " " << j;
   }
 }
 
