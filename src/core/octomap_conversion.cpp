@@ -2,68 +2,103 @@
 
 #include "map_builder/core/errors.h"
 
+#include "octomap_blocks.h"
 #include "voxelizer_internal.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
+#include <sys/mman.h>
+
 #include <algorithm>
-#include <bitset>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <istream>
 #include <sstream>
+#include <streambuf>
 #include <string>
-#include <thread>
 #include <vector>
+
+// The tree is never built node by node. Per key-aligned tile of 64^3 keys, the cells become one
+// occupancy bit mask per 2^3 block (level 1), the tile's levels 2..6 are reduced from those in
+// Morton order (the children of block m are blocks 8m..8m+7 of the level below), and the tile's
+// nodes are written depth first straight from them: the writes of a tile are sequential and its
+// reads stay in a few cache-resident arrays. A small tree of the tiles' states joins them under
+// the root. The node counts are known before anything is written, so each stream is allocated
+// once at its exact size and every tile writes its own part of it, on any thread. The result is
+// node for node what per-cell updateNode(), updateInnerOccupancy() and prune() give
+// (test_octomap_conversion.cpp checks that).
+//
+// Keys need not be consecutive: half a cell off the lattice two cells can share a key and the
+// next key stays empty; the cells of each key are ORed, an empty key is absent (unknown).
+
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the child-state arithmetic reads 8 states as one word");
 
 namespace map_builder::core
 {
+namespace detail
+{
 namespace
 {
-// The tree is described by a pyramid of key-aligned blocks instead of one updateNode() per cell:
-// level L holds one state per 2^L-key cube, so a uniform cube becomes one pruned leaf without its
-// cells ever becoming nodes. toOcTree() turns the pyramid into nodes top-down; serializeOctomap()
-// writes the streams OctoMap would write for those nodes, without creating any. Both give node for
-// node what per-cell updateNode(), updateInnerOccupancy() and prune() give
-// (test_octomap_conversion.cpp checks that).
-constexpr unsigned TREE_DEPTH = 16;
+/// Tiles are cubes of 2^TILE_LEVEL keys a side (or the serialised cube itself when smaller).
+constexpr unsigned TILE_LEVEL = 6;
+/// Grids of fewer cells are serialised on one thread: starting one costs more than it saves.
+constexpr std::uint64_t PARALLEL_MIN_CELLS = std::uint64_t(1) << 18;
 
-// Block states. A state without MIXED or ABSENT is a cube fully covered by cells of one value
-// (0 free, 1 occupied), i.e. a pruned leaf. ABSENT never combines with another bit.
-constexpr std::uint8_t OCCUPIED = 1;  // some cell below is occupied (inner nodes hold the max)
-constexpr std::uint8_t MIXED = 2;     // mixed values or partly outside the grid: an inner node
-constexpr std::uint8_t ABSENT = 4;    // no cell below (key gaps of a grid off the lattice)
+constexpr std::uint64_t BYTE_ONES = 0x0101010101010101ULL;
 
-/// Parent levels of at least this many blocks are built on several threads.
-constexpr std::size_t PARALLEL_LEVEL_BLOCKS = std::size_t(1) << 16;
-/// Trees of at least this many nodes get their two payloads written concurrently.
-constexpr std::uint64_t PARALLEL_PAYLOAD_NODES = 50000;
-
-/// One pyramid level: per axis the first block coordinate (key >> level) and the block count, and
-/// one state per block, x fastest.
-struct Level
+/// Bit 0 of each byte of `bits` (the others zero), gathered into bits 0..7 (byte i to bit i).
+inline unsigned gatherByteBits(std::uint64_t bits)
 {
-  int lo[3] = { 0, 0, 0 };
-  int n[3] = { 0, 0, 0 };
-  const std::uint8_t* states = nullptr;  // level 0 may alias the grid's cells
-  std::vector<std::uint8_t> storage;
+  return unsigned((bits * 0x0102040810204080ULL) >> 56);
+}
 
-  bool contains(int x, int y, int z) const
+inline std::uint64_t loadStates(const std::uint8_t* states)
+{
+  std::uint64_t v;
+  std::memcpy(&v, states, sizeof(v));
+  return v;
+}
+
+/// The state of a parent from its eight children's states `v` (one per byte, child order):
+/// absent if all are, a leaf if all are that leaf, else inner, occupied if any child is.
+inline std::uint8_t parentState(std::uint64_t v)
+{
+  if (v == ABSENT * BYTE_ONES)
+    return ABSENT;
+  if (v == 0)
+    return 0;
+  if (v == BYTE_ONES)
+    return OCCUPIED;
+  return std::uint8_t(MIXED | ((v & BYTE_ONES) != 0 ? OCCUPIED : 0));
+}
+
+/// How many of the eight children `v` are present (not ABSENT, the only state with bit 2).
+inline unsigned presentChildren(std::uint64_t v)
+{
+  return 8u - unsigned((((v >> 2) & BYTE_ONES) * BYTE_ONES) >> 56);  // the sum of the 0/1 bytes
+}
+
+/// Set bits per byte value.
+struct PopcountTable
+{
+  std::uint8_t count[256];
+  constexpr PopcountTable() : count()
   {
-    return unsigned(x - lo[0]) < unsigned(n[0]) && unsigned(y - lo[1]) < unsigned(n[1]) &&
-           unsigned(z - lo[2]) < unsigned(n[2]);
+    for (unsigned b = 0; b < 256; ++b)
+      count[b] = std::uint8_t((b & 1) + ((b >> 1) & 1) + ((b >> 2) & 1) + ((b >> 3) & 1) + ((b >> 4) & 1) +
+                              ((b >> 5) & 1) + ((b >> 6) & 1) + ((b >> 7) & 1));
   }
-  std::size_t index(int x, int y, int z) const
-  {
-    return std::size_t(x - lo[0]) + std::size_t(n[0]) * (std::size_t(y - lo[1]) + std::size_t(n[1]) * (z - lo[2]));
-  }
+  std::uint8_t operator[](unsigned b) const { return count[b]; }
 };
+constexpr PopcountTable POPCOUNT;
 
 /// Bit c set for each OctoMap child c (bit 0 from x, bit 1 from y, bit 2 from z) of a block whose
-/// children lie inside the level below on the given sides: per axis bit 0 for the low child, bit 1
-/// for the high one.
+/// children lie inside the grid on the given sides: per axis bit 0 for the low child, bit 1 for the
+/// high one.
 inline std::uint8_t childPresence(unsigned x_sides, unsigned y_sides, unsigned z_sides)
 {
   static constexpr std::uint8_t X[4] = { 0x00, 0x55, 0xAA, 0xFF }, Y[4] = { 0x00, 0x33, 0xCC, 0xFF },
@@ -71,444 +106,16 @@ inline std::uint8_t childPresence(unsigned x_sides, unsigned y_sides, unsigned z
   return std::uint8_t(X[x_sides] & Y[y_sides] & Z[z_sides]);
 }
 
-/// The sides (childPresence()) of a block whose first child along an axis is `first` in a level
-/// of `count` blocks along it (both relative to the level's start).
-inline unsigned childSides(int first, int count)
-{
-  return unsigned(unsigned(first) < unsigned(count)) | unsigned(unsigned(first + 1) < unsigned(count)) << 1;
-}
+/// How many of a block's two keys along an axis are present, by its sides.
+constexpr std::uint8_t SIDE_COUNT[4] = { 0, 1, 1, 2 };
 
-/// A level-1 block's state from its cells: only eight alike cells make a leaf.
+/// A level-1 block's state from its present cells and the occupied ones: only eight alike cells make a leaf.
 inline std::uint8_t cellsState(std::uint8_t present, std::uint8_t mask)
 {
+  if (present == 0)
+    return ABSENT;
   return present == 0xFF && (mask == 0 || mask == 0xFF) ? std::uint8_t(mask & 1) : std::uint8_t(MIXED | (mask != 0));
 }
-
-/// The pyramid of a grid and the size of the tree it describes, counted while it is built so that
-/// the payloads are allocated once, at their exact size.
-struct Pyramid
-{
-  std::vector<Level> levels;  // 0 .. TREE_DEPTH; TREE_DEPTH is the root
-  bool raw_level0 = false;    // level 0 aliases the grid: any non-zero byte is occupied
-  /// With raw_level0: per level-1 block, bit c set when its cell c is occupied. The walks read
-  /// these instead of the grid, whose cells they would visit in scattered depth-first order.
-  std::vector<std::uint8_t> cell_masks;
-  std::uint64_t node_count = 1;   // the root, plus every present child of an inner block
-  std::uint64_t inner_count = 0;  // inner blocks (the root is always one: no grid fills it)
-  double resolution = 0.0;
-  float occupied_log = 0.0f;
-  float free_log = 0.0f;
-
-  std::uint8_t rootState() const { return levels[TREE_DEPTH].states[0]; }
-
-  /// Which children of block (bx, by, bz) at `level` >= 1 lie inside the level below (childPresence()).
-  std::uint8_t presence(unsigned level, int bx, int by, int bz) const
-  {
-    const Level& below = levels[level - 1];
-    return childPresence(childSides(2 * bx - below.lo[0], below.n[0]), childSides(2 * by - below.lo[1], below.n[1]),
-                         childSides(2 * bz - below.lo[2], below.n[2]));
-  }
-
-  /// With raw_level0: the occupied cells (bits) of level-1 block (bx, by, bz).
-  std::uint8_t cellMask(int bx, int by, int bz) const { return cell_masks[levels[1].index(bx, by, bz)]; }
-
-  /// The states of the eight children of inner block (bx, by, bz) at `level` >= 1, in OctoMap's
-  /// child order; ABSENT outside the level below.
-  void children(unsigned level, int bx, int by, int bz, std::uint8_t (&out)[8]) const
-  {
-    if (level == 1 && raw_level0)
-    {
-      const std::uint8_t present = presence(1, bx, by, bz), mask = cellMask(bx, by, bz);
-      for (unsigned c = 0; c < 8; ++c)
-      {
-        out[c] = ((present >> c) & 1) ? std::uint8_t((mask >> c) & 1) : ABSENT;
-      }
-      return;
-    }
-    const Level& below = levels[level - 1];
-    const int x = 2 * bx - below.lo[0], y = 2 * by - below.lo[1], z = 2 * bz - below.lo[2];
-    const bool in_x[2] = { unsigned(x) < unsigned(below.n[0]), unsigned(x + 1) < unsigned(below.n[0]) };
-    const bool in_y[2] = { unsigned(y) < unsigned(below.n[1]), unsigned(y + 1) < unsigned(below.n[1]) };
-    const bool in_z[2] = { unsigned(z) < unsigned(below.n[2]), unsigned(z + 1) < unsigned(below.n[2]) };
-    const std::ptrdiff_t sy = below.n[0], sz = std::ptrdiff_t(below.n[0]) * below.n[1];
-    const std::ptrdiff_t base = x + sy * y + sz * z;  // negative when the first child is outside
-    for (unsigned c = 0; c < 8; ++c)
-    {
-      const unsigned dx = c & 1, dy = (c >> 1) & 1, dz = c >> 2;
-      out[c] = in_x[dx] && in_y[dy] && in_z[dz] ? below.states[base + std::ptrdiff_t(dx) + sy * dy + sz * dz] : ABSENT;
-    }
-  }
-};
-
-/// coordToKey of every cell centre along one axis; the centre's coordinate on an axis depends on
-/// that axis' index only.
-template <typename Coordinate>
-std::vector<int> axisKeys(const octomap::OcTree& tree, int count, const char* caller, const char* axis,
-                          Coordinate coordinate)
-{
-  std::vector<int> keys(count);
-  for (int c = 0; c < count; ++c)
-  {
-    const double value = coordinate(c);
-    octomap::key_type key;
-    if (!tree.coordToKeyChecked(value, key))
-    {
-      std::ostringstream msg;
-      msg.precision(17);
-      msg << caller << ": cell centre " << axis << " = " << value << " m (cell " << c
-          << ") lies outside OctoMap's key range for resolution " << tree.getResolution() << " m";
-      throw GridSpecError(msg.str());
-    }
-    keys[c] = key;
-  }
-  return keys;
-}
-
-bool isContiguous(const std::vector<int>& keys)
-{
-  for (std::size_t c = 1; c < keys.size(); ++c)
-  {
-    if (keys[c] != keys[0] + int(c))
-    {
-      return false;
-    }
-  }
-  return true;
-}
-
-/// Level 0 in key space for a grid whose origin lies (about) half a cell off the lattice: its centres
-/// lie on OctoMap's leaf borders, and floor rounding sends some neighbours to one key and skips the
-/// next. Skipped keys stay absent (unknown); a key shared by two cells is occupied if either is.
-void remapLevel0(const DenseGrid& grid, const std::vector<int> (&keys)[3], Level& level)
-{
-  for (int a = 0; a < 3; ++a)
-  {
-    const auto range = std::minmax_element(keys[a].begin(), keys[a].end());
-    level.lo[a] = *range.first;
-    level.n[a] = *range.second - *range.first + 1;
-  }
-  level.storage.assign(std::size_t(level.n[0]) * level.n[1] * level.n[2], ABSENT);
-  const GridSpec& spec = grid.spec();
-  for (int k = 0; k < spec.nz(); ++k)
-  {
-    for (int j = 0; j < spec.ny(); ++j)
-    {
-      for (int i = 0; i < spec.nx(); ++i)
-      {
-        std::uint8_t& state = level.storage[level.index(keys[0][i], keys[1][j], keys[2][k])];
-        state = grid.occupied(i, j, k) ? OCCUPIED : (state == ABSENT ? 0 : state);
-      }
-    }
-  }
-  level.states = level.storage.data();
-}
-
-/// The first parent block and the block count per axis of the level above `child`.
-Level parentShape(const Level& child)
-{
-  Level parent;
-  for (int a = 0; a < 3; ++a)
-  {
-    parent.lo[a] = child.lo[a] >> 1;
-    parent.n[a] = ((child.lo[a] + child.n[a] - 1) >> 1) - parent.lo[a] + 1;
-  }
-  parent.storage.resize(std::size_t(parent.n[0]) * parent.n[1] * parent.n[2]);
-  parent.states = parent.storage.data();
-  return parent;
-}
-
-/// Sums per-slab counts into the pyramid's (a fixed order, so the totals never depend on threads).
-void addCounts(const std::vector<std::uint64_t>& nodes, const std::vector<std::uint64_t>& inner,
-               std::uint64_t& node_count, std::uint64_t& inner_count)
-{
-  for (std::size_t s = 0; s < nodes.size(); ++s)
-  {
-    node_count += nodes[s];
-    inner_count += inner[s];
-  }
-}
-
-/**
- * Builds level L+1 from a level of states (L >= 1, or a remapped level 0) and counts the tree
- * nodes it adds: an inner parent is one inner node, and each of its present children one node.
- * Each parent row is reduced in two passes (the up to four child rows column by column, then
- * column pairs) that the compiler vectorises.
- */
-Level buildParent(const Level& child, int threads, std::uint64_t& node_count, std::uint64_t& inner_count)
-{
-  Level parent = parentShape(child);
-  const std::size_t parent_row = std::size_t(parent.n[0]);
-  const int child_hi[3] = { child.lo[0] + child.n[0] - 1, child.lo[1] + child.n[1] - 1, child.lo[2] + child.n[2] - 1 };
-  const int n0 = child.n[0];
-  // Child column of the first child of parent column p: 2 p - odd.
-  const int odd = child.lo[0] & 1;
-
-  const int slabs = parent.n[2];
-  std::vector<std::uint64_t> slab_nodes(slabs, 0), slab_inner(slabs, 0);
-  const bool parallel = parent.storage.size() >= PARALLEL_LEVEL_BLOCKS;
-  detail::parallelFor(slabs, parallel ? threads : 1, [&](int slab) {
-    const int pz = parent.lo[2] + slab;
-    // Per child column: OR and AND of the states in the parent row's child rows, and how many are
-    // present; padded by one neutral column on each side so that the pair pass needs no edge cases.
-    std::vector<std::uint8_t> any_col(n0 + 2, 0), all_col(n0 + 2, 0xFF), present_col(n0 + 2, 0);
-    std::uint8_t* __restrict any_c = any_col.data() + 1;
-    std::uint8_t* __restrict all_c = all_col.data() + 1;
-    std::uint8_t* __restrict present_c = present_col.data() + 1;
-    std::uint64_t nodes = 0, inner = 0;
-    const int z0 = std::max(2 * pz, child.lo[2]), z1 = std::min(2 * pz + 1, child_hi[2]);
-    for (int py = parent.lo[1]; py < parent.lo[1] + parent.n[1]; ++py)
-    {
-      const int y0 = std::max(2 * py, child.lo[1]), y1 = std::min(2 * py + 1, child_hi[1]);
-      int rows = 0;
-      for (int z = z0; z <= z1; ++z)
-      {
-        for (int y = y0; y <= y1; ++y, ++rows)
-        {
-          // Locals, not captures: byte stores may alias anything reached through the closure, which
-          // would keep the compiler from vectorising.
-          const std::uint8_t* __restrict row = child.states + child.index(child.lo[0], y, z);
-          const int width = n0;
-          if (rows == 0)
-          {
-            for (int x = 0; x < width; ++x)
-            {
-              any_c[x] = row[x];
-              all_c[x] = row[x];
-              present_c[x] = row[x] != ABSENT;
-            }
-          }
-          else
-          {
-            for (int x = 0; x < width; ++x)
-            {
-              any_c[x] |= row[x];
-              all_c[x] &= row[x];
-              present_c[x] += row[x] != ABSENT;
-            }
-          }
-        }
-      }
-      std::uint8_t* __restrict out = parent.storage.data() + parent_row * (std::size_t(py - parent.lo[1]) +
-                                                                             std::size_t(parent.n[1]) * slab);
-      const bool full_rows = rows == 4;
-      for (int p = 0; p < parent.n[0]; ++p)
-      {
-        const int c0 = 2 * p - odd, c1 = c0 + 1;  // child columns, -1 or n0 being padding
-        const std::uint8_t any = any_c[c0] | any_c[c1], all = all_c[c0] & all_c[c1];
-        // Eight alike leaves make a uniform cube a pruned leaf, and all-absent children an absent block;
-        // anything else is an inner node holding its children's maximum.
-        const bool eight = full_rows && c0 >= 0 && c1 < n0;
-        const bool uniform = any == all && !(all & MIXED) && (eight || all == ABSENT);
-        out[p] = uniform ? all : std::uint8_t(MIXED | (any & OCCUPIED));
-        inner += !uniform;
-        nodes += uniform ? 0 : std::uint64_t(present_c[c0] + present_c[c1]);
-      }
-    }
-    slab_nodes[slab] = nodes;
-    slab_inner[slab] = inner;
-  });
-  addCounts(slab_nodes, slab_inner, node_count, inner_count);
-  return parent;
-}
-
-/**
- * Level 1 from the grid itself (contiguous keys: level 0 is the cell array, any non-zero byte
- * occupied, nothing absent), with each block's cell mask (Pyramid::cell_masks). Every cell is read
- * once here, so this is the pass whose speed matters: 16 cells of each of the four child rows at a
- * time with SSE2 where the blocks lie inside the grid, one block at a time at the grid's faces.
- */
-Level buildLevel1(const Level& cells, int threads, Pyramid& pyramid)
-{
-  Level parent = parentShape(cells);
-  pyramid.cell_masks.resize(parent.storage.size());
-  const std::size_t parent_row = std::size_t(parent.n[0]);
-  const int n0 = cells.n[0];
-  const int odd = cells.lo[0] & 1;  // child column of parent column p's first child: 2 p - odd
-
-  const int slabs = parent.n[2];
-  std::vector<std::uint64_t> slab_nodes(slabs, 0), slab_inner(slabs, 0);
-  const bool parallel = parent.storage.size() >= PARALLEL_LEVEL_BLOCKS;
-  detail::parallelFor(slabs, parallel ? threads : 1, [&](int slab) {
-    const int pz = parent.lo[2] + slab;
-    std::uint64_t nodes = 0, inner = 0;
-    for (int py = parent.lo[1]; py < parent.lo[1] + parent.n[1]; ++py)
-    {
-      // Child row r = dy + 2 dz holds the cells of children 2 r (low x) and 2 r + 1 (high x).
-      const std::uint8_t* rows[4];
-      bool all_rows = true;
-      for (int r = 0; r < 4; ++r)
-      {
-        const int y = 2 * py + (r & 1), z = 2 * pz + (r >> 1);
-        const bool inside = cells.contains(cells.lo[0], y, z);
-        rows[r] = inside ? cells.states + cells.index(cells.lo[0], y, z) : nullptr;
-        all_rows = all_rows && inside;
-      }
-      const std::size_t offset = parent_row * (std::size_t(py - parent.lo[1]) + std::size_t(parent.n[1]) * slab);
-      std::uint8_t* __restrict states = parent.storage.data() + offset;
-      std::uint8_t* __restrict masks = pyramid.cell_masks.data() + offset;
-
-      const auto oneBlock = [&](int p) {
-        std::uint8_t mask = 0, present = 0;
-        for (int r = 0; r < 4; ++r)
-        {
-          for (int dx = 0; dx < 2 && rows[r]; ++dx)
-          {
-            const int column = 2 * p - odd + dx;
-            if (unsigned(column) < unsigned(n0))
-            {
-              present |= std::uint8_t(1u << (2 * r + dx));
-              mask |= std::uint8_t(unsigned(rows[r][column] != 0) << (2 * r + dx));
-            }
-          }
-        }
-        states[p] = cellsState(present, mask);
-        masks[p] = mask;
-        const bool inner_block = (states[p] & MIXED) != 0;
-        inner += inner_block;
-        nodes += inner_block ? std::uint64_t(std::bitset<8>(present).count()) : 0;
-      };
-
-      int p = 0;
-      if (odd)
-      {
-        oneBlock(p++);  // its low-x children lie before the grid
-      }
-#if defined(__SSE2__)
-      if (all_rows)
-      {
-        const __m128i one = _mm_set1_epi8(1), low_byte = _mm_set1_epi16(0x00FF), zero = _mm_setzero_si128();
-        const __m128i three = _mm_set1_epi16(3), one16 = _mm_set1_epi16(1);
-        for (; 2 * p - odd + 16 <= n0; p += 8)
-        {
-          // Per 16-bit lane, one block: low byte the low-x cell, high byte the high-x cell.
-          __m128i mask = zero;
-          for (int r = 0; r < 4; ++r)
-          {
-            const __m128i* cells16 = reinterpret_cast<const __m128i*>(rows[r] + 2 * p - odd);
-            const __m128i v = _mm_min_epu8(_mm_loadu_si128(cells16), one);
-            const __m128i pair = _mm_or_si128(_mm_and_si128(v, low_byte), _mm_slli_epi16(_mm_srli_epi16(v, 8), 1));
-            mask = _mm_or_si128(mask, _mm_slli_epi16(pair, 2 * r));
-          }
-          const __m128i none = _mm_cmpeq_epi16(mask, zero), all = _mm_cmpeq_epi16(mask, low_byte);
-          // 0 free leaf, 1 occupied leaf, MIXED | OCCUPIED otherwise.
-          const __m128i state =
-              _mm_or_si128(_mm_andnot_si128(_mm_or_si128(none, all), three), _mm_and_si128(all, one16));
-          const __m128i state_bytes = _mm_packus_epi16(state, state);
-          _mm_storel_epi64(reinterpret_cast<__m128i*>(states + p), state_bytes);
-          _mm_storel_epi64(reinterpret_cast<__m128i*>(masks + p), _mm_packus_epi16(mask, mask));
-          const __m128i inner_bytes = _mm_srli_epi16(_mm_and_si128(state_bytes, _mm_set1_epi8(MIXED)), 1);
-          const std::uint64_t inner_blocks = std::uint64_t(_mm_cvtsi128_si32(_mm_sad_epu8(inner_bytes, zero)));
-          inner += inner_blocks;
-          nodes += 8 * inner_blocks;
-        }
-      }
-#endif
-      for (; p < parent.n[0]; ++p)
-      {
-        oneBlock(p);
-      }
-    }
-    slab_nodes[slab] = nodes;
-    slab_inner[slab] = inner;
-  });
-  addCounts(slab_nodes, slab_inner, pyramid.node_count, pyramid.inner_count);
-  return parent;
-}
-
-/// Validates the grid and builds its pyramid. `caller` names the function in error messages.
-Pyramid buildPyramid(const DenseGrid& grid, const char* caller, int threads)
-{
-  const GridSpec& spec = grid.spec();
-  spec.validate(spec.cellCount());
-  if (grid.cells().size() != spec.cellCount())
-  {
-    throw GridSpecError(std::string(caller) + ": the grid holds " + std::to_string(grid.cells().size()) +
-                        " cells but its spec (" + spec.toString() + ") needs " + std::to_string(spec.cellCount()));
-  }
-
-  Pyramid pyramid;
-  const octomap::OcTree lattice(spec.grid_size);
-  pyramid.resolution = lattice.getResolution();
-  pyramid.occupied_log = lattice.getClampingThresMaxLog();
-  pyramid.free_log = lattice.getClampingThresMinLog();
-  const std::vector<int> keys[3] = {
-    axisKeys(lattice, spec.nx(), caller, "x", [&](int i) { return cellCenter(spec, i, 0, 0).x(); }),
-    axisKeys(lattice, spec.ny(), caller, "y", [&](int j) { return cellCenter(spec, 0, j, 0).y(); }),
-    axisKeys(lattice, spec.nz(), caller, "z", [&](int k) { return cellCenter(spec, 0, 0, k).z(); }),
-  };
-
-  // Key (i,j,k) = key0 + (i,j,k) whenever coordToKey of the centres is contiguous per axis: always on
-  // the lattice (centres sit half a key from key borders, far beyond rounding) and for shifts not
-  // within rounding of g/2. Level 0 then is the grid's own byte array.
-  std::vector<Level>& levels = pyramid.levels;
-  levels.reserve(TREE_DEPTH + 1);
-  levels.emplace_back();
-  pyramid.raw_level0 = isContiguous(keys[0]) && isContiguous(keys[1]) && isContiguous(keys[2]);
-  if (pyramid.raw_level0)
-  {
-    for (int a = 0; a < 3; ++a)
-    {
-      levels[0].lo[a] = keys[a][0];
-      levels[0].n[a] = int(keys[a].size());
-    }
-    levels[0].states = grid.cells().data();
-    levels.push_back(buildLevel1(levels[0], threads, pyramid));
-  }
-  else
-  {
-    remapLevel0(grid, keys, levels[0]);
-    levels.push_back(buildParent(levels[0], threads, pyramid.node_count, pyramid.inner_count));
-  }
-  while (levels.size() <= TREE_DEPTH)
-  {
-    levels.push_back(buildParent(levels.back(), threads, pyramid.node_count, pyramid.inner_count));
-  }
-  return pyramid;
-}
-
-// Exposes the root, which OcTree creates only inside updateNode(); everything else uses the
-// public node API, which keeps tree_size and size_changed up to date.
-class OcTreeAssembler : public octomap::OcTree
-{
-public:
-  using octomap::OcTree::OcTree;
-  octomap::OcTreeNode* createRoot()
-  {
-    root = new octomap::OcTreeNode();
-    ++tree_size;
-    size_changed = true;
-    return root;
-  }
-};
-
-struct Assembly
-{
-  octomap::OcTree& tree;
-  const Pyramid& pyramid;
-
-  void addChildren(octomap::OcTreeNode* node, unsigned level, int bx, int by, int bz) const
-  {
-    std::uint8_t states[8];
-    pyramid.children(level, bx, by, bz, states);
-    for (unsigned c = 0; c < 8; ++c)
-    {
-      if (states[c] == ABSENT)
-      {
-        continue;
-      }
-      octomap::OcTreeNode* child = tree.createNodeChild(node, c);
-      child->setLogOdds((states[c] & OCCUPIED) ? pyramid.occupied_log : pyramid.free_log);
-      if (states[c] & MIXED)
-      {
-        addChildren(child, level - 1, 2 * bx + int(c & 1), 2 * by + int((c >> 1) & 1), 2 * bz + int(c >> 2));
-      }
-    }
-  }
-};
-
-/// writeBinaryNode()'s 2-bit child code per state: 01 free leaf, 10 occupied leaf (bit 2i+1), 11 inner,
-/// 00 unknown.
-constexpr std::uint8_t BINARY_CODE[ABSENT + 1] = { 1, 2, 3, 3, 0 };
 
 /// Bits 0-3 of `bits` moved to bits 0, 2, 4 and 6.
 constexpr std::uint8_t spreadNibble(unsigned bits)
@@ -516,257 +123,1072 @@ constexpr std::uint8_t spreadNibble(unsigned bits)
   return std::uint8_t((bits & 1) | (bits & 2) << 1 | (bits & 4) << 2 | (bits & 8) << 3);
 }
 
-constexpr std::size_t FULL_NODE_BYTES = sizeof(float) + 1;
+/// Bits 0-4 of `bits` moved to bits 0, 3, 6, 9 and 12: one axis of a Morton index.
+constexpr unsigned spreadMorton(unsigned bits)
+{
+  return (bits & 1) | (bits & 2) << 2 | (bits & 4) << 4 | (bits & 8) << 6 | (bits & 16) << 8;
+}
+
+struct MortonTable
+{
+  unsigned axis[32];
+  constexpr MortonTable() : axis()
+  {
+    for (unsigned b = 0; b < 32; ++b)
+      axis[b] = spreadMorton(b);
+  }
+};
+constexpr MortonTable MORTON;
 
 /**
- * Writes the streams of the pyramid's tree, depth first, into whichever of `binary` and `full` is
- * given: OccupancyOcTreeBase::writeBinaryNode()'s two bytes of 2-bit child codes per inner node
- * (children 0-3, then 4-7), and OcTreeBaseImpl::writeNodesRecurs()'s float log-odds and child bit
- * mask per node. Both follow the same order, so one walk can write both. With a raw level 0 the
- * blocks over cells are read from the cell masks alone, and handled by their level-2 parent.
+ * Level 1 of a key box: per 2^3 block, bit c set when its child c (a key) holds an occupied cell.
+ * Blocks are stored x fastest over the box's block range; a key without cells contributes 0.
  */
-class PayloadWriter
+struct MaskPlane
 {
-public:
-  PayloadWriter(const Pyramid& pyramid, std::int8_t* binary, std::int8_t* full)
-    : pyramid_(pyramid), binary_(binary), full_(full)
+  int lo[3] = { 0, 0, 0 };  // first block per axis
+  int n[3] = { 0, 0, 0 };   // blocks per axis
+  std::vector<std::uint8_t> masks;
+  /// Per axis and block (relative to lo): bit 0 when its low key holds cells of the box, bit 1 the high one.
+  std::vector<std::uint8_t> sides[3];
+  /// Per x block: childPresence() of its x sides alone, and how many of its x keys hold cells.
+  std::vector<std::uint8_t> x_presence, x_count;
+
+  std::size_t index(int bx, int by, int bz) const
   {
-    std::memcpy(occupied_value_, &pyramid.occupied_log, sizeof(float));
-    std::memcpy(free_value_, &pyramid.free_log, sizeof(float));
-    if (full_ && pyramid.raw_level0)
+    return std::size_t(bx - lo[0]) + std::size_t(n[0]) * (std::size_t(by - lo[1]) + std::size_t(n[1]) * std::size_t(bz - lo[2]));
+  }
+};
+
+/// The masks of one row of blocks from its four key rows (child bits 2r and 2r+1 from row r, low
+/// and high x key); each row holds 2 * blocks bytes from the first block's low key, non-zero occupied.
+void maskRow(const std::uint8_t* const (&rows)[4], int blocks, std::uint8_t* __restrict out)
+{
+  int b = 0;
+#if defined(__SSE2__)
+  const __m128i one = _mm_set1_epi8(1), low_byte = _mm_set1_epi16(0x00FF);
+  for (; b + 8 <= blocks; b += 8)
+  {
+    // Per 16-bit lane one block: low byte the low-x key, high byte the high-x key.
+    __m128i mask = _mm_setzero_si128();
+    for (int r = 0; r < 4; ++r)
     {
-      eight_leaves_.resize(256 * 8 * FULL_NODE_BYTES);
-      std::int8_t* leaf = eight_leaves_.data();
-      for (unsigned mask = 0; mask < 256; ++mask)
+      const __m128i v = _mm_min_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(rows[r] + 2 * b)), one);
+      const __m128i pair = _mm_or_si128(_mm_and_si128(v, low_byte), _mm_slli_epi16(_mm_srli_epi16(v, 8), 1));
+      mask = _mm_or_si128(mask, _mm_slli_epi16(pair, 2 * r));
+    }
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(out + b), _mm_packus_epi16(mask, mask));
+  }
+#endif
+  for (; b < blocks; ++b)
+  {
+    unsigned mask = 0;
+    for (int r = 0; r < 4; ++r)
+      mask |= unsigned(rows[r][2 * b] != 0) << (2 * r) | unsigned(rows[r][2 * b + 1] != 0) << (2 * r + 1);
+    out[b] = std::uint8_t(mask);
+  }
+}
+
+/// Cells [cell, cell + length) of a row (relative to the key box's first cell) whose keys are
+/// [key, key + length) (relative to its first key).
+struct KeyRun
+{
+  int key, cell, length;
+  bool shared;  ///< the first cell's key is also the last key of the run before
+};
+
+/// dst[i] = src[i] for i < n, in 16-, 8- or 4-byte moves (overlapping at the end): runs are short,
+/// and a call to memcpy would cost more than the copy.
+inline void copyBytes(std::uint8_t* dst, const std::uint8_t* src, int n)
+{
+  if (n >= 16)
+  {
+    for (int i = 0; i + 16 <= n; i += 16)
+      std::memcpy(dst + i, src + i, 16);
+    std::memcpy(dst + n - 16, src + n - 16, 16);
+  }
+  else if (n >= 8)
+  {
+    std::memcpy(dst, src, 8);
+    std::memcpy(dst + n - 8, src + n - 8, 8);
+  }
+  else if (n >= 4)
+  {
+    std::memcpy(dst, src, 4);
+    std::memcpy(dst + n - 4, src + n - 4, 4);
+  }
+  else
+    for (int i = 0; i < n; ++i)
+      dst[i] = src[i];
+}
+
+/// dst[i] |= src[i] for i < n (ORing a byte twice changes nothing, so the moves may overlap).
+inline void orBytes(std::uint8_t* dst, const std::uint8_t* src, int n)
+{
+  int i = 0;
+#if defined(__SSE2__)
+  for (; i + 16 <= n; i += 16)
+  {
+    const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(dst + i));
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dst + i), _mm_or_si128(a, b));
+  }
+#endif
+  for (; i < n; ++i)
+    dst[i] |= src[i];
+}
+
+/**
+ * The mask plane of the key box [key_lo, key_hi] (inclusive) from `cells`, which hold every cell
+ * of its keys. Each key row (one y and one z key) is the OR of the cell rows of its keys, with
+ * the x keys gathered from their cells, in a zero-padded buffer starting at an even key.
+ */
+MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, const int (&key_lo)[3],
+                         const int (&key_hi)[3], int threads)
+{
+  MaskPlane plane;
+  for (int a = 0; a < 3; ++a)
+  {
+    plane.lo[a] = key_lo[a] >> 1;
+    plane.n[a] = (key_hi[a] >> 1) - plane.lo[a] + 1;
+    plane.sides[a].resize(std::size_t(plane.n[a]));
+    for (int b = 0; b < plane.n[a]; ++b)
+    {
+      unsigned sides = 0;
+      for (int d = 0; d < 2; ++d)
       {
-        for (unsigned c = 0; c < 8; ++c, leaf += FULL_NODE_BYTES)
-        {
-          std::memcpy(leaf, ((mask >> c) & 1) ? occupied_value_ : free_value_, sizeof(float));
-          leaf[sizeof(float)] = 0;
-        }
+        const int key = 2 * (plane.lo[a] + b) + d;
+        if (key >= key_lo[a] && key <= key_hi[a] && lattice.axis[a].cellsOf(key) > 0)
+          sides |= 1u << d;
       }
+      plane.sides[a][std::size_t(b)] = std::uint8_t(sides);
     }
   }
-
-  /// Writes the whole tree; returns the ends of the two streams written.
-  std::pair<std::int8_t*, std::int8_t*> write()
+  for (const std::uint8_t sides : plane.sides[0])
   {
-    // prune() never collapses the root, so it is expanded whatever its state.
-    node(TREE_DEPTH, 0, 0, 0, pyramid_.rootState());
-    return { binary_, full_ };
+    plane.x_presence.push_back(childPresence(sides, 3, 3));
+    plane.x_count.push_back(SIDE_COUNT[sides]);
+  }
+  plane.masks.resize(std::size_t(plane.n[0]) * std::size_t(plane.n[1]) * std::size_t(plane.n[2]));
+
+  // Along x, the box's cells as runs whose keys are consecutive: one run for the whole row off the
+  // half-cell shift; at it, a new run starts where two cells share a key (its first cell is ORed
+  // into the key the last run ended on) or where a key is skipped (that key stays 0).
+  const KeyAxis& x_axis = lattice.axis[0];
+  const int first_cell = x_axis.firstCellFrom(key_lo[0]), cell_count = x_axis.firstCellFrom(key_hi[0] + 1) - first_cell;
+  const int row_offset = first_cell - cells.begin[0];
+  const int key_offset = key_lo[0] - 2 * plane.lo[0];  // 0 or 1: where the box's first key sits in a key row
+  const int keys = key_hi[0] - key_lo[0] + 1;
+  std::vector<KeyRun> runs;
+  std::vector<int> empty_keys;
+  for (int c = 0; c < cell_count; ++c)
+  {
+    const int key = x_axis.keyOf(first_cell + c) - key_lo[0];
+    if (!runs.empty() && key == runs.back().key + runs.back().length)
+    {
+      ++runs.back().length;
+      continue;
+    }
+    const bool shared = !runs.empty() && key == runs.back().key + runs.back().length - 1;
+    if (!runs.empty())
+      for (int gap = runs.back().key + runs.back().length; gap < key; ++gap)
+        empty_keys.push_back(gap);
+    runs.push_back({ key, c, 1, shared });
   }
 
-private:
-  void record(std::uint8_t state, std::uint8_t child_mask)
+  const std::size_t row_bytes = 2 * std::size_t(plane.n[0]);
+  const std::uint64_t box_cells = std::uint64_t(cell_count) * std::uint64_t(plane.n[1]) * std::uint64_t(plane.n[2]) * 4;
+  parallelFor(plane.n[2], box_cells >= PARALLEL_MIN_CELLS ? threads : 1, [&](int slab) {
+    const int key_count = keys, offset = key_offset;
+    const std::size_t bytes = row_bytes;
+    std::vector<std::uint8_t> buffers(5 * bytes, 0);
+    const std::uint8_t* const zero_row = buffers.data() + 4 * bytes;
+    const int bz = plane.lo[2] + slab;
+    for (int by = plane.lo[1]; by < plane.lo[1] + plane.n[1]; ++by)
+    {
+      const std::uint8_t* rows[4];
+      for (int r = 0; r < 4; ++r)
+      {
+        const int ky = 2 * by + (r & 1), kz = 2 * bz + (r >> 1);
+        const int nj = ky >= key_lo[1] && ky <= key_hi[1] ? lattice.axis[1].cellsOf(ky) : 0;
+        const int nk = kz >= key_lo[2] && kz <= key_hi[2] ? lattice.axis[2].cellsOf(kz) : 0;
+        if (nj == 0 || nk == 0)
+        {
+          rows[r] = zero_row;
+          continue;
+        }
+        std::uint8_t* key_row = buffers.data() + std::size_t(r) * bytes;
+        std::uint8_t* dst = key_row + offset;
+        const int j0 = lattice.axis[1].firstCellFrom(ky), k0 = lattice.axis[2].firstCellFrom(kz);
+        // The keys outside the box and the empty ones are 0; the first cell row is copied, the
+        // others (cells sharing a y or z key) ORed in.
+        std::memset(key_row, 0, std::size_t(offset));
+        std::memset(key_row + offset + key_count, 0, bytes - std::size_t(offset + key_count));
+        for (const int key : empty_keys)
+          dst[key] = 0;
+        bool first_row = true;
+        for (int k = k0; k < k0 + nk; ++k)
+        {
+          for (int j = j0; j < j0 + nj; ++j, first_row = false)
+          {
+            const std::uint8_t* src = cells.row(j, k) + row_offset;
+            for (const KeyRun& run : runs)
+            {
+              if (!first_row)
+                orBytes(dst + run.key, src + run.cell, run.length);
+              else if (run.shared)
+              {
+                dst[run.key] |= src[run.cell];
+                copyBytes(dst + run.key + 1, src + run.cell + 1, run.length - 1);
+              }
+              else
+                copyBytes(dst + run.key, src + run.cell, run.length);
+            }
+          }
+        }
+        rows[r] = key_row;
+      }
+      maskRow(rows, plane.n[0], plane.masks.data() + plane.index(plane.lo[0], by, bz));
+    }
+  });
+  return plane;
+}
+
+/// Writes nodes into the two streams (either may be absent) as OccupancyOcTreeBase::writeBinaryNode()
+/// (two bytes of 2-bit child codes per inner node, children 0-3 then 4-7: 01 free leaf, 10 occupied
+/// leaf, 11 inner, 00 none) and OcTreeBaseImpl::writeNodesRecurs() (float log-odds and child mask
+/// per node) write them; both in the same depth-first order, so one walk writes both.
+class NodeWriter
+{
+public:
+  NodeWriter(const KeyLattice& lattice, const std::vector<std::int8_t>& eight_leaves, std::int8_t* binary,
+             std::int8_t* full)
+    : binary_(binary), full_(full), eight_leaves_(eight_leaves.data())
   {
-    std::memcpy(full_, (state & OCCUPIED) ? occupied_value_ : free_value_, sizeof(float));
-    full_[sizeof(float)] = std::int8_t(child_mask);
-    full_ += FULL_NODE_BYTES;
+    std::memcpy(occupied_value_, &lattice.occupied_log, sizeof(float));
+    std::memcpy(free_value_, &lattice.free_log, sizeof(float));
   }
 
-  /// The node's own bytes: its child codes (binary) and its record (full).
-  void inner(std::uint8_t state, const std::uint8_t (&s)[8])
+  /// The eight leaf records below a level-1 block inside the grid, for each cell mask.
+  static std::vector<std::int8_t> eightLeaves(const KeyLattice& lattice)
+  {
+    std::vector<std::int8_t> table(256 * 8 * FULL_NODE_BYTES);
+    std::int8_t* leaf = table.data();
+    for (unsigned mask = 0; mask < 256; ++mask)
+      for (unsigned c = 0; c < 8; ++c, leaf += FULL_NODE_BYTES)
+      {
+        std::memcpy(leaf, ((mask >> c) & 1) ? &lattice.occupied_log : &lattice.free_log, sizeof(float));
+        leaf[sizeof(float)] = 0;
+      }
+    return table;
+  }
+
+  std::int8_t*& binary() { return binary_; }
+  std::int8_t*& full() { return full_; }
+
+  /// A leaf (any present state without MIXED): a record without children.
+  void leaf(std::uint8_t state)
+  {
+    if (full_)
+      full_ = record(full_, state, 0);
+  }
+
+  /// An inner node of `state` whose eight children have the states `children` (one per byte).
+  void inner(std::uint8_t state, std::uint64_t children)
   {
     if (binary_)
     {
-      for (int half = 0; half < 2; ++half)
-      {
-        const std::uint8_t* q = s + 4 * half;
-        binary_[half] =
-            std::int8_t(BINARY_CODE[q[0]] | BINARY_CODE[q[1]] << 2 | BINARY_CODE[q[2]] << 4 | BINARY_CODE[q[3]] << 6);
-      }
-      binary_ += 2;
+      const std::uint64_t high = (children | children >> 1) & BYTE_ONES;  // leaf occupied or inner
+      const std::uint64_t none = ~(children | children >> 1 | children >> 2) & BYTE_ONES;
+      const std::uint64_t low = ((children >> 1) & BYTE_ONES) | none;  // leaf free or inner
+      const unsigned lo = gatherByteBits(low), hi = gatherByteBits(high);
+      std::int8_t* binary = binary_;
+      binary[0] = std::int8_t(spreadNibble(lo & 0xF) | spreadNibble(hi & 0xF) << 1);
+      binary[1] = std::int8_t(spreadNibble(lo >> 4) | spreadNibble(hi >> 4) << 1);
+      binary_ = binary + 2;
     }
     if (full_)
-    {
-      std::uint8_t child_mask = 0;
-      for (unsigned c = 0; c < 8; ++c)
-      {
-        child_mask |= std::uint8_t(s[c] != ABSENT) << c;
-      }
-      record(state, child_mask);
-    }
+      full_ = record(full_, state, std::uint8_t(~gatherByteBits((children >> 2) & BYTE_ONES)));
   }
 
-  /// An inner level-1 block over cells: its present cells and the occupied ones among them.
-  void cellsNode(std::uint8_t state, std::uint8_t present, std::uint8_t mask)
+  /// An inner level-1 block: its present cells and the occupied ones among them are its children.
+  void cells(std::uint8_t state, std::uint8_t present, std::uint8_t mask)
   {
     if (binary_)
     {
       // Code 01 + occupied for a present cell, 00 for a missing one; the 2-bit fields cannot carry.
-      binary_[0] = std::int8_t(spreadNibble(present & 0xF) + spreadNibble(mask & 0xF));
-      binary_[1] = std::int8_t(spreadNibble(present >> 4) + spreadNibble(mask >> 4));
-      binary_ += 2;
+      std::int8_t* binary = binary_;
+      binary[0] = std::int8_t(spreadNibble(present & 0xF) + spreadNibble(mask & 0xF));
+      binary[1] = std::int8_t(spreadNibble(present >> 4) + spreadNibble(mask >> 4));
+      binary_ = binary + 2;
     }
     if (full_)
     {
-      record(state, present);
+      std::int8_t* full = record(full_, state, present);
+      const std::int8_t* leaves = eight_leaves_ + std::size_t(mask) * 8 * FULL_NODE_BYTES;
       if (present == 0xFF)
       {
-        std::memcpy(full_, eight_leaves_.data() + std::size_t(mask) * 8 * FULL_NODE_BYTES, 8 * FULL_NODE_BYTES);
-        full_ += 8 * FULL_NODE_BYTES;
-        return;
+        std::memcpy(full, leaves, 8 * FULL_NODE_BYTES);
+        full += 8 * FULL_NODE_BYTES;
       }
-      for (unsigned c = 0; c < 8; ++c)
-      {
-        if ((present >> c) & 1)
+      else
+        for (unsigned left = present; left != 0; left &= left - 1)
         {
-          record(std::uint8_t((mask >> c) & 1), 0);
+          std::memcpy(full, leaves + FULL_NODE_BYTES * unsigned(__builtin_ctz(left)), FULL_NODE_BYTES);
+          full += FULL_NODE_BYTES;
+        }
+      full_ = full;
+    }
+  }
+
+private:
+  std::int8_t* record(std::int8_t* full, std::uint8_t state, std::uint8_t child_mask) const
+  {
+    std::memcpy(full, (state & OCCUPIED) ? occupied_value_ : free_value_, sizeof(float));
+    full[sizeof(float)] = std::int8_t(child_mask);
+    return full + FULL_NODE_BYTES;
+  }
+
+  std::int8_t* binary_;  // nullptr: not written
+  std::int8_t* full_;    // nullptr: not written
+  const std::int8_t* eight_leaves_;
+  std::int8_t occupied_value_[sizeof(float)];
+  std::int8_t free_value_[sizeof(float)];
+};
+
+/// Node counts of a subtree's bytes (see Subtree).
+struct SubtreeCounts
+{
+  std::uint8_t state = ABSENT;
+  std::uint64_t nodes = 0;
+  std::uint64_t inner = 0;
+};
+
+/// Inverse of the Morton interleave for the level-2 blocks of a tile: x, y and z of index m in
+/// bits 0-3, 4-7 and 8-11.
+struct MortonDecodeTable
+{
+  std::uint16_t xyz[4096];
+  constexpr MortonDecodeTable() : xyz()
+  {
+    for (unsigned m = 0; m < 4096; ++m)
+    {
+      unsigned x = 0, y = 0, z = 0;
+      for (unsigned bit = 0; bit < 4; ++bit)
+      {
+        x |= ((m >> (3 * bit)) & 1) << bit;
+        y |= ((m >> (3 * bit + 1)) & 1) << bit;
+        z |= ((m >> (3 * bit + 2)) & 1) << bit;
+      }
+      xyz[m] = std::uint16_t(x | y << 4 | z << 8);
+    }
+  }
+};
+constexpr MortonDecodeTable MORTON_DECODE;
+
+/**
+ * One tile (a key cube of level L, 2 <= L <= TILE_LEVEL), rebuilt for each tile from the mask
+ * plane; one per thread. Level 1 is read from the plane's rows as they lie (x fastest) and reduced
+ * row by row into level 2; levels 2..L are kept in Morton order, so the children of block m are
+ * blocks 8m..8m+7 of the level below and a depth-first walk reads them in sequence.
+ */
+class TileBuilder
+{
+public:
+  explicit TileBuilder(unsigned level) : level_(level), blocks1_(1 << (level - 1))
+  {
+    for (auto& row : rows_)
+      row.resize(std::size_t(blocks1_));
+  }
+
+  /// Bytes of the levels 2..level of one tile, as build() stores them and write() reads them.
+  static std::size_t storageBytes(unsigned level)
+  {
+    std::size_t bytes = 0;
+    for (unsigned l = 2; l <= level; ++l)
+      bytes += std::size_t(1) << (3 * (level - l));
+    return bytes;
+  }
+
+  /// Builds the tile at tile coordinates `tile` of `plane` into `storage` (storageBytes()) and
+  /// counts the nodes of its subtree.
+  SubtreeCounts build(const MaskPlane& plane, const std::array<int, 3>& tile, std::uint8_t* storage)
+  {
+    bind(plane, tile, storage);
+    int begin2[3], end2[3];  // the tile's level-2 blocks that have children inside the plane
+    bool whole = true;
+    for (int a = 0; a < 3; ++a)
+    {
+      const int begin1 = std::max(first1_[a], plane.lo[a]) - first1_[a];
+      const int end1 = std::min(first1_[a] + blocks1_, plane.lo[a] + plane.n[a]) - first1_[a];
+      begin2[a] = begin1 >> 1;
+      end2[a] = (end1 + 1) >> 1;
+      whole = whole && begin1 == 0 && end1 == blocks1_;
+    }
+    std::uint8_t* level2 = levels_[2];
+    if (!whole)
+      std::memset(level2, ABSENT, std::size_t(1) << (3 * (level_ - 2)));
+    std::uint64_t nodes = 0, inner = 0;
+    for (int z = begin2[2]; z < end2[2]; ++z)
+    {
+      for (int y = begin2[1]; y < end2[1]; ++y)
+      {
+        for (int r = 0; r < 4; ++r)
+          levelOneRow(first1_[1] + 2 * y + (r & 1), first1_[2] + 2 * z + (r >> 1), rows_[r].data(), nodes, inner);
+        const unsigned yz_morton = MORTON.axis[y] << 1 | MORTON.axis[z] << 2;
+        for (int x = begin2[0]; x < end2[0]; ++x)
+        {
+          const std::uint64_t v = childrenOfLevel2(x);
+          const std::uint8_t state = parentState(v);
+          level2[MORTON.axis[x] | yz_morton] = state;
+          if (state & MIXED)
+          {
+            ++inner;
+            nodes += presentChildren(v);
+          }
         }
       }
     }
+    for (unsigned l = 3; l <= level_; ++l)
+    {
+      const std::uint8_t* children = levels_[l - 1];
+      std::uint8_t* parents = levels_[l];
+      const std::size_t count = std::size_t(1) << (3 * (level_ - l));
+      for (std::size_t m = 0; m < count; ++m)
+      {
+        const std::uint64_t v = loadStates(children + 8 * m);
+        const std::uint8_t state = parentState(v);
+        parents[m] = state;
+        if (state & MIXED)
+        {
+          ++inner;
+          nodes += presentChildren(v);
+        }
+      }
+    }
+    SubtreeCounts counts;
+    counts.state = levels_[level_][0];
+    if (counts.state & MIXED)
+    {
+      counts.nodes = 1 + nodes;
+      counts.inner = inner;
+    }
+    return counts;
   }
 
-  /// An inner level-2 block over a raw level 0: its children's states from their cell masks.
-  void level2Node(int bx, int by, int bz, std::uint8_t state)
+  /// Writes the subtree of the tile that build() stored in `storage` (nothing unless it is inner).
+  void write(const MaskPlane& plane, const std::array<int, 3>& tile, std::uint8_t* storage, NodeWriter& out)
   {
-    const Level& level1 = pyramid_.levels[1];
-    const Level& cells = pyramid_.levels[0];
-    const int x = 2 * bx - level1.lo[0], y = 2 * by - level1.lo[1], z = 2 * bz - level1.lo[2];
-    const bool in_x[2] = { unsigned(x) < unsigned(level1.n[0]), unsigned(x + 1) < unsigned(level1.n[0]) };
-    const bool in_y[2] = { unsigned(y) < unsigned(level1.n[1]), unsigned(y + 1) < unsigned(level1.n[1]) };
-    const bool in_z[2] = { unsigned(z) < unsigned(level1.n[2]), unsigned(z + 1) < unsigned(level1.n[2]) };
-    unsigned sides_x[2], sides_y[2], sides_z[2];
-    for (int d = 0; d < 2; ++d)
-    {
-      sides_x[d] = childSides(2 * (2 * bx + d) - cells.lo[0], cells.n[0]);
-      sides_y[d] = childSides(2 * (2 * by + d) - cells.lo[1], cells.n[1]);
-      sides_z[d] = childSides(2 * (2 * bz + d) - cells.lo[2], cells.n[2]);
-    }
-    const std::ptrdiff_t sy = level1.n[0], sz = std::ptrdiff_t(level1.n[0]) * level1.n[1];
-    const std::ptrdiff_t base = x + sy * y + sz * z;
-    std::uint8_t s[8], present[8], mask[8];
-    for (unsigned c = 0; c < 8; ++c)
-    {
-      const unsigned dx = c & 1, dy = (c >> 1) & 1, dz = c >> 2;
-      if (in_x[dx] && in_y[dy] && in_z[dz])
-      {
-        present[c] = childPresence(sides_x[dx], sides_y[dy], sides_z[dz]);
-        mask[c] = pyramid_.cell_masks[std::size_t(base + std::ptrdiff_t(dx) + sy * dy + sz * dz)];
-        s[c] = cellsState(present[c], mask[c]);
-      }
-      else
-      {
-        s[c] = ABSENT;
-      }
-    }
-    inner(state, s);
-    for (unsigned c = 0; c < 8; ++c)
-    {
-      if (s[c] & MIXED)
-      {
-        cellsNode(s[c], present[c], mask[c]);
-      }
-      else if (s[c] != ABSENT && full_)
-      {
-        record(s[c], 0);
-      }
-    }
+    bind(plane, tile, storage);
+    const std::uint8_t state = levels_[level_][0];
+    if (!(state & MIXED))
+      return;
+    if (level_ == 2)
+      level2Node(0, state, out);
+    else
+      node(level_, 0, state, out);
   }
 
-  /// Asks for the cell masks below level-3 block (bx, by, bz) (4 x 4 rows of 4 bytes) ahead of its
-  /// level-2 children: depth first, their rows lie far apart, and each would otherwise be a cache miss.
-  void prefetchCellMasks(int bx, int by, int bz) const
+private:
+  void bind(const MaskPlane& plane, const std::array<int, 3>& tile, std::uint8_t* storage)
   {
-    const Level& level1 = pyramid_.levels[1];
-    const int x = std::max(4 * bx, level1.lo[0]);
-    for (int z = std::max(4 * bz, level1.lo[2]); z < std::min(4 * bz + 4, level1.lo[2] + level1.n[2]); ++z)
+    plane_ = &plane;
+    for (int a = 0; a < 3; ++a)
+      first1_[a] = tile[a] * blocks1_;
+    for (unsigned l = 2; l <= level_; ++l)
     {
-      for (int y = std::max(4 * by, level1.lo[1]); y < std::min(4 * by + 4, level1.lo[1] + level1.n[1]); ++y)
-      {
-        __builtin_prefetch(pyramid_.cell_masks.data() + level1.index(x, y, z));
-      }
+      levels_[l] = storage;
+      storage += std::size_t(1) << (3 * (level_ - l));
     }
   }
 
-  void node(unsigned level, int bx, int by, int bz, std::uint8_t state)
+  /// The level-1 states of the tile's row of blocks (by, bz) into `out` (ABSENT outside the plane),
+  /// adding the inner ones and their children to the counts.
+  void levelOneRow(int by, int bz, std::uint8_t* __restrict out, std::uint64_t& nodes, std::uint64_t& inner) const
   {
-    if (level == 2 && pyramid_.raw_level0)
+    const MaskPlane& plane = *plane_;
+    const int y = by - plane.lo[1], z = bz - plane.lo[2];
+    if (unsigned(y) >= unsigned(plane.n[1]) || unsigned(z) >= unsigned(plane.n[2]))
     {
-      level2Node(bx, by, bz, state);
+      std::memset(out, ABSENT, std::size_t(blocks1_));
       return;
     }
-    if (level == 3 && pyramid_.raw_level0)
+    const int x0 = std::max(first1_[0], plane.lo[0]), x1 = std::min(first1_[0] + blocks1_, plane.lo[0] + plane.n[0]);
+    std::memset(out, ABSENT, std::size_t(x0 - first1_[0]));
+    std::memset(out + (x1 - first1_[0]), ABSENT, std::size_t(first1_[0] + blocks1_ - x1));
+    const std::uint8_t y_sides = plane.sides[1][std::size_t(y)], z_sides = plane.sides[2][std::size_t(z)];
+    const std::uint8_t yz = childPresence(3, y_sides, z_sides);
+    const unsigned yz_count = unsigned(SIDE_COUNT[y_sides] * SIDE_COUNT[z_sides]);
+    const std::uint8_t* __restrict masks = plane.masks.data() + plane.index(x0, by, bz);
+    const std::uint8_t* __restrict x_presence = plane.x_presence.data() + (x0 - plane.lo[0]);
+    const std::uint8_t* __restrict x_count = plane.x_count.data() + (x0 - plane.lo[0]);
+    std::uint8_t* __restrict row = out + (x0 - first1_[0]);
+    const int width = x1 - x0;
+    unsigned row_inner = 0, row_children = 0;
+    int x = 0;
+#if defined(__SSE2__)
+    const __m128i zero = _mm_setzero_si128(), one = _mm_set1_epi8(1), all = _mm_set1_epi8(-1);
+    const __m128i yz_v = _mm_set1_epi8(char(yz)), mixed = _mm_set1_epi8(MIXED), absent = _mm_set1_epi8(ABSENT);
+    __m128i inner_sum = zero, children_sum = zero;
+    for (; x + 16 <= width; x += 16)
     {
-      prefetchCellMasks(bx, by, bz);
+      const __m128i here = _mm_and_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(x_presence + x)), yz_v);
+      const __m128i cells = _mm_loadu_si128(reinterpret_cast<const __m128i*>(masks + x));
+      const __m128i no_cells = _mm_cmpeq_epi8(cells, zero);
+      const __m128i leaf = _mm_and_si128(_mm_cmpeq_epi8(here, all), _mm_or_si128(no_cells, _mm_cmpeq_epi8(cells, all)));
+      const __m128i inner_state = _mm_or_si128(mixed, _mm_andnot_si128(no_cells, one));
+      __m128i state = _mm_or_si128(_mm_and_si128(leaf, _mm_and_si128(cells, one)), _mm_andnot_si128(leaf, inner_state));
+      const __m128i none = _mm_cmpeq_epi8(here, zero);
+      state = _mm_or_si128(_mm_and_si128(none, absent), _mm_andnot_si128(none, state));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(row + x), state);
+      const __m128i is_inner = _mm_andnot_si128(_mm_or_si128(leaf, none), one);
+      inner_sum = _mm_add_epi64(inner_sum, _mm_sad_epu8(is_inner, zero));
+      const __m128i count = _mm_and_si128(_mm_cmpeq_epi8(is_inner, one),
+                                          _mm_loadu_si128(reinterpret_cast<const __m128i*>(x_count + x)));
+      children_sum = _mm_add_epi64(children_sum, _mm_sad_epu8(count, zero));
     }
-    std::uint8_t s[8];
-    pyramid_.children(level, bx, by, bz, s);
-    inner(state, s);
+    row_inner += unsigned(_mm_cvtsi128_si32(inner_sum) + _mm_cvtsi128_si32(_mm_unpackhi_epi64(inner_sum, inner_sum)));
+    row_children +=
+        unsigned(_mm_cvtsi128_si32(children_sum) + _mm_cvtsi128_si32(_mm_unpackhi_epi64(children_sum, children_sum)));
+#endif
+    for (; x < width; ++x)
+    {
+      // cellsState(), in byte operations the compiler vectorises.
+      const std::uint8_t here = std::uint8_t(x_presence[x] & yz), cells = masks[x];
+      const bool leaf = here == 0xFF && (cells == 0 || cells == 0xFF);
+      const std::uint8_t inner_state = std::uint8_t(MIXED | (cells != 0));
+      const std::uint8_t state = here == 0 ? ABSENT : leaf ? std::uint8_t(cells & 1) : inner_state;
+      row[x] = state;
+      const std::uint8_t is_inner = std::uint8_t((state >> 1) & 1);  // MIXED
+      row_inner += is_inner;
+      row_children += unsigned(is_inner * x_count[x]);
+    }
+    inner += row_inner;
+    nodes += std::uint64_t(row_children) * yz_count;
+  }
+
+  /// The states of level-2 block x's children from the four level-1 rows, one per byte, in child order.
+  std::uint64_t childrenOfLevel2(int x) const
+  {
+    std::uint64_t v = 0;
+    for (int r = 0; r < 4; ++r)
+    {
+      const std::uint8_t* row = rows_[r].data() + 2 * x;
+      v |= (std::uint64_t(row[0]) | std::uint64_t(row[1]) << 8) << (16 * r);
+    }
+    return v;
+  }
+
+  void node(unsigned level, std::size_t m, std::uint8_t state, NodeWriter& out) const
+  {
+    const std::uint8_t* children = levels_[level - 1] + 8 * m;
+    out.inner(state, loadStates(children));
     for (unsigned c = 0; c < 8; ++c)
     {
-      if (s[c] & MIXED)
+      const std::uint8_t s = children[c];
+      if (!(s & MIXED))
       {
-        node(level - 1, 2 * bx + int(c & 1), 2 * by + int((c >> 1) & 1), 2 * bz + int(c >> 2), s[c]);
+        if (s != ABSENT)
+          out.leaf(s);
       }
-      else if (s[c] != ABSENT && full_)
-      {
-        record(s[c], 0);
-      }
+      else if (level == 3)
+        level2Node(8 * m + c, s, out);
+      else
+        node(level - 1, 8 * m + c, s, out);
     }
   }
 
-  const Pyramid& pyramid_;
-  std::int8_t* binary_;  // nullptr: not written
-  std::int8_t* full_;    // nullptr: not written
-  std::int8_t occupied_value_[sizeof(float)];
-  std::int8_t free_value_[sizeof(float)];
-  /// The eight leaf records below a level-1 block inside the grid, per cell mask.
-  std::vector<std::int8_t> eight_leaves_;
+  /// An inner level-2 block: its level-1 children, read from the plane, and their cells.
+  void level2Node(std::size_t m, std::uint8_t state, NodeWriter& out) const
+  {
+    const MaskPlane& plane = *plane_;
+    const unsigned xyz = MORTON_DECODE.xyz[m];
+    const int bx = first1_[0] + 2 * int(xyz & 15) - plane.lo[0], by = first1_[1] + 2 * int((xyz >> 4) & 15) - plane.lo[1],
+              bz = first1_[2] + 2 * int(xyz >> 8) - plane.lo[2];
+    std::uint8_t present[8], mask[8];
+    if (bx >= 0 && by >= 0 && bz >= 0 && bx + 1 < plane.n[0] && by + 1 < plane.n[1] && bz + 1 < plane.n[2])
+    {
+      // All eight children inside the plane: two masks from each of four rows.
+      const std::uint8_t x_sides[2] = { plane.sides[0][std::size_t(bx)], plane.sides[0][std::size_t(bx) + 1] };
+      for (unsigned r = 0; r < 4; ++r)
+      {
+        const int y = by + int(r & 1), z = bz + int(r >> 1);
+        const std::uint8_t yz = childPresence(3, plane.sides[1][std::size_t(y)], plane.sides[2][std::size_t(z)]);
+        const std::uint8_t* row =
+            plane.masks.data() + std::size_t(bx) + std::size_t(plane.n[0]) * (std::size_t(y) + std::size_t(plane.n[1]) * std::size_t(z));
+        for (unsigned d = 0; d < 2; ++d)
+        {
+          present[2 * r + d] = std::uint8_t(childPresence(x_sides[d], 3, 3) & yz);
+          mask[2 * r + d] = row[d];
+        }
+      }
+    }
+    else
+    {
+      for (unsigned c = 0; c < 8; ++c)
+      {
+        const int x = bx + int(c & 1), y = by + int((c >> 1) & 1), z = bz + int(c >> 2);
+        const bool inside =
+            unsigned(x) < unsigned(plane.n[0]) && unsigned(y) < unsigned(plane.n[1]) && unsigned(z) < unsigned(plane.n[2]);
+        present[c] = inside ? childPresence(plane.sides[0][std::size_t(x)], plane.sides[1][std::size_t(y)],
+                                            plane.sides[2][std::size_t(z)]) :
+                              0;
+        mask[c] = inside ? plane.masks[std::size_t(x) + std::size_t(plane.n[0]) * (std::size_t(y) + std::size_t(plane.n[1]) * std::size_t(z))] : 0;
+      }
+    }
+    std::uint64_t v = 0;
+    for (unsigned c = 0; c < 8; ++c)
+      v |= std::uint64_t(cellsState(present[c], mask[c])) << (8 * c);
+    out.inner(state, v);
+    for (unsigned c = 0; c < 8; ++c)
+    {
+      const std::uint8_t s = std::uint8_t(v >> (8 * c));
+      if (s & MIXED)
+        out.cells(s, present[c], mask[c]);
+      else if (s != ABSENT)
+        out.leaf(s);
+    }
+  }
+
+  unsigned level_;
+  int blocks1_;  // level-1 blocks per axis
+  const MaskPlane* plane_ = nullptr;
+  int first1_[3] = { 0, 0, 0 };  // the tile's first level-1 block
+  std::vector<std::uint8_t> rows_[4];  // the level-1 states of the four rows below one row of level-2 blocks
+  std::uint8_t* levels_[TILE_LEVEL + 1] = {};  // levels 2..level_, Morton order, in the tile's storage
 };
 
+/**
+ * The tree between a cube (the root, of level `root_level`) and the cubes of `child_level` below
+ * it that lie in a box: their states and counts go in, the levels between are reduced from them,
+ * and write() writes the nodes above the children and hands each inner child its place in the
+ * streams. Levels are stored x fastest over the box's range, which is small: one entry per tile
+ * or per block of the tiled build.
+ */
+class CubeTree
+{
+public:
+  CubeTree(unsigned child_level, unsigned root_level, const std::array<int, 3>& lo, const std::array<int, 3>& hi)
+    : child_level_(child_level), root_level_(root_level)
+  {
+    Box box;
+    for (int a = 0; a < 3; ++a)
+    {
+      box.lo[a] = lo[a];
+      box.n[a] = hi[a] - lo[a] + 1;
+    }
+    box.state.assign(box.size(), ABSENT);
+    levels_.push_back(std::move(box));
+    children_.resize(levels_[0].size());
+  }
+
+  std::size_t childCount() const { return children_.size(); }
+  std::size_t childIndex(const std::array<int, 3>& cube) const { return levels_[0].index(cube[0], cube[1], cube[2]); }
+  std::array<int, 3> childCube(std::size_t index) const
+  {
+    const Box& box = levels_[0];
+    const int x = int(index % std::size_t(box.n[0])), rest = int(index / std::size_t(box.n[0]));
+    return { box.lo[0] + x, box.lo[1] + rest % box.n[1], box.lo[2] + rest / box.n[1] };
+  }
+  void setChild(std::size_t index, const SubtreeCounts& counts)
+  {
+    children_[index] = counts;
+    levels_[0].state[index] = counts.state;
+  }
+  const SubtreeCounts& child(std::size_t index) const { return children_[index]; }
+
+  /// Reduces the levels above the children; returns the root's subtree counts.
+  SubtreeCounts build()
+  {
+    std::uint64_t nodes = 0, inner = 0;
+    for (unsigned level = child_level_ + 1; level <= root_level_; ++level)
+    {
+      const Box& below = levels_.back();
+      Box box;
+      for (int a = 0; a < 3; ++a)
+      {
+        box.lo[a] = below.lo[a] >> 1;
+        box.n[a] = ((below.lo[a] + below.n[a] - 1) >> 1) - box.lo[a] + 1;
+      }
+      box.state.resize(box.size());
+      for (int z = box.lo[2]; z < box.lo[2] + box.n[2]; ++z)
+        for (int y = box.lo[1]; y < box.lo[1] + box.n[1]; ++y)
+          for (int x = box.lo[0]; x < box.lo[0] + box.n[0]; ++x)
+          {
+            // prune() never collapses the root; no grid could make it a leaf anyway, as a side of
+            // 32767 cells fills no level-15 cube.
+            const std::uint64_t v = childStates(below, x, y, z);
+            const std::uint8_t state = parentState(v);
+            box.state[box.index(x, y, z)] = state;
+            if (state & MIXED)
+            {
+              ++inner;
+              nodes += presentChildren(v);
+            }
+          }
+      levels_.push_back(std::move(box));
+    }
+    SubtreeCounts root;
+    root.state = levels_.back().state[0];
+    if (root.state & MIXED)
+    {
+      root.nodes = 1 + nodes;
+      root.inner = inner;
+      for (const SubtreeCounts& child : children_)
+        if (child.state & MIXED)
+        {
+          root.nodes += child.nodes - 1;
+          root.inner += child.inner;
+        }
+    }
+    return root;
+  }
+
+  /// Writes the nodes above the children; `child(index, out)` writes inner child `index` at out's
+  /// pointers and must advance them by exactly its counts.
+  template <class WriteChild>
+  void write(NodeWriter& out, WriteChild&& child) const
+  {
+    const Box& root = levels_.back();
+    if (root.state[0] & MIXED)
+      node(root_level_, root.lo[0], root.lo[1], root.lo[2], root.state[0], out, child);
+  }
+
+private:
+  struct Box
+  {
+    int lo[3] = { 0, 0, 0 };
+    int n[3] = { 0, 0, 0 };
+    std::vector<std::uint8_t> state;
+    std::size_t size() const { return std::size_t(n[0]) * std::size_t(n[1]) * std::size_t(n[2]); }
+    std::size_t index(int x, int y, int z) const
+    {
+      return std::size_t(x - lo[0]) + std::size_t(n[0]) * (std::size_t(y - lo[1]) + std::size_t(n[1]) * std::size_t(z - lo[2]));
+    }
+    std::uint8_t at(int x, int y, int z) const
+    {
+      const bool inside = unsigned(x - lo[0]) < unsigned(n[0]) && unsigned(y - lo[1]) < unsigned(n[1]) &&
+                          unsigned(z - lo[2]) < unsigned(n[2]);
+      return inside ? state[index(x, y, z)] : ABSENT;
+    }
+  };
+
+  /// The eight children of parent (x, y, z) in the box below, one state per byte, in child order.
+  static std::uint64_t childStates(const Box& below, int x, int y, int z)
+  {
+    std::uint64_t v = 0;
+    for (unsigned c = 0; c < 8; ++c)
+      v |= std::uint64_t(below.at(2 * x + int(c & 1), 2 * y + int((c >> 1) & 1), 2 * z + int(c >> 2))) << (8 * c);
+    return v;
+  }
+
+  template <class WriteChild>
+  void node(unsigned level, int x, int y, int z, std::uint8_t state, NodeWriter& out, WriteChild& child) const
+  {
+    const Box& below = levels_[level - 1 - child_level_];
+    const std::uint64_t v = childStates(below, x, y, z);
+    out.inner(state, v);
+    for (unsigned c = 0; c < 8; ++c)
+    {
+      const std::uint8_t s = std::uint8_t(v >> (8 * c));
+      const int cx = 2 * x + int(c & 1), cy = 2 * y + int((c >> 1) & 1), cz = 2 * z + int(c >> 2);
+      if (!(s & MIXED))
+      {
+        if (s != ABSENT)
+          out.leaf(s);
+      }
+      else if (level - 1 == child_level_)
+        child(below.index(cx, cy, cz), out);
+      else
+        node(level - 1, cx, cy, cz, s, out, child);
+    }
+  }
+
+  unsigned child_level_, root_level_;
+  std::vector<Box> levels_;  // child_level_ .. root_level_
+  std::vector<SubtreeCounts> children_;
+};
+
+/// Sizes a stream exactly. Large ones ask for transparent huge pages first: their pages are all
+/// written, and a fault per 2 MiB instead of per 4 KiB saves a third of the time the writing takes.
+void allocateStream(std::vector<std::int8_t>& stream, std::size_t bytes)
+{
+  stream.reserve(bytes);
+#if defined(MADV_HUGEPAGE)
+  constexpr std::size_t HUGE_PAGE = std::size_t(2) << 20;
+  if (bytes >= 4 * HUGE_PAGE)
+  {
+    const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(stream.data()) + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
+    const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(stream.data()) + bytes) & ~(HUGE_PAGE - 1);
+    if (end > begin)
+      madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // advice only: failure changes nothing
+  }
+#endif
+  stream.resize(bytes);
+}
+
+/// Sizes the subtree's streams exactly; their bytes are then written, never read first.
+void allocate(Subtree& subtree, bool binary, bool full)
+{
+  if (binary)
+    allocateStream(subtree.binary, 2 * subtree.inner);
+  if (full)
+    allocateStream(subtree.full, FULL_NODE_BYTES * subtree.nodes);
+}
+
+/// The start of a stream that is written, or nullptr.
+std::int8_t* streamStart(std::vector<std::int8_t>& stream, bool wanted)
+{
+  return wanted ? stream.data() : nullptr;
+}
+
+/// Where a stream ends up after `count` units of `size` bytes (nullptr stays nullptr).
+std::int8_t* advanced(std::int8_t* stream, std::uint64_t count, std::size_t size)
+{
+  return stream ? stream + count * size : nullptr;
+}
+}  // namespace
+
+KeyAxis::KeyAxis(const octomap::OcTree& lattice, const GridSpec& spec, int axis, const char* caller)
+{
+  const int count = axis == 0 ? spec.nx() : axis == 1 ? spec.ny() : spec.nz();
+  keys_.resize(std::size_t(std::max(count, 0)));
+  for (int c = 0; c < count; ++c)
+  {
+    const double value = cellCenter(spec, axis == 0 ? c : 0, axis == 1 ? c : 0, axis == 2 ? c : 0)[axis];
+    octomap::key_type key;
+    if (!lattice.coordToKeyChecked(value, key))
+    {
+      std::ostringstream msg;
+      msg.precision(17);
+      msg << caller << ": cell centre " << "xyz"[axis] << " = " << value << " m (cell " << c
+          << ") lies outside OctoMap's key range for resolution " << lattice.getResolution() << " m";
+      throw GridSpecError(msg.str());
+    }
+    keys_[std::size_t(c)] = key;
+  }
+  if (keys_.empty())
+    return;
+  // Centres grow with the cell index, and so (floor of a product) do their keys.
+  first_key_ = keys_.front();
+  const int last_key = keys_.back();
+  cell_begin_.resize(std::size_t(last_key - first_key_ + 2));
+  int cell = 0;
+  for (int key = first_key_; key <= last_key + 1; ++key)
+  {
+    while (cell < count && keys_[std::size_t(cell)] < key)
+      ++cell;
+    cell_begin_[std::size_t(key - first_key_)] = cell;
+  }
+  // A shared key and a skipped one can balance out, so every key is checked.
+  contiguous_ = true;
+  for (int c = 0; c < count; ++c)
+    contiguous_ = contiguous_ && keys_[std::size_t(c)] == first_key_ + c;
+}
+
+KeyLattice::KeyLattice(const GridSpec& spec, const char* caller)
+{
+  const octomap::OcTree lattice(spec.grid_size);
+  for (int a = 0; a < 3; ++a)
+    axis[a] = KeyAxis(lattice, spec, a, caller);
+  resolution = lattice.getResolution();
+  occupied_log = lattice.getClampingThresMaxLog();
+  free_log = lattice.getClampingThresMinLog();
+}
+
+Subtree serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level, const std::array<int, 3>& cube,
+                      bool binary, bool full, int threads)
+{
+  Subtree subtree;
+  int key_lo[3], key_hi[3];
+  std::uint64_t box_cells = 1;
+  for (int a = 0; a < 3; ++a)
+  {
+    key_lo[a] = std::max(cube[a] << level, lattice.axis[a].firstKey());
+    key_hi[a] = std::min(((cube[a] + 1) << level) - 1, lattice.axis[a].lastKey());
+    if (key_lo[a] > key_hi[a] || lattice.axis[a].cellCount() == 0)
+      return subtree;
+    box_cells *= std::uint64_t(key_hi[a] - key_lo[a] + 1);
+  }
+  threads = box_cells >= PARALLEL_MIN_CELLS ? resolveThreads(threads) : 1;
+  const MaskPlane plane = buildMaskPlane(lattice, cells, key_lo, key_hi, threads);
+  const std::vector<std::int8_t> eight_leaves = NodeWriter::eightLeaves(lattice);
+
+  const unsigned tile_level = std::min(level, TILE_LEVEL);
+  if (tile_level == level)
+  {
+    TileBuilder tile(tile_level);
+    std::vector<std::uint8_t> storage(TileBuilder::storageBytes(tile_level));
+    const SubtreeCounts counts = tile.build(plane, cube, storage.data());
+    subtree.state = counts.state;
+    subtree.nodes = counts.nodes;
+    subtree.inner = counts.inner;
+    allocate(subtree, binary, full);
+    NodeWriter out(lattice, eight_leaves, streamStart(subtree.binary, binary), streamStart(subtree.full, full));
+    tile.write(plane, cube, storage.data(), out);
+    return subtree;
+  }
+
+  std::array<int, 3> tile_lo, tile_hi;
+  for (int a = 0; a < 3; ++a)
+  {
+    tile_lo[a] = key_lo[a] >> tile_level;
+    tile_hi[a] = key_hi[a] >> tile_level;
+  }
+  CubeTree top(tile_level, level, tile_lo, tile_hi);
+  const int tiles = int(top.childCount());
+  // The tiles' levels 2..6 are kept between counting and writing (5 KiB a tile, 1/56 of a byte a
+  // cell); the level-1 masks stay in the plane.
+  const std::size_t tile_bytes = TileBuilder::storageBytes(tile_level);
+  std::vector<std::uint8_t> storage(tile_bytes * std::size_t(tiles));
+  // Each worker keeps one TileBuilder and takes the next tile; the tiles' results do not depend on
+  // which worker builds them.
+  const int workers = std::min(threads, tiles);
+  const auto forEachTile = [&](const std::function<void(TileBuilder&, int)>& body) {
+    std::atomic<int> next(0);
+    parallelFor(workers, workers, [&](int) {
+      TileBuilder builder(tile_level);
+      for (int t; (t = next++) < tiles;)
+        body(builder, t);
+    });
+  };
+  forEachTile([&](TileBuilder& builder, int t) {
+    top.setChild(std::size_t(t), builder.build(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t)));
+  });
+  const SubtreeCounts counts = top.build();
+  subtree.state = counts.state;
+  subtree.nodes = counts.nodes;
+  subtree.inner = counts.inner;
+  if (!(counts.state & MIXED))
+    return subtree;
+  allocate(subtree, binary, full);
+
+  // The nodes above the tiles, and where each inner tile's bytes go.
+  std::vector<std::int8_t*> tile_binary(std::size_t(tiles), nullptr), tile_full(std::size_t(tiles), nullptr);
+  NodeWriter out(lattice, eight_leaves, streamStart(subtree.binary, binary), streamStart(subtree.full, full));
+  top.write(out, [&](std::size_t t, NodeWriter& at) {
+    tile_binary[t] = at.binary();
+    tile_full[t] = at.full();
+    at.binary() = advanced(at.binary(), top.child(t).inner, 2);
+    at.full() = advanced(at.full(), top.child(t).nodes, FULL_NODE_BYTES);
+  });
+  forEachTile([&](TileBuilder& builder, int t) {
+    if (!(top.child(std::size_t(t)).state & MIXED))
+      return;
+    NodeWriter tile_out(lattice, eight_leaves, tile_binary[std::size_t(t)], tile_full[std::size_t(t)]);
+    builder.write(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t), tile_out);
+  });
+  return subtree;
+}
+
+OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::vector<CubeSubtree>& cubes, bool binary,
+                               bool full)
+{
+  std::array<int, 3> lo, hi;
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = lattice.axis[a].firstKey() >> level;
+    hi[a] = lattice.axis[a].lastKey() >> level;
+  }
+  CubeTree top(level, TREE_DEPTH, lo, hi);
+  std::vector<Subtree*> subtree_of(top.childCount(), nullptr);
+  for (CubeSubtree& cube : cubes)
+  {
+    const std::size_t index = top.childIndex(cube.cube);
+    SubtreeCounts counts;
+    counts.state = cube.subtree.state;
+    counts.nodes = cube.subtree.nodes;
+    counts.inner = cube.subtree.inner;
+    top.setChild(index, counts);
+    subtree_of[index] = &cube.subtree;
+  }
+  const SubtreeCounts counts = top.build();
+  Subtree root;
+  root.nodes = counts.nodes;
+  root.inner = counts.inner;
+  allocate(root, binary, full);
+  const std::vector<std::int8_t> eight_leaves = NodeWriter::eightLeaves(lattice);
+  NodeWriter out(lattice, eight_leaves, streamStart(root.binary, binary), streamStart(root.full, full));
+  top.write(out, [&](std::size_t index, NodeWriter& at) {
+    Subtree& subtree = *subtree_of[index];
+    if (at.binary())
+    {
+      std::memcpy(at.binary(), subtree.binary.data(), subtree.binary.size());
+      at.binary() += subtree.binary.size();
+    }
+    if (at.full())
+    {
+      std::memcpy(at.full(), subtree.full.data(), subtree.full.size());
+      at.full() += subtree.full.size();
+    }
+    subtree = Subtree();  // freed as soon as it is in place
+  });
+  OctomapPayload payload;
+  payload.resolution = lattice.resolution;
+  payload.node_count = root.nodes;
+  payload.binary = std::move(root.binary);
+  payload.full = std::move(root.full);
+  return payload;
+}
+
+}  // namespace detail
+
+namespace
+{
+/// Validates the grid for `caller`'s error messages.
+void checkGrid(const DenseGrid& grid, const char* caller)
+{
+  const GridSpec& spec = grid.spec();
+  spec.validate(spec.cellCount());
+  if (grid.cells().size() != spec.cellCount())
+    throw GridSpecError(std::string(caller) + ": the grid holds " + std::to_string(grid.cells().size()) +
+                        " cells but its spec (" + spec.toString() + ") needs " + std::to_string(spec.cellCount()));
+}
+
+OctomapPayload serializeGrid(const DenseGrid& grid, bool binary, bool full, int threads, const char* caller)
+{
+  checkGrid(grid, caller);
+  const GridSpec& spec = grid.spec();
+  const detail::KeyLattice lattice(spec, caller);
+  detail::CellBlock cells;
+  cells.cells = grid.cells().data();
+  cells.end = { spec.nx(), spec.ny(), spec.nz() };
+  detail::Subtree root = detail::serializeCube(lattice, cells, detail::TREE_DEPTH, { 0, 0, 0 }, binary, full, threads);
+  OctomapPayload payload;
+  payload.resolution = lattice.resolution;
+  payload.node_count = root.nodes;
+  payload.binary = std::move(root.binary);
+  payload.full = std::move(root.full);
+  return payload;
+}
+
+/// Reads a byte vector as a stream without copying it.
+class VectorBuffer : public std::streambuf
+{
+public:
+  explicit VectorBuffer(std::vector<std::int8_t>& bytes)
+  {
+    char* begin = reinterpret_cast<char*>(bytes.data());
+    setg(begin, begin, begin + bytes.size());
+  }
+};
 }  // namespace
 
 std::unique_ptr<octomap::OcTree> toOcTree(const DenseGrid& grid)
 {
-  const Pyramid pyramid = buildPyramid(grid, "toOcTree", 1);
-  OcTreeAssembler assembler(grid.spec().grid_size);
-  const Assembly assembly{ assembler, pyramid };
-  octomap::OcTreeNode* root = assembler.createRoot();
-  root->setLogOdds((pyramid.rootState() & OCCUPIED) ? pyramid.occupied_log : pyramid.free_log);
-  // prune() never collapses the root, so it is expanded whatever its state.
-  assembly.addChildren(root, TREE_DEPTH, 0, 0, 0);
-
-  // Hand the nodes to a plain OcTree so that callers get exactly that type.
+  OctomapPayload payload = serializeGrid(grid, false, true, 1, "toOcTree");
   auto tree = std::make_unique<octomap::OcTree>(grid.spec().grid_size);
-  tree->swapContent(assembler);
+  VectorBuffer buffer(payload.full);
+  std::istream stream(&buffer);
+  tree->readData(stream);
+  if (!stream)
+    throw MapBuilderError("toOcTree: OctoMap could not read the tree of " + grid.spec().toString());
   return tree;
 }
 
 OctomapPayload serializeOctomap(const DenseGrid& grid, bool binary, bool full, int threads)
 {
-  threads = detail::resolveThreads(threads);
-  const Pyramid pyramid = buildPyramid(grid, "serializeOctomap", threads);
-  OctomapPayload payload;
-  payload.resolution = pyramid.resolution;
-  payload.node_count = pyramid.node_count;
-
-  // The root is always expanded (prune() never collapses it, and no grid fills its cube), so it is
-  // among the inner blocks counted.
-  if (binary)
-  {
-    payload.binary.resize(2 * pyramid.inner_count);
-  }
-  if (full)
-  {
-    payload.full.resize(FULL_NODE_BYTES * pyramid.node_count);
-  }
-  std::int8_t* const binary_data = binary ? payload.binary.data() : nullptr;
-  std::int8_t* const full_data = full ? payload.full.data() : nullptr;
-  if (binary && full && threads > 1 && pyramid.node_count >= PARALLEL_PAYLOAD_NODES)
-  {
-    // Two walks side by side beat one walk writing both: each mostly waits on its own cache misses.
-    // The writers allocate in their constructors, so nothing can throw on the worker thread.
-    PayloadWriter binary_writer(pyramid, binary_data, nullptr), full_writer(pyramid, nullptr, full_data);
-    std::thread worker([&binary_writer]() { binary_writer.write(); });
-    full_writer.write();
-    worker.join();
-  }
-  else if (binary || full)
-  {
-    PayloadWriter(pyramid, binary_data, full_data).write();
-  }
-  return payload;
+  return serializeGrid(grid, binary, full, threads, "serializeOctomap");
 }
 
 bool isLatticeAligned(const GridSpec& spec)

@@ -639,6 +639,49 @@ TEST(SerializeOctomap, LargeGridOnBothThreads)
   expectPayloadOf(grid, *tree);
 }
 
+TEST(SerializeOctomap, GridsAcrossTilesOnAnyThreadCount)
+{
+  // The tree is reduced and written per tile of 64^3 keys: grids of several tiles along each axis,
+  // ending part-way into a tile and starting on an odd key, on and off the lattice and half a cell
+  // off it, on 1, 2 and 3 threads (expectPayloadOf checks 1 and 2).
+  const double g = 0.05;
+  const GridSpec specs[] = {
+    makeSpec(-3.2 + 0.37 * g, 0.61 * g, 0.23 * g, g, 131, 70, 9, 0),       // three tiles along x
+    makeSpec(0.05, -3.25, -3.0, g, 9, 66, 70, 60),                          // odd first keys, tiles along y and z
+    makeSpec(-3.2 + 0.5 * g, 0.5 * g, -0.5 * g, g, 140, 5, 35, 35),         // half a cell off: shared and skipped keys
+  };
+  for (const GridSpec& spec : specs)
+  {
+    SCOPED_TRACE(spec.toString());
+    const DenseGrid grid = randomGrid(spec, 21);
+    const auto expected = leafwiseTree(grid);  // the per-cell tree, with shared keys occupied if any cell is
+    expectPayloadOf(grid, *expected);
+    const OctomapPayload three = serializeOctomap(grid, true, true, 3);
+    EXPECT_TRUE(three.binary == streamBytes(*expected, true));
+    EXPECT_TRUE(three.full == streamBytes(*expected, false));
+  }
+}
+
+TEST(SerializeOctomap, UniformTilesPruneAboveTheTileLevel)
+{
+  // 128 x 64 x 64 cells on the lattice: keys from 32768, two tiles of 64^3 keys side by side under
+  // one depth-9 node (its other six children outside the grid), a chain of 8 nodes up to the root:
+  // 1 + 8 + 1 + 2 = 12 nodes when the cells are alike. With cell (100, 40, 5) alone occupied, its
+  // ancestors at depths 11..15 each hold 8 children and the depth-15 one its 8 cells: 48 more.
+  DenseGrid grid(makeSpec(0, 0, 0, 0.1, 128, 64, 64, 0));
+  grid.set(100, 40, 5, 1);
+  const auto expected = referenceTree(grid);
+  EXPECT_EQ(expected->size(), 60u);
+  expectPayloadOf(grid, *expected);
+  for (const std::uint8_t value : { 0, 1 })
+  {
+    std::fill(grid.cells().begin(), grid.cells().end(), value);
+    const auto uniform = referenceTree(grid);
+    EXPECT_EQ(uniform->size(), 12u);
+    expectPayloadOf(grid, *uniform);
+  }
+}
+
 TEST(SerializeOctomap, HalfCellShiftEqualsTheLeafwiseTree)
 {
   const GridSpec spec = makeSpec(-19.975, -19.925, 0.025, 0.05, 60, 40, 6, 4);

@@ -20,7 +20,7 @@ namespace map_builder::core
  * shift of exactly half a cell, centres lie on leaf borders and rounding can send two cells to one
  * leaf (occupied wins) and leave a key between them unknown.
  *
- * Built top-down from a block pyramid over the grid, not cell by cell.
+ * Read back from serializeOctomap()'s full payload, not built cell by cell.
  * @throws GridSpecError for an invalid spec, a cell array of the wrong size, or a centre outside
  *         OctoMap's key range.
  */
@@ -43,13 +43,16 @@ struct OctomapPayload
 };
 
 /**
- * Serialises the OctoMap of toOcTree(grid) straight from the block pyramid, without creating a
- * node: `binary` gets writeBinaryData()'s 2 bits per child, depth first (2 bytes per inner node);
- * `full` gets writeData()'s float log-odds and child bit mask per node, depth first (5 bytes per
- * node, native byte order as OctoMap writes it). Both are sized exactly before they are written.
+ * Serialises the OctoMap of toOcTree(grid) without creating a node: `binary` gets
+ * writeBinaryData()'s 2 bits per child, depth first (2 bytes per inner node); `full` gets
+ * writeData()'s float log-odds and child bit mask per node, depth first (5 bytes per node, native
+ * byte order as OctoMap writes it). The grid is read once, into one occupancy bit mask per 2^3 key
+ * block; the tree is reduced from those per key-aligned tile of 64^3 keys, counted, and each tile
+ * then writes its nodes into the streams, which are allocated once at their exact size. The cost
+ * grows with the cells read and the nodes written, whatever the lattice shift.
  * @param binary, full which payloads to produce; node_count and resolution are always set.
- * @param threads 0 = all cores; with two or more the two payloads are written concurrently. The
- *        bytes never depend on it.
+ * @param threads 0 = all cores; tiles are reduced and written on that many threads. The bytes never
+ *        depend on it.
  * @throws GridSpecError as toOcTree().
  */
 OctomapPayload serializeOctomap(const DenseGrid& grid, bool binary = true, bool full = true, int threads = 0);

@@ -1,0 +1,144 @@
+#pragma once
+
+// The OctoMap of SPEC section 4 serialised cube by cube (not installed): shared by
+// serializeOctomap() (the whole grid at once) and the tiled build (one key-aligned block of the
+// grid at a time, then the blocks' subtrees joined under the root).
+
+#include "map_builder/core/grid_spec.h"
+#include "map_builder/core/octomap_conversion.h"
+
+#include <octomap/OcTree.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace map_builder::core
+{
+namespace detail
+{
+/// Depth of every OcTree: the root is the cube of level 16, a leaf of resolution g is level 0.
+constexpr unsigned TREE_DEPTH = 16;
+
+/// The state of a key-aligned cube. Without MIXED or ABSENT it is a cube fully covered by cells of
+/// one value (0 free, 1 occupied), i.e. a pruned leaf. ABSENT never combines with another bit.
+constexpr std::uint8_t OCCUPIED = 1;  // some cell below is occupied (inner nodes hold the max)
+constexpr std::uint8_t MIXED = 2;     // mixed values or partly outside the grid: an inner node
+constexpr std::uint8_t ABSENT = 4;    // no cell below: no node
+
+/// Bytes of one node in writeData()'s stream: the float log-odds, then the child bit mask.
+constexpr std::size_t FULL_NODE_BYTES = sizeof(float) + 1;
+
+/**
+ * One axis of a grid in OctoMap's key space: the key coordToKey() gives each cell centre, which
+ * never decreases with the cell index. Off the half-cell shift the keys are consecutive; at it,
+ * floor rounding can give two neighbours one key and skip the next key, so a key holds 0, 1 or
+ * 2 cells. The cells of any key range are consecutive.
+ */
+class KeyAxis
+{
+public:
+  KeyAxis() = default;
+  /// @throws GridSpecError naming `caller` when a cell centre has no key.
+  KeyAxis(const octomap::OcTree& lattice, const GridSpec& spec, int axis, const char* caller);
+
+  /// The smallest and the largest key of a cell centre.
+  int firstKey() const { return first_key_; }
+  int lastKey() const { return first_key_ + int(cell_begin_.size()) - 2; }
+  int cellCount() const { return int(keys_.size()); }
+  int keyOf(int cell) const { return keys_[std::size_t(cell)]; }
+  /// True when cell c has key firstKey() + c for every cell.
+  bool contiguous() const { return contiguous_; }
+  /// The first cell whose key is at least `key` (cellCount() when none is).
+  int firstCellFrom(int key) const
+  {
+    if (key <= first_key_)
+      return 0;
+    if (key > lastKey())
+      return cellCount();
+    return cell_begin_[std::size_t(key - first_key_)];
+  }
+  /// The cells of `key`: [firstCellFrom(key), firstCellFrom(key + 1)).
+  int cellsOf(int key) const { return firstCellFrom(key + 1) - firstCellFrom(key); }
+
+private:
+  int first_key_ = 0;
+  bool contiguous_ = true;
+  std::vector<int> keys_;        // per cell
+  std::vector<int> cell_begin_;  // per key of [firstKey, lastKey + 1]: firstCellFrom(key)
+};
+
+/// The three key axes of a grid and the values OctoMap gives its leaves.
+struct KeyLattice
+{
+  /// Validates nothing but the key range. @throws GridSpecError naming `caller` for a centre without a key.
+  KeyLattice(const GridSpec& spec, const char* caller);
+
+  KeyAxis axis[3];
+  double resolution = 0.0;  ///< OcTree::getResolution() for g
+  float occupied_log = 0.0f;
+  float free_log = 0.0f;
+};
+
+/**
+ * A box of a grid's cells: cells [begin[a], end[a]) along each axis a, stored x fastest from
+ * `cells` (which points at cell (begin[0], begin[1], begin[2])); any non-zero byte is occupied.
+ */
+struct CellBlock
+{
+  const std::uint8_t* cells = nullptr;
+  std::array<int, 3> begin{ { 0, 0, 0 } };
+  std::array<int, 3> end{ { 0, 0, 0 } };
+
+  std::size_t rowStride() const { return std::size_t(end[0] - begin[0]); }
+  std::size_t layerStride() const { return rowStride() * std::size_t(end[1] - begin[1]); }
+  /// Cell (begin[0], j, k).
+  const std::uint8_t* row(int j, int k) const
+  {
+    return cells + std::size_t(j - begin[1]) * rowStride() + std::size_t(k - begin[2]) * layerStride();
+  }
+};
+
+/**
+ * The serialised subtree of one key-aligned cube: what its node and every node below it add to
+ * writeBinaryData()'s stream (`binary`, 2 bytes per inner node) and to writeData()'s (`full`,
+ * FULL_NODE_BYTES per node), in OctoMap's depth-first order. A leaf or absent cube adds nothing
+ * itself: its parent writes a leaf's record.
+ */
+struct Subtree
+{
+  std::uint8_t state = ABSENT;
+  std::uint64_t nodes = 0;  ///< nodes written (0 unless MIXED)
+  std::uint64_t inner = 0;  ///< inner nodes among them
+  std::vector<std::int8_t> binary;  ///< 2 * inner bytes, when asked for
+  std::vector<std::int8_t> full;    ///< FULL_NODE_BYTES * nodes bytes, when asked for
+};
+
+/**
+ * Serialises the subtree of the key cube of `level` (2 <= level <= TREE_DEPTH) at cube coordinates
+ * `cube` (its keys are [cube << level, (cube + 1) << level) per axis) from `cells`, which must
+ * hold every grid cell whose key lies in that cube. With level TREE_DEPTH and cube 0 it is the whole
+ * tree (whose root is inner for any grid: 32767 cells fill no level-15 cube). The bytes never
+ * depend on `threads`.
+ */
+Subtree serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level, const std::array<int, 3>& cube,
+                      bool binary, bool full, int threads);
+
+/// A cube of `level` and its subtree, as the tiled build collects them.
+struct CubeSubtree
+{
+  std::array<int, 3> cube{ { 0, 0, 0 } };
+  Subtree subtree;
+};
+
+/**
+ * The whole tree's payload from the subtrees of disjoint key cubes of one level (>= 2) that
+ * together hold every cell of the grid: the tree above them is built from their states, and
+ * each subtree's bytes are moved into place and freed. Byte for byte what serializeOctomap()
+ * gives for the same cells.
+ */
+OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::vector<CubeSubtree>& cubes, bool binary,
+                               bool full);
+
+}  // namespace detail
+}  // namespace map_builder::core
