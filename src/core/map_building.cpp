@@ -1,6 +1,8 @@
 #include "map_builder/core/map_building.h"
 
+#include "map_builder/core/errors.h"
 #include "map_builder/core/octomap_conversion.h"
+#include "map_builder/core/tiled_build.h"
 
 #include "voxelizer_internal.h"
 
@@ -41,10 +43,30 @@ std::uint64_t countOccupied(const std::vector<std::uint8_t>& cells)
 }
 }  // namespace
 
-BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildOptions& options)
+bool buildsInTiles(const GridSpec& spec, std::uint64_t max_dense_cells)
+{
+  return spec.cellCount() > max_dense_cells;
+}
+
+void checkBuild(const GridSpec& spec, const BuildOptions& options)
 {
   spec.validate(options.max_cells);
+  if (options.voxelize.fill_interior && buildsInTiles(spec, options.max_dense_cells))
+    throw GridSpecError("invalid grid: grid_number_x * grid_number_y * (grid_number_z_hi + grid_number_z_lo) = " +
+                        std::to_string(spec.cellCount()) + ": more cells than max_dense_cells = " +
+                        std::to_string(options.max_dense_cells) +
+                        ", so the grid is built tile by tile, and fill_interior needs the whole grid at once (whether "
+                        "a cell is enclosed depends on every other cell); use at most max_dense_cells cells, raise "
+                        "max_dense_cells or turn fill_interior off");
+}
+
+BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildOptions& options)
+{
+  checkBuild(spec, options);
+  if (buildsInTiles(spec, options.max_dense_cells))
+    return buildMapsInTiles(mesh, spec, options);
   BuiltMaps maps;
+  maps.spec = spec;
 
   auto start = std::chrono::steady_clock::now();
   maps.grid = FastVoxelizer().voxelize(mesh, spec, options.voxelize);

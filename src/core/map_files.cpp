@@ -411,8 +411,9 @@ std::vector<std::string> writeAllMapFiles(const std::string& directory, const st
   validateMapBasename(basename);
   if (directory.empty())
     throw MapBuilderError("invalid output directory \"\": must not be empty");
-  const GridSpec& spec = maps.grid.spec();
-  if (spec.cellCount() == 0 || maps.grid.cells().size() != spec.cellCount())
+  // A grid built in tiles has no dense grid, and so no .binvox.
+  const GridSpec& spec = maps.gridSpec();
+  if (spec.cellCount() == 0 || (!maps.tiled && maps.grid.cells().size() != spec.cellCount()))
     throw MapBuilderError("cannot write the " + basename + " map files: the 3D grid has " +
                           std::to_string(maps.grid.cells().size()) + " cells, its spec " +
                           std::to_string(spec.cellCount()));
@@ -449,7 +450,7 @@ std::vector<std::string> writeAllMapFiles(const std::string& directory, const st
     names.push_back(basename + ".bt");
     writeOctomapFile(base + ".ot", maps.octomap, false);
     names.push_back(basename + ".ot");
-    if (binvoxDimension(spec) <= MAX_BINVOX_DIM)
+    if (!maps.tiled && binvoxDimension(spec) <= MAX_BINVOX_DIM)
     {
       writeBinvox(base + ".binvox", maps.grid);
       names.push_back(basename + ".binvox");

@@ -23,21 +23,32 @@ void checkHeight(const char* name, double value)
 }
 }  // namespace
 
-std::vector<std::uint8_t> project2d(const TriangleMesh& mesh, const DenseGrid& grid, const ProjectionOptions& options,
-                                    bool interior_filled, int threads)
+bool exactProjectionRange(const GridSpec& spec, const ProjectionOptions& options, double& z_low, double& z_high)
 {
   checkHeight("ground_clearance", options.ground_clearance_m);
   checkHeight("projection_max_height", options.max_height_m);
+  const bool use_max = options.max_height_m > 0.0 && options.max_height_m < double(spec.grid_number_z_hi) * spec.grid_size;
+  if (options.ground_clearance_m == 0.0 && !use_max)
+    return false;
+  z_low = spec.origin_z + options.ground_clearance_m;
+  z_high = use_max ? spec.origin_z + options.max_height_m : cellLowerZ(spec, spec.nz());
+  return true;
+}
+
+std::vector<std::uint8_t> project2d(const TriangleMesh& mesh, const DenseGrid& grid, const ProjectionOptions& options,
+                                    bool interior_filled, int threads)
+{
   const GridSpec& spec = grid.spec();
+  double z_low = 0.0, z_high = 0.0;
+  const bool exact = exactProjectionRange(spec, options, z_low, z_high);
   const int nx = spec.nx(), ny = spec.ny(), nz = spec.nz(), lo = spec.grid_number_z_lo;
   const std::size_t layer = std::size_t(spec.layerCellCount());
   std::vector<std::uint8_t> map(layer, 0);
   if (layer == 0)
     return map;
   const std::vector<std::uint8_t>& cells = grid.cells();
-  const bool use_max = options.max_height_m > 0.0 && options.max_height_m < double(spec.grid_number_z_hi) * spec.grid_size;
 
-  if (options.ground_clearance_m == 0.0 && !use_max)
+  if (!exact)
   {
     // The original rule: any occupied cell at or above origin_z. Rows are independent: split them, unless the grid
     // is too small to be worth a thread.
@@ -60,8 +71,6 @@ std::vector<std::uint8_t> project2d(const TriangleMesh& mesh, const DenseGrid& g
   }
 
   // The exact rule: the closed prism over each cell meets the mesh. The prism is one box per (i, j).
-  const double z_low = spec.origin_z + options.ground_clearance_m;
-  const double z_high = use_max ? spec.origin_z + options.max_height_m : cellLowerZ(spec, nz);
   if (!(z_low <= z_high))
     return map;  // an empty prism (clearance above the top)
   detail::CellBounds prism = detail::gridCellBounds(spec);

@@ -12,6 +12,14 @@ namespace map_builder::core
 constexpr std::uint64_t DEFAULT_MAX_CELLS = 500000000ULL;
 
 /**
+ * Largest grid built as one dense grid unless configured otherwise (`max_dense_cells`); larger
+ * ones are built tile by tile. 2^28 cells: a dense grid keeps about 2 bytes a cell (the grid for
+ * save_map and map_output, and the latched grid_3d), 512 MiB here, which with the markers and
+ * OctoMaps of a fine grid stays within a 2 GB budget.
+ */
+constexpr std::uint64_t DEFAULT_MAX_DENSE_CELLS = std::uint64_t(1) << 28;
+
+/**
  * The eight SetGrid values of SPEC section 1.
  *
  * Cell (i, j, k), 0 <= i < nx, 0 <= j < ny, 0 <= k < nz(), is the closed box

@@ -16,6 +16,12 @@ namespace map_builder::core
 /// What one grid build produces: the maps every deployment (node, CLI, benchmark) publishes.
 struct BuiltMaps
 {
+  /// Built tile by tile (more cells than BuildOptions::max_dense_cells): `grid` is then empty
+  /// (no cells, default spec), and the 2D map and the OctoMap are all there is.
+  bool tiled = false;
+  GridSpec spec;  ///< the grid built (buildMaps() sets it either way)
+  /// The grid built: `spec` of a tiled build, the dense grid's own spec otherwise.
+  const GridSpec& gridSpec() const { return tiled ? spec : grid.spec(); }
   DenseGrid grid;                        ///< SPEC section 2, surface or interior-filled
   std::vector<std::uint8_t> map2d;       ///< SPEC section 3, NX*NY bytes, 1 occupied
   /// SPEC section 4, serialised (no OcTree is built): `octomap.binary` / `octomap.full` are the
@@ -23,9 +29,12 @@ struct BuiltMaps
   OctomapPayload octomap;
   std::uint64_t occupied_3d = 0;
   std::uint64_t occupied_2d = 0;
+  /// Wall time of each stage. The 2D projection may overlap the OctoMap's; in a tiled build every
+  /// stage runs per tile, and each figure is that stage's time summed over the tiles, divided by the
+  /// threads that built them.
   double voxelize_seconds = 0.0;
-  double project_seconds = 0.0;  ///< wall time of the 2D projection (it may overlap the OctoMap's)
-  double octomap_seconds = 0.0;  ///< wall time of serializeOctomap()
+  double project_seconds = 0.0;
+  double octomap_seconds = 0.0;  ///< serializeOctomap(), or the tiles' subtrees and their assembly
 };
 
 struct BuildOptions
@@ -33,6 +42,8 @@ struct BuildOptions
   VoxelizeOptions voxelize;
   ProjectionOptions projection;
   std::uint64_t max_cells = DEFAULT_MAX_CELLS;
+  /// Grids of more cells are built tile by tile (buildsInTiles()).
+  std::uint64_t max_dense_cells = DEFAULT_MAX_DENSE_CELLS;
   /// Optional work on the finished 3D grid, e.g. building the grid_3d and the marker messages: each
   /// is called once, from one of the build's threads, while the OctoMap, the 2D map and the other
   /// consumers are made from the same read-only grid. Put the longest first. An exception one
@@ -44,11 +55,24 @@ struct BuildOptions
   std::function<void(const OctomapPayload&)> octomap_consumer;
 };
 
+/// True when buildMaps() builds `spec` tile by tile: it has more cells than `max_dense_cells`.
+bool buildsInTiles(const GridSpec& spec, std::uint64_t max_dense_cells);
+
 /**
- * Validates `spec` (SPEC section 1, with `options.max_cells`), then voxelises with the fast
- * voxeliser, and serialises the OctoMap (serializeOctomap(), both payloads), projects the 2D map
- * and calls `options.grid_consumers`; with more than one thread (`options.voxelize.threads`) these
- * run side by side. The maps never depend on the thread count.
+ * Checks what buildMaps() checks before any work: `spec` (SPEC section 1, with
+ * `options.max_cells`), and for a grid built in tiles that fill_interior is off (it needs the
+ * connectivity of the whole grid at once).
+ * @throws GridSpecError naming the field, its value and the reason.
+ */
+void checkBuild(const GridSpec& spec, const BuildOptions& options);
+
+/**
+ * checkBuild(), then voxelises with the fast voxeliser, and serialises the OctoMap
+ * (serializeOctomap(), both payloads), projects the 2D map and calls `options.grid_consumers`;
+ * with more than one thread (`options.voxelize.threads`) these run side by side. A grid of more
+ * than `options.max_dense_cells` cells is built tile by tile instead (buildMapsInTiles()): the
+ * same 2D map and OctoMap, byte for byte, no dense grid, and the grid consumers are not called.
+ * The maps never depend on the thread count.
  * @throws GridSpecError for an invalid spec, before any work is done.
  */
 BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildOptions& options);

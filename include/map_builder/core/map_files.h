@@ -76,7 +76,7 @@ void validateMapBasename(const std::string& basename);
 /**
  * Writes every map of one build into `directory` (created with its parents if missing):
  * `<basename>.pgm` + `.yaml` (map_server), `.bt` and `.ot` (OctoMap, from `maps.octomap`), `.binvox` (dense grid;
- * left out when binvoxDimension() > MAX_BINVOX_DIM) and `.png` (2D map). Everything is checked
+ * left out when binvoxDimension() > MAX_BINVOX_DIM or the maps were built in tiles) and `.png` (2D map). Everything is checked
  * before the first file is written; each file is written atomically, so a failure part-way leaves
  * the files already written complete and the failing one absent.
  * @returns the paths written, in that order.

@@ -18,6 +18,14 @@ struct ProjectionOptions
 };
 
 /**
+ * The prism of SPEC section 3's exact rule: [z_low, z_high] = [oz + ground_clearance, oz + top].
+ * @returns false when `options` keep the original rule (any occupied cell at or above origin_z),
+ *          which needs no prism; z_low > z_high is an empty prism (the clearance above the top).
+ * @throws ParameterError for an option that is negative or not finite.
+ */
+bool exactProjectionRange(const GridSpec& spec, const ProjectionOptions& options, double& z_low, double& z_high);
+
+/**
  * The 2D map of SPEC section 3: NX*NY bytes in OccupancyGrid row order, 1 where the closed prism
  * [cell x range] x [cell y range] x [oz + ground_clearance, oz + top] meets the model, else 0.
  * With default options this is exactly OR over k >= LO of grid(i, j, k) and the mesh is not read.
