@@ -37,6 +37,9 @@ ground_clearance: 0.0
 projection_max_height: 0.0
 # Largest grid (NX * NY * (HI + LO)) a set_grid may request.
 max_cells: 500000000
+# Larger grids are built tile by tile, never held whole: the same 2D map and OctoMaps, but no
+# grid_3d, no map_output and no interior fill for them (2^28 cells: about 512 MiB held dense).
+max_dense_cells: 268435456
 # Publish occupied_cells_vis_array for rviz.
 publish_markers: true
 # Worker threads for voxelisation; 0 means one per core.

@@ -70,6 +70,8 @@ void MapBuilderConfig::validate() const
            "must be greater than ground_clearance = " + str(ground_clearance) + " (or 0 for none)");
   if (max_cells < 1)
     refuse("max_cells", std::to_string(max_cells), "must be at least 1");
+  if (max_dense_cells < 1)
+    refuse("max_dense_cells", std::to_string(max_dense_cells), "must be at least 1");
   if (threads < 0)
     refuse("threads", std::to_string(threads), "must be >= 0 (0 means one per core)");
   if (has_initial_grid)
@@ -79,7 +81,13 @@ void MapBuilderConfig::validate() const
       if (initial_grid_fit)
         initial_fit.validate();
       else
+      {
         initial_grid.validate(max_cells);
+        if (fill_interior && initial_grid.cellCount() > max_dense_cells)
+          throw GridSpecError("it has " + std::to_string(initial_grid.cellCount()) +
+                              " cells, more than max_dense_cells = " + std::to_string(max_dense_cells) +
+                              ", so it is built tile by tile, and fill_interior needs the whole grid at once");
+      }
     }
     catch (const GridSpecError& error)
     {

@@ -278,6 +278,8 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
     maps.octomap_seconds += time.octomap / double(workers);
   }
   maps.octomap_seconds += assembly_seconds;
+  if (options.octomap_consumer)
+    options.octomap_consumer(maps.octomap);
   if (options.voxelize.progress)
     options.voxelize.progress(1.0);
   return maps;

@@ -38,6 +38,17 @@ std::string archivePathFrom(const core::MapBuilderConfig& config)
 {
   return absolutePath(config.probability_data_file);
 }
+
+/// A marker array that only clears rviz's cubes: what occupied_cells_vis_array holds for a grid
+/// without a dense grid to draw.
+visualization_msgs::MarkerArray clearedMarkers(const std_msgs::Header& header)
+{
+  visualization_msgs::MarkerArray markers;
+  markers.markers.resize(1);
+  markers.markers[0].header = header;
+  markers.markers[0].action = visualization_msgs::Marker::DELETEALL;
+  return markers;
+}
 }  // namespace
 
 MapBuilderServer::MapBuilderServer(ros::NodeHandle nh, ros::NodeHandle pnh)
@@ -238,15 +249,22 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
 
     core::BuildOptions options;
     options.max_cells = config_.max_cells;
+    options.max_dense_cells = config_.max_dense_cells;
     options.voxelize.fill_interior = config_.fill_interior;
     options.voxelize.threads = config_.threads;
     options.projection.ground_clearance_m = config_.ground_clearance;
     options.projection.max_height_m = config_.projection_max_height;
+    core::checkBuild(spec, options);
+    const bool tiled = core::buildsInTiles(spec, options.max_dense_cells);
     // Only long builds report progress, at most once a second.
-    options.voxelize.progress = [start](double fraction) {
+    options.voxelize.progress = [start, tiled](double fraction) {
       if (std::chrono::steady_clock::now() - start > std::chrono::seconds(1))
-        ROS_INFO_THROTTLE(1.0, "map_builder: voxelising, %.0f %% done", 100.0 * fraction);
+        ROS_INFO_THROTTLE(1.0, "map_builder: %s, %.0f %% done", tiled ? "building tile by tile" : "voxelising",
+                          100.0 * fraction);
     };
+    if (tiled)
+      ROS_INFO_STREAM("map_builder: " << spec.cellCount() << " cells, more than max_dense_cells = "
+                                      << config_.max_dense_cells << ": building tile by tile");
     std_msgs::Header header;
     header.frame_id = config_.frame_id;
     header.stamp = ros::Time::now();
@@ -261,7 +279,8 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     next->map = std::move(messages.map);
     next->maps = messages.maps;
     ProbabilityGrid probability;
-    const bool reused = findReusableArchive(spec, core::sanitizeModelName(model->name), probability);
+    // No archive holds a tiled grid (map_output refuses them), and reading one would take 8 bytes a cell.
+    const bool reused = !tiled && findReusableArchive(spec, core::sanitizeModelName(model->name), probability);
     if (reused)
       probability.header = header;
 
@@ -270,10 +289,15 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     map_metadata_pub_.publish(next->map.info);
     octomap_binary_pub_.publish(messages.octomap_binary);
     octomap_full_pub_.publish(messages.octomap_full);
-    grid_3d_pub_.publish(messages.grid_3d);
+    // A grid built in tiles has no dense grid: grid_3d keeps its last message, and rviz's cubes are
+    // cleared (the markers come from the dense grid).
+    if (!tiled)
+      grid_3d_pub_.publish(messages.grid_3d);
     map_offset_pub_.publish(messages.map_offset);
-    if (config_.publish_markers)
+    if (config_.publish_markers && !tiled)
       markers_pub_.publish(messages.markers);
+    else if (config_.publish_markers)
+      markers_pub_.publish(clearedMarkers(header));
     if (reused)
       probability_pub_.publish(probability);
     {
@@ -292,6 +316,10 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
             << " cells occupied, " << maps.occupied_2d << " of " << spec.layerCellCount() << " in 2D; voxelise "
             << maps.voxelize_seconds << " s, 2D " << maps.project_seconds << " s, octomap " << maps.octomap_seconds
             << " s, total " << response.build_seconds << " s" << (reused ? "; archived probabilities reused" : "");
+    if (tiled)
+      message << "; built tile by tile (" << spec.cellCount() << " cells, more than max_dense_cells = "
+              << config_.max_dense_cells << "): grid_3d" << (config_.publish_markers ? " and the marker cubes" : "")
+              << " not published, no probabilities reused, map_output refused for this grid";
     ROS_INFO_STREAM("map_builder: " << message.str());
     // The load warnings say what the map lacks (a mesh Gazebo cannot load either, ...): every
     // answer carries them, so a client sees them without the node's log.
@@ -380,7 +408,12 @@ bool MapBuilderServer::onMapOutput(MapOutput::Request& request, MapOutput::Respo
   {
     if (!current_maps_)
       throw core::ArchiveError("map_output refused: no grid has been built yet (call set_grid first)");
-    const core::GridSpec& current_spec = current_maps_->grid.spec();
+    const core::GridSpec& current_spec = current_maps_->gridSpec();
+    if (current_maps_->tiled)
+      throw core::ArchiveError("map_output refused: the current grid " + current_spec.toString() + " has " +
+                               std::to_string(current_spec.cellCount()) + " cells, more than max_dense_cells = " +
+                               std::to_string(config_.max_dense_cells) +
+                               ", so it was built tile by tile and has no dense grid to archive probabilities for");
     if (request.num < 0 || std::size_t(request.num) != request.value.size())
       throw core::ArchiveError("map_output refused: num = " + std::to_string(request.num) + " but value has " +
                          std::to_string(request.value.size()) + " entries");
@@ -432,7 +465,7 @@ bool MapBuilderServer::onSaveMap(SaveMap::Request& request, SaveMap::Response& r
     response.files = core::writeAllMapFiles(directory, basename, *current_maps_);
     response.success = true;
     response.message = "saved " + std::to_string(response.files.size()) + " files of " +
-                       current_maps_->grid.spec().toString() + " to " + directory;
+                       current_maps_->gridSpec().toString() + " to " + directory;
     ROS_INFO_STREAM("map_builder: " << response.message);
   }
   catch (const std::exception& e)

@@ -263,6 +263,8 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
   read(private_nh, "ground_clearance", config.ground_clearance);
   read(private_nh, "projection_max_height", config.projection_max_height);
   config.max_cells = std::uint64_t(readInteger(private_nh, "max_cells", (long long)config.max_cells, 1, 1LL << 40));
+  config.max_dense_cells =
+      std::uint64_t(readInteger(private_nh, "max_dense_cells", (long long)config.max_dense_cells, 1, 1LL << 40));
   read(private_nh, "publish_markers", config.publish_markers);
   config.threads = int(readInteger(private_nh, "threads", config.threads, 0, 1024));
   readInitialGrid(private_nh, config);

@@ -46,7 +46,8 @@ const char* const USAGE =
     "\n"
     "Builds the maps of one grid from an environment model, as map_builder's set_grid service does,\n"
     "and writes DIR/NAME.pgm + NAME.yaml (map_server), NAME.bt + NAME.ot (OctoMap), NAME.binvox\n"
-    "(the dense 3D grid; left out for grids with a side over 2048 cells) and NAME.png (the 2D map).\n"
+    "(the dense 3D grid; left out for grids with a side over 2048 cells or built in tiles) and NAME.png\n"
+    "(the 2D map).\n"
     "\n"
     "  --model FILE                  VRML97 (.wrl, .wrl.gz), a Gazebo world (.world, .sdf) or any mesh\n"
     "                                format assimp reads\n"
@@ -72,6 +73,8 @@ const char* const USAGE =
     "  --ground-clearance M          2D map: ignore the model below origin_z + M [m] (default 0)\n"
     "  --projection-max-height M     2D map: ignore the model above origin_z + M [m] (default 0 = none)\n"
     "  --max-cells N                 largest grid accepted (default 500000000)\n"
+    "  --max-dense-cells N           larger grids are built tile by tile, without the dense grid\n"
+    "                                (no .binvox, no --fill-interior; default 268435456)\n"
     "  --threads N                   voxeliser threads, 0 = one per core (default 0)\n"
     "  --verbose                     list every load warning (by default they are counted)\n"
     "  --load-only                   only load the model: print its summary, load time and warnings\n"
@@ -243,6 +246,9 @@ Options parseArguments(const std::vector<std::string>& args)
     else if (option == "--max-cells")
       options.config.max_cells =
           std::uint64_t(parseInteger(option, "", values(1, "a number")[0], 1, std::numeric_limits<long long>::max()));
+    else if (option == "--max-dense-cells")
+      options.config.max_dense_cells =
+          std::uint64_t(parseInteger(option, "", values(1, "a number")[0], 1, std::numeric_limits<long long>::max()));
     else if (option == "--threads")
       options.config.threads = int(parseInteger(option, "", values(1, "a number")[0], 0, 4096));
     else if (option == "--quiet")
@@ -294,11 +300,12 @@ double secondsSince(std::chrono::steady_clock::time_point start)
 }
 
 /// A one-line status on stderr (a terminal only): the voxeliser's progress bar, then the later
-/// stages, which report no progress. Nothing is drawn during the first second of a build.
+/// stages, which report no progress (a tiled build's bar covers every stage). Nothing is drawn
+/// during the first second of a build.
 class ProgressLine
 {
 public:
-  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
+  ProgressLine(bool enabled, bool tiled) : enabled_(enabled), tiled_(tiled) {}
 
   void voxelizing(double fraction)
   {
@@ -308,11 +315,11 @@ public:
     constexpr int WIDTH = 40;
     fraction = std::clamp(fraction, 0.0, 1.0);
     const int filled = int(fraction * WIDTH);
-    std::string text = "voxelizing [" + std::string(std::size_t(filled), '#') +
-                       std::string(std::size_t(WIDTH - filled), ' ') + "] " + std::to_string(int(fraction * 100.0)) +
-                       "%";
+    std::string text = std::string(tiled_ ? "building tile by tile [" : "voxelizing [") +
+                       std::string(std::size_t(filled), '#') + std::string(std::size_t(WIDTH - filled), ' ') + "] " +
+                       std::to_string(int(fraction * 100.0)) + "%";
     if (fraction >= 1.0)
-      text += ", building the 2D map and the OctoMap ...";
+      text += tiled_ ? ", joining the OctoMap ..." : ", building the 2D map and the OctoMap ...";
     draw(text);
     drawn_ = now;
   }
@@ -344,6 +351,7 @@ private:
   }
 
   bool enabled_;
+  bool tiled_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   std::chrono::steady_clock::time_point drawn_;
   bool shown_ = false;
@@ -457,7 +465,21 @@ int run(const Options& options)
   build.projection.ground_clearance_m = config.ground_clearance;
   build.projection.max_height_m = config.projection_max_height;
   build.max_cells = config.max_cells;
-  ProgressLine progress(!options.quiet && isatty(STDERR_FILENO));
+  build.max_dense_cells = config.max_dense_cells;
+  if (options.has_fit)
+  {
+    try
+    {
+      map_builder::core::checkBuild(spec, build);
+    }
+    catch (const MapBuilderError& e)
+    {
+      std::cerr << "map_builder_cli: " << e.what() << "\n";
+      return EXIT_USAGE;
+    }
+  }
+  const bool tiled = map_builder::core::buildsInTiles(spec, build.max_dense_cells);
+  ProgressLine progress(!options.quiet && isatty(STDERR_FILENO), tiled);
   build.voxelize.progress = [&progress](double fraction) { progress.voxelizing(fraction); };
 
   map_builder::core::BuiltMaps maps;
@@ -516,7 +538,10 @@ int run(const Options& options)
   for (std::size_t f = 0; f < files.size(); ++f)
     std::cout << (f == 0 ? "files     " : "          ") << files[f] << "\n";
   const int dim = map_builder::core::binvoxDimension(spec);
-  if (dim > map_builder::core::MAX_BINVOX_DIM)
+  if (tiled)
+    std::cout << "          (no .binvox: the grid was built tile by tile, having more than max_dense_cells = "
+              << config.max_dense_cells << " cells)\n";
+  else if (dim > map_builder::core::MAX_BINVOX_DIM)
     std::cout << "          (no .binvox: its cube would be " << dim << "^3 voxels, over the limit of "
               << map_builder::core::MAX_BINVOX_DIM << "^3)\n";
   std::cout.flush();
@@ -544,7 +569,14 @@ int main(int argc, char** argv)
     if (options.has_fit)
       options.fit.validate();
     else if (options.has_grid)
-      options.grid.validate(options.config.max_cells);
+    {
+      // A fitted grid is checked once it is fitted.
+      map_builder::core::BuildOptions build;
+      build.max_cells = options.config.max_cells;
+      build.max_dense_cells = options.config.max_dense_cells;
+      build.voxelize.fill_interior = options.config.fill_interior;
+      map_builder::core::checkBuild(options.grid, build);
+    }
     map_builder::core::validateMapBasename(options.basename);
   }
   catch (const UsageError& e)

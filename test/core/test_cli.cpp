@@ -111,6 +111,25 @@ std::vector<bool> pgmMap(const std::string& path)
   return map;
 }
 
+TEST_F(Cli, GridsOverMaxDenseCellsAreBuiltInTiles)
+{
+  // The 6 x 4 x 3 box grid (72 cells) over max_dense_cells = 47: the same files but the .binvox.
+  const CliRun dense = run(boxArgs({ "--basename", "dense" }));
+  ASSERT_EQ(dense.status, 0) << dense.err;
+  const CliRun tiled = run(boxArgs({ "--basename", "tiled", "--max-dense-cells", "47" }));
+  ASSERT_EQ(tiled.status, 0) << tiled.err;
+  EXPECT_NE(tiled.out.find("no .binvox: the grid was built tile by tile"), std::string::npos) << tiled.out;
+  EXPECT_NE(tiled.out.find("occupied  3D 12 of 72 cells, 2D 6 of 24 cells"), std::string::npos) << tiled.out;
+  EXPECT_TRUE(fs::exists(dir_ + "/maps/dense.binvox"));
+  EXPECT_FALSE(fs::exists(dir_ + "/maps/tiled.binvox"));
+  for (const std::string extension : { ".pgm", ".bt", ".ot", ".png" })
+    EXPECT_EQ(readBytes(dir_ + "/maps/tiled" + extension), readBytes(dir_ + "/maps/dense" + extension)) << extension;
+  const std::vector<bool> map = pgmMap(dir_ + "/maps/tiled.pgm");
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 6; ++i)
+      EXPECT_EQ(map[std::size_t(i + 6 * j)], boxCell(i, j, 1) || boxCell(i, j, 2)) << i << " " << j;
+}
+
 TEST_F(Cli, HelpExitsZero)
 {
   const CliRun r = run({ "--help" });
@@ -252,6 +271,8 @@ TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
     { with(boxArgs(), { "--model-scale", "0" }), 2, { "model_scale", "0" } },
     { with(boxArgs(), { "--model-pose", "0", "0", "0", "0", "pi", "0" }), 2, { "pitch", "pi" } },
     { with(boxArgs(), { "--max-cells", "71" }), 2, { "max_cells", "71" } },
+    { with(boxArgs(), { "--max-dense-cells", "0" }), 2, { "--max-dense-cells", "0" } },
+    { with(boxArgs(), { "--max-dense-cells", "47", "--fill-interior" }), 2, { "max_dense_cells = 47", "fill_interior" } },
     { with(boxArgs(), { "--basename", ".." }), 2, { "basename", "\"..\"" } },
     { with(boxArgs(), { "--basename", "a/b" }), 2, { "basename", "a/b" } },
     { with(boxArgs(), { "--quiet", "--quiet" }), 2, { "--quiet" } },

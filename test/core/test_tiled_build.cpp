@@ -303,14 +303,25 @@ TEST(TiledBuild, RefusesInteriorFill)
   EXPECT_THROW(checkBuild(spec, options), GridSpecError);
 }
 
-TEST(TiledBuild, ReportsProgressToTheEnd)
+TEST(TiledBuild, ReportsProgressAndCallsOnlyTheOctomapConsumer)
 {
   const TriangleMesh mesh = tileScene();
   BuildOptions options = withThreads(2, 3000);
   std::vector<double> seen;
   options.voxelize.progress = [&](double fraction) { seen.push_back(fraction); };
+  int grid_calls = 0, octomap_calls = 0;
+  OctomapPayload consumed;
+  options.grid_consumers.push_back([&](const DenseGrid&) { ++grid_calls; });
+  options.octomap_consumer = [&](const OctomapPayload& payload) {
+    ++octomap_calls;
+    consumed = payload;
+  };
   const BuiltMaps maps = buildMaps(mesh, tileSpecs()[0], options);
   ASSERT_TRUE(maps.tiled);
+  EXPECT_EQ(grid_calls, 0);
+  EXPECT_EQ(octomap_calls, 1);
+  EXPECT_TRUE(consumed.full == maps.octomap.full);
+  EXPECT_TRUE(consumed.binary == maps.octomap.binary);
   ASSERT_GE(seen.size(), 2u);
   EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
   EXPECT_GT(seen.front(), 0.0);

@@ -31,6 +31,7 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   EXPECT_EQ(loaded.ground_clearance, defaults.ground_clearance);
   EXPECT_EQ(loaded.projection_max_height, defaults.projection_max_height);
   EXPECT_EQ(loaded.max_cells, defaults.max_cells);
+  EXPECT_EQ(loaded.max_dense_cells, defaults.max_dense_cells);
   EXPECT_EQ(loaded.publish_markers, defaults.publish_markers);
   EXPECT_EQ(loaded.threads, defaults.threads);
   EXPECT_EQ(loaded.has_initial_grid, defaults.has_initial_grid);
@@ -39,7 +40,8 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   const std::set<std::string> known = { "map_model", "model_pose", "model_scale", "map_models", "exclude_models",
                                         "geometry_source", "strict_world", "scene_name", "probability_data_file",
                                         "reuse_latest_archive", "frame_id", "fill_interior", "ground_clearance",
-                                        "projection_max_height", "max_cells", "publish_markers", "threads" };
+                                        "projection_max_height", "max_cells", "max_dense_cells", "publish_markers",
+                                        "threads" };
   for (const std::string& name : known)
     EXPECT_TRUE(pnh.hasParam(name)) << name << " is missing from config/map_builder.yaml";
   std::vector<std::string> all;

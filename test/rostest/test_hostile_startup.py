@@ -82,6 +82,11 @@ BAD_PARAMETERS = [
     ("initial_grid count over int16", {"initial_grid": dict(GOOD_GRID_DICT, grid_number_x=40000)},
      ["initial_grid", "grid_number_x"]),
     ("initial_grid over max_cells", {"initial_grid": GOOD_GRID_DICT, "max_cells": 499}, ["initial_grid", "max_cells"]),
+    ("max_dense_cells 0", {"max_dense_cells": 0}, ["max_dense_cells"]),
+    ("max_dense_cells text", {"max_dense_cells": "lots"}, ["max_dense_cells", "lots"]),
+    ("initial_grid in tiles with fill_interior",
+     {"initial_grid": GOOD_GRID_DICT, "max_dense_cells": 499, "fill_interior": True},
+     ["initial_grid", "max_dense_cells = 499", "fill_interior"]),
 ]
 
 

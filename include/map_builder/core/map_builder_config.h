@@ -34,6 +34,7 @@ struct MapBuilderConfig
   double ground_clearance = 0.0;       ///< [m] above origin_z
   double projection_max_height = 0.0;  ///< [m] above origin_z; 0 = none
   std::uint64_t max_cells = DEFAULT_MAX_CELLS;
+  std::uint64_t max_dense_cells = DEFAULT_MAX_DENSE_CELLS;  ///< larger grids are built tile by tile
   bool publish_markers = true;
   int threads = 0;  ///< 0 = all cores
   bool has_initial_grid = false;

@@ -71,7 +71,8 @@ void checkBuild(const GridSpec& spec, const BuildOptions& options);
  * (serializeOctomap(), both payloads), projects the 2D map and calls `options.grid_consumers`;
  * with more than one thread (`options.voxelize.threads`) these run side by side. A grid of more
  * than `options.max_dense_cells` cells is built tile by tile instead (buildMapsInTiles()): the
- * same 2D map and OctoMap, byte for byte, no dense grid, and the grid consumers are not called.
+ * same 2D map and OctoMap, byte for byte, no dense grid, and the grid consumers are not called
+ * (the OctoMap consumer is).
  * The maps never depend on the thread count.
  * @throws GridSpecError for an invalid spec, before any work is done.
  */

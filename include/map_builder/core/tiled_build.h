@@ -49,7 +49,8 @@ std::uint64_t tileCellBudget(std::uint64_t max_dense_cells, int threads);
  * triangles binned to its column of tiles, reduced into its part of the 2D map and its subtree of
  * the OctoMap, then freed; the subtrees are joined under the root at the end. The 2D map and both
  * OctoMap payloads equal those of the dense build byte for byte; `grid` stays empty and `tiled`
- * is true; the grid consumers are not called. One tile per thread is in flight (at most
+ * is true; the grid consumers are not called, the OctoMap consumer is once the payloads are
+ * complete. One tile per thread is in flight (at most
  * max_dense_cells cells in all); the rest of the peak is the 2D map, the tiles' subtrees and, at
  * the end, the payloads they are copied into.
  * @throws GridSpecError as checkBuild(): an invalid spec, or fill_interior.

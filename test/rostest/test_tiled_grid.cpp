@@ -1,0 +1,198 @@
+// A grid of more cells than max_dense_cells (20000 in tiled_grid.test) through the running node:
+// built tile by tile, its latched 2D map and OctoMaps and the octomap_binary service must equal
+// those of a dense build of the same model and grid made here with the core, grid_3d must stay
+// the last dense grid's, the markers only clear rviz, map_output must be refused, and save_map
+// must write every file but the .binvox.
+#include "map_builder/core/map_builder_config.h"
+#include "map_builder/core/map_building.h"
+#include "map_builder/core/model_loader.h"
+#include "map_builder/ros/msg_conversions.h"
+
+#include <gtest/gtest.h>
+#include <map_builder/Grid3D.h>
+#include <map_builder/MapOutput.h>
+#include <map_builder/SaveMap.h>
+#include <map_builder/SetGrid.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <octomap_msgs/GetOctomap.h>
+#include <octomap_msgs/Octomap.h>
+#include <ros/package.h>
+#include <ros/ros.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace
+{
+using map_builder::SetGrid;
+namespace core = map_builder::core;
+
+constexpr std::uint64_t MAX_DENSE_CELLS = 20000;  // as tiled_grid.test sets it
+
+const core::LoadedModel& sampleWorld()
+{
+  static const core::LoadedModel model =
+      core::loadModel(ros::package::getPath("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE);
+  return model;
+}
+
+/// The sample world's bounds plus two cells, the origin `shift` cells off the lattice.
+SetGrid::Request gridAt(double g, double shift)
+{
+  const Eigen::AlignedBox3d box = sampleWorld().mesh.bounds();
+  SetGrid::Request request;
+  request.grid_size = g;
+  request.origin_x = (std::floor(box.min().x() / g) - 2.0 + shift) * g;
+  request.origin_y = (std::floor(box.min().y() / g) - 2.0 + shift) * g;
+  request.origin_z = shift * g;
+  request.grid_number_x = std::int16_t(std::ceil(box.sizes().x() / g) + 4);
+  request.grid_number_y = std::int16_t(std::ceil(box.sizes().y() / g) + 4);
+  request.grid_number_z_hi = std::int16_t(std::ceil(box.max().z() / g) + 2);
+  request.grid_number_z_lo = std::int16_t(std::ceil(-box.min().z() / g) + 2);
+  return request;
+}
+
+template <class Msg>
+boost::shared_ptr<const Msg> waitForLatched(const std::string& topic, double timeout_s = 30.0)
+{
+  ros::NodeHandle nh;
+  boost::shared_ptr<const Msg> received;
+  ros::Subscriber sub = nh.subscribe<Msg>(topic, 1, [&](const boost::shared_ptr<const Msg>& msg) { received = msg; });
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
+  while (!received && ros::WallTime::now() < deadline && ros::ok())
+  {
+    ros::spinOnce();
+    ros::WallDuration(0.01).sleep();
+  }
+  return received;
+}
+
+SetGrid::Response callSetGrid(const SetGrid::Request& request)
+{
+  ros::NodeHandle nh;
+  SetGrid srv;
+  srv.request = request;
+  EXPECT_TRUE(ros::service::waitForService(nh.resolveName("set_grid"), ros::Duration(30.0)));
+  EXPECT_TRUE(ros::service::call(nh.resolveName("set_grid"), srv));
+  return srv.response;
+}
+
+bool contains(const std::string& text, const std::string& part)
+{
+  return text.find(part) != std::string::npos;
+}
+
+TEST(TiledGrid, LargeGridIsBuiltInTilesAndEqualsTheDenseMaps)
+{
+  // First a grid that fits: grid_3d and the cubes are published.
+  const SetGrid::Request small = gridAt(0.25, 0.37);
+  const core::GridSpec small_spec = map_builder::fromSetGridRequest(small);
+  ASSERT_LE(small_spec.cellCount(), MAX_DENSE_CELLS);
+  const SetGrid::Response dense_response = callSetGrid(small);
+  ASSERT_TRUE(dense_response.success) << dense_response.message;
+  EXPECT_FALSE(contains(dense_response.message, "tile by tile")) << dense_response.message;
+  auto first_grid = waitForLatched<map_builder::Grid3D>("grid_3d");
+  ASSERT_TRUE(first_grid);
+  EXPECT_EQ(first_grid->data.size(), small_spec.cellCount());
+
+  // Then one over max_dense_cells, in generic position.
+  const SetGrid::Request large = gridAt(0.05, 0.37);
+  const core::GridSpec spec = map_builder::fromSetGridRequest(large);
+  ASSERT_GT(spec.cellCount(), 20 * MAX_DENSE_CELLS);
+  const SetGrid::Response response = callSetGrid(large);
+  ASSERT_TRUE(response.success) << response.message;
+  EXPECT_TRUE(contains(response.message, "built tile by tile")) << response.message;
+  EXPECT_TRUE(contains(response.message, "max_dense_cells = 20000")) << response.message;
+  EXPECT_TRUE(contains(response.message, "grid_3d")) << response.message;
+  EXPECT_TRUE(contains(response.message, "map_output refused")) << response.message;
+  EXPECT_FALSE(response.probability_reused);
+
+  // The dense build of the same grid, here, with the core.
+  core::BuildOptions options;
+  options.max_dense_cells = spec.cellCount();
+  const core::BuiltMaps dense = core::buildMaps(sampleWorld().mesh, spec, options);
+  ASSERT_FALSE(dense.tiled);
+  EXPECT_EQ(response.occupied_cells_3d, dense.occupied_3d);
+  EXPECT_EQ(response.occupied_cells_2d, dense.occupied_2d);
+  ASSERT_GT(dense.occupied_3d, 1000u);
+
+  auto map = waitForLatched<nav_msgs::OccupancyGrid>("map");
+  ASSERT_TRUE(map);
+  EXPECT_EQ(map->info.width, std::uint32_t(spec.nx()));
+  ASSERT_EQ(map->data.size(), dense.map2d.size());
+  for (std::size_t c = 0; c < dense.map2d.size(); ++c)
+    ASSERT_EQ(map->data[c], dense.map2d[c] ? 100 : 0) << "2D cell " << c;
+
+  auto binary = waitForLatched<octomap_msgs::Octomap>("octomap_binary");
+  ASSERT_TRUE(binary);
+  EXPECT_TRUE(binary->binary);
+  EXPECT_EQ(binary->resolution, spec.grid_size);
+  EXPECT_TRUE(binary->data == dense.octomap.binary);
+  auto full = waitForLatched<octomap_msgs::Octomap>("octomap_full");
+  ASSERT_TRUE(full);
+  EXPECT_FALSE(full->binary);
+  EXPECT_TRUE(full->data == dense.octomap.full);
+  ros::NodeHandle nh;
+  octomap_msgs::GetOctomap get;
+  ASSERT_TRUE(ros::service::call(nh.resolveName("octomap_binary"), get));
+  EXPECT_TRUE(get.response.map.data == dense.octomap.binary);
+
+  // grid_3d still holds the small grid; the markers only clear rviz.
+  auto grid = waitForLatched<map_builder::Grid3D>("grid_3d");
+  ASSERT_TRUE(grid);
+  EXPECT_EQ(grid->header.stamp, first_grid->header.stamp);
+  EXPECT_EQ(grid->data.size(), small_spec.cellCount());
+  auto markers = waitForLatched<visualization_msgs::MarkerArray>("occupied_cells_vis_array");
+  ASSERT_TRUE(markers);
+  ASSERT_EQ(markers->markers.size(), 1u);
+  EXPECT_EQ(markers->markers[0].action, visualization_msgs::Marker::DELETEALL);
+  EXPECT_EQ(markers->markers[0].header.stamp, map->header.stamp);
+
+  // map_output has no dense grid to archive for.
+  map_builder::MapOutput output;
+  output.request.value = { 0.5f };
+  output.request.num = 1;
+  ASSERT_TRUE(ros::service::call(nh.resolveName("map_output"), output));
+  EXPECT_FALSE(output.response.success);
+  EXPECT_TRUE(contains(output.response.message, "tile by tile")) << output.response.message;
+  EXPECT_TRUE(contains(output.response.message, std::to_string(spec.cellCount()))) << output.response.message;
+  EXPECT_TRUE(output.response.archive_path.empty());
+
+  // save_map writes every file but the .binvox, the OctoMaps as the dense payloads.
+  const std::string directory = "/tmp/map_builder_rostest_tiled/saved";
+  std::filesystem::remove_all(directory);
+  map_builder::SaveMap save;
+  save.request.directory = directory;
+  save.request.basename = "tiled";
+  ASSERT_TRUE(ros::service::call(nh.resolveName("save_map"), save));
+  ASSERT_TRUE(save.response.success) << save.response.message;
+  std::vector<std::string> names;
+  for (const std::string& file : save.response.files)
+    names.push_back(std::filesystem::path(file).filename().string());
+  EXPECT_EQ(names, (std::vector<std::string>{ "tiled.pgm", "tiled.yaml", "tiled.bt", "tiled.ot", "tiled.png" }));
+  EXPECT_FALSE(std::filesystem::exists(directory + "/tiled.binvox"));
+  EXPECT_EQ(std::filesystem::file_size(directory + "/tiled.ot") > dense.octomap.full.size(), true);
+
+  // A grid that fits again is dense: grid_3d follows it.
+  const SetGrid::Response again = callSetGrid(small);
+  ASSERT_TRUE(again.success) << again.message;
+  auto last_grid = waitForLatched<map_builder::Grid3D>("grid_3d");
+  ASSERT_TRUE(last_grid);
+  EXPECT_GT(last_grid->header.stamp, first_grid->header.stamp);
+  output.request.value.assign(small_spec.cellCount(), 0.25f);
+  output.request.num = int(small_spec.cellCount());
+  ASSERT_TRUE(ros::service::call(nh.resolveName("map_output"), output));
+  EXPECT_TRUE(output.response.success) << output.response.message;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_tiled_grid");
+  ros::NodeHandle nh;
+  return RUN_ALL_TESTS();
+}
