@@ -11,6 +11,8 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
+#include <utility>
 #include <vector>
 
 namespace map_builder::core
@@ -100,19 +102,22 @@ struct CellBlock
 };
 
 /**
- * The serialised subtree of one key-aligned cube: what its node and every node below it add to
- * writeBinaryData()'s stream (`binary`, 2 bytes per inner node) and to writeData()'s (`full`,
- * FULL_NODE_BYTES per node), in OctoMap's depth-first order. A leaf or absent cube adds nothing
- * itself: its parent writes a leaf's record.
+ * The size of the serialised subtree of one key-aligned cube: what its node and every node below it
+ * add to writeBinaryData()'s stream (2 bytes per inner node) and to writeData()'s (FULL_NODE_BYTES
+ * per node), in OctoMap's depth-first order. A leaf or absent cube adds nothing itself: its parent
+ * writes a leaf's record.
  */
-struct Subtree
+struct SubtreeCounts
 {
   std::uint8_t state = ABSENT;
   std::uint64_t nodes = 0;  ///< nodes written (0 unless MIXED)
   std::uint64_t inner = 0;  ///< inner nodes among them
-  std::vector<std::int8_t> binary;  ///< 2 * inner bytes, when asked for
-  std::vector<std::int8_t> full;    ///< FULL_NODE_BYTES * nodes bytes, when asked for
 };
+
+/// Where serializeCube() writes: called once, with the counts, when the cube is inner; returns the
+/// start of the place for its 2 * inner binary and FULL_NODE_BYTES * nodes full bytes (nullptr: that
+/// stream is not written).
+using SubtreeAllocator = std::function<std::pair<std::int8_t*, std::int8_t*>(const SubtreeCounts&)>;
 
 /**
  * Serialises the subtree of the key cube of `level` (2 <= level <= TREE_DEPTH) at cube coordinates
@@ -121,20 +126,59 @@ struct Subtree
  * tree (whose root is inner for any grid: 32767 cells fill no level-15 cube). The bytes never
  * depend on `threads`.
  */
-Subtree serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level, const std::array<int, 3>& cube,
-                      bool binary, bool full, int threads);
+SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level,
+                            const std::array<int, 3>& cube, const SubtreeAllocator& allocate, int threads);
 
-/// A cube of `level` and its subtree, as the tiled build collects them.
+/**
+ * Bytes whose memory goes back to the system as soon as they are freed (mapped pages, not the
+ * heap, above a few pages): the tiled build holds every tile's subtree until they are joined, and
+ * each one freed as it is copied keeps the peak near one copy of the payloads.
+ */
+class ReleasedBytes
+{
+public:
+  ReleasedBytes() = default;
+  /// `size` bytes, contents unspecified. @throws std::bad_alloc.
+  explicit ReleasedBytes(std::size_t size);
+  ~ReleasedBytes() { reset(); }
+  ReleasedBytes(ReleasedBytes&& other) noexcept { swap(other); }
+  ReleasedBytes& operator=(ReleasedBytes&& other) noexcept
+  {
+    ReleasedBytes(std::move(other)).swap(*this);
+    return *this;
+  }
+  ReleasedBytes(const ReleasedBytes&) = delete;
+  ReleasedBytes& operator=(const ReleasedBytes&) = delete;
+
+  std::int8_t* data() { return data_; }
+  const std::int8_t* data() const { return data_; }
+  std::size_t size() const { return size_; }
+  void reset();
+
+private:
+  void swap(ReleasedBytes& other) noexcept
+  {
+    std::swap(data_, other.data_);
+    std::swap(size_, other.size_);
+    std::swap(mapped_, other.mapped_);
+  }
+  std::int8_t* data_ = nullptr;
+  std::size_t size_ = 0;
+  bool mapped_ = false;
+};
+
+/// A cube of one level, and its serialised subtree, as the tiled build collects them.
 struct CubeSubtree
 {
   std::array<int, 3> cube{ { 0, 0, 0 } };
-  Subtree subtree;
+  SubtreeCounts counts;
+  ReleasedBytes binary, full;  ///< its bytes, when inner and asked for
 };
 
 /**
  * The whole tree's payload from the subtrees of disjoint key cubes of one level (>= 2) that
  * together hold every cell of the grid: the tree above them is built from their states, and
- * each subtree's bytes are moved into place and freed. Byte for byte what serializeOctomap()
+ * each subtree's bytes are copied into place and freed. Byte for byte what serializeOctomap()
  * gives for the same cells.
  */
 OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::vector<CubeSubtree>& cubes, bool binary,

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <cstring>
 #include <istream>
+#include <new>
 #include <sstream>
 #include <streambuf>
 #include <string>
@@ -456,13 +457,6 @@ private:
   std::int8_t free_value_[sizeof(float)];
 };
 
-/// Node counts of a subtree's bytes (see Subtree).
-struct SubtreeCounts
-{
-  std::uint8_t state = ABSENT;
-  std::uint64_t nodes = 0;
-  std::uint64_t inner = 0;
-};
 
 /// Inverse of the Morton interleave for the level-2 blocks of a tile: x, y and z of index m in
 /// bits 0-3, 4-7 and 8-11.
@@ -909,38 +903,33 @@ private:
   std::vector<SubtreeCounts> children_;
 };
 
-/// Sizes a stream exactly. Large ones ask for transparent huge pages first: their pages are all
-/// written, and a fault per 2 MiB instead of per 4 KiB saves a third of the time the writing takes.
-void allocateStream(std::vector<std::int8_t>& stream, std::size_t bytes)
+/// Asks for transparent huge pages for a large buffer about to be written whole: a fault per 2 MiB
+/// instead of per 4 KiB saves a third of the time the writing takes.
+void adviseHugePages(void* data, std::size_t bytes)
 {
-  stream.reserve(bytes);
 #if defined(MADV_HUGEPAGE)
   constexpr std::size_t HUGE_PAGE = std::size_t(2) << 20;
   if (bytes >= 4 * HUGE_PAGE)
   {
-    const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(stream.data()) + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
-    const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(stream.data()) + bytes) & ~(HUGE_PAGE - 1);
+    const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(data) + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
+    const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(HUGE_PAGE - 1);
     if (end > begin)
       madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // advice only: failure changes nothing
   }
+#else
+  (void)data;
+  (void)bytes;
 #endif
+}
+
+/// Sizes a stream exactly; its bytes are then written, never read first.
+void allocateStream(std::vector<std::int8_t>& stream, std::size_t bytes)
+{
+  stream.reserve(bytes);
+  adviseHugePages(stream.data(), bytes);
   stream.resize(bytes);
 }
 
-/// Sizes the subtree's streams exactly; their bytes are then written, never read first.
-void allocate(Subtree& subtree, bool binary, bool full)
-{
-  if (binary)
-    allocateStream(subtree.binary, 2 * subtree.inner);
-  if (full)
-    allocateStream(subtree.full, FULL_NODE_BYTES * subtree.nodes);
-}
-
-/// The start of a stream that is written, or nullptr.
-std::int8_t* streamStart(std::vector<std::int8_t>& stream, bool wanted)
-{
-  return wanted ? stream.data() : nullptr;
-}
 
 /// Where a stream ends up after `count` units of `size` bytes (nullptr stays nullptr).
 std::int8_t* advanced(std::int8_t* stream, std::uint64_t count, std::size_t size)
@@ -996,10 +985,10 @@ KeyLattice::KeyLattice(const GridSpec& spec, const char* caller)
   free_log = lattice.getClampingThresMinLog();
 }
 
-Subtree serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level, const std::array<int, 3>& cube,
-                      bool binary, bool full, int threads)
+SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level,
+                            const std::array<int, 3>& cube, const SubtreeAllocator& allocate, int threads)
 {
-  Subtree subtree;
+  SubtreeCounts subtree;
   int key_lo[3], key_hi[3];
   std::uint64_t box_cells = 1;
   for (int a = 0; a < 3; ++a)
@@ -1020,13 +1009,13 @@ Subtree serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigne
     TileBuilder tile(tile_level);
     std::vector<std::uint8_t> storage(TileBuilder::storageBytes(tile_level));
     const SubtreeCounts counts = tile.build(plane, cube, storage.data());
-    subtree.state = counts.state;
-    subtree.nodes = counts.nodes;
-    subtree.inner = counts.inner;
-    allocate(subtree, binary, full);
-    NodeWriter out(lattice, eight_leaves, streamStart(subtree.binary, binary), streamStart(subtree.full, full));
-    tile.write(plane, cube, storage.data(), out);
-    return subtree;
+    if (counts.state & MIXED)
+    {
+      const auto place = allocate(counts);
+      NodeWriter out(lattice, eight_leaves, place.first, place.second);
+      tile.write(plane, cube, storage.data(), out);
+    }
+    return counts;
   }
 
   std::array<int, 3> tile_lo, tile_hi;
@@ -1056,16 +1045,13 @@ Subtree serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigne
     top.setChild(std::size_t(t), builder.build(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t)));
   });
   const SubtreeCounts counts = top.build();
-  subtree.state = counts.state;
-  subtree.nodes = counts.nodes;
-  subtree.inner = counts.inner;
   if (!(counts.state & MIXED))
-    return subtree;
-  allocate(subtree, binary, full);
+    return counts;
+  const auto place = allocate(counts);
 
   // The nodes above the tiles, and where each inner tile's bytes go.
   std::vector<std::int8_t*> tile_binary(std::size_t(tiles), nullptr), tile_full(std::size_t(tiles), nullptr);
-  NodeWriter out(lattice, eight_leaves, streamStart(subtree.binary, binary), streamStart(subtree.full, full));
+  NodeWriter out(lattice, eight_leaves, place.first, place.second);
   top.write(out, [&](std::size_t t, NodeWriter& at) {
     tile_binary[t] = at.binary();
     tile_full[t] = at.full();
@@ -1078,7 +1064,7 @@ Subtree serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigne
     NodeWriter tile_out(lattice, eight_leaves, tile_binary[std::size_t(t)], tile_full[std::size_t(t)]);
     builder.write(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t), tile_out);
   });
-  return subtree;
+  return counts;
 }
 
 OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::vector<CubeSubtree>& cubes, bool binary,
@@ -1091,26 +1077,25 @@ OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::v
     hi[a] = lattice.axis[a].lastKey() >> level;
   }
   CubeTree top(level, TREE_DEPTH, lo, hi);
-  std::vector<Subtree*> subtree_of(top.childCount(), nullptr);
+  std::vector<CubeSubtree*> subtree_of(top.childCount(), nullptr);
   for (CubeSubtree& cube : cubes)
   {
     const std::size_t index = top.childIndex(cube.cube);
-    SubtreeCounts counts;
-    counts.state = cube.subtree.state;
-    counts.nodes = cube.subtree.nodes;
-    counts.inner = cube.subtree.inner;
-    top.setChild(index, counts);
-    subtree_of[index] = &cube.subtree;
+    top.setChild(index, cube.counts);
+    subtree_of[index] = &cube;
   }
   const SubtreeCounts counts = top.build();
-  Subtree root;
-  root.nodes = counts.nodes;
-  root.inner = counts.inner;
-  allocate(root, binary, full);
+  OctomapPayload payload;
+  payload.resolution = lattice.resolution;
+  payload.node_count = counts.nodes;
+  if (binary)
+    allocateStream(payload.binary, 2 * counts.inner);
+  if (full)
+    allocateStream(payload.full, FULL_NODE_BYTES * counts.nodes);
   const std::vector<std::int8_t> eight_leaves = NodeWriter::eightLeaves(lattice);
-  NodeWriter out(lattice, eight_leaves, streamStart(root.binary, binary), streamStart(root.full, full));
+  NodeWriter out(lattice, eight_leaves, binary ? payload.binary.data() : nullptr, full ? payload.full.data() : nullptr);
   top.write(out, [&](std::size_t index, NodeWriter& at) {
-    Subtree& subtree = *subtree_of[index];
+    CubeSubtree& subtree = *subtree_of[index];
     if (at.binary())
     {
       std::memcpy(at.binary(), subtree.binary.data(), subtree.binary.size());
@@ -1121,14 +1106,38 @@ OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::v
       std::memcpy(at.full(), subtree.full.data(), subtree.full.size());
       at.full() += subtree.full.size();
     }
-    subtree = Subtree();  // freed as soon as it is in place
+    subtree.binary.reset();  // given back as soon as it is in place
+    subtree.full.reset();
   });
-  OctomapPayload payload;
-  payload.resolution = lattice.resolution;
-  payload.node_count = root.nodes;
-  payload.binary = std::move(root.binary);
-  payload.full = std::move(root.full);
   return payload;
+}
+
+ReleasedBytes::ReleasedBytes(std::size_t size) : size_(size)
+{
+  // Below this the heap serves better: a mapping costs a system call and whole pages.
+  constexpr std::size_t MAPPED_MIN_BYTES = std::size_t(256) << 10;
+  if (size < MAPPED_MIN_BYTES)
+  {
+    data_ = size ? new std::int8_t[size] : nullptr;
+    return;
+  }
+  void* pages = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (pages == MAP_FAILED)
+    throw std::bad_alloc();
+  data_ = static_cast<std::int8_t*>(pages);
+  mapped_ = true;
+  adviseHugePages(data_, size);
+}
+
+void ReleasedBytes::reset()
+{
+  if (mapped_)
+    munmap(data_, size_);
+  else
+    delete[] data_;
+  data_ = nullptr;
+  size_ = 0;
+  mapped_ = false;
 }
 
 }  // namespace detail
@@ -1153,12 +1162,19 @@ OctomapPayload serializeGrid(const DenseGrid& grid, bool binary, bool full, int 
   detail::CellBlock cells;
   cells.cells = grid.cells().data();
   cells.end = { spec.nx(), spec.ny(), spec.nz() };
-  detail::Subtree root = detail::serializeCube(lattice, cells, detail::TREE_DEPTH, { 0, 0, 0 }, binary, full, threads);
   OctomapPayload payload;
   payload.resolution = lattice.resolution;
+  const detail::SubtreeCounts root = detail::serializeCube(
+      lattice, cells, detail::TREE_DEPTH, { 0, 0, 0 },
+      [&](const detail::SubtreeCounts& counts) {
+        if (binary)
+          detail::allocateStream(payload.binary, 2 * counts.inner);
+        if (full)
+          detail::allocateStream(payload.full, detail::FULL_NODE_BYTES * counts.nodes);
+        return std::make_pair(binary ? payload.binary.data() : nullptr, full ? payload.full.data() : nullptr);
+      },
+      threads);
   payload.node_count = root.nodes;
-  payload.binary = std::move(root.binary);
-  payload.full = std::move(root.full);
   return payload;
 }
 

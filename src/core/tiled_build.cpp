@@ -256,7 +256,14 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
         const std::size_t t = std::size_t(tx) + std::size_t(tiles_x) * (std::size_t(ty) + std::size_t(tiles_y) * std::size_t(tz));
         detail::CubeSubtree& out = subtrees[t];
         out.cube = { plan.first_cube[0] + tx, plan.first_cube[1] + ty, plan.first_cube[2] + tz };
-        out.subtree = detail::serializeCube(lattice, block, plan.level, out.cube, true, true, 1);
+        out.counts = detail::serializeCube(
+            lattice, block, plan.level, out.cube,
+            [&out](const detail::SubtreeCounts& counts) {
+              out.binary = detail::ReleasedBytes(2 * counts.inner);
+              out.full = detail::ReleasedBytes(detail::FULL_NODE_BYTES * counts.nodes);
+              return std::make_pair(out.binary.data(), out.full.data());
+            },
+            1);
         time.octomap += secondsSince(begin);
       }
       ++done_columns;
