@@ -8,6 +8,10 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) || defined(__i386__)
+#include <tmmintrin.h>
+#define MAP_BUILDER_SSSE3_GATHER 1
+#endif
 
 #include <sys/mman.h>
 
@@ -240,6 +244,88 @@ inline void orBytes(std::uint8_t* dst, const std::uint8_t* src, int n)
 }
 
 /**
+ * The keys of 16 consecutive x keys from a cell row at the half-cell shift, with SSSE3 byte
+ * shuffles: the cells of those keys lie within 32 cells from `window`, loaded as two 16-byte
+ * halves; each key takes its first cell and its second (if it holds two) from either half, a
+ * key without cells takes nothing (index 0x80 gives 0).
+ */
+struct GatherGroup
+{
+  int window;
+  std::uint8_t first_low[16], first_high[16], second_low[16], second_high[16];
+};
+
+#if defined(MAP_BUILDER_SSSE3_GATHER)
+/// dst[t] (or dst[t] |=, for a further cell row of the same key row) for the groups' keys.
+__attribute__((target("ssse3"))) void gatherGroups(const GatherGroup* groups, std::size_t count,
+                                                     const std::uint8_t* src, std::uint8_t* dst, bool first_row)
+{
+  for (std::size_t g = 0; g < count; ++g, dst += 16)
+  {
+    const GatherGroup& group = groups[g];
+    const __m128i low = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + group.window));
+    const __m128i high = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + group.window + 16));
+    const __m128i first_low = _mm_shuffle_epi8(low, _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.first_low)));
+    const __m128i first_high = _mm_shuffle_epi8(high, _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.first_high)));
+    const __m128i second_low =
+        _mm_shuffle_epi8(low, _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.second_low)));
+    const __m128i second_high =
+        _mm_shuffle_epi8(high, _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.second_high)));
+    __m128i keys = _mm_or_si128(_mm_or_si128(first_low, first_high), _mm_or_si128(second_low, second_high));
+    if (!first_row)
+      keys = _mm_or_si128(keys, _mm_loadu_si128(reinterpret_cast<const __m128i*>(dst)));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), keys);
+  }
+}
+
+bool canGather()
+{
+  static const bool supported = __builtin_cpu_supports("ssse3");
+  return supported;
+}
+#else
+void gatherGroups(const GatherGroup*, std::size_t, const std::uint8_t*, std::uint8_t*, bool) {}
+bool canGather() { return false; }
+#endif
+
+/**
+ * The shuffles of gatherGroups() for the keys [key_lo, key_lo + keys) of an axis whose cells begin
+ * at `first_cell`, as many whole groups from the first key as stay inside the cells; the keys after
+ * them are gathered one by one.
+ */
+std::vector<GatherGroup> gatherGroupsFor(const KeyAxis& axis, int key_lo, int keys, int first_cell, int cell_count)
+{
+  std::vector<GatherGroup> groups;
+  for (int t0 = 0; t0 + 16 <= keys; t0 += 16)
+  {
+    GatherGroup group;
+    group.window = axis.firstCellFrom(key_lo + t0) - first_cell;
+    if (group.window + 32 > cell_count)
+      break;
+    bool fits = true;
+    for (int t = 0; t < 16; ++t)
+    {
+      const int key = key_lo + t0 + t, first = axis.firstCellFrom(key) - first_cell - group.window;
+      const int count = axis.cellsOf(key);
+      const int indices[2] = { count > 0 ? first : -1, count > 1 ? first + 1 : -1 };
+      fits = fits && indices[0] < 32 && indices[1] < 32;
+      std::uint8_t* low[2] = { group.first_low, group.second_low };
+      std::uint8_t* high[2] = { group.first_high, group.second_high };
+      for (int c = 0; c < 2; ++c)
+      {
+        const int index = indices[c];
+        low[c][t] = index >= 0 && index < 16 ? std::uint8_t(index) : 0x80;
+        high[c][t] = index >= 16 && index < 32 ? std::uint8_t(index - 16) : 0x80;
+      }
+    }
+    if (!fits)
+      break;
+    groups.push_back(group);
+  }
+  return groups;
+}
+
+/**
  * The mask plane of the key box [key_lo, key_hi] (inclusive) from `cells`, which hold every cell
  * of its keys. Each key row (one y and one z key) is the OR of the cell rows of its keys, with
  * the x keys gathered from their cells, in a zero-padded buffer starting at an even key.
@@ -297,6 +383,19 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
     runs.push_back({ key, c, 1, shared });
   }
 
+  // Off the consecutive case, where the CPU has byte shuffles, the keys are gathered 16 at a time
+  // (cheaper than short runs), the last few one by one.
+  const std::vector<GatherGroup> groups =
+      !x_axis.contiguous() && canGather() ? gatherGroupsFor(x_axis, key_lo[0], keys, first_cell, cell_count)
+                                          : std::vector<GatherGroup>();
+  const int gathered = 16 * int(groups.size());
+  std::vector<std::int32_t> tail_first, tail_count;
+  for (int t = gathered; !groups.empty() && t < keys; ++t)
+  {
+    tail_first.push_back(x_axis.firstCellFrom(key_lo[0] + t) - first_cell);
+    tail_count.push_back(x_axis.cellsOf(key_lo[0] + t));
+  }
+
   const std::size_t row_bytes = 2 * std::size_t(plane.n[0]);
   const std::uint64_t box_cells = std::uint64_t(cell_count) * std::uint64_t(plane.n[1]) * std::uint64_t(plane.n[2]) * 4;
   parallelFor(plane.n[2], box_cells >= PARALLEL_MIN_CELLS ? threads : 1, [&](int slab) {
@@ -325,14 +424,26 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
         // others (cells sharing a y or z key) ORed in.
         std::memset(key_row, 0, std::size_t(offset));
         std::memset(key_row + offset + key_count, 0, bytes - std::size_t(offset + key_count));
-        for (const int key : empty_keys)
-          dst[key] = 0;
+        if (groups.empty())
+          for (const int key : empty_keys)
+            dst[key] = 0;
         bool first_row = true;
         for (int k = k0; k < k0 + nk; ++k)
         {
           for (int j = j0; j < j0 + nj; ++j, first_row = false)
           {
             const std::uint8_t* src = cells.row(j, k) + row_offset;
+            if (!groups.empty())
+            {
+              gatherGroups(groups.data(), groups.size(), src, dst, first_row);
+              for (std::size_t t = 0; t < tail_first.size(); ++t)
+              {
+                const int first = tail_first[t], count = tail_count[t];
+                const std::uint8_t value = std::uint8_t((count > 0 ? src[first] : 0) | (count > 1 ? src[first + 1] : 0));
+                dst[gathered + int(t)] = first_row ? value : std::uint8_t(dst[gathered + int(t)] | value);
+              }
+              continue;
+            }
             for (const KeyRun& run : runs)
             {
               if (!first_row)
