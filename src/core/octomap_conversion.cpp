@@ -27,15 +27,15 @@
 #include <string>
 #include <vector>
 
-// The tree is never built node by node. Per key-aligned tile of 64^3 keys, the cells become one
-// occupancy bit mask per 2^3 block (level 1), the tile's levels 2..6 are reduced from those in
-// Morton order (the children of block m are blocks 8m..8m+7 of the level below), and the tile's
-// nodes are written depth first straight from them: the writes of a tile are sequential and its
-// reads stay in a few cache-resident arrays. A small tree of the tiles' states joins them under
-// the root. The node counts are known before anything is written, so each stream is allocated
-// once at its exact size and every tile writes its own part of it, on any thread. The result is
-// node for node what per-cell updateNode(), updateInnerOccupancy() and prune() give
-// (test_octomap_conversion.cpp checks that).
+// The tree is never built node by node. The cells are read once, row by row, into one occupancy
+// bit mask per 2^3 key block (level 1, the mask plane). Per key-aligned tile of 64^3 keys, levels
+// 2..6 are reduced from the plane's rows and kept in Morton order (the children of block m are
+// blocks 8m..8m+7 of the level below), and the tile's nodes are written depth first straight from
+// them and the plane: the writes of a tile are sequential and its reads stay in a few small
+// arrays. A small tree of the tiles' states joins them under the root. The node counts are known
+// before anything is written, so each stream is allocated once at its exact size and every tile
+// writes its own part of it, on any thread. The result is node for node what per-cell
+// updateNode(), updateInnerOccupancy() and prune() give (test_octomap_conversion.cpp checks that).
 //
 // Keys need not be consecutive: half a cell off the lattice two cells can share a key and the
 // next key stays empty; the cells of each key are ORed, an empty key is absent (unknown).
@@ -86,20 +86,6 @@ inline unsigned presentChildren(std::uint64_t v)
 {
   return 8u - unsigned((((v >> 2) & BYTE_ONES) * BYTE_ONES) >> 56);  // the sum of the 0/1 bytes
 }
-
-/// Set bits per byte value.
-struct PopcountTable
-{
-  std::uint8_t count[256];
-  constexpr PopcountTable() : count()
-  {
-    for (unsigned b = 0; b < 256; ++b)
-      count[b] = std::uint8_t((b & 1) + ((b >> 1) & 1) + ((b >> 2) & 1) + ((b >> 3) & 1) + ((b >> 4) & 1) +
-                              ((b >> 5) & 1) + ((b >> 6) & 1) + ((b >> 7) & 1));
-  }
-  std::uint8_t operator[](unsigned b) const { return count[b]; }
-};
-constexpr PopcountTable POPCOUNT;
 
 /// Bit c set for each OctoMap child c (bit 0 from x, bit 1 from y, bit 2 from z) of a block whose
 /// children lie inside the grid on the given sides: per axis bit 0 for the low child, bit 1 for the
