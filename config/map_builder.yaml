@@ -42,6 +42,8 @@ max_cells: 500000000
 max_dense_cells: 268435456
 # Publish occupied_cells_vis_array for rviz.
 publish_markers: true
+# Most cubes in occupied_cells_vis_array: beyond it, OctoMap leaves merge into coarser cubes.
+max_marker_cubes: 500000
 # Worker threads for voxelisation; 0 means one per core.
 threads: 0
 # Build this grid right after start-up (same fields as set_grid). Unset by default, e.g.:

@@ -179,7 +179,7 @@ private:
 
 void fillInterior(DenseGrid& grid)
 {
-  std::vector<std::uint8_t>& cells = grid.cells();
+  CellArray& cells = grid.cells();
   if (cells.empty())
     return;
   for (std::uint8_t& cell : cells)

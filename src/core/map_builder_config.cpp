@@ -72,6 +72,8 @@ void MapBuilderConfig::validate() const
     refuse("max_cells", std::to_string(max_cells), "must be at least 1");
   if (max_dense_cells < 1)
     refuse("max_dense_cells", std::to_string(max_dense_cells), "must be at least 1");
+  if (max_marker_cubes < 1)
+    refuse("max_marker_cubes", std::to_string(max_marker_cubes), "must be at least 1");
   if (threads < 0)
     refuse("threads", std::to_string(threads), "must be >= 0 (0 means one per core)");
   if (has_initial_grid)

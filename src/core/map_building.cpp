@@ -26,7 +26,8 @@ double secondsSince(std::chrono::steady_clock::time_point start)
 
 /// DenseGrid::occupiedCount() in 32-bit partial sums, which the compiler vectorises (std::count's
 /// 64-bit count it does not: a cell per cycle, 5 ms on a 10M-cell grid).
-std::uint64_t countOccupied(const std::vector<std::uint8_t>& cells)
+template <typename Cells>
+std::uint64_t countOccupied(const Cells& cells)
 {
   constexpr std::size_t CHUNK = std::size_t(1) << 20;
   std::uint64_t total = 0;
@@ -85,7 +86,7 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   const int project_threads = exact_2d ? threads : 1;
   const auto octomap = [&]() {
     const auto begin = std::chrono::steady_clock::now();
-    maps.octomap = serializeOctomap(maps.grid, true, true, octomap_threads);
+    maps.octomap = serializeOctomap(maps.grid, true, options.octomap_full, octomap_threads, options.octomap_headroom);
     maps.octomap_seconds = secondsSince(begin);
     maps.occupied_3d = countOccupied(maps.grid.cells());
     if (options.octomap_consumer)

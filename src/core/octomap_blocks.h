@@ -179,10 +179,10 @@ struct CubeSubtree
  * The whole tree's payload from the subtrees of disjoint key cubes of one level (>= 2) that
  * together hold every cell of the grid: the tree above them is built from their states, and
  * each subtree's bytes are copied into place and freed. Byte for byte what serializeOctomap()
- * gives for the same cells.
+ * gives for the same cells, with `headroom` free bytes in front of each payload.
  */
 OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::vector<CubeSubtree>& cubes, bool binary,
-                               bool full);
+                               bool full, const OctomapHeadroom& headroom);
 
 }  // namespace detail
 }  // namespace map_builder::core

@@ -1020,11 +1020,10 @@ void adviseHugePages(void* data, std::size_t bytes)
 }
 
 /// Sizes a stream exactly; its bytes are then written, never read first.
-void allocateStream(std::vector<std::int8_t>& stream, std::size_t bytes)
+void allocateStream(PayloadBytes& stream, std::size_t bytes, std::size_t headroom)
 {
-  stream.reserve(bytes);
+  stream = PayloadBytes(bytes, headroom);
   adviseHugePages(stream.data(), bytes);
-  stream.resize(bytes);
 }
 
 
@@ -1165,7 +1164,7 @@ SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, u
 }
 
 OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::vector<CubeSubtree>& cubes, bool binary,
-                               bool full)
+                               bool full, const OctomapHeadroom& headroom)
 {
   std::array<int, 3> lo, hi;
   for (int a = 0; a < 3; ++a)
@@ -1186,9 +1185,9 @@ OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::v
   payload.resolution = lattice.resolution;
   payload.node_count = counts.nodes;
   if (binary)
-    allocateStream(payload.binary, 2 * counts.inner);
+    allocateStream(payload.binary, 2 * counts.inner, headroom.binary);
   if (full)
-    allocateStream(payload.full, FULL_NODE_BYTES * counts.nodes);
+    allocateStream(payload.full, FULL_NODE_BYTES * counts.nodes, headroom.full);
   const std::vector<std::int8_t> eight_leaves = NodeWriter::eightLeaves(lattice);
   NodeWriter out(lattice, eight_leaves, binary ? payload.binary.data() : nullptr, full ? payload.full.data() : nullptr);
   top.write(out, [&](std::size_t index, NodeWriter& at) {
@@ -1251,7 +1250,8 @@ void checkGrid(const DenseGrid& grid, const char* caller)
                         " cells but its spec (" + spec.toString() + ") needs " + std::to_string(spec.cellCount()));
 }
 
-OctomapPayload serializeGrid(const DenseGrid& grid, bool binary, bool full, int threads, const char* caller)
+OctomapPayload serializeGrid(const DenseGrid& grid, bool binary, bool full, int threads, const char* caller,
+                             const OctomapHeadroom& headroom = OctomapHeadroom())
 {
   checkGrid(grid, caller);
   const GridSpec& spec = grid.spec();
@@ -1265,9 +1265,9 @@ OctomapPayload serializeGrid(const DenseGrid& grid, bool binary, bool full, int 
       lattice, cells, detail::TREE_DEPTH, { 0, 0, 0 },
       [&](const detail::SubtreeCounts& counts) {
         if (binary)
-          detail::allocateStream(payload.binary, 2 * counts.inner);
+          detail::allocateStream(payload.binary, 2 * counts.inner, headroom.binary);
         if (full)
-          detail::allocateStream(payload.full, detail::FULL_NODE_BYTES * counts.nodes);
+          detail::allocateStream(payload.full, detail::FULL_NODE_BYTES * counts.nodes, headroom.full);
         return std::make_pair(binary ? payload.binary.data() : nullptr, full ? payload.full.data() : nullptr);
       },
       threads);
@@ -1279,7 +1279,7 @@ OctomapPayload serializeGrid(const DenseGrid& grid, bool binary, bool full, int 
 class VectorBuffer : public std::streambuf
 {
 public:
-  explicit VectorBuffer(std::vector<std::int8_t>& bytes)
+  explicit VectorBuffer(PayloadBytes& bytes)
   {
     char* begin = reinterpret_cast<char*>(bytes.data());
     setg(begin, begin, begin + bytes.size());
@@ -1299,9 +1299,10 @@ std::unique_ptr<octomap::OcTree> toOcTree(const DenseGrid& grid)
   return tree;
 }
 
-OctomapPayload serializeOctomap(const DenseGrid& grid, bool binary, bool full, int threads)
+OctomapPayload serializeOctomap(const DenseGrid& grid, bool binary, bool full, int threads,
+                                const OctomapHeadroom& headroom)
 {
-  return serializeGrid(grid, binary, full, threads, "serializeOctomap");
+  return serializeGrid(grid, binary, full, threads, "serializeOctomap", headroom);
 }
 
 bool isLatticeAligned(const GridSpec& spec)

@@ -46,7 +46,7 @@ std::vector<std::uint8_t> project2d(const TriangleMesh& mesh, const DenseGrid& g
   std::vector<std::uint8_t> map(layer, 0);
   if (layer == 0)
     return map;
-  const std::vector<std::uint8_t>& cells = grid.cells();
+  const CellArray& cells = grid.cells();
 
   if (!exact)
   {

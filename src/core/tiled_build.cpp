@@ -260,8 +260,9 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
             lattice, block, plan.level, out.cube,
             [&out](const detail::SubtreeCounts& counts) {
               out.binary = detail::ReleasedBytes(2 * counts.inner);
-              out.full = detail::ReleasedBytes(detail::FULL_NODE_BYTES * counts.nodes);
-              return std::make_pair(out.binary.data(), out.full.data());
+              if (options.octomap_full)
+                out.full = detail::ReleasedBytes(detail::FULL_NODE_BYTES * counts.nodes);
+              return std::make_pair(out.binary.data(), options.octomap_full ? out.full.data() : nullptr);
             },
             1);
         time.octomap += secondsSince(begin);
@@ -273,7 +274,7 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
   });
 
   auto begin = std::chrono::steady_clock::now();
-  maps.octomap = detail::assembleOctomap(lattice, plan.level, subtrees, true, true);
+  maps.octomap = detail::assembleOctomap(lattice, plan.level, subtrees, true, options.octomap_full, options.octomap_headroom);
   const double assembly_seconds = secondsSince(begin);
   for (const std::uint64_t count : occupied)
     maps.occupied_3d += count;

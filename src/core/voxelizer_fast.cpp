@@ -659,7 +659,7 @@ bool triangleIntersectsBox(const Triangle& triangle, const Eigen::Vector3d& box_
 DenseGrid FastVoxelizer::voxelize(const TriangleMesh& mesh, const GridSpec& spec, const VoxelizeOptions& options) const
 {
   spec.validate(std::numeric_limits<std::uint64_t>::max());
-  DenseGrid grid(spec);
+  DenseGrid grid(spec, options.headroom_bytes);
   // On a small grid a second thread costs more to start than it saves (measured: about 500k cells
   // break even here); an explicit thread count is kept. The result is the same either way.
   constexpr std::uint64_t AUTO_THREADS_MIN_CELLS = 1 << 19;

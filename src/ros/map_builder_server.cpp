@@ -271,7 +271,12 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     // Infinite planes (SDF ground planes) become triangles clipped to this grid.
     core::TriangleMesh plane_storage;
     SetGridMessages messages = buildSetGridMessages(core::meshForGrid(*model, spec, plane_storage), spec, options,
-                                                    header, config_.publish_markers);
+                                                    header, config_.publish_markers, config_.max_marker_cubes);
+    if (messages.marker_min_level > 0)
+      ROS_INFO_STREAM("map_builder: occupied_cells_vis_array: " << messages.marker_leaves
+                      << " occupied OctoMap leaves merged into " << messages.marker_cubes << " cubes of at least "
+                      << spec.grid_size * double(1u << messages.marker_min_level) << " m to fit max_marker_cubes = "
+                      << config_.max_marker_cubes);
     const core::BuiltMaps& maps = *messages.maps;
     auto next = std::make_shared<Published>();
     next->spec = spec;

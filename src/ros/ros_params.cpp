@@ -266,6 +266,8 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
   config.max_dense_cells =
       std::uint64_t(readInteger(private_nh, "max_dense_cells", (long long)config.max_dense_cells, 1, 1LL << 40));
   read(private_nh, "publish_markers", config.publish_markers);
+  config.max_marker_cubes = std::uint64_t(
+      readInteger(private_nh, "max_marker_cubes", (long long)config.max_marker_cubes, 1, 1LL << 40));
   config.threads = int(readInteger(private_nh, "threads", config.threads, 0, 1024));
   readInitialGrid(private_nh, config);
   config.validate();

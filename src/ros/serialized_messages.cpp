@@ -1,8 +1,10 @@
 #include "map_builder/ros/serialized_messages.h"
 
 #include "map_builder/core/errors.h"
-#include "map_builder/core/visible_cells.h"
 #include "map_builder/ros/msg_conversions.h"
+
+#include <boost/shared_array.hpp>
+#include <octomap/OcTree.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,12 +19,17 @@ namespace
 {
 namespace ser = ros::serialization;
 
-/// A buffer as serializeMessage() lays it out: the message's uint32 length, then the message.
-ros::SerializedMessage allocateMessage(std::uint64_t length, const char* what)
+void checkLength(std::uint64_t length, const char* what)
 {
   if (length > std::numeric_limits<std::uint32_t>::max() - 4)
     throw core::MapBuilderError(std::string("the ") + what + " message would be " + std::to_string(length) +
                                 " bytes, more than a ROS message can hold (4 GiB); use a smaller grid");
+}
+
+/// A buffer as serializeMessage() lays it out: the message's uint32 length, then the message.
+ros::SerializedMessage allocateMessage(std::uint64_t length, const char* what)
+{
+  checkLength(length, what);
   ros::SerializedMessage message;
   message.num_bytes = length + 4;
   message.buf.reset(new std::uint8_t[message.num_bytes]);
@@ -45,14 +52,43 @@ void expectFilled(ser::OStream& stream, const char* what)
                                 std::to_string(stream.getLength()) + " bytes shorter than computed");
 }
 
-void writeBytes(ser::OStream& stream, const void* data, std::size_t size)
+/// A message laid out in `room`'s tail and the array behind it: the buffer roscpp sends is that
+/// array's own allocation, kept alive by the message.
+template <typename T>
+ros::SerializedMessage messageAround(const core::HeadroomArray<T>& array, std::uint8_t* room, std::size_t prefix)
 {
-  stream.next(std::uint32_t(size));
-  if (size)
-    std::memcpy(stream.advance(std::uint32_t(size)), data, size);
+  ros::SerializedMessage message;
+  std::uint8_t* begin = room + (array.headroom() - prefix);
+  message.buf = boost::shared_array<std::uint8_t>(begin, [owner = array.allocation()](std::uint8_t*) {});
+  message.num_bytes = prefix + array.size();
+  message.message_start = begin + 4;
+  return message;
 }
 
-// visualization_msgs/Marker in its field order, split around `points`, which is written from the grid.
+/**
+ * A message whose body ends with `array` as a uint8/int8[] field: `write_prefix` writes the fields
+ * before it into the stream it is given (up to, without, the array's length). In place when the
+ * array has `prefix` bytes of headroom to take, else into a new buffer with the array copied.
+ */
+template <typename T, typename WritePrefix>
+ros::SerializedMessage messageEndingWith(const core::HeadroomArray<T>& array, std::size_t prefix, const char* what,
+                                         WritePrefix&& write_prefix)
+{
+  const std::uint64_t length = std::uint64_t(prefix) - 4 + array.size();
+  checkLength(length, what);
+  std::uint8_t* room = array.headroom() >= prefix ? array.takeHeadroom() : nullptr;
+  ros::SerializedMessage message = room ? messageAround(array, room, prefix) : allocateMessage(length, what);
+  ser::OStream stream(message.buf.get(), std::uint32_t(prefix));
+  stream.next(std::uint32_t(length));
+  write_prefix(stream);
+  stream.next(std::uint32_t(array.size()));
+  expectFilled(stream, what);
+  if (!room && !array.empty())
+    std::memcpy(message.buf.get() + prefix, array.data(), array.size());
+  return message;
+}
+
+// visualization_msgs/Marker in its field order, split around `points`, which is written from the cubes.
 void writeMarkerUpToPoints(ser::OStream& stream, const visualization_msgs::Marker& marker)
 {
   stream.next(marker.header);
@@ -85,109 +121,110 @@ std_msgs::ColorRGBA heightColor(double t)
   color.a = 1.0f;
   return color;
 }
+
+/// The fields of octomap_msgs/Octomap before `data`.
+void writeOctomapPrefix(ser::OStream& stream, const std_msgs::Header& header, bool binary, double resolution)
+{
+  stream.next(header);
+  stream.next(std::uint8_t(binary ? 1 : 0));
+  stream.next(std::string(core::OCTOMAP_TREE_ID));
+  stream.next(resolution);
+}
+
+/// The z of the centre of a level-`level` block z, in key units of the leaf level (a leaf key k is k).
+double keyCentre(unsigned level, int z)
+{
+  return level == 0 ? double(z) : (double(z) + 0.5) * double(1u << level) - 0.5;
+}
 }  // namespace
+
+std::size_t grid3DHeadroom(const std_msgs::Header& header)
+{
+  return 4 + ser::serializationLength(header) + ser::serializationLength(map_builder::GridSpec()) + 4;
+}
+
+std::size_t octomapHeadroom(const std_msgs::Header& header)
+{
+  return 4 + ser::serializationLength(header) + 1 + ser::serializationLength(std::string(core::OCTOMAP_TREE_ID)) +
+         sizeof(double) + 4;
+}
 
 Serialized<Grid3D> serializeGrid3D(const core::DenseGrid& grid, const std_msgs::Header& header)
 {
   const map_builder::GridSpec spec = toMsg(grid.spec());
-  const std::vector<std::uint8_t>& cells = grid.cells();
-  ros::SerializedMessage message = allocateMessage(
-      std::uint64_t(ser::serializationLength(header)) + ser::serializationLength(spec) + 4 + cells.size(), "grid_3d");
-  ser::OStream stream = bodyStream(message);
-  stream.next(header);
-  stream.next(spec);
-  writeBytes(stream, cells.data(), cells.size());
-  expectFilled(stream, "grid_3d");
-  return { message };
+  return { messageEndingWith(grid.cells(), grid3DHeadroom(header), "grid_3d", [&](ser::OStream& stream) {
+    stream.next(header);
+    stream.next(spec);
+  }) };
 }
 
 Serialized<octomap_msgs::Octomap> serializeOctomap(const core::OctomapPayload& payload, bool binary,
                                                    const std_msgs::Header& header)
 {
-  const std::vector<std::int8_t>& data = binary ? payload.binary : payload.full;
-  const char* what = binary ? "octomap_binary" : "octomap_full";
+  const core::PayloadBytes& data = binary ? payload.binary : payload.full;
   if (data.empty())
     throw core::MapBuilderError(std::string("the ") + (binary ? "binary" : "full") + " OctoMap payload was not built");
-  const std::string id = core::OCTOMAP_TREE_ID;
-  const std::uint8_t binary_flag = binary ? 1 : 0;
-  const double resolution = payload.resolution;
-  ros::SerializedMessage message =
-      allocateMessage(std::uint64_t(ser::serializationLength(header)) + sizeof(binary_flag) +
-                          ser::serializationLength(id) + sizeof(resolution) + 4 + data.size(),
-                      what);
-  ser::OStream stream = bodyStream(message);
-  stream.next(header);
-  stream.next(binary_flag);
-  stream.next(id);
-  stream.next(resolution);
-  writeBytes(stream, data.data(), data.size());
-  expectFilled(stream, what);
-  return { message };
+  return { messageEndingWith(data, octomapHeadroom(header), binary ? "octomap_binary" : "octomap_full",
+                             [&](ser::OStream& stream) { writeOctomapPrefix(stream, header, binary, payload.resolution); }) };
 }
 
-Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const core::DenseGrid& grid,
+Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const core::OccupiedCubes& cubes,
+                                                                         const core::GridSpec& spec,
                                                                          const std_msgs::Header& header)
 {
-  const core::GridSpec& spec = grid.spec();
   visualization_msgs::Marker clear;
   clear.header = header;
   clear.action = visualization_msgs::Marker::DELETEALL;
 
-  visualization_msgs::Marker cubes;  // each layer's, without its points
-  cubes.header = header;
-  cubes.ns = "occupied_cells";
-  cubes.type = visualization_msgs::Marker::CUBE_LIST;
-  cubes.action = visualization_msgs::Marker::ADD;
-  cubes.pose.orientation.w = 1.0;
-  cubes.scale.x = cubes.scale.y = cubes.scale.z = spec.grid_size;
+  visualization_msgs::Marker slab;  // each slab's, without its points
+  slab.header = header;
+  slab.ns = "occupied_cells";
+  slab.type = visualization_msgs::Marker::CUBE_LIST;
+  slab.action = visualization_msgs::Marker::ADD;
+  slab.pose.orientation.w = 1.0;
 
-  // A centre coordinate depends on its own axis' index only.
-  const int nz = spec.nz();
-  std::vector<double> xs(static_cast<std::size_t>(spec.nx())), ys(static_cast<std::size_t>(spec.ny())),
-      zs(static_cast<std::size_t>(nz));
-  for (int i = 0; i < spec.nx(); ++i)
-    xs[i] = core::cellCenter(spec, i, 0, 0).x();
-  for (int j = 0; j < spec.ny(); ++j)
-    ys[j] = core::cellCenter(spec, 0, j, 0).y();
-  for (int k = 0; k < nz; ++k)
-    zs[k] = core::cellCenter(spec, 0, 0, k).z();
+  // Colours run over the OctoMap keys of the grid's lowest and highest layer.
+  const octomap::OcTree lattice(spec.grid_size);
+  const double key_low = lattice.coordToKey(core::cellCenter(spec, 0, 0, 0).z());
+  const double key_high = lattice.coordToKey(core::cellCenter(spec, 0, 0, spec.nz() - 1).z());
+  const auto color = [&](const core::OccupiedCubes::Slab& s) {
+    return heightColor(key_high > key_low ? std::clamp((keyCentre(s.level, s.z) - key_low) / (key_high - key_low), 0.0, 1.0)
+                                          : 0.0);
+  };
 
-  const core::VisibleCells shown(grid);
   constexpr std::uint64_t POINT_BYTES = 3 * sizeof(double);  // geometry_msgs/Point
-  const std::uint64_t layer_marker_bytes = ser::serializationLength(cubes);  // with empty point and colour arrays
+  const std::uint64_t slab_marker_bytes = ser::serializationLength(slab);  // with empty point and colour arrays
   std::uint64_t length = 4 + ser::serializationLength(clear);
-  std::uint32_t markers = 1;
-  for (const std::uint64_t count : shown.layerCounts())
-  {
-    if (count)
-    {
-      length += layer_marker_bytes + POINT_BYTES * count;
-      ++markers;
-    }
-  }
+  for (const core::OccupiedCubes::Slab& s : cubes.slabs())
+    length += slab_marker_bytes + POINT_BYTES * s.count;
   ros::SerializedMessage message = allocateMessage(length, "occupied_cells_vis_array");
   ser::OStream stream = bodyStream(message);
-  stream.next(markers);
+  stream.next(std::uint32_t(1 + cubes.slabs().size()));
   stream.next(clear);
-  for (int k = 0; k < int(shown.layerCounts().size()); ++k)  // NZ layers; none for a grid without cells
+  // Each slab's marker is written up to its points, which the walk below fills in at each slab's cursor.
+  std::vector<std::uint8_t*> cursors[core::OCTREE_ROOT_LEVEL + 1];
+  for (const core::OccupiedCubes::Slab& s : cubes.slabs())
   {
-    const std::uint64_t count = shown.layerCounts()[std::size_t(k)];
-    if (!count)
-      continue;
-    cubes.id = k;
-    cubes.color = heightColor(nz > 1 ? double(k) / double(nz - 1) : 0.0);
-    writeMarkerUpToPoints(stream, cubes);
-    stream.next(std::uint32_t(count));
-    std::uint8_t* out = stream.advance(std::uint32_t(POINT_BYTES * count));
-    shown.forEachInLayer(k, [&](int i, int j, int layer) {
-      std::memcpy(out, &xs[std::size_t(i)], sizeof(double));
-      std::memcpy(out + sizeof(double), &ys[std::size_t(j)], sizeof(double));
-      std::memcpy(out + 2 * sizeof(double), &zs[std::size_t(layer)], sizeof(double));
-      out += POINT_BYTES;
-    });
-    writeMarkerAfterPoints(stream, cubes);
+    slab.id = int(65536 * s.level) + s.z;
+    slab.scale.x = slab.scale.y = slab.scale.z = cubes.cubeSize(s.level);
+    slab.color = color(s);
+    writeMarkerUpToPoints(stream, slab);
+    stream.next(std::uint32_t(s.count));
+    std::vector<std::uint8_t*>& level_cursors = cursors[s.level];
+    if (level_cursors.empty())
+      level_cursors.assign(std::size_t(65536) >> s.level, nullptr);
+    level_cursors[std::size_t(s.z)] = stream.advance(std::uint32_t(POINT_BYTES * s.count));
+    writeMarkerAfterPoints(stream, slab);
   }
   expectFilled(stream, "occupied_cells_vis_array");
+  const double resolution = cubes.resolution();
+  cubes.forEach([&](unsigned level, int x, int y, int z) {
+    const double centre[3] = { core::octreeBlockCentre(resolution, level, x), core::octreeBlockCentre(resolution, level, y),
+                               core::octreeBlockCentre(resolution, level, z) };
+    std::uint8_t*& out = cursors[level][std::size_t(z)];
+    std::memcpy(out, centre, sizeof(centre));
+    out += POINT_BYTES;
+  });
   return { message };
 }
 

@@ -20,26 +20,30 @@ void timed(std::atomic<std::int64_t>& total_ns, Work&& work)
 }  // namespace
 
 SetGridMessages buildSetGridMessages(const core::TriangleMesh& mesh, const core::GridSpec& spec,
-                                     core::BuildOptions options, const std_msgs::Header& header, bool markers)
+                                     core::BuildOptions options, const std_msgs::Header& header, bool markers,
+                                     std::uint64_t max_marker_cubes)
 {
   SetGridMessages out;
   std::atomic<std::int64_t> serialize_ns(0);
-  // The marker array is the longest consumer, so it goes first.
-  if (markers)
-    options.grid_consumers.insert(options.grid_consumers.begin(), [&](const core::DenseGrid& grid) {
-      timed(serialize_ns, [&] { out.markers = serializeOccupiedCellsMarkers(grid, header); });
-    });
-  options.grid_consumers.push_back([&](const core::DenseGrid& grid) {
-    timed(serialize_ns, [&] { out.grid_3d = serializeGrid3D(grid, header); });
-  });
+  options.voxelize.headroom_bytes = grid3DHeadroom(header);
+  options.octomap_headroom.binary = options.octomap_headroom.full = octomapHeadroom(header);
   options.octomap_consumer = [&](const core::OctomapPayload& payload) {
     timed(serialize_ns, [&] {
       out.octomap_binary = serializeOctomap(payload, true, header);
       out.octomap_full = serializeOctomap(payload, false, header);
+      if (markers)
+      {
+        const core::OccupiedCubes cubes(payload, max_marker_cubes);
+        out.markers = serializeOccupiedCellsMarkers(cubes, spec, header);
+        out.marker_cubes = cubes.count();
+        out.marker_leaves = cubes.leafCount();
+        out.marker_min_level = cubes.minLevel();
+      }
     });
   };
   auto maps = std::make_shared<core::BuiltMaps>(core::buildMaps(mesh, spec, options));
   timed(serialize_ns, [&] {
+    out.grid_3d = serializeGrid3D(maps->grid, header);
     out.map = toOccupancyGrid(spec, maps->map2d, header);
     out.map_offset = toMapOffset(spec, header);
   });

@@ -3,7 +3,9 @@
 #include "map_builder/core/dense_grid.h"
 #include "map_builder/core/errors.h"
 #include "map_builder/core/grid_spec.h"
+#include "map_builder/core/map_builder_config.h"
 #include "map_builder/core/map_building.h"
+#include "map_builder/core/occupied_cubes.h"
 #include "map_builder/core/octomap_conversion.h"
 #include "map_builder/core/projection_2d.h"
 #include "map_builder/core/triangle_mesh.h"
@@ -35,6 +37,9 @@ namespace map_builder::bench
 {
 namespace mb = map_builder::core;
 namespace mr = map_builder;
+
+/// The node's default (max_marker_cubes).
+const std::uint64_t MAX_MARKER_CUBES = mb::MapBuilderConfig().max_marker_cubes;
 
 double memoryBudgetBytes(double model_bytes, std::uint64_t cells)
 {
@@ -120,7 +125,7 @@ PublishedBytes runSetGrid(const mb::TriangleMesh& mesh, const mb::GridSpec& spec
   (void)mb::isLatticeAligned(spec);  // the node warns on it
   mb::BuildOptions options;  // the node's defaults: surface mode, original 2D rule
   options.voxelize.threads = threads;
-  PublishedBytes out{ mr::buildSetGridMessages(mesh, spec, options, benchHeader(), true), {} };
+  PublishedBytes out{ mr::buildSetGridMessages(mesh, spec, options, benchHeader(), true, MAX_MARKER_CUBES), {} };
   const mr::SetGridMessages& m = out.messages;
   namespace ser = ros::serialization;
   out.sent = { ser::serializeMessage(m.map),           ser::serializeMessage(m.map.info),
@@ -539,7 +544,9 @@ CaseResult measureCase(const MeasureSettings& settings, const Case& c)
   result.bytes_octomap_full = message.num_bytes;
   result.msg_grid_3d = timeMessage([&]() { return mr::serializeGrid3D(grid, header).bytes; });
   result.bytes_grid_3d = message.num_bytes;
-  result.msg_markers = timeMessage([&]() { return mr::serializeOccupiedCellsMarkers(grid, header).bytes; });
+  result.msg_markers = timeMessage([&]() {
+    return mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, MAX_MARKER_CUBES), spec, header).bytes;
+  });
   result.bytes_markers = message.num_bytes;
   message = ros::SerializedMessage();
   payload = mb::OctomapPayload();
@@ -618,7 +625,8 @@ int memoryChild(const std::string& source, const std::string& spec_text, int thr
       report += stageLine("msg_octomap_full", baseline);
       const ros::SerializedMessage grid_3d = mr::serializeGrid3D(grid, header).bytes;
       report += stageLine("msg_grid_3d", baseline);
-      const ros::SerializedMessage markers = mr::serializeOccupiedCellsMarkers(grid, header).bytes;
+      const ros::SerializedMessage markers =
+          mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, MAX_MARKER_CUBES), spec, header).bytes;
       report += stageLine("msg_markers", baseline);
       std::ostringstream line;
       line << "SIZES " << grid.cells().size() << ' ' << binary.num_bytes << ' ' << full.num_bytes << ' '

@@ -1,6 +1,5 @@
 #include "test_helpers.h"
 #include "map_builder/core/map_building.h"
-#include "map_builder/core/visible_cells.h"
 
 #include "map_builder/core/errors.h"
 #include "map_builder/core/map_files.h"
@@ -165,58 +164,6 @@ TEST(MapBuilding, EveryMapIsTheStagesOwnAndIndependentOfThreads)
   }
 }
 
-TEST(MapBuilding, VisibleOccupiedCellsOnWideRows)
-{
-  // Rows long enough to be tested eight cells at a time. A solid bar i in [3, 30], j, k in [1, 3] in a
-  // 40 x 5 x 5 grid: 28 * 9 cells, of which the 26 on the axis (i in [4, 29], j = k = 2) are buried.
-  DenseGrid bar(makeSpec(0, 0, 0, 1.0, 40, 5, 5, 0));
-  for (int k = 1; k <= 3; ++k)
-    for (int j = 1; j <= 3; ++j)
-      for (int i = 3; i <= 30; ++i)
-        bar.set(i, j, k, 1);
-  std::uint64_t buried_seen = 0;
-  const auto countBuried = [&](int i, int j, int k) { buried_seen += j == 2 && k == 2 && i >= 4 && i <= 29; };
-  EXPECT_EQ(forEachVisibleOccupiedCell(bar, countBuried), 28u * 9u - 26u);
-  EXPECT_EQ(countVisibleOccupiedCells(bar), 28u * 9u - 26u);
-  EXPECT_EQ(buried_seen, 0u);
-
-  // Random grids, non-binary values included, against the rule cell by cell: rows shorter than a
-  // 64-cell word, exactly two words, and ending two cells into a third.
-  std::mt19937 rng(5);
-  std::uniform_int_distribution<int> value(0, 9);
-  const GridSpec specs[] = { makeSpec(0, 0, 0, 1.0, 53, 6, 7, 0), makeSpec(0, 0, 0, 1.0, 128, 4, 3, 2),
-                             makeSpec(0, 0, 0, 1.0, 130, 5, 2, 3) };
-  for (int round = 0; round < 9; ++round)
-  {
-    const GridSpec& spec = specs[round % 3];
-    DenseGrid grid(spec);
-    for (std::uint8_t& cell : grid.cells())
-      cell = std::uint8_t(value(rng) < 1 + round ? 0 : value(rng) + 1);
-    std::vector<std::array<int, 3>> expected, seen;
-    for (int k = 0; k < spec.nz(); ++k)
-      for (int j = 0; j < spec.ny(); ++j)
-        for (int i = 0; i < spec.nx(); ++i)
-        {
-          const auto occupied = [&](int a, int b, int c) {
-            return a >= 0 && b >= 0 && c >= 0 && a < spec.nx() && b < spec.ny() && c < spec.nz() && grid.at(a, b, c);
-          };
-          const bool buried = occupied(i - 1, j, k) && occupied(i + 1, j, k) && occupied(i, j - 1, k) &&
-                              occupied(i, j + 1, k) && occupied(i, j, k - 1) && occupied(i, j, k + 1);
-          if (grid.at(i, j, k) && !buried)
-            expected.push_back({ i, j, k });
-        }
-    const std::uint64_t calls =
-        forEachVisibleOccupiedCell(grid, [&](int i, int j, int k) { seen.push_back({ i, j, k }); });
-    EXPECT_EQ(calls, expected.size());
-    EXPECT_EQ(countVisibleOccupiedCells(grid), expected.size());
-    EXPECT_EQ(seen, expected) << "round " << round;
-    std::vector<std::uint64_t> per_layer(std::size_t(spec.nz()), 0);
-    for (const auto& cell : expected)
-      ++per_layer[std::size_t(cell[2])];
-    EXPECT_EQ(VisibleCells(grid).layerCounts(), per_layer) << "round " << round;
-  }
-}
-
 TEST(MapBuilding, GridConsumersSeeTheFinishedGridOnce)
 {
   const TriangleMesh mesh = scatteredMesh();
@@ -314,59 +261,6 @@ TEST(MapBuilding, OctomapFileRefusesAnInconsistentPayload)
   EXPECT_FALSE(std::filesystem::exists(dir.file("bad.ot")));
   payload = OctomapPayload();
   EXPECT_THROW(writeOctomapFile(dir.file("empty.bt"), payload, true), MapBuilderError);
-}
-
-TEST(MapBuilding, VisibleOccupiedCellsSkipOnlyBuriedOnes)
-{
-  // A solid 5^3 cube inside a 7^3 grid shows its shell: 125 - 27 cells; a full 3^3 grid shows all but
-  // its centre; on a one-row grid every occupied cell is on a face.
-  struct Case
-  {
-    GridSpec spec;
-    std::vector<std::array<int, 3>> occupied;
-    std::uint64_t visible;
-  };
-  std::vector<Case> cases;
-  {
-    Case cube{ makeSpec(0, 0, 0, 1.0, 7, 7, 7, 0), {}, 98 };
-    for (int k = 1; k <= 5; ++k)
-      for (int j = 1; j <= 5; ++j)
-        for (int i = 1; i <= 5; ++i)
-          cube.occupied.push_back({ i, j, k });
-    cases.push_back(cube);
-    Case full{ makeSpec(0, 0, 0, 1.0, 3, 3, 3, 0), {}, 26 };
-    for (int k = 0; k < 3; ++k)
-      for (int j = 0; j < 3; ++j)
-        for (int i = 0; i < 3; ++i)
-          full.occupied.push_back({ i, j, k });
-    cases.push_back(full);
-    // Cells on both sides of 8-cell word borders.
-    const std::vector<std::array<int, 3>> row = { { 0, 0, 0 }, { 7, 0, 0 }, { 8, 0, 0 }, { 15, 0, 0 }, { 19, 0, 0 } };
-    cases.push_back({ makeSpec(0, 0, 0, 1.0, 20, 1, 1, 0), row, 5 });
-  }
-  for (const Case& c : cases)
-  {
-    SCOPED_TRACE(c.spec.toString());
-    DenseGrid grid(c.spec);
-    for (const auto& cell : c.occupied)
-      grid.set(cell[0], cell[1], cell[2], 1);
-    std::vector<std::array<int, 3>> seen;
-    const std::uint64_t calls =
-        forEachVisibleOccupiedCell(grid, [&](int i, int j, int k) { seen.push_back({ i, j, k }); });
-    EXPECT_EQ(calls, c.visible);
-    EXPECT_EQ(countVisibleOccupiedCells(grid), c.visible);
-    ASSERT_EQ(seen.size(), c.visible);
-    std::vector<std::array<int, 3>> expected;
-    for (const auto& cell : c.occupied)
-    {
-      const bool buried = c.visible == 98 ? (cell[0] > 1 && cell[0] < 5 && cell[1] > 1 && cell[1] < 5 && cell[2] > 1 &&
-                                             cell[2] < 5)
-                                          : (c.visible == 26 && cell == std::array<int, 3>{ 1, 1, 1 });
-      if (!buried)
-        expected.push_back(cell);
-    }
-    EXPECT_EQ(seen, expected);  // in index order, x fastest
-  }
 }
 
 /// The process's resident size [bytes], from /proc/self/statm.

@@ -33,6 +33,7 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   EXPECT_EQ(loaded.max_cells, defaults.max_cells);
   EXPECT_EQ(loaded.max_dense_cells, defaults.max_dense_cells);
   EXPECT_EQ(loaded.publish_markers, defaults.publish_markers);
+  EXPECT_EQ(loaded.max_marker_cubes, defaults.max_marker_cubes);
   EXPECT_EQ(loaded.threads, defaults.threads);
   EXPECT_EQ(loaded.has_initial_grid, defaults.has_initial_grid);
 
@@ -41,7 +42,7 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
                                         "geometry_source", "strict_world", "scene_name", "probability_data_file",
                                         "reuse_latest_archive", "frame_id", "fill_interior", "ground_clearance",
                                         "projection_max_height", "max_cells", "max_dense_cells", "publish_markers",
-                                        "threads" };
+                                        "max_marker_cubes", "threads" };
   for (const std::string& name : known)
     EXPECT_TRUE(pnh.hasParam(name)) << name << " is missing from config/map_builder.yaml";
   std::vector<std::string> all;
@@ -79,6 +80,17 @@ TEST(MapBuilderConfigFile, InvalidParametersAreNamed)
   nh.setParam("geometry_source", "both");
   EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
   nh.deleteParam("geometry_source");
+  nh.setParam("max_marker_cubes", 0);
+  try
+  {
+    map_builder::loadConfig(nh);
+    FAIL() << "max_marker_cubes = 0 was accepted";
+  }
+  catch (const map_builder::core::ParameterError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("max_marker_cubes"), std::string::npos) << e.what();
+  }
+  nh.deleteParam("max_marker_cubes");
   nh.setParam("exclude_models", "robot");  // a string, not a list
   EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
   nh.deleteParam("exclude_models");

@@ -144,6 +144,70 @@ TEST(MapBuilderRos, ResponseCountsEqualTheReference)
   EXPECT_FALSE(response.probability_reused);
 }
 
+/**
+ * The markers: a DELETEALL, then CUBE_LISTs of cubes of g * 2^level (level = id / 65536). Counted
+ * cell by cell against the reference grid (no cell centre lies on a cube face in generic
+ * position): every occupied cell's centre lies in exactly one cube, there are at most
+ * max_marker_cubes cubes, and with no more occupied cells than that no cube holds a free cell.
+ */
+void expectMarkersCoverTheGrid(const visualization_msgs::MarkerArray& markers, const core::DenseGrid& expected,
+                               const std::string& frame)
+{
+  const core::GridSpec spec = expected.spec();
+  const double g = spec.grid_size;
+  int max_cubes = int(core::MapBuilderConfig().max_marker_cubes);
+  ros::NodeHandle("~").param("max_marker_cubes", max_cubes, max_cubes);
+  ASSERT_GE(markers.markers.size(), 2u);
+  EXPECT_EQ(markers.markers[0].action, visualization_msgs::Marker::DELETEALL);
+  std::vector<int> covered(spec.cellCount(), 0);
+  std::size_t cubes = 0;
+  for (std::size_t m = 1; m < markers.markers.size(); ++m)
+  {
+    const visualization_msgs::Marker& list = markers.markers[m];
+    EXPECT_EQ(list.type, visualization_msgs::Marker::CUBE_LIST);
+    EXPECT_EQ(list.action, visualization_msgs::Marker::ADD);
+    EXPECT_EQ(list.ns, "occupied_cells");
+    EXPECT_EQ(list.header.frame_id, frame);
+    const int level = list.id / 65536;
+    ASSERT_TRUE(level >= 0 && level <= 16) << list.id;
+    const double size = g * double(1 << level);
+    EXPECT_DOUBLE_EQ(list.scale.x, size);
+    EXPECT_DOUBLE_EQ(list.scale.z, size);
+    EXPECT_FALSE(list.points.empty());
+    cubes += list.points.size();
+    for (const geometry_msgs::Point& p : list.points)
+    {
+      // The cells whose centres lie inside the cube [p - size/2, p + size/2].
+      const double c[3] = { p.x, p.y, p.z };
+      const double lower[3] = { spec.origin_x, spec.origin_y, core::cellLowerZ(spec, 0) };
+      const int count[3] = { spec.nx(), spec.ny(), spec.nz() };
+      int first[3], last[3];
+      for (int a = 0; a < 3; ++a)
+      {
+        first[a] = std::max(0, int(std::ceil((c[a] - 0.5 * size - lower[a]) / g - 0.5)));
+        last[a] = std::min(count[a] - 1, int(std::floor((c[a] + 0.5 * size - lower[a]) / g - 0.5)));
+      }
+      for (int k = first[2]; k <= last[2]; ++k)
+        for (int j = first[1]; j <= last[1]; ++j)
+          for (int i = first[0]; i <= last[0]; ++i)
+            ++covered[core::cellIndex(spec, i, j, k)];
+    }
+  }
+  std::size_t occupied_uncovered = 0, covered_twice = 0, free_covered = 0;
+  for (std::size_t n = 0; n < covered.size(); ++n)
+  {
+    occupied_uncovered += expected.cells()[n] && covered[n] == 0;
+    covered_twice += covered[n] > 1;
+    free_covered += !expected.cells()[n] && covered[n] > 0;
+  }
+  EXPECT_EQ(occupied_uncovered, 0u);
+  EXPECT_EQ(covered_twice, 0u);
+  EXPECT_LE(cubes, std::size_t(max_cubes));
+  // Fewer occupied cells than the limit: nothing is merged, the cubes are occupied leaves only.
+  if (expected.occupiedCount() <= std::uint64_t(max_cubes))
+    EXPECT_EQ(free_covered, 0u);
+}
+
 TEST(MapBuilderRos, LatchedMapsArriveAndMatchTheReference)
 {
   ASSERT_TRUE(callSetGrid(testGrid()).success);
@@ -198,45 +262,7 @@ TEST(MapBuilderRos, LatchedMapsArriveAndMatchTheReference)
 
   auto markers = waitForLatched<visualization_msgs::MarkerArray>("occupied_cells_vis_array");
   ASSERT_TRUE(markers);
-  // A DELETEALL, then one CUBE_LIST per layer with shown cells: every shown cell is an occupied
-  // cell of the reference grid, in its layer, and every occupied cell with an empty face neighbour
-  // (or on the grid's faces) is shown.
-  ASSERT_GE(markers->markers.size(), 2u);
-  EXPECT_EQ(markers->markers[0].action, visualization_msgs::Marker::DELETEALL);
-  std::vector<std::uint8_t> shown(spec.cellCount(), 0);
-  for (std::size_t m = 1; m < markers->markers.size(); ++m)
-  {
-    const visualization_msgs::Marker& layer = markers->markers[m];
-    EXPECT_EQ(layer.type, visualization_msgs::Marker::CUBE_LIST);
-    EXPECT_EQ(layer.ns, "occupied_cells");
-    EXPECT_EQ(layer.header.frame_id, frame);
-    EXPECT_DOUBLE_EQ(layer.scale.x, spec.grid_size);
-    EXPECT_FALSE(layer.points.empty());
-    for (const geometry_msgs::Point& p : layer.points)
-    {
-      const int i = int(std::floor((p.x - spec.origin_x) / spec.grid_size));
-      const int j = int(std::floor((p.y - spec.origin_y) / spec.grid_size));
-      const int k = int(std::floor((p.z - spec.origin_z) / spec.grid_size)) + spec.grid_number_z_lo;
-      ASSERT_TRUE(i >= 0 && j >= 0 && k >= 0 && i < spec.nx() && j < spec.ny() && k < spec.nz());
-      EXPECT_EQ(k, layer.id);
-      EXPECT_TRUE(expected.occupied(i, j, k)) << "shown cell " << i << ", " << j << ", " << k;
-      shown[core::cellIndex(spec, i, j, k)] = 1;
-    }
-  }
-  std::size_t missing = 0;
-  for (int k = 0; k < spec.nz(); ++k)
-    for (int j = 0; j < spec.ny(); ++j)
-      for (int i = 0; i < spec.nx(); ++i)
-      {
-        const auto occupied = [&](int a, int b, int c) {
-          return a >= 0 && b >= 0 && c >= 0 && a < spec.nx() && b < spec.ny() && c < spec.nz() &&
-                 expected.occupied(a, b, c);
-        };
-        const bool buried = occupied(i - 1, j, k) && occupied(i + 1, j, k) && occupied(i, j - 1, k) &&
-                            occupied(i, j + 1, k) && occupied(i, j, k - 1) && occupied(i, j, k + 1);
-        missing += expected.occupied(i, j, k) && !buried && !shown[core::cellIndex(spec, i, j, k)];
-      }
-  EXPECT_EQ(missing, 0u);
+  expectMarkersCoverTheGrid(*markers, expected, frame);
 
   auto full = waitForLatched<octomap_msgs::Octomap>("octomap_full");
   ASSERT_TRUE(full);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include "map_builder/core/grid_spec.h"
+#include "map_builder/core/headroom_array.h"
 
 #include <cstdint>
 #include <vector>
@@ -9,22 +10,28 @@ namespace map_builder::core
 {
 /**
  * A dense 3D occupancy grid: one byte per cell, 0 free, 1 occupied, in SPEC section 1 order
- * (cellIndex()). One byte keeps the grid directly usable as the `grid_3d` message payload.
+ * (cellIndex()). One byte keeps the grid directly usable as the `grid_3d` message payload: with
+ * headroom for that message's header in front of the cells, the message is written around the grid
+ * instead of copying it (see HeadroomArray).
  */
 class DenseGrid
 {
 public:
   DenseGrid() = default;
-  /// All cells free. Does not validate `spec`; callers validate first.
-  explicit DenseGrid(const GridSpec& spec) : spec_(spec), cells_(spec.cellCount(), 0) {}
+  /// All cells free, `headroom_bytes` free bytes in front of them. Does not validate `spec`;
+  /// callers validate first.
+  explicit DenseGrid(const GridSpec& spec, std::size_t headroom_bytes = 0)
+    : spec_(spec), cells_(spec.cellCount(), headroom_bytes)
+  {
+  }
 
   const GridSpec& spec() const { return spec_; }
   std::uint8_t at(int i, int j, int k) const { return cells_[cellIndex(spec_, i, j, k)]; }
   void set(int i, int j, int k, std::uint8_t value) { cells_[cellIndex(spec_, i, j, k)] = value; }
   bool occupied(int i, int j, int k) const { return at(i, j, k) != 0; }
 
-  const std::vector<std::uint8_t>& cells() const { return cells_; }
-  std::vector<std::uint8_t>& cells() { return cells_; }
+  const CellArray& cells() const { return cells_; }
+  CellArray& cells() { return cells_; }
 
   /// Number of non-zero cells.
   std::uint64_t occupiedCount() const;
@@ -33,7 +40,7 @@ public:
 
 private:
   GridSpec spec_;
-  std::vector<std::uint8_t> cells_;
+  CellArray cells_;
 };
 
 }  // namespace map_builder::core

@@ -36,6 +36,9 @@ struct MapBuilderConfig
   std::uint64_t max_cells = DEFAULT_MAX_CELLS;
   std::uint64_t max_dense_cells = DEFAULT_MAX_DENSE_CELLS;  ///< larger grids are built tile by tile
   bool publish_markers = true;
+  /// Most cubes in `occupied_cells_vis_array`: more occupied OctoMap leaves are merged into coarser
+  /// cubes (OccupiedCubes). rviz draws this many cubes smoothly on an ordinary GPU (12 MB of points).
+  std::uint64_t max_marker_cubes = 500000;
   int threads = 0;  ///< 0 = all cores
   bool has_initial_grid = false;
   GridSpec initial_grid;

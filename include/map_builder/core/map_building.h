@@ -44,6 +44,12 @@ struct BuildOptions
   std::uint64_t max_cells = DEFAULT_MAX_CELLS;
   /// Grids of more cells are built tile by tile (buildsInTiles()).
   std::uint64_t max_dense_cells = DEFAULT_MAX_DENSE_CELLS;
+  /// Whether to make OctomapPayload::full (a tool that writes the .ot straight from the binary
+  /// payload, expandFullStream(), does without it).
+  bool octomap_full = true;
+  /// Free bytes in front of each OctoMap payload, for its message's header (the grid's are
+  /// `voxelize.headroom_bytes`).
+  OctomapHeadroom octomap_headroom;
   /// Optional work on the finished 3D grid, e.g. building the grid_3d and the marker messages: each
   /// is called once, from one of the build's threads, while the OctoMap, the 2D map and the other
   /// consumers are made from the same read-only grid. Put the longest first. An exception one

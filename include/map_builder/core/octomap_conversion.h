@@ -1,6 +1,7 @@
 #pragma once
 
 #include "map_builder/core/dense_grid.h"
+#include "map_builder/core/headroom_array.h"
 
 #include <octomap/OcTree.h>
 
@@ -32,14 +33,21 @@ constexpr const char* OCTOMAP_TREE_ID = "OcTree";
 /**
  * The tree toOcTree() builds, serialised: the `data` of the `octomap_binary` and `octomap_full`
  * messages and the payload of `.bt` / `.ot` files. Int8 bytes, as octomap_msgs/Octomap.data holds
- * them, so a message can take a payload by copy or move without conversion.
+ * them; with headroom in front (OctomapHeadroom) a message is written around a payload in place.
  */
 struct OctomapPayload
 {
-  double resolution = 0.0;         ///< g [m]: the message's `resolution`, the files' `res`
-  std::uint64_t node_count = 0;    ///< OcTree::size() (inner nodes too): the files' `size`
-  std::vector<std::int8_t> binary;  ///< byte for byte OcTree::writeBinaryData(); empty if not asked for
-  std::vector<std::int8_t> full;    ///< byte for byte OcTree::writeData(); empty if not asked for
+  double resolution = 0.0;       ///< g [m]: the message's `resolution`, the files' `res`
+  std::uint64_t node_count = 0;  ///< OcTree::size() (inner nodes too): the files' `size`
+  PayloadBytes binary;           ///< byte for byte OcTree::writeBinaryData(); empty if not asked for
+  PayloadBytes full;             ///< byte for byte OcTree::writeData(); empty if not asked for
+};
+
+/// Free bytes to keep in front of each payload (HeadroomArray), for the header of its message.
+struct OctomapHeadroom
+{
+  std::size_t binary = 0;
+  std::size_t full = 0;
 };
 
 /**
@@ -53,9 +61,11 @@ struct OctomapPayload
  * @param binary, full which payloads to produce; node_count and resolution are always set.
  * @param threads 0 = all cores; tiles are reduced and written on that many threads. The bytes never
  *        depend on it.
+ * @param headroom free bytes in front of each payload.
  * @throws GridSpecError as toOcTree().
  */
-OctomapPayload serializeOctomap(const DenseGrid& grid, bool binary = true, bool full = true, int threads = 0);
+OctomapPayload serializeOctomap(const DenseGrid& grid, bool binary = true, bool full = true, int threads = 0,
+                                const OctomapHeadroom& headroom = OctomapHeadroom());
 
 /// True when every grid cell centre is the centre of an OctoMap leaf of resolution g (within 1e-9 g).
 bool isLatticeAligned(const GridSpec& spec);

@@ -4,6 +4,7 @@
 #include "map_builder/core/grid_spec.h"
 #include "map_builder/core/triangle_mesh.h"
 
+#include <cstddef>
 #include <functional>
 #include <memory>
 #include <string>
@@ -19,6 +20,8 @@ struct VoxelizeOptions
   int threads = 0;
   /// Called now and then from the calling thread with the fraction done in [0, 1]; may be empty.
   std::function<void(double)> progress;
+  /// Free bytes the grid keeps in front of its cells (DenseGrid), for a message header written there.
+  std::size_t headroom_bytes = 0;
 };
 
 /**

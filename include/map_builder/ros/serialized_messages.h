@@ -1,6 +1,7 @@
 #pragma once
 
 #include "map_builder/core/dense_grid.h"
+#include "map_builder/core/occupied_cubes.h"
 #include "map_builder/core/octomap_conversion.h"
 
 #include <map_builder/Grid3D.h>
@@ -11,14 +12,17 @@
 #include <std_msgs/Header.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <cstddef>
+
 namespace map_builder
 {
 /*
  * The large messages of a set_grid, serialised straight from the maps into the buffer roscpp
  * sends: byte for byte what ros::serialization::serializeMessage() makes of the message struct,
  * without building the struct first. A latched publisher serialises every message it is given,
- * so building a 10M-cell grid_3d or a marker array as a struct and then publishing it copies every
- * byte twice; these write each byte once, and can run on the build's threads.
+ * so building a 10M-cell grid_3d as a struct and then publishing it copies every byte twice. The
+ * grid and the OctoMap payloads are built with headroom for their messages' headers and the
+ * messages are written around them, so their bytes exist once, shared by the maps and roscpp.
  */
 
 /**
@@ -33,25 +37,44 @@ struct Serialized
   ros::SerializedMessage bytes;
 };
 
-/// map_builder/Grid3D: `header`, the grid's GridSpec, its 0/1 cells in SPEC section 1 order.
+/// The bytes of a grid_3d message in front of its cells (length, header, spec, array length): the
+/// headroom a grid needs for serializeGrid3D() to write the message around its cells.
+std::size_t grid3DHeadroom(const std_msgs::Header& header);
+
+/// The bytes of an octomap_msgs/Octomap message in front of its data, for either payload: the
+/// headroom a payload needs for serializeOctomap() to write the message around it.
+std::size_t octomapHeadroom(const std_msgs::Header& header);
+
+/**
+ * map_builder/Grid3D: `header`, the grid's GridSpec, its 0/1 cells in SPEC section 1 order. When
+ * the grid's cells have grid3DHeadroom(header) bytes of headroom not yet taken, the message is
+ * written in place around them (the message then shares the grid's allocation); otherwise the
+ * cells are copied into a new buffer.
+ * @throws core::MapBuilderError if the message would exceed 4 GiB.
+ */
 Serialized<Grid3D> serializeGrid3D(const core::DenseGrid& grid, const std_msgs::Header& header);
 
 /**
  * octomap_msgs/Octomap of a serialised tree: the binary payload (free/occupied bits, as
- * octomap_server's octomap_binary) or the full one (log-odds), id "OcTree", resolution g.
- * @throws core::MapBuilderError if that payload was not made.
+ * octomap_server's octomap_binary) or the full one (log-odds), id "OcTree", resolution g. In place
+ * around the payload when it has octomapHeadroom(header) bytes of headroom not yet taken, as
+ * serializeGrid3D().
+ * @throws core::MapBuilderError if that payload was not made, or the message would exceed 4 GiB.
  */
 Serialized<octomap_msgs::Octomap> serializeOctomap(const core::OctomapPayload& payload, bool binary,
                                                    const std_msgs::Header& header);
 
 /**
- * visualization_msgs/MarkerArray for rviz: a DELETEALL marker, then per z layer k with a shown cell
- * one CUBE_LIST (namespace "occupied_cells", id k, cubes of edge g, one colour from blue at the
- * lowest layer through green to red at the highest) of the centres of its occupied cells, in index
- * order. A cell is shown unless its six face neighbours are all occupied (cells on the grid's faces
- * always show). One colour per marker instead of one per point keeps the array 24 bytes a cell.
+ * visualization_msgs/MarkerArray for rviz: a DELETEALL marker, then per slab of `cubes` (one cube
+ * size at one height) one CUBE_LIST: namespace "occupied_cells", id 65536 * level + z (the slab's
+ * level and z block coordinate), cubes of edge cubeSize(level) at OctoMap's node centres, one colour
+ * by the slab's height within the grid's OctoMap layers (blue at the lowest, green, red at the
+ * highest). One colour per marker instead of one per point keeps the array at 24 bytes a cube.
+ * @param spec the grid the OctoMap was built from (its lowest and highest layer set the colours).
+ * @throws core::MapBuilderError if the array would exceed 4 GiB.
  */
-Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const core::DenseGrid& grid,
+Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const core::OccupiedCubes& cubes,
+                                                                         const core::GridSpec& spec,
                                                                          const std_msgs::Header& header);
 
 }  // namespace map_builder

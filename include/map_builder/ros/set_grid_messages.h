@@ -10,6 +10,7 @@
 #include <nav_msgs/OccupancyGrid.h>
 #include <std_msgs/Header.h>
 
+#include <cstdint>
 #include <memory>
 
 namespace map_builder
@@ -23,18 +24,22 @@ struct SetGridMessages
   Serialized<octomap_msgs::Octomap> octomap_binary, octomap_full;
   Serialized<Grid3D> grid_3d;
   Serialized<visualization_msgs::MarkerArray> markers;  ///< empty (no buffer) unless asked for
+  std::uint64_t marker_cubes = 0;      ///< cubes in `markers`
+  std::uint64_t marker_leaves = 0;     ///< occupied OctoMap leaves (cubes before merging)
+  unsigned marker_min_level = 0;       ///< OccupiedCubes::minLevel(): > 0 when merged to fit
   double messages_seconds = 0.0;  ///< summed time spent making the messages (on whichever thread)
 };
 
 /**
  * The work of a set_grid before it publishes, shared by the node and the benchmark: buildMaps()
- * (with `options`), with the grid_3d and marker messages serialised from the grid and the OctoMap
- * messages from its payloads on the build's threads, then the small messages (as structs: publish()
- * serialises them). Adds its own
- * consumers to those already in `options`.
+ * (with `options`), the grid and the OctoMap payloads built with headroom for their messages, which
+ * are written around them (grid_3d, octomap_binary, octomap_full: no copy), the markers from the
+ * binary payload (OccupiedCubes, at most `max_marker_cubes` cubes) on the OctoMap's thread, then the
+ * small messages (as structs: publish() serialises them).
  * @throws what buildMaps() throws, core::MapBuilderError if a message cannot be made.
  */
 SetGridMessages buildSetGridMessages(const core::TriangleMesh& mesh, const core::GridSpec& spec,
-                                     core::BuildOptions options, const std_msgs::Header& header, bool markers);
+                                     core::BuildOptions options, const std_msgs::Header& header, bool markers,
+                                     std::uint64_t max_marker_cubes);
 
 }  // namespace map_builder
