@@ -2,6 +2,7 @@
 
 #include "map_builder/core/errors.h"
 #include "map_builder/core/map_building.h"
+#include "map_builder/core/octree_stream.h"
 
 #include <zlib.h>
 
@@ -13,6 +14,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
+#include <functional>
 #include <locale>
 #include <sstream>
 #include <sys/stat.h>
@@ -95,11 +97,13 @@ void checkMap2d(const std::string& path, const GridSpec& spec, const std::vector
 /// The map_saver pixel of a 2D map cell.
 inline std::uint8_t mapPixel(std::uint8_t cell) { return cell ? 0 : 254; }
 
-/// Run-length pairs of the binvox data section: (value, count) with 1 <= count <= 255.
+/// Run-length pairs of the binvox data section: (value, count) with 1 <= count <= 255, into any
+/// byte sink with push_back(char).
+template <class Out>
 class RunLengthEncoder
 {
 public:
-  explicit RunLengthEncoder(std::string& out) : out_(out) {}
+  explicit RunLengthEncoder(Out& out) : out_(out) {}
   void add(std::uint8_t value, std::uint64_t count)
   {
     if (count == 0)
@@ -121,7 +125,7 @@ public:
   }
 
 private:
-  std::string& out_;
+  Out& out_;
   std::uint8_t value_ = 0;
   std::uint64_t count_ = 0;
 };
@@ -144,26 +148,80 @@ void appendPngChunk(std::string& png, const char* type, const char* data, std::s
 }
 }  // namespace
 
-void writeFileAtomically(const std::string& path, const std::string& bytes)
+namespace
+{
+/// The open temporary file of writeFileAtomically(): writes go straight to it, nothing is held.
+class FileSink
+{
+public:
+  FileSink(int fd, const std::string& path) : fd_(fd), path_(path) {}
+
+  void write(const void* data, std::size_t size)
+  {
+    const char* bytes = static_cast<const char*>(data);
+    std::size_t written = 0;
+    while (written < size)
+    {
+      const ssize_t n = ::write(fd_, bytes + written, size - written);
+      if (n < 0 && errno == EINTR)
+        continue;
+      if (n <= 0)
+        fail(path_, "write failed", n < 0 ? errno : EIO);
+      written += std::size_t(n);
+    }
+  }
+  void write(const std::string& text) { write(text.data(), text.size()); }
+
+private:
+  int fd_;
+  const std::string& path_;
+};
+
+/// Bytes gathered into pieces of a fixed size before they go to a FileSink (many small writes).
+class BufferedSink
+{
+public:
+  explicit BufferedSink(FileSink& file, std::size_t capacity = std::size_t(1) << 20) : file_(file)
+  {
+    buffer_.reserve(capacity);
+  }
+  void push_back(char byte)
+  {
+    if (buffer_.size() == buffer_.capacity())
+      flush();
+    buffer_.push_back(byte);
+  }
+  void flush()
+  {
+    file_.write(buffer_.data(), buffer_.size());
+    buffer_.clear();
+  }
+
+private:
+  FileSink& file_;
+  std::string buffer_;
+};
+
+/**
+ * Writes a file to a temporary name in its directory, `produce` handing it its bytes as they are
+ * made, then fsyncs it and renames it into place: a failure leaves no file of that name.
+ */
+void writeFileAtomically(const std::string& path, const std::function<void(FileSink&)>& produce)
 {
   std::string temp = directoryOf(path) + "/." + fileName(path) + ".XXXXXX";
   const int fd = mkstemp(&temp[0]);
   if (fd < 0)
     fail(path, "cannot create a temporary file in " + directoryOf(path), errno);
-  std::size_t written = 0;
-  while (written < bytes.size())
+  try
   {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0 && errno == EINTR)
-      continue;
-    if (n <= 0)
-    {
-      const int error = n < 0 ? errno : EIO;
-      ::close(fd);
-      ::unlink(temp.c_str());
-      fail(path, "write failed", error);
-    }
-    written += std::size_t(n);
+    FileSink sink(fd, path);
+    produce(sink);
+  }
+  catch (...)
+  {
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw;
   }
   if (::fsync(fd) != 0 || ::fchmod(fd, 0644) != 0)
   {
@@ -194,30 +252,37 @@ void writeFileAtomically(const std::string& path, const std::string& bytes)
   }
 }
 
+void writeFileAtomically(const std::string& path, const std::string& bytes)
+{
+  writeFileAtomically(path, [&](FileSink& file) { file.write(bytes); });
+}
+}  // namespace
+
 std::vector<std::string> writeMapServerFiles(const std::string& base, const GridSpec& spec,
                                              const std::vector<std::uint8_t>& map2d)
 {
   const int width = spec.nx(), height = spec.ny();
   checkMap2d(base + ".pgm", spec, map2d);
-  std::string pgm = "P5\n# CREATOR: map_builder " + std::to_string(spec.grid_size) + " m/pix\n" +
-                    std::to_string(width) + " " + std::to_string(height) + "\n255\n";
-  const std::size_t header_size = pgm.size();
-  pgm.resize(header_size + std::size_t(width) * std::size_t(height));
-  // Image rows run from the top (highest y) down, as map_saver writes them.
-  for (int row = 0; row < height; ++row)
-  {
-    const int j = height - 1 - row;
-    for (int i = 0; i < width; ++i)
-      pgm[header_size + std::size_t(row) * std::size_t(width) + std::size_t(i)] =
-          char(mapPixel(map2d[std::size_t(i) + std::size_t(width) * std::size_t(j)]));
-  }
+  const std::string pgm_header = "P5\n# CREATOR: map_builder " + std::to_string(spec.grid_size) + " m/pix\n" +
+                                 std::to_string(width) + " " + std::to_string(height) + "\n255\n";
 
   const std::string yaml = "image: " + yamlScalar(fileName(base) + ".pgm") +
                            "\nresolution: " + shortestText(spec.grid_size) + "\norigin: [" +
                            shortestText(spec.origin_x) + ", " + shortestText(spec.origin_y) +
                            ", 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n\n";
 
-  writeFileAtomically(base + ".pgm", pgm);
+  writeFileAtomically(base + ".pgm", [&](FileSink& file) {
+    file.write(pgm_header);
+    // Image rows run from the top (highest y) down, as map_saver writes them.
+    std::string line(std::size_t(width), '\0');
+    for (int row = 0; row < height; ++row)
+    {
+      const std::size_t j = std::size_t(height - 1 - row);
+      for (int i = 0; i < width; ++i)
+        line[std::size_t(i)] = char(mapPixel(map2d[std::size_t(i) + std::size_t(width) * j]));
+      file.write(line);
+    }
+  });
   writeFileAtomically(base + ".yaml", yaml);
   return { base + ".pgm", base + ".yaml" };
 }
@@ -250,10 +315,13 @@ void writeOctomapFile(const std::string& path, const octomap::OcTree& tree, bool
 namespace
 {
 /// A payload of a tree of payload.node_count nodes: it always has its root, 2 bytes of binary data
-/// per inner node, 5 bytes of full data per node.
+/// per inner node, 5 bytes of full data per node. A full file is written from the binary data when
+/// the full data was not made.
 void checkOctomapPayload(const std::string& path, const OctomapPayload& payload, bool binary)
 {
-  const std::vector<std::int8_t>& data = binary ? payload.binary : payload.full;
+  if (!binary && payload.full.empty() && !payload.binary.empty())
+    binary = true;
+  const PayloadBytes& data = binary ? payload.binary : payload.full;
   const bool consistent = payload.node_count > 0 && payload.resolution > 0.0 &&
                           (binary ? !data.empty() && data.size() % 2 == 0 && data.size() / 2 < payload.node_count
                                   : data.size() == (sizeof(float) + 1) * payload.node_count);
@@ -267,10 +335,14 @@ void checkOctomapPayload(const std::string& path, const OctomapPayload& payload,
 void writeOctomapFile(const std::string& path, const OctomapPayload& payload, bool binary)
 {
   checkOctomapPayload(path, payload, binary);
-  const std::vector<std::int8_t>& data = binary ? payload.binary : payload.full;
-  std::string bytes = octomapHeader(binary, OCTOMAP_TREE_ID, payload.node_count, payload.resolution);
-  bytes.append(reinterpret_cast<const char*>(data.data()), data.size());
-  writeFileAtomically(path, bytes);
+  writeFileAtomically(path, [&](FileSink& file) {
+    file.write(octomapHeader(binary, OCTOMAP_TREE_ID, payload.node_count, payload.resolution));
+    const PayloadBytes& data = binary ? payload.binary : payload.full;
+    if (binary || !data.empty())
+      file.write(data.data(), data.size());
+    else
+      expandFullStream(payload, [&](const std::int8_t* piece, std::size_t size) { file.write(piece, size); });
+  });
 }
 
 int binvoxDimension(const GridSpec& spec) { return std::max({ spec.nx(), spec.ny(), spec.nz() }); }
@@ -289,43 +361,48 @@ void writeBinvox(const std::string& path, const DenseGrid& grid)
                           std::to_string(dim) + "^3 voxels, more than the limit of " +
                           std::to_string(MAX_BINVOX_DIM) + "^3");
   const Eigen::Vector3d min = gridMin(spec);
-  std::string out = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " + std::to_string(dim) +
-                    "\ntranslate " + shortestText(min.x()) + " " + shortestText(min.y()) + " " +
-                    shortestText(min.z()) + "\nscale " + shortestText(double(dim) * spec.grid_size) + "\ndata\n";
-  RunLengthEncoder encoder(out);
-  const std::uint64_t d = std::uint64_t(dim);
-  // binvox runs y fastest, then z, then x, across the grid's x-fastest rows: gather a block of
-  // x columns in binvox order first so the grid is read sequentially, not with stride NX.
-  constexpr int BLOCK = 64;
-  std::vector<std::uint8_t> block;
-  const std::uint8_t* cells = grid.cells().data();
-  for (int x0 = 0; x0 < nx; x0 += BLOCK)
-  {
-    const int width = std::min(BLOCK, nx - x0);
-    block.resize(std::size_t(width) * std::size_t(ny) * std::size_t(nz));
-    for (int k = 0; k < nz; ++k)
-      for (int j = 0; j < ny; ++j)
-      {
-        const std::uint8_t* row = cells + cellIndex(spec, x0, j, k);
-        for (int b = 0; b < width; ++b)
-          block[(std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny) + std::size_t(j)] = row[b];
-      }
-    for (int b = 0; b < width; ++b)
+  const std::string header = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " +
+                             std::to_string(dim) + "\ntranslate " + shortestText(min.x()) + " " +
+                             shortestText(min.y()) + " " + shortestText(min.z()) + "\nscale " +
+                             shortestText(double(dim) * spec.grid_size) + "\ndata\n";
+  writeFileAtomically(path, [&](FileSink& file) {
+    file.write(header);
+    BufferedSink out(file);
+    RunLengthEncoder<BufferedSink> encoder(out);
+    const std::uint64_t d = std::uint64_t(dim);
+    // binvox runs y fastest, then z, then x, across the grid's x-fastest rows: gather a block of
+    // x columns in binvox order first so the grid is read sequentially, not with stride NX.
+    constexpr int BLOCK = 64;
+    std::vector<std::uint8_t> block;
+    const std::uint8_t* cells = grid.cells().data();
+    for (int x0 = 0; x0 < nx; x0 += BLOCK)
     {
+      const int width = std::min(BLOCK, nx - x0);
+      block.resize(std::size_t(width) * std::size_t(ny) * std::size_t(nz));
       for (int k = 0; k < nz; ++k)
-      {
-        const std::uint8_t* column =
-            block.data() + (std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny);
         for (int j = 0; j < ny; ++j)
-          encoder.add(column[j] ? 1 : 0, 1);
-        encoder.add(0, d - std::uint64_t(ny));
+        {
+          const std::uint8_t* row = cells + cellIndex(spec, x0, j, k);
+          for (int b = 0; b < width; ++b)
+            block[(std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny) + std::size_t(j)] = row[b];
+        }
+      for (int b = 0; b < width; ++b)
+      {
+        for (int k = 0; k < nz; ++k)
+        {
+          const std::uint8_t* column =
+              block.data() + (std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny);
+          for (int j = 0; j < ny; ++j)
+            encoder.add(column[j] ? 1 : 0, 1);
+          encoder.add(0, d - std::uint64_t(ny));
+        }
+        encoder.add(0, (d - std::uint64_t(nz)) * d);
       }
-      encoder.add(0, (d - std::uint64_t(nz)) * d);
     }
-  }
-  encoder.add(0, (d - std::uint64_t(nx)) * d * d);
-  encoder.flush();
-  writeFileAtomically(path, out);
+    encoder.add(0, (d - std::uint64_t(nx)) * d * d);
+    encoder.flush();
+    out.flush();
+  });
 }
 
 void writePng(const std::string& path, const GridSpec& spec, const std::vector<std::uint8_t>& map2d)
@@ -405,14 +482,17 @@ void validateMapBasename(const std::string& basename)
   }
 }
 
-std::vector<std::string> writeAllMapFiles(const std::string& directory, const std::string& basename,
-                                          const BuiltMaps& maps)
+namespace
+{
+/// writeAllMapFiles(); with `release` (the maps themselves), each map is freed once its files are written.
+std::vector<std::string> writeMapFiles(const std::string& directory, const std::string& basename, const BuiltMaps& maps,
+                                       BuiltMaps* release)
 {
   validateMapBasename(basename);
   if (directory.empty())
     throw MapBuilderError("invalid output directory \"\": must not be empty");
   // A grid built in tiles has no dense grid, and so no .binvox.
-  const GridSpec& spec = maps.gridSpec();
+  const GridSpec spec = maps.gridSpec();
   if (spec.cellCount() == 0 || (!maps.tiled && maps.grid.cells().size() != spec.cellCount()))
     throw MapBuilderError("cannot write the " + basename + " map files: the 3D grid has " +
                           std::to_string(maps.grid.cells().size()) + " cells, its spec " +
@@ -441,22 +521,24 @@ std::vector<std::string> writeAllMapFiles(const std::string& directory, const st
     throw MapBuilderError("cannot write the " + basename + " map files in " + directory + ": " +
                           std::strerror(errno));
   const std::string base = staging + "/" + basename;
-  std::vector<std::string> names;
+  // Listed in this order; written so that the largest map, the grid, can go first.
+  std::vector<std::string> names = { basename + ".pgm", basename + ".yaml", basename + ".bt", basename + ".ot" };
+  const bool binvox = !maps.tiled && binvoxDimension(spec) <= MAX_BINVOX_DIM;
+  if (binvox)
+    names.push_back(basename + ".binvox");
+  names.push_back(basename + ".png");
   try
   {
-    for (const std::string& file : writeMapServerFiles(base, spec, maps.map2d))
-      names.push_back(file.substr(staging.size() + 1));
-    writeOctomapFile(base + ".bt", maps.octomap, true);
-    names.push_back(basename + ".bt");
-    writeOctomapFile(base + ".ot", maps.octomap, false);
-    names.push_back(basename + ".ot");
-    if (!maps.tiled && binvoxDimension(spec) <= MAX_BINVOX_DIM)
-    {
-      writeBinvox(base + ".binvox", maps.grid);
-      names.push_back(basename + ".binvox");
-    }
+    writeMapServerFiles(base, spec, maps.map2d);
     writePng(base + ".png", spec, maps.map2d);
-    names.push_back(basename + ".png");
+    if (binvox)
+      writeBinvox(base + ".binvox", maps.grid);
+    if (release)
+      release->grid = DenseGrid();
+    writeOctomapFile(base + ".ot", maps.octomap, false);
+    if (release)
+      release->octomap.full.clear();
+    writeOctomapFile(base + ".bt", maps.octomap, true);
   }
   catch (...)
   {
@@ -475,7 +557,21 @@ std::vector<std::string> writeAllMapFiles(const std::string& directory, const st
     written.push_back(folder + name);
   }
   std::filesystem::remove(staging, error);
+  if (release)
+    *release = BuiltMaps();
   return written;
+}
+}  // namespace
+
+std::vector<std::string> writeAllMapFiles(const std::string& directory, const std::string& basename,
+                                          const BuiltMaps& maps)
+{
+  return writeMapFiles(directory, basename, maps, nullptr);
+}
+
+std::vector<std::string> writeAllMapFiles(const std::string& directory, const std::string& basename, BuiltMaps&& maps)
+{
+  return writeMapFiles(directory, basename, maps, &maps);
 }
 
 }  // namespace map_builder::core

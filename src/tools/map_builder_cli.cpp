@@ -24,6 +24,7 @@
 #include <iostream>
 #include <limits>
 #include <new>
+#include <utility>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -478,6 +479,8 @@ int run(const Options& options)
       return EXIT_USAGE;
     }
   }
+  // The .ot is written from the binary payload as it is made: the full one is never held.
+  build.octomap_full = false;
   const bool tiled = map_builder::core::buildsInTiles(spec, build.max_dense_cells);
   ProgressLine progress(!options.quiet && isatty(STDERR_FILENO), tiled);
   build.voxelize.progress = [&progress](double fraction) { progress.voxelizing(fraction); };
@@ -501,10 +504,14 @@ int run(const Options& options)
 
   progress.stage("writing the map files ...");
   start = std::chrono::steady_clock::now();
+  const std::uint64_t occupied_3d = maps.occupied_3d, occupied_2d = maps.occupied_2d;
+  const double voxelize_seconds = maps.voxelize_seconds, project_seconds = maps.project_seconds,
+               octomap_seconds = maps.octomap_seconds;
   std::vector<std::string> files;
   try
   {
-    files = map_builder::core::writeAllMapFiles(options.out, options.basename, maps);
+    // Each map is freed once its files are written.
+    files = map_builder::core::writeAllMapFiles(options.out, options.basename, std::move(maps));
   }
   catch (const MapBuilderError& e)
   {
@@ -530,10 +537,10 @@ int run(const Options& options)
   if (!model.warnings.empty())
     std::cout << "warnings  " << model.warnings.size() << (options.verbose ? "" : " (--verbose lists them)") << "\n";
   std::cout << "grid      " << spec.toString() << ", " << spec.cellCount() << " cells\n"
-            << "occupied  3D " << maps.occupied_3d << " of " << spec.cellCount() << " cells, 2D "
-            << maps.occupied_2d << " of " << spec.layerCellCount() << " cells\n"
-            << "time      load " << seconds(load_seconds) << ", voxelize " << seconds(maps.voxelize_seconds)
-            << ", project " << seconds(maps.project_seconds) << ", octomap " << seconds(maps.octomap_seconds)
+            << "occupied  3D " << occupied_3d << " of " << spec.cellCount() << " cells, 2D "
+            << occupied_2d << " of " << spec.layerCellCount() << " cells\n"
+            << "time      load " << seconds(load_seconds) << ", voxelize " << seconds(voxelize_seconds)
+            << ", project " << seconds(project_seconds) << ", octomap " << seconds(octomap_seconds)
             << ", write " << seconds(write_seconds) << "\n";
   for (std::size_t f = 0; f < files.size(); ++f)
     std::cout << (f == 0 ? "files     " : "          ") << files[f] << "\n";

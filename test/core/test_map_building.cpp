@@ -240,6 +240,12 @@ TEST(MapBuilding, OctomapFilesFromThePayloadEqualTheTreeRoute)
   const auto* from_ot_tree = dynamic_cast<const octomap::OcTree*>(from_ot.get());
   ASSERT_NE(from_ot_tree, nullptr);
   EXPECT_TRUE(*from_ot_tree == *tree);
+
+  // Without the full payload the .ot is written from the binary one, byte for byte the same.
+  OctomapPayload binary_only = maps.octomap;
+  binary_only.full.clear();
+  writeOctomapFile(dir.file("from_binary.ot"), binary_only, false);
+  EXPECT_EQ(readBytes(dir.file("from_binary.ot")), ot);
 }
 
 TEST(MapBuilding, OctomapFileRefusesAnInconsistentPayload)

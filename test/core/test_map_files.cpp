@@ -523,6 +523,30 @@ TEST(MapFiles, WriteAllWritesEveryFormat)
   EXPECT_EQ(readBytes(out + "/lab.binvox").substr(0, 34), "#binvox 1\ndim 7 7 7\ntranslate -3.2");
 }
 
+TEST(MapFiles, WriteAllFromMapsItFreesWritesTheSameFiles)
+{
+  // As the command-line tool builds them: no full payload (the .ot comes from the binary one) and
+  // the maps handed over, freed as their files are written.
+  TempDir dir;
+  BuiltMaps kept = handMaps();
+  kept.grid.set(3, 2, 0, 1);
+  kept.grid.set(6, 3, 2, 1);
+  kept.octomap = serializeOctomap(kept.grid);
+  const std::vector<std::string> expected = writeAllMapFiles(dir.file("kept"), "lab", kept);
+  BuiltMaps handed = kept;
+  handed.octomap.full.clear();
+  const std::vector<std::string> written = writeAllMapFiles(dir.file("handed"), "lab", std::move(handed));
+  ASSERT_EQ(written.size(), expected.size());
+  for (std::size_t f = 0; f < written.size(); ++f)
+  {
+    EXPECT_EQ(fs::path(written[f]).filename(), fs::path(expected[f]).filename());
+    EXPECT_EQ(readBytes(written[f]), readBytes(expected[f])) << written[f];
+  }
+  EXPECT_TRUE(handed.grid.cells().empty());
+  EXPECT_TRUE(handed.octomap.binary.empty());
+  EXPECT_TRUE(handed.map2d.empty());
+}
+
 TEST(MapFiles, WriteAllPrintsNothing)
 {
   TempDir dir;

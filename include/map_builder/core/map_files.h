@@ -37,7 +37,9 @@ void writeOctomapFile(const std::string& path, const octomap::OcTree& tree, bool
 /**
  * Writes an OctoMap file from a serialised tree (serializeOctomap()): the same header as the
  * overload above (id OcTree, size = node_count, res = resolution in full precision), then
- * `payload.binary` (`.bt`, when `binary`) or `payload.full` (`.ot`). Written atomically.
+ * `payload.binary` (`.bt`, when `binary`) or `payload.full` (`.ot`); an `.ot` of a payload without
+ * `full` is written from `binary` (expandFullStream()), a piece at a time. Written atomically; the
+ * bytes go to the file as they are, never gathered in memory first.
  * @throws MapBuilderError naming the file: a payload inconsistent with its node count, or a write failure.
  */
 void writeOctomapFile(const std::string& path, const OctomapPayload& payload, bool binary);
@@ -54,7 +56,8 @@ int binvoxDimension(const GridSpec& spec);
  * (value, count 1..255) byte pairs. Voxel (x, y, z) = cell (i, j, k) has binvox index
  * x*D*D + z*D + y (y fastest, then z, then x), so voxel (x, y, z) spans
  * translate + [x, x+1]*g etc. and one voxel is one cell. The cube is D = binvoxDimension() on
- * each side; cells beyond NX, NY or NZ are written empty. Written atomically.
+ * each side; cells beyond NX, NY or NZ are written empty. Written atomically, the runs streamed to
+ * the file as they are encoded.
  * @throws MapBuilderError naming the file: D > MAX_BINVOX_DIM, or a write failure.
  */
 void writeBinvox(const std::string& path, const DenseGrid& grid);
@@ -84,5 +87,12 @@ void validateMapBasename(const std::string& basename);
  */
 std::vector<std::string> writeAllMapFiles(const std::string& directory, const std::string& basename,
                                           const BuiltMaps& maps);
+
+/**
+ * writeAllMapFiles() for maps the caller needs no more (a command-line build): each map is freed as
+ * soon as its last file is written — the dense grid after the `.binvox`, then the full payload — so
+ * the memory held falls as the files are made. `maps` is left empty (after an exception, partly freed).
+ */
+std::vector<std::string> writeAllMapFiles(const std::string& directory, const std::string& basename, BuiltMaps&& maps);
 
 }  // namespace map_builder::core
