@@ -39,7 +39,10 @@ const char* const USAGE =
     "  --model FILE        a model to measure (repeatable; default: the sample world and every\n"
     "                      fixture in test/data that loads)\n"
     "  --cell G            a cell size in metres (repeatable; default 0.10 0.05 0.02)\n"
-    "  --house             add the synthetic 20 m x 20 m x 3 m house at 0.05 m (10.2M cells)\n"
+    "  --house             add the synthetic 20 m x 20 m x 3 m house at 0.05 m (10.2M cells) and\n"
+    "                      0.02 m (155M cells)\n"
+    "  --terrain           add the synthetic 300 m x 300 m outdoor terrain with 30 m of air at 0.1 m\n"
+    "                      (2.7G cells: measured through the node's and the CLI's paths only)\n"
     "  --repo DIR          the map_builder checkout (default: $MAP_BUILDER_REPO, the current\n"
     "                      directory, or the source folder of the build folder holding this tool)\n"
     "  --runs N            runs per stage, medians printed (default 5; 3 with --quick; stages of\n"
@@ -47,7 +50,7 @@ const char* const USAGE =
     "  --threads N         worker threads, 0 = all cores (default 0)\n"
     "  --quick             fewer cases and a smaller reference sample (CI smoke)\n"
     "  --fast-only         time only the fast voxeliser (with --export-mesh, for scripts/bench_peers)\n"
-    "  --max-cells N       skip cases with more cells (default 60000000)\n"
+    "  --max-cells N       skip model and fixture cases with more cells (default 60000000)\n"
     "  --json FILE         also write every figure as JSON\n"
     "  --export-mesh DIR   write each case's triangles (<case>.ply), grid (<case>.json), fast\n"
     "                      occupancy (<case>.occ, one byte per cell) and cases.json into DIR\n"
@@ -177,6 +180,10 @@ int main(int argc, char** argv)
     else if (arg == "--house")
     {
       settings.cases.house = true;
+    }
+    else if (arg == "--terrain")
+    {
+      settings.cases.terrain = true;
     }
     else if (arg == "--fast-only")
     {

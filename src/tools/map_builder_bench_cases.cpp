@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 namespace map_builder::bench
@@ -210,9 +211,96 @@ std::string formatCell(double g)
   return out.str();
 }
 
+// ------------------------------------------------------------------------------------------ terrain
+
+namespace
+{
+/// The rolling ground's height at (x, y) [m]: three long waves, 0 to 5 m.
+double groundHeight(double x, double y)
+{
+  constexpr double TWO_PI = 6.283185307179586;
+  return 2.5 + 1.4 * std::sin(TWO_PI * x / 97.0) * std::cos(TWO_PI * y / 131.0) +
+         0.8 * std::sin(TWO_PI * (x + y) / 53.0) + 0.3 * std::cos(TWO_PI * (x - 2.0 * y) / 29.0);
+}
+
+/// A square pyramid: base centred at (cx, cy, z0) with half-width `half`, apex `height` above it.
+void addPyramid(mb::TriangleMesh& mesh, double cx, double cy, double z0, double half, double height)
+{
+  const Eigen::Vector3d apex(cx, cy, z0 + height);
+  const Eigen::Vector3d c[4] = { { cx - half, cy - half, z0 }, { cx + half, cy - half, z0 },
+                                 { cx + half, cy + half, z0 }, { cx - half, cy + half, z0 } };
+  for (int s = 0; s < 4; ++s)
+    mesh.triangles.push_back({ c[s], c[(s + 1) % 4], apex });
+  mesh.triangles.push_back({ c[0], c[2], c[1] });
+  mesh.triangles.push_back({ c[0], c[3], c[2] });
+}
+}  // namespace
+
+mb::TriangleMesh makeTerrain()
+{
+  constexpr double STEP = 2.0;
+  mb::TriangleMesh mesh;
+  const int n = int(TERRAIN_SIZE_M / STEP);
+  auto ground = [&](int a, int b) {
+    const double x = a * STEP, y = b * STEP;
+    return Eigen::Vector3d(x, y, groundHeight(x, y));
+  };
+  for (int b = 0; b < n; ++b)
+    for (int a = 0; a < n; ++a)
+    {
+      mesh.triangles.push_back({ ground(a, b), ground(a + 1, b), ground(a + 1, b + 1) });
+      mesh.triangles.push_back({ ground(a, b), ground(a + 1, b + 1), ground(a, b + 1) });
+    }
+
+  std::uint32_t lcg = 2718281u;
+  auto uniform = [&](double lo, double hi) {
+    lcg = lcg * 1664525u + 1013904223u;
+    return lo + (hi - lo) * double(lcg >> 8) / double(1u << 24);
+  };
+  // The lowest ground under a footprint (sampled at the 2 m lattice and the corners).
+  auto lowest = [&](double x0, double y0, double x1, double y1) {
+    double low = groundHeight(x0, y0);
+    for (double x = x0; x <= x1 + 1e-9; x += std::min(STEP, x1 - x0))
+      for (double y = y0; y <= y1 + 1e-9; y += std::min(STEP, y1 - y0))
+        low = std::min(low, groundHeight(x, y));
+    return low;
+  };
+  // Buildings on a 6 x 6 plan of 50 m plots, sunk 0.5 m below the lowest ground they stand on.
+  for (int row = 0; row < 6; ++row)
+    for (int col = 0; col < 6; ++col)
+    {
+      const double w = uniform(8.0, 25.0), d = uniform(8.0, 25.0), h = uniform(4.0, 18.0);
+      const double x0 = col * 50.0 + uniform(3.0, 47.0 - w), y0 = row * 50.0 + uniform(3.0, 47.0 - d);
+      const double base = lowest(x0, y0, x0 + w, y0 + d) - 0.5;
+      addBox(mesh, Eigen::Vector3d(x0, y0, base), Eigen::Vector3d(x0 + w, y0 + d, base + 0.5 + h), 4.0);
+    }
+  // Trees: a 0.4 m trunk 2.5 to 4 m high and a pyramid crown.
+  for (int t = 0; t < 400; ++t)
+  {
+    const double x = uniform(2.0, TERRAIN_SIZE_M - 2.0), y = uniform(2.0, TERRAIN_SIZE_M - 2.0);
+    const double base = groundHeight(x, y) - 0.3, trunk = uniform(2.5, 4.0);
+    addBox(mesh, Eigen::Vector3d(x - 0.2, y - 0.2, base), Eigen::Vector3d(x + 0.2, y + 0.2, base + 0.3 + trunk), 10.0);
+    addPyramid(mesh, x, y, base + 0.3 + trunk - 0.5, uniform(1.2, 2.5), uniform(3.0, 6.0));
+  }
+  return mesh;
+}
+
+mb::GridSpec terrainGrid(const mb::TriangleMesh& terrain, double g)
+{
+  // The square and the lowest ground; genericGrid() adds two cells below and at least one above.
+  const Eigen::AlignedBox3d bounds = terrain.bounds();
+  Eigen::AlignedBox3d box(bounds.min(), Eigen::Vector3d(bounds.max().x(), bounds.max().y(),
+                                                        bounds.min().z() + TERRAIN_AIR_M - 3.0 * g));
+  return genericGrid(box, g);
+}
+
 mb::TriangleMesh loadSource(const std::string& source)
 {
-  return source == HOUSE_SOURCE ? makeHouse() : mb::loadModel(source).mesh;
+  if (source == HOUSE_SOURCE)
+    return makeHouse();
+  if (source == TERRAIN_SOURCE)
+    return makeTerrain();
+  return mb::loadModel(source).mesh;
 }
 
 // ------------------------------------------------------------------------------------------ selection
@@ -286,8 +374,9 @@ std::shared_ptr<const mb::TriangleMesh> loadMesh(const std::string& source, std:
   }
 }
 
+/// The cases of one model at each cell size; `max_cells` 0: no limit (the large cases asked for by name).
 void addCases(std::vector<Case>& cases, const std::string& source, const std::string& model, bool sample_world,
-              bool default_case, const std::vector<double>& cells, const CaseSelection& selection)
+              bool default_case, const std::vector<double>& cells, std::uint64_t max_cells)
 {
   std::string error;
   const std::shared_ptr<const mb::TriangleMesh> mesh = loadMesh(source, error);
@@ -314,8 +403,8 @@ void addCases(std::vector<Case>& cases, const std::string& source, const std::st
     c.cell_m = g;
     try
     {
-      c.spec = genericGrid(mesh->bounds(), g);
-      c.spec.validate(selection.max_cells);
+      c.spec = source == TERRAIN_SOURCE ? terrainGrid(*mesh, g) : genericGrid(mesh->bounds(), g);
+      c.spec.validate(max_cells ? max_cells : std::numeric_limits<std::uint64_t>::max());
       c.cells = c.spec.cellCount();
     }
     catch (const mb::MapBuilderError& e)
@@ -338,13 +427,13 @@ std::vector<Case> selectCases(const CaseSelection& settings)
     for (const std::string& model : settings.models)
     {
       const bool sample = fs::path(model).filename() == fs::path(SAMPLE_WORLD).filename();
-      addCases(cases, model, mb::modelNameFromPath(model), sample, false, cells, settings);
+      addCases(cases, model, mb::modelNameFromPath(model), sample, false, cells, settings.max_cells);
     }
   }
   else
   {
     const fs::path repo(settings.repo);
-    addCases(cases, (repo / SAMPLE_WORLD).string(), mb::modelNameFromPath(SAMPLE_WORLD), true, true, cells, settings);
+    addCases(cases, (repo / SAMPLE_WORLD).string(), mb::modelNameFromPath(SAMPLE_WORLD), true, true, cells, settings.max_cells);
     std::vector<fs::path> fixtures;
     std::error_code error;
     for (const fs::directory_entry& entry : fs::directory_iterator(repo / FIXTURE_DIR, error))
@@ -370,12 +459,16 @@ std::vector<Case> selectCases(const CaseSelection& settings)
       }
       ++loaded;
       addCases(cases, fixture.string(), fixture.filename().string(), false, true,
-               settings.quick ? std::vector<double>{ 0.10 } : cells, settings);
+               settings.quick ? std::vector<double>{ 0.10 } : cells, settings.max_cells);
     }
   }
   if (settings.house)
   {
-    addCases(cases, HOUSE_SOURCE, HOUSE_SOURCE, false, true, { HOUSE_CELL_M }, settings);
+    addCases(cases, HOUSE_SOURCE, HOUSE_SOURCE, false, true, HOUSE_CELL_SIZES, 0);
+  }
+  if (settings.terrain)
+  {
+    addCases(cases, TERRAIN_SOURCE, TERRAIN_SOURCE, false, true, { TERRAIN_CELL_M }, 0);
   }
   return cases;
 }

@@ -17,8 +17,14 @@ namespace map_builder::bench
 constexpr const char* SAMPLE_WORLD = "models/EnvSampleWithBumpAndObstacle.wrl";
 constexpr const char* FIXTURE_DIR = "test/data";
 constexpr const char* HOUSE_SOURCE = "house";
+constexpr const char* TERRAIN_SOURCE = "terrain";
 const std::vector<double> DEFAULT_CELL_SIZES = { 0.10, 0.05, 0.02 };
-constexpr double HOUSE_CELL_M = 0.05;
+/// The house at the cell size the node was first measured at, and at the fine one (155M cells).
+const std::vector<double> HOUSE_CELL_SIZES = { 0.05, 0.02 };
+constexpr double TERRAIN_CELL_M = 0.1;
+/// The terrain's square side and the height of its grid above the lowest ground [m].
+constexpr double TERRAIN_SIZE_M = 300.0;
+constexpr double TERRAIN_AIR_M = 30.0;
 /// The grid origin sits this fraction of a cell off the g lattice (SPEC section 2, generic position).
 // Different shifts per axis: with one shift on all three, an edge along x = y through cell
 // corners stays on the lattice (the tests use the same generic position).
@@ -49,6 +55,7 @@ struct CaseSelection
   std::string repo;
   bool quick = false;
   bool house = false;
+  bool terrain = false;
   std::uint64_t max_cells = DEFAULT_MAX_BENCH_CELLS;
 };
 
@@ -59,7 +66,20 @@ struct CaseSelection
  */
 core::TriangleMesh makeHouse();
 
-/// HOUSE_SOURCE's mesh, or the model file loaded as the node loads it. @throws what loadModel() throws.
+/**
+ * A synthetic outdoor world for field robots and UAVs, TERRAIN_SIZE_M on a side: rolling ground (a
+ * height field of a few long waves, 0 to 5 m, as 2 m triangles) with 36 buildings (4 to 18 m high,
+ * sunk into the slope) and 400 trees (a trunk and a pyramid crown); about 60k triangles.
+ * Deterministic (a fixed LCG places the buildings and trees).
+ */
+core::TriangleMesh makeTerrain();
+
+/// The terrain's grid at cell size g: its square plus a margin, from just below the lowest ground
+/// to TERRAIN_AIR_M above it, origin off the lattice as genericGrid() (at 0.1 m: 2.7G cells).
+core::GridSpec terrainGrid(const core::TriangleMesh& terrain, double g);
+
+/// HOUSE_SOURCE's or TERRAIN_SOURCE's mesh, or the model file loaded as the node loads it.
+/// @throws what loadModel() throws.
 core::TriangleMesh loadSource(const std::string& source);
 
 /**

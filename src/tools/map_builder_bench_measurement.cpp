@@ -5,8 +5,10 @@
 #include "map_builder/core/grid_spec.h"
 #include "map_builder/core/map_builder_config.h"
 #include "map_builder/core/map_building.h"
+#include "map_builder/core/map_files.h"
 #include "map_builder/core/occupied_cubes.h"
 #include "map_builder/core/octomap_conversion.h"
+#include "map_builder/core/octree_stream.h"
 #include "map_builder/core/projection_2d.h"
 #include "map_builder/core/triangle_mesh.h"
 #include "map_builder/core/voxelizer.h"
@@ -25,30 +27,36 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <thread>
 
 namespace map_builder::bench
 {
+namespace fs = std::filesystem;
 namespace mb = map_builder::core;
 namespace mr = map_builder;
 
-/// The node's default (max_marker_cubes).
-const std::uint64_t MAX_MARKER_CUBES = mb::MapBuilderConfig().max_marker_cubes;
-
-double memoryBudgetBytes(double model_bytes, std::uint64_t cells)
+double nodeBudgetBytes(double message_bytes, std::uint64_t cells)
 {
-  return model_bytes + MEMORY_BYTES_PER_CELL * double(cells) + MEMORY_SLACK_BYTES;
+  return message_bytes + double(cells) + MEMORY_SLACK_BYTES;
+}
+
+double cliBudgetBytes(double largest_file_bytes, std::uint64_t cells)
+{
+  return double(cells) + largest_file_bytes + MEMORY_SLACK_BYTES;
 }
 
 namespace
 {
-// ------------------------------------------------------------------------------------------ memory
+/// The node's defaults, as config/map_builder.yaml sets them.
+const mb::MapBuilderConfig NODE_CONFIG;
 
 /// A "VmXXX:" field of /proc/self/status in bytes, or -1.
 double procStatusBytes(const char* field)
@@ -112,20 +120,40 @@ struct PublishedBytes
 {
   mr::SetGridMessages messages;
   std::vector<ros::SerializedMessage> sent;
+
+  double sentBytes() const
+  {
+    double total = 0.0;
+    for (const ros::SerializedMessage& message : sent)
+    {
+      total += double(message.num_bytes);
+    }
+    return total;
+  }
 };
+
+/// The node's build options (surface mode, the original 2D rule) with `threads`.
+mb::BuildOptions nodeOptions(int threads)
+{
+  mb::BuildOptions options;
+  options.max_cells = NODE_CONFIG.max_cells;
+  options.voxelize.threads = threads;
+  return options;
+}
 
 /**
  * What a set_grid does up to the network (MapBuilderServer::buildAndPublish()): validate, build
  * every map and message (buildSetGridMessages()), then what publish() does with each: roscpp
  * serialises the small structs, and takes the large messages' buffers as they are.
+ * @throws what the node answers a refused request with.
  */
 PublishedBytes runSetGrid(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, int threads)
 {
-  spec.validate(mb::DEFAULT_MAX_CELLS);
+  spec.validate(NODE_CONFIG.max_cells);
   (void)mb::isLatticeAligned(spec);  // the node warns on it
-  mb::BuildOptions options;  // the node's defaults: surface mode, original 2D rule
-  options.voxelize.threads = threads;
-  PublishedBytes out{ mr::buildSetGridMessages(mesh, spec, options, benchHeader(), true, MAX_MARKER_CUBES), {} };
+  PublishedBytes out{ mr::buildSetGridMessages(mesh, spec, nodeOptions(threads), benchHeader(), true,
+                                               NODE_CONFIG.max_marker_cubes),
+                      {} };
   const mr::SetGridMessages& m = out.messages;
   namespace ser = ros::serialization;
   out.sent = { ser::serializeMessage(m.map),           ser::serializeMessage(m.map.info),
@@ -133,6 +161,31 @@ PublishedBytes runSetGrid(const mb::TriangleMesh& mesh, const mb::GridSpec& spec
                ser::serializeMessage(m.grid_3d),        ser::serializeMessage(m.map_offset),
                ser::serializeMessage(m.markers) };
   return out;
+}
+
+/// Files written by the command-line tool's path, in `dir`: the largest one's size and the total.
+struct WrittenFiles
+{
+  double largest_bytes = 0.0;
+  double total_bytes = 0.0;
+};
+
+/**
+ * What map_builder_cli does after loading: buildMaps() without the full payload, then
+ * writeAllMapFiles() consuming the maps (each freed once its files are written), into `dir`.
+ */
+WrittenFiles runCli(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, int threads, const std::string& dir)
+{
+  mb::BuildOptions options = nodeOptions(threads);
+  options.octomap_full = false;
+  WrittenFiles files;
+  for (const std::string& path : mb::writeAllMapFiles(dir, "bench", mb::buildMaps(mesh, spec, options)))
+  {
+    const double size = double(fs::file_size(path));
+    files.largest_bytes = std::max(files.largest_bytes, size);
+    files.total_bytes += size;
+  }
+  return files;
 }
 
 // ------------------------------------------------------------------------------------------ octomap baseline
@@ -160,8 +213,7 @@ std::unique_ptr<octomap::OcTree> octreeByUpdateNode(const mb::DenseGrid& grid)
   return tree;
 }
 
-// ------------------------------------------------------------------------------------------ measuring
-
+// ------------------------------------------------------------------------------------------ reference
 
 mb::VoxelizeOptions voxelizeOptions(int threads)
 {
@@ -185,8 +237,8 @@ void countMismatch(bool fast, bool reference, std::uint64_t index, CaseResult& r
 
 void compareFull(const mb::DenseGrid& fast, const mb::DenseGrid& reference, CaseResult& result)
 {
-  const std::vector<std::uint8_t>& a = fast.cells();
-  const std::vector<std::uint8_t>& b = reference.cells();
+  const mb::CellArray& a = fast.cells();
+  const mb::CellArray& b = reference.cells();
   result.compared = std::min(a.size(), b.size());
   for (std::size_t n = 0; n < result.compared; ++n)
   {
@@ -244,27 +296,40 @@ void classifyMismatches(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, 
   }
 }
 
-/// Sampled reference: `count` distinct uniformly random cells (fixed seed), probed by one
-/// CellProbe per thread; the time per cell is extrapolated to the whole grid.
-void measureSampledReference(const MeasureSettings& settings, const mb::TriangleMesh& mesh, const mb::DenseGrid& fast,
-                             CaseResult& result)
+/// `count` distinct uniformly random cells of `spec` (a fixed seed), in index order.
+std::vector<std::uint64_t> sampleCells(const mb::GridSpec& spec, std::size_t count)
 {
-  const mb::GridSpec& spec = fast.spec();
   const std::uint64_t cells = spec.cellCount();
+  std::vector<std::uint64_t> sample;
+  if (cells <= count)
+  {
+    for (std::uint64_t n = 0; n < cells; ++n)
+    {
+      sample.push_back(n);
+    }
+    return sample;
+  }
   std::mt19937_64 random(20240501u);
   std::uniform_int_distribution<std::uint64_t> pick(0, cells - 1);
-  std::vector<std::uint64_t> sample;
-  sample.reserve(settings.reference_sample + settings.reference_sample / 8);
-  while (sample.size() < settings.reference_sample)
+  sample.reserve(count + count / 8);
+  while (sample.size() < count)
   {
-    for (std::size_t n = sample.size(); n < settings.reference_sample; ++n)
+    for (std::size_t n = sample.size(); n < count; ++n)
     {
       sample.push_back(pick(random));
     }
     std::sort(sample.begin(), sample.end());
     sample.erase(std::unique(sample.begin(), sample.end()), sample.end());
   }
+  return sample;
+}
 
+/// The reference's decision for each sampled cell, probed by one CellProbe per thread (timed); the
+/// time per cell is extrapolated to the whole grid.
+std::vector<std::uint8_t> probeReference(const MeasureSettings& settings, const mb::TriangleMesh& mesh,
+                                         const mb::GridSpec& spec, const std::vector<std::uint64_t>& sample,
+                                         CaseResult& result)
+{
   const Clock::time_point build_start = Clock::now();
   std::vector<std::unique_ptr<mb::ReferenceVoxelizer::CellProbe>> probes;
   probes.push_back(std::make_unique<mb::ReferenceVoxelizer::CellProbe>(mesh));
@@ -297,12 +362,64 @@ void measureSampledReference(const MeasureSettings& settings, const mb::Triangle
   });
   result.reference_sampled = true;
   result.reference_s =
-      result.reference_build_s + result.reference.median() * double(cells) / double(sample.size());
-  result.compared = sample.size();
+      result.reference_build_s + result.reference.median() * double(spec.cellCount()) / double(sample.size());
+  return decided;
+}
+
+/// Interleaves the bits of a key as the tree's depth-first walk orders its leaves: per level, x in
+/// the lowest bit, then y, then z (OctoMap's child index), the root's level highest.
+std::uint64_t treeOrder(unsigned x, unsigned y, unsigned z)
+{
+  std::uint64_t code = 0;
+  for (unsigned bit = 0; bit < 16; ++bit)
+  {
+    code |= std::uint64_t((x >> bit) & 1) << (3 * bit) | std::uint64_t((y >> bit) & 1) << (3 * bit + 1) |
+            std::uint64_t((z >> bit) & 1) << (3 * bit + 2);
+  }
+  return code;
+}
+
+/**
+ * The OctoMap's value at each sampled cell's centre, read from the binary payload: 1 occupied,
+ * 0 free, -1 unknown. One walk of the tree with the cells sorted in its order, so it costs the
+ * tree's size and no tree is built (the terrain's has tens of millions of nodes).
+ */
+std::vector<std::int8_t> octomapAtCells(const mb::OctomapPayload& payload, const mb::GridSpec& spec,
+                                        const std::vector<std::uint64_t>& sample)
+{
+  const octomap::OcTree lattice(spec.grid_size);
+  std::vector<std::pair<std::uint64_t, std::size_t>> order(sample.size());
   for (std::size_t n = 0; n < sample.size(); ++n)
   {
-    countMismatch(fast.cells()[sample[n]] != 0, decided[n] != 0, sample[n], result);
+    const CellIndex c = splitIndex(spec, sample[n]);
+    const Eigen::Vector3d centre = mb::cellCenter(spec, c.i, c.j, c.k);
+    const octomap::OcTreeKey key = lattice.coordToKey(centre.x(), centre.y(), centre.z());
+    order[n] = { treeOrder(key[0], key[1], key[2]), n };
   }
+  std::sort(order.begin(), order.end());
+  struct Walker
+  {
+    const std::vector<std::pair<std::uint64_t, std::size_t>>& order;
+    std::vector<std::int8_t> values;
+    std::size_t next = 0;
+    void inner(unsigned, int, int, int, const mb::ChildCode (&)[8]) {}
+    void innerDone(unsigned, int, int, int, bool) {}
+    void leaf(unsigned level, int x, int y, int z, bool occupied)
+    {
+      const std::uint64_t first = treeOrder(unsigned(x) << level, unsigned(y) << level, unsigned(z) << level);
+      const std::uint64_t end = first + (std::uint64_t(1) << (3 * level));
+      while (next < order.size() && order[next].first < first)
+      {
+        ++next;  // in unknown space: stays -1
+      }
+      for (; next < order.size() && order[next].first < end; ++next)
+      {
+        values[order[next].second] = occupied ? 1 : 0;
+      }
+    }
+  } walker{ order, std::vector<std::int8_t>(sample.size(), -1) };
+  mb::walkBinaryStream(payload.binary, walker);
+  return std::move(walker.values);
 }
 
 std::size_t countDifferences(const mb::DenseGrid& a, const mb::DenseGrid& b)
@@ -351,6 +468,53 @@ std::string stageLine(const char* stage, double baseline)
   line << std::setprecision(17) << "STAGE " << stage << ' ' << procStatusBytes("VmHWM") - baseline << ' '
        << procStatusBytes("VmRSS") - baseline << '\n';
   return line.str();
+}
+
+/// The peak of a child's run: "TAG baseline peak reset value..." on one line.
+std::string peakLine(const char* tag, double baseline, bool reset, std::initializer_list<double> values)
+{
+  std::ostringstream line;
+  line << std::setprecision(17) << tag << ' ' << baseline << ' '
+       << std::max(procStatusBytes("VmHWM"), procStatusBytes("VmRSS")) << ' ' << (reset ? 1 : 0);
+  for (const double value : values)
+  {
+    line << ' ' << value;
+  }
+  line << '\n';
+  return line.str();
+}
+
+/// The stages of the node's path one call at a time, everything kept alive ("stages" mode).
+std::string stagesReport(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, int threads, double baseline)
+{
+  std::string report;
+  spec.validate(NODE_CONFIG.max_cells);
+  const std_msgs::Header header = benchHeader();
+  mb::VoxelizeOptions voxelize = voxelizeOptions(threads);
+  voxelize.headroom_bytes = mr::grid3DHeadroom(header);
+  const mb::DenseGrid grid = mb::FastVoxelizer().voxelize(mesh, spec, voxelize);
+  report += stageLine("voxelize", baseline);
+  const std::vector<std::uint8_t> map2d = mb::project2d(mesh, grid, mb::ProjectionOptions(), false, threads);
+  report += stageLine("project_2d", baseline);
+  mb::OctomapHeadroom headroom;
+  headroom.binary = headroom.full = mr::octomapHeadroom(header);
+  const mb::OctomapPayload payload = mb::serializeOctomap(grid, true, true, threads, headroom);
+  report += stageLine("octomap", baseline);
+  const ros::SerializedMessage occupancy =
+      ros::serialization::serializeMessage(mr::toOccupancyGrid(spec, map2d, header));
+  const ros::SerializedMessage grid_3d = mr::serializeGrid3D(grid, header).bytes;
+  report += stageLine("msg_grid_3d", baseline);
+  const ros::SerializedMessage binary = mr::serializeOctomap(payload, true, header).bytes;
+  const ros::SerializedMessage full = mr::serializeOctomap(payload, false, header).bytes;
+  report += stageLine("msg_octomap", baseline);
+  const ros::SerializedMessage markers =
+      mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mr::gridZKeys(spec)), spec, header)
+          .bytes;
+  report += stageLine("msg_markers", baseline);
+  std::ostringstream line;
+  line << "SIZES " << grid.cells().size() << ' ' << binary.num_bytes << ' ' << full.num_bytes << ' '
+       << markers.num_bytes << '\n';
+  return report + line.str();
 }
 
 /// Runs this executable as `--memory-child SOURCE SPEC THREADS MODE` and returns its stdout, or
@@ -411,28 +575,58 @@ std::string runChild(const Case& c, int threads, const std::string& mode)
   return output;
 }
 
-MemoryResult measureMemoryInChild(const Case& c, int threads)
+/// Parses "TAG baseline peak reset values..." from a child's output into `peak` and `values`.
+void parsePeak(const std::string& output, const char* tag, ChildPeak& peak, std::vector<double*> values)
+{
+  const std::size_t at = output.find(std::string(tag) + ' ');
+  std::istringstream in(output.substr(std::min(at, output.size())));
+  std::string read_tag;
+  int reset = 0;
+  in >> read_tag >> peak.baseline_bytes >> peak.peak_bytes >> reset;
+  for (double* value : values)
+  {
+    in >> *value;
+  }
+  if (!in || read_tag != tag)
+  {
+    throw std::runtime_error(std::string("the memory child printed no ") + tag + " line");
+  }
+  peak.peak_reset = reset != 0;
+  peak.measured = true;
+}
+
+MemoryResult measureMemoryInChild(const Case& c, int threads, bool stages)
 {
   MemoryResult result;
   result.model_bytes = double(c.mesh->size() * sizeof(mb::Triangle));
-  result.budget_bytes = memoryBudgetBytes(result.model_bytes, c.spec.cellCount());
+  const std::uint64_t cells = c.spec.cellCount();
   try
   {
-    const std::string output = runChild(c, threads, "setgrid");
-    std::istringstream in(output.substr(std::min(output.find("MEMORY "), output.size())));
-    std::string tag;
-    int reset = 0;
-    double model = 0.0, max_rss = 0.0;
-    if (!(in >> tag >> model >> result.baseline_bytes >> result.peak_bytes >> reset >> max_rss))
-    {
-      throw std::runtime_error("the memory child printed no MEMORY line");
-    }
-    result.peak_reset = reset != 0;
-    result.measured = true;
-
-    std::istringstream stages(runChild(c, threads, "stages"));
-    std::string line;
-    while (std::getline(stages, line))
+    parsePeak(runChild(c, threads, "setgrid"), "NODE", result.node, { &result.message_bytes });
+    result.node_budget_bytes = nodeBudgetBytes(result.message_bytes, cells);
+  }
+  catch (const std::exception& e)
+  {
+    result.node.error = e.what();
+  }
+  try
+  {
+    parsePeak(runChild(c, threads, "cli"), "CLI", result.cli, { &result.largest_file_bytes, &result.files_bytes });
+    result.cli_budget_bytes = cliBudgetBytes(result.largest_file_bytes, cells);
+  }
+  catch (const std::exception& e)
+  {
+    result.cli.error = e.what();
+  }
+  if (!stages)
+  {
+    return result;
+  }
+  try
+  {
+    std::istringstream lines(runChild(c, threads, "stages"));
+    std::string line, tag;
+    while (std::getline(lines, line))
     {
       std::istringstream fields(line);
       StagePeak stage;
@@ -449,38 +643,47 @@ MemoryResult measureMemoryInChild(const Case& c, int threads)
   }
   catch (const std::exception& e)
   {
-    result.error = e.what();
+    result.node.error += std::string(result.node.error.empty() ? "" : "; ") + "stages: " + e.what();
   }
   return result;
 }
 
-}  // namespace
-
-CaseResult measureCase(const MeasureSettings& settings, const Case& c)
+double median(const std::vector<double>& values)
 {
-  CaseResult result;
-  result.c = c;
+  Timing t;
+  t.seconds = values;
+  return t.median();
+}
+
+/// The fast voxeliser, the reference, the stages one by one and the updateNode baseline: the
+/// dense grid's measurements. Leaves the sample and the reference's decisions for the OctoMap check.
+void measureDenseStages(const MeasureSettings& settings, const Case& c, CaseResult& result,
+                        std::vector<std::uint64_t>& sample, std::vector<std::uint8_t>& decided)
+{
   const mb::TriangleMesh& mesh = *c.mesh;
   const mb::GridSpec& spec = c.spec;
-  result.cells = spec.cellCount();
   const int runs = settings.runs;
-  progress(c.id + ": " + spec.toString() + ", " + std::to_string(result.cells) + " cells, " +
-           std::to_string(mesh.size()) + " triangles");
-
   // Fast voxeliser, all threads and one thread (the result must not depend on the count).
   mb::DenseGrid grid;
   const mb::FastVoxelizer fast;
-  result.fast = timeRuns(runs, [&]() { grid = fast.voxelize(mesh, spec, voxelizeOptions(settings.threads)); });
+  result.fast = timeRuns(runs, [&]() {
+    grid = mb::DenseGrid();
+    grid = fast.voxelize(mesh, spec, voxelizeOptions(settings.threads));
+  });
   result.occupied_3d = grid.occupiedCount();
-  mb::DenseGrid grid_1thread;
-  result.fast_1thread = timeRuns(runs, [&]() { grid_1thread = fast.voxelize(mesh, spec, voxelizeOptions(1)); });
-  result.thread_differences = countDifferences(grid, grid_1thread);
-  grid_1thread = mb::DenseGrid();
+  {
+    mb::DenseGrid grid_1thread;
+    result.fast_1thread = timeRuns(runs, [&]() {
+      grid_1thread = mb::DenseGrid();
+      grid_1thread = fast.voxelize(mesh, spec, voxelizeOptions(1));
+    });
+    result.thread_differences = countDifferences(grid, grid_1thread);
+  }
   if (settings.fast_only)
   {
     std::vector<std::uint8_t> map2d = mb::project2d(mesh, grid, mb::ProjectionOptions(), false, settings.threads);
     result.occupied_2d = std::uint64_t(std::count_if(map2d.begin(), map2d.end(), [](std::uint8_t v) { return v; }));
-    return result;
+    return;
   }
 
   // Reference: whole grid when small, else a uniform sample extrapolated.
@@ -494,14 +697,22 @@ CaseResult measureCase(const MeasureSettings& settings, const Case& c)
     });
     result.reference_s = result.reference.median();
     compareFull(grid, reference_grid, result);
+    sample = sampleCells(spec, spec.cellCount());
+    decided.assign(reference_grid.cells().begin(), reference_grid.cells().end());
   }
   else
   {
-    measureSampledReference(settings, mesh, grid, result);
+    sample = sampleCells(spec, settings.reference_sample);
+    decided = probeReference(settings, mesh, spec, sample, result);
+    result.compared = sample.size();
+    for (std::size_t n = 0; n < sample.size(); ++n)
+    {
+      countMismatch(grid.cells()[sample[n]] != 0, decided[n] != 0, sample[n], result);
+    }
   }
   classifyMismatches(mesh, spec, result);
 
-  progress(c.id + ": 2D projection, OctoMap, messages");
+  progress(c.id + ": 2D projection, OctoMap, markers");
   std::vector<std::uint8_t> map2d;
   result.project = timeRuns(runs, [&]() {
     map2d = mb::project2d(mesh, grid, mb::ProjectionOptions(), false, settings.threads);
@@ -514,15 +725,17 @@ CaseResult measureCase(const MeasureSettings& settings, const Case& c)
     payload = mb::serializeOctomap(grid, true, true, settings.threads);
   });
   result.octree_nodes = payload.node_count;
-  progress(c.id + ": OctoMap by updateNode per cell");
-  std::unique_ptr<octomap::OcTree> baseline;
-  result.octomap_update_node = timeRuns(runs, [&]() { baseline = octreeByUpdateNode(grid); });
-  result.octomap_equal = baseline->size() == payload.node_count && treeBytes(*baseline, true) == payload.binary &&
-                         treeBytes(*baseline, false) == payload.full;
-  baseline.reset();
+  if (result.cells <= UPDATE_NODE_MAX_CELLS)
+  {
+    progress(c.id + ": OctoMap by updateNode per cell");
+    std::unique_ptr<octomap::OcTree> baseline;
+    result.octomap_update_node = timeRuns(runs, [&]() { baseline = octreeByUpdateNode(grid); });
+    result.octomap_equal = baseline->size() == payload.node_count && payload.binary == treeBytes(*baseline, true) &&
+                           payload.full == treeBytes(*baseline, false);
+  }
 
-  // Each message as the node makes it for publish(): the small ones serialised by roscpp, the large
-  // ones straight from the maps (a fresh buffer per run, as publish() makes).
+  // The small messages as roscpp serialises them, and the markers (OccupiedCubes from the payload):
+  // the grid_3d and OctoMap messages are written in place around the maps, a header each.
   const std_msgs::Header header = benchHeader();
   ros::SerializedMessage message;
   const auto timeMessage = [&](auto make) {
@@ -537,59 +750,107 @@ CaseResult measureCase(const MeasureSettings& settings, const Case& c)
     ros::serialization::serializeMessage(mr::toMapOffset(spec, header));
     return ros::serialization::serializeMessage(map);
   });
-  result.bytes_occupancy = message.num_bytes;
-  result.msg_octomap_binary = timeMessage([&]() { return mr::serializeOctomap(payload, true, header).bytes; });
-  result.bytes_octomap_binary = message.num_bytes;
-  result.msg_octomap_full = timeMessage([&]() { return mr::serializeOctomap(payload, false, header).bytes; });
-  result.bytes_octomap_full = message.num_bytes;
-  result.msg_grid_3d = timeMessage([&]() { return mr::serializeGrid3D(grid, header).bytes; });
-  result.bytes_grid_3d = message.num_bytes;
   result.msg_markers = timeMessage([&]() {
-    return mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, MAX_MARKER_CUBES), spec, header).bytes;
+    return mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mr::gridZKeys(spec)), spec, header)
+        .bytes;
   });
-  result.bytes_markers = message.num_bytes;
-  message = ros::SerializedMessage();
-  payload = mb::OctomapPayload();
-  map2d = std::vector<std::uint8_t>();
-  grid = mb::DenseGrid();
+}
+}  // namespace
+
+CaseResult measureCase(const MeasureSettings& settings, const Case& c)
+{
+  CaseResult result;
+  result.c = c;
+  const mb::TriangleMesh& mesh = *c.mesh;
+  const mb::GridSpec& spec = c.spec;
+  result.cells = spec.cellCount();
+  result.large = result.cells > DENSE_MAX_CELLS;
+  progress(c.id + ": " + spec.toString() + ", " + std::to_string(result.cells) + " cells, " +
+           std::to_string(mesh.size()) + " triangles" + (result.large ? " (no dense grid in the bench)" : ""));
+
+  std::vector<std::uint64_t> sample;
+  std::vector<std::uint8_t> decided;
+  if (!result.large)
+  {
+    measureDenseStages(settings, c, result, sample, decided);
+    if (settings.fast_only)
+    {
+      return result;
+    }
+  }
 
   progress(c.id + ": set_grid path");
   std::vector<double> voxelize_s, project_s, octomap_s, messages_s;
-  result.setgrid = timeRuns(runs, [&]() {
-    const PublishedBytes run = runSetGrid(mesh, spec, settings.threads);
-    voxelize_s.push_back(run.messages.maps->voxelize_seconds);
-    project_s.push_back(run.messages.maps->project_seconds);
-    octomap_s.push_back(run.messages.maps->octomap_seconds);
-    messages_s.push_back(run.messages.messages_seconds);
-  });
-  auto median = [](const std::vector<double>& values) {
-    Timing t;
-    t.seconds = values;
-    return t.median();
-  };
+  std::optional<PublishedBytes> last;
+  try
+  {
+    result.setgrid = timeRuns(settings.runs, [&]() {
+      last.reset();
+      last = runSetGrid(mesh, spec, settings.threads);
+      voxelize_s.push_back(last->messages.maps->voxelize_seconds);
+      project_s.push_back(last->messages.maps->project_seconds);
+      octomap_s.push_back(last->messages.maps->octomap_seconds);
+      messages_s.push_back(last->messages.messages_seconds);
+    });
+  }
+  catch (const mb::MapBuilderError& e)
+  {
+    result.skipped = std::string("the node refuses it: ") + e.what();
+    return result;
+  }
   result.stage_voxelize = median(voxelize_s);
   result.stage_project = median(project_s);
   result.stage_octomap = median(octomap_s);
   result.stage_messages = median(messages_s);
+  const mr::SetGridMessages& messages = last->messages;
+  result.occupied_3d = messages.maps->occupied_3d;
+  result.occupied_2d = messages.maps->occupied_2d;
+  result.octree_nodes = messages.maps->octomap.node_count;
+  result.bytes_occupancy = last->sent[0].num_bytes + last->sent[1].num_bytes + last->sent[5].num_bytes;
+  result.bytes_octomap_binary = messages.octomap_binary.bytes.num_bytes;
+  result.bytes_octomap_full = messages.octomap_full.bytes.num_bytes;
+  result.bytes_grid_3d = messages.grid_3d.bytes.num_bytes;
+  result.bytes_markers = messages.markers.bytes.num_bytes;
+  result.marker_cubes = messages.marker_cubes;
+  result.marker_leaves = messages.marker_leaves;
+  result.marker_min_level = messages.marker_min_level;
 
-  progress(c.id + ": set_grid peak memory (child process)");
-  result.memory = measureMemoryInChild(c, settings.threads);
+  // The published OctoMap against the reference at the sampled cells (for a large case the only
+  // check of the build's cells).
+  if (result.large)
+  {
+    progress(c.id + ": reference (sampled)");
+    sample = sampleCells(spec, settings.reference_sample);
+    decided = probeReference(settings, mesh, spec, sample, result);
+  }
+  const std::vector<std::int8_t> octomap = octomapAtCells(messages.maps->octomap, spec, sample);
+  result.octomap_compared = sample.size();
+  for (std::size_t n = 0; n < sample.size(); ++n)
+  {
+    result.octomap_mismatches += octomap[n] != std::int8_t(decided[n] != 0);
+  }
+  last.reset();
+
+  progress(c.id + ": peak memory of the node's and the CLI's paths (child processes)");
+  result.memory = measureMemoryInChild(c, settings.threads, !result.large);
   return result;
 }
 
 /**
- * The child process: loads the model, resets the peak, then either runs one set_grid path with every
- * message alive at once, as the node holds them while publishing (mode "setgrid"), or the same
- * stages one call at a time, reporting the peak after each (mode "stages"). Prints on stdout.
+ * The child process: loads the model, resets the peak, then runs the node's set_grid path with every
+ * message alive at once, as the node holds them while publishing (mode "setgrid"), the command-line
+ * tool's build and files into a temporary folder ("cli"), or the node's stages one call at a time,
+ * reporting the peak after each ("stages"). Prints on stdout.
  */
 int memoryChild(const std::string& source, const std::string& spec_text, int threads, const std::string& mode)
 {
   mb::GridSpec spec;
-  if (!parseSpecArgument(spec_text, spec) || (mode != "setgrid" && mode != "stages"))
+  if (!parseSpecArgument(spec_text, spec) || (mode != "setgrid" && mode != "cli" && mode != "stages"))
   {
     std::cerr << "map_builder_bench: bad --memory-child arguments '" << spec_text << "' '" << mode << "'\n";
     return 2;
   }
+  std::string dir;
   try
   {
     const mb::TriangleMesh mesh = loadSource(source);
@@ -600,48 +861,41 @@ int memoryChild(const std::string& source, const std::string& spec_text, int thr
     if (mode == "setgrid")
     {
       const PublishedBytes run = runSetGrid(mesh, spec, threads);
-      const double peak = std::max(procStatusBytes("VmHWM"), procStatusBytes("VmRSS"));
-      std::ostringstream line;
-      line << std::setprecision(17) << "MEMORY " << double(mesh.size() * sizeof(mb::Triangle)) << ' ' << baseline
-           << ' ' << peak << ' ' << (reset ? 1 : 0) << ' ' << maxRssBytes() << '\n';
-      report = line.str();
+      report = peakLine("NODE", baseline, reset, { run.sentBytes() });
+    }
+    else if (mode == "cli")
+    {
+      dir = (fs::temp_directory_path() / "map_builder_bench_cli_XXXXXX").string();
+      if (!mkdtemp(&dir[0]))
+      {
+        throw std::runtime_error("cannot create a temporary folder: " + std::string(std::strerror(errno)));
+      }
+      spec.validate(NODE_CONFIG.max_cells);
+      const WrittenFiles files = runCli(mesh, spec, threads, dir);
+      report = peakLine("CLI", baseline, reset, { files.largest_bytes, files.total_bytes });
     }
     else
     {
-      // The calls buildMaps() and the node make, in their order, everything kept alive.
-      spec.validate(mb::DEFAULT_MAX_CELLS);
-      const mb::DenseGrid grid = mb::FastVoxelizer().voxelize(mesh, spec, voxelizeOptions(threads));
-      report += stageLine("voxelize", baseline);
-      const std::vector<std::uint8_t> map2d = mb::project2d(mesh, grid, mb::ProjectionOptions(), false, threads);
-      report += stageLine("project_2d", baseline);
-      const mb::OctomapPayload payload = mb::serializeOctomap(grid, true, true, threads);
-      report += stageLine("octomap", baseline);
-      const std_msgs::Header header = benchHeader();
-      const ros::SerializedMessage occupancy =
-          ros::serialization::serializeMessage(mr::toOccupancyGrid(spec, map2d, header));
-      const ros::SerializedMessage binary = mr::serializeOctomap(payload, true, header).bytes;
-      report += stageLine("msg_octomap_binary", baseline);
-      const ros::SerializedMessage full = mr::serializeOctomap(payload, false, header).bytes;
-      report += stageLine("msg_octomap_full", baseline);
-      const ros::SerializedMessage grid_3d = mr::serializeGrid3D(grid, header).bytes;
-      report += stageLine("msg_grid_3d", baseline);
-      const ros::SerializedMessage markers =
-          mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, MAX_MARKER_CUBES), spec, header).bytes;
-      report += stageLine("msg_markers", baseline);
-      std::ostringstream line;
-      line << "SIZES " << grid.cells().size() << ' ' << binary.num_bytes << ' ' << full.num_bytes << ' '
-           << markers.num_bytes << '\n';
-      report += line.str();
+      report = stagesReport(mesh, spec, threads, baseline);
     }
     std::cout << report << std::flush;
   }
   catch (const std::exception& e)
   {
     std::cerr << "map_builder_bench: memory child: " << e.what() << "\n";
+    if (!dir.empty())
+    {
+      std::error_code ignored;
+      fs::remove_all(dir, ignored);
+    }
     return 1;
+  }
+  if (!dir.empty())
+  {
+    std::error_code ignored;
+    fs::remove_all(dir, ignored);
   }
   return 0;
 }
-
 
 }  // namespace map_builder::bench

@@ -28,8 +28,7 @@ constexpr double LONG_RUN_S = 10.0;
 /// Stages faster than this in all their runs get more runs (bench_peers times Open3D the same way).
 constexpr double SHORT_STAGE_S = 0.02;
 constexpr int MAX_SHORT_RUNS = 200;
-/// The set_grid path's memory budget per cell and its slack.
-constexpr double MEMORY_BYTES_PER_CELL = 2.0;
+/// The slack of both memory budgets (README, "What a grid costs").
 constexpr double MEMORY_SLACK_BYTES = 64.0 * 1024.0 * 1024.0;
 
 // ------------------------------------------------------------------------------------------ timing
@@ -89,24 +88,44 @@ struct StagePeak
   double live_bytes = 0.0;
 };
 
-struct MemoryResult
+/// One run of the node's or the command-line tool's path in a child process, from its loaded model.
+struct ChildPeak
 {
   bool measured = false;
   std::string error;
-  bool peak_reset = false;  // false: the peak may include the model loader's own peak
-  double model_bytes = 0.0;
-  double baseline_bytes = 0.0;  // RSS with the model loaded, before the set_grid path
-  double peak_bytes = 0.0;      // peak RSS during the set_grid path
-  double budget_bytes = 0.0;    // model + 2 bytes/cell + 64 MiB
-  std::vector<StagePeak> stages;  // the same stages run one by one
-  double grid_bytes = 0.0, octomap_binary_bytes = 0.0, octomap_full_bytes = 0.0, marker_bytes = 0.0;
+  bool peak_reset = false;      // false: the peak may include the model loader's own peak
+  double baseline_bytes = 0.0;  // RSS with the model loaded, before the build
+  double peak_bytes = 0.0;      // peak RSS (VmHWM) during the build
 
   double deltaBytes() const { return peak_bytes - baseline_bytes; }
-  bool withinBudget() const { return deltaBytes() <= budget_bytes; }
 };
 
-/// The set_grid path's memory budget: model + MEMORY_BYTES_PER_CELL a cell + MEMORY_SLACK_BYTES.
-double memoryBudgetBytes(double model_bytes, std::uint64_t cells);
+struct MemoryResult
+{
+  double model_bytes = 0.0;
+  /// The node: buildSetGridMessages() and every message publish() sends, all alive at the end as the
+  /// latched topics keep them. Budget: those messages' bytes + 1 B/cell + 64 MiB.
+  ChildPeak node;
+  double message_bytes = 0.0;
+  double node_budget_bytes = 0.0;
+  /// map_builder_cli: buildMaps() without the full payload, then writeAllMapFiles() freeing each map.
+  /// Budget: 1 B/cell + its largest file + 64 MiB.
+  ChildPeak cli;
+  double largest_file_bytes = 0.0;
+  double files_bytes = 0.0;
+  double cli_budget_bytes = 0.0;
+  /// The node's stages one call at a time, everything kept alive, and the sizes of the large maps.
+  std::vector<StagePeak> stages;
+  double grid_bytes = 0.0, octomap_binary_bytes = 0.0, octomap_full_bytes = 0.0, marker_bytes = 0.0;
+
+  bool nodeWithinBudget() const { return node.measured && node.deltaBytes() <= node_budget_bytes; }
+  bool cliWithinBudget() const { return cli.measured && cli.deltaBytes() <= cli_budget_bytes; }
+};
+
+/// The node's budget above its loaded model: its latched messages + 1 B/cell + MEMORY_SLACK_BYTES.
+double nodeBudgetBytes(double message_bytes, std::uint64_t cells);
+/// The command-line tool's budget above its loaded model: 1 B/cell + its largest file + MEMORY_SLACK_BYTES.
+double cliBudgetBytes(double largest_file_bytes, std::uint64_t cells);
 
 // ------------------------------------------------------------------------------------------ cases
 
@@ -118,6 +137,9 @@ struct CaseResult
   std::uint64_t occupied_2d = 0;
   std::string skipped;  // non-empty: why the case was not measured
   std::vector<std::string> notes;
+  /// Too large for a dense grid in the bench (DENSE_MAX_CELLS): only the set_grid path, the CLI
+  /// path and the OctoMap against the reference are measured.
+  bool large = false;
 
   // Reference.
   bool reference_sampled = false;
@@ -129,6 +151,9 @@ struct CaseResult
   std::uint64_t reference_only = 0;  // fast 0, reference 1
   std::vector<std::uint64_t> mismatch_cells;  // the first MAX_LISTED_MISMATCHES cell indices
   std::uint64_t near_touching = 0;  // mismatches decided differently by moving the box faces <= 1e-6 m
+  /// The set_grid path's OctoMap at the sampled cells' centres against the reference.
+  std::uint64_t octomap_compared = 0;
+  std::uint64_t octomap_mismatches = 0;  // occupancy differs, or the centre is unknown
 
   // Fast voxeliser.
   Timing fast;
@@ -137,13 +162,15 @@ struct CaseResult
 
   Timing project;
   Timing octomap;  // serializeOctomap(), both payloads, as buildMaps() calls it
-  Timing octomap_update_node;
+  Timing octomap_update_node;  // not run above UPDATE_NODE_MAX_CELLS
   bool octomap_equal = false;  // payloads byte for byte the updateNode tree's, node counts equal
   std::size_t octree_nodes = 0;
 
-  Timing msg_occupancy, msg_octomap_binary, msg_octomap_full, msg_grid_3d, msg_markers;
+  Timing msg_occupancy, msg_markers;  // msg_markers: OccupiedCubes and the marker array
   std::size_t bytes_occupancy = 0, bytes_octomap_binary = 0, bytes_octomap_full = 0, bytes_grid_3d = 0,
               bytes_markers = 0;
+  std::uint64_t marker_cubes = 0, marker_leaves = 0;
+  unsigned marker_min_level = 0;
 
   Timing setgrid;
   // Medians of each set_grid stage over the set_grid runs.
@@ -156,9 +183,18 @@ struct CaseResult
   double setgridOverVoxelize() const { return fast.median() > 0.0 ? setgrid.median() / fast.median() : 0.0; }
   double octomapSpeedup() const
   {
-    return octomap.median() > 0.0 ? octomap_update_node.median() / octomap.median() : 0.0;
+    return octomap.median() > 0.0 && octomap_update_node.measured() ? octomap_update_node.median() / octomap.median()
+                                                                   : 0.0;
   }
+  /// The fast voxelisation, or for a large case the set_grid path's own voxelise stage.
+  double voxelizeSeconds() const { return fast.measured() ? fast.median() : stage_voxelize; }
 };
+
+/// Cases above this many cells get no dense grid in the bench (the fast voxeliser on its own, the
+/// one-thread run, the stages one by one): a grid the node builds in tiles need not fit.
+constexpr std::uint64_t DENSE_MAX_CELLS = 600000000;
+/// The updateNode baseline builds a pointer tree of every cell: above this it takes minutes and GBs.
+constexpr std::uint64_t UPDATE_NODE_MAX_CELLS = 20000000;
 
 /// How a run measures (from the command line).
 struct MeasureSettings
@@ -171,7 +207,7 @@ struct MeasureSettings
 };
 
 /// Measures case `c` (which must be usable): every stage, the reference, the set_grid path and its
-/// memory. @throws what a stage throws.
+/// memory. A case the node refuses comes back with `skipped` saying why. @throws what a stage throws.
 CaseResult measureCase(const MeasureSettings& settings, const Case& c);
 
 /// The memory child's main(): `--memory-child SOURCE SPEC THREADS MODE` (see measureMemoryInChild()).

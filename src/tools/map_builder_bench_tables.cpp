@@ -2,6 +2,7 @@
 
 #include "map_builder/core/errors.h"
 #include "map_builder/core/grid_spec.h"
+#include "map_builder/core/map_builder_config.h"
 
 #include <algorithm>
 #include <cctype>
@@ -240,24 +241,27 @@ std::string jsonCase(const CaseResult& r, int indent)
         .add("octree_nodes", std::uint64_t(r.octree_nodes))
         .add("speedup_update_node_over_octomap", r.octomapSpeedup());
   }
-  if (r.msg_occupancy.measured())
+  if (r.octomap_compared)
+  {
+    object.add("octomap_compared_cells", r.octomap_compared).add("octomap_mismatches", r.octomap_mismatches);
+  }
+  if (r.setgrid.measured())
   {
     JsonObject messages;
     addTiming(messages, "occupancy_grid", r.msg_occupancy, in + 2);
-    addTiming(messages, "octomap_binary", r.msg_octomap_binary, in + 2);
-    addTiming(messages, "octomap_full", r.msg_octomap_full, in + 2);
-    addTiming(messages, "grid_3d", r.msg_grid_3d, in + 2);
     addTiming(messages, "markers", r.msg_markers, in + 2);
     messages.add("bytes_occupancy_grid", std::uint64_t(r.bytes_occupancy))
         .add("bytes_octomap_binary", std::uint64_t(r.bytes_octomap_binary))
         .add("bytes_octomap_full", std::uint64_t(r.bytes_octomap_full))
         .add("bytes_grid_3d", std::uint64_t(r.bytes_grid_3d))
-        .add("bytes_markers", std::uint64_t(r.bytes_markers));
-    object.raw("messages", messages.str(in));
-  }
-  if (r.setgrid.measured())
-  {
-    object.raw("setgrid", jsonTiming(r.setgrid, in))
+        .add("bytes_markers", std::uint64_t(r.bytes_markers))
+        .add("marker_cubes", r.marker_cubes)
+        .add("marker_leaves", r.marker_leaves)
+        .add("marker_min_level", int(r.marker_min_level));
+    object.raw("messages", messages.str(in))
+        .add("octree_nodes", std::uint64_t(r.octree_nodes))
+        .add("large", r.large)
+        .raw("setgrid", jsonTiming(r.setgrid, in))
         .raw("setgrid_stages_median_s", JsonObject()
                                             .add("voxelize", r.stage_voxelize)
                                             .add("project_2d", r.stage_project)
@@ -266,9 +270,19 @@ std::string jsonCase(const CaseResult& r, int indent)
                                             .str(in))
         .add("setgrid_over_fast_voxelize", r.setgridOverVoxelize());
   }
-  if (r.memory.measured || !r.memory.error.empty())
+  const MemoryResult& m = r.memory;
+  if (m.node.measured || !m.node.error.empty() || m.cli.measured || !m.cli.error.empty())
   {
-    const MemoryResult& m = r.memory;
+    auto peak = [&](const ChildPeak& p, int pad) {
+      return JsonObject()
+          .add("measured", p.measured)
+          .add("error", p.error)
+          .add("peak_reset", p.peak_reset)
+          .add("baseline_rss_bytes", p.baseline_bytes)
+          .add("peak_rss_bytes", p.peak_bytes)
+          .add("peak_above_model_bytes", p.deltaBytes())
+          .str(pad);
+    };
     std::vector<std::string> stages;
     for (const StagePeak& stage : m.stages)
     {
@@ -279,15 +293,16 @@ std::string jsonCase(const CaseResult& r, int indent)
                            .str(in + 4));
     }
     object.raw("memory", JsonObject()
-                             .add("measured", m.measured)
-                             .add("error", m.error)
-                             .add("peak_reset", m.peak_reset)
                              .add("model_bytes", m.model_bytes)
-                             .add("baseline_rss_bytes", m.baseline_bytes)
-                             .add("peak_rss_bytes", m.peak_bytes)
-                             .add("setgrid_peak_bytes", m.deltaBytes())
-                             .add("budget_bytes", m.budget_bytes)
-                             .add("within_budget", m.measured && m.withinBudget())
+                             .raw("node", peak(m.node, in + 2))
+                             .add("node_message_bytes", m.message_bytes)
+                             .add("node_budget_bytes", m.node_budget_bytes)
+                             .add("node_within_budget", m.nodeWithinBudget())
+                             .raw("cli", peak(m.cli, in + 2))
+                             .add("cli_largest_file_bytes", m.largest_file_bytes)
+                             .add("cli_files_bytes", m.files_bytes)
+                             .add("cli_budget_bytes", m.cli_budget_bytes)
+                             .add("cli_within_budget", m.cliWithinBudget())
                              .raw("stages", jsonArray(stages, in + 2))
                              .add("grid_bytes", m.grid_bytes)
                              .add("octomap_binary_bytes", m.octomap_binary_bytes)
@@ -432,117 +447,29 @@ std::string cellsPerSecond(std::uint64_t cells, const Timing& timing)
   return timing.measured() && timing.median() > 0.0 ? formatCount(double(cells) / timing.median()) : "-";
 }
 
-}  // namespace
-
-void printTables(std::ostream& out, const std::vector<CaseResult>& results, int threads, bool fast_only)
+std::string fixedText(double value, int digits)
 {
-  Table voxels({ "case", "cells", "tris", "occupied", "reference", "ref mode", "fast", "fast 1T", "fast cells/s",
-                 "fast/ref", "mismatch", "1T vs NT" });
-  for (const CaseResult& r : results)
-  {
-    if (!r.skipped.empty())
-    {
-      continue;
-    }
-    const std::string mode =
-        !r.reference.measured()
-            ? "-"
-            : r.reference_sampled ? "sampled " + formatCount(double(r.compared))
-                                  : std::string("full") + (r.reference.single_long_run ? " (1 run)" : "");
-    voxels.add({ r.c.id, formatCount(double(r.cells)), formatCount(double(r.c.mesh->size())),
-                 formatCount(double(r.occupied_3d)), r.reference.measured() ? formatSeconds(r.reference_s) : "-", mode,
-                 formatTiming(r.fast), formatTiming(r.fast_1thread), cellsPerSecond(r.cells, r.fast),
-                 formatRatio(r.speedup()),
-                 !r.reference.measured() ? "-"
-                 : std::to_string(r.mismatches()) + "/" + formatCount(double(r.compared)) +
-                       (r.mismatches() ? " (" + std::to_string(r.near_touching) + " near)" : ""),
-                 std::to_string(r.thread_differences) });
-  }
-  voxels.print(out, "Voxelisation (medians; " + std::to_string(threads) +
-                        " threads; fast/ref = reference time / fast time; mismatch = cells where fast and "
-                        "reference differ / cells compared (near: within 1e-6 m of touching); 1T vs NT = cells "
-                        "differing between 1 and N threads)");
-  if (fast_only)
-  {
-    return;
-  }
-
-  Table stages({ "case", "2D", "octomap", "updateNode", "octo speedup", "octo equal", "msg occ", "msg octo bin",
-                 "msg octo full", "msg grid3d", "msg markers", "msg MiB" });
-  for (const CaseResult& r : results)
-  {
-    if (!r.skipped.empty())
-    {
-      continue;
-    }
-    const double message_bytes = double(r.bytes_occupancy + r.bytes_octomap_binary + r.bytes_octomap_full +
-                                        r.bytes_grid_3d + r.bytes_markers);
-    stages.add({ r.c.id, formatTiming(r.project), formatTiming(r.octomap), formatTiming(r.octomap_update_node),
-                 formatRatio(r.octomapSpeedup()), r.octomap_equal ? "yes" : "NO", formatTiming(r.msg_occupancy),
-                 formatTiming(r.msg_octomap_binary), formatTiming(r.msg_octomap_full), formatTiming(r.msg_grid_3d),
-                 formatTiming(r.msg_markers), formatMiB(message_bytes) });
-  }
-  stages.print(out, "Stages (medians; octomap = serializeOctomap, both payloads; octo speedup = updateNode-per-cell "
-                    "time / octomap time; octo equal = the payloads are byte for byte the updateNode tree's "
-                    "writeBinaryData / writeData, and the node counts equal; msg = each message serialised "
-                    "as the node hands it to publish(), occ = map + map_metadata + map_offset)");
-
-  Table path({ "case", "set_grid", "setgrid/vox", "cells/s", "voxelise", "2D", "octomap", "messages", "peak MiB",
-               "budget MiB", "model MiB", "memory" });
-  for (const CaseResult& r : results)
-  {
-    if (!r.skipped.empty())
-    {
-      continue;
-    }
-    const double total = r.stage_voxelize + r.stage_project + r.stage_octomap + r.stage_messages;
-    const MemoryResult& m = r.memory;
-    path.add({ r.c.id, formatTiming(r.setgrid), formatRatio(r.setgridOverVoxelize()),
-               cellsPerSecond(r.cells, r.setgrid),
-               percent(r.stage_voxelize, total), percent(r.stage_project, total), percent(r.stage_octomap, total),
-               percent(r.stage_messages, total), m.measured ? formatMiB(m.deltaBytes()) : "-",
-               formatMiB(m.budget_bytes), formatMiB(m.model_bytes),
-               m.measured ? (m.withinBudget() ? "ok" : "OVER") + std::string(m.peak_reset ? "" : " (no reset)")
-                          : "error" });
-  }
-  path.print(out, "set_grid path (the node's buildSetGridMessages() + the bytes publish() sends for every topic; setgrid/vox = set_grid time / fast voxelisation time; "
-                  "stage shares of the stages' summed times (OctoMap, 2D and the grid messages run side by side); "
-                  "peak = peak RSS above the loaded model, in a child process; budget = model + 2 B/cell + 64 MiB)");
-
-  Table memory({ "case", "budget", "set_grid", "voxelise", "2D", "octomap", "+octo bin", "+octo full", "+grid3d",
-                 "+markers", "grid", "octo bin", "octo full", "markers" });
-  for (const CaseResult& r : results)
-  {
-    const MemoryResult& m = r.memory;
-    if (!r.skipped.empty() || m.stages.empty())
-    {
-      continue;
-    }
-    std::vector<std::string> row = { r.c.id, formatMiB(m.budget_bytes), formatMiB(m.deltaBytes()) };
-    for (const StagePeak& stage : m.stages)
-    {
-      row.push_back(formatMiB(stage.peak_bytes));
-    }
-    row.resize(10);
-    for (double bytes : { m.grid_bytes, m.octomap_binary_bytes, m.octomap_full_bytes, m.marker_bytes })
-    {
-      row.push_back(formatMiB(bytes));
-    }
-    memory.add(row);
-  }
-  memory.print(out, "Memory, MiB (peak RSS above the loaded model after each stage, the stages run one by one with "
-                    "everything kept alive; then the sizes of the grid and the messages)");
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(digits) << value;
+  return out.str();
 }
 
-
-namespace
+/// `seconds` per cell in nanoseconds.
+std::string nanoseconds(double seconds, std::uint64_t cells)
 {
-const CaseResult* findCase(const std::vector<CaseResult>& results, bool sample_world, double cell)
+  if (!(seconds > 0.0) || cells == 0)
+  {
+    return "-";
+  }
+  const double ns = seconds / double(cells) * 1e9;
+  return fixedText(ns, ns < 10.0 ? 2 : 1);
+}
+
+const CaseResult* findHouse(const std::vector<CaseResult>& results, double cell)
 {
   for (const CaseResult& r : results)
   {
-    if (r.skipped.empty() && r.c.sample_world == sample_world && std::abs(r.c.cell_m - cell) < 1e-9 &&
-        r.setgrid.measured())
+    if (r.skipped.empty() && r.c.source == HOUSE_SOURCE && std::abs(r.c.cell_m - cell) < 1e-9 && r.setgrid.measured())
     {
       return &r;
     }
@@ -552,26 +479,238 @@ const CaseResult* findCase(const std::vector<CaseResult>& results, bool sample_w
 
 }  // namespace
 
+void printTables(std::ostream& out, const std::vector<CaseResult>& results, int threads, bool fast_only)
+{
+  Table voxels({ "case", "cells", "tris", "occupied", "reference", "ref mode", "fast", "fast 1T", "fast cells/s",
+                 "fast/ref", "mismatch", "octomap/ref", "1T vs NT" });
+  for (const CaseResult& r : results)
+  {
+    if (!r.skipped.empty())
+    {
+      continue;
+    }
+    const std::string mode =
+        !r.reference.measured()
+            ? "-"
+            : r.reference_sampled ? "sampled " + formatCount(double(r.octomap_compared ? r.octomap_compared : r.compared))
+                                  : std::string("full") + (r.reference.single_long_run ? " (1 run)" : "");
+    voxels.add({ r.c.id, formatCount(double(r.cells)), formatCount(double(r.c.mesh->size())),
+                 formatCount(double(r.occupied_3d)), r.reference.measured() ? formatSeconds(r.reference_s) : "-", mode,
+                 formatTiming(r.fast), formatTiming(r.fast_1thread), cellsPerSecond(r.cells, r.fast),
+                 formatRatio(r.speedup()),
+                 !r.compared ? "-"
+                             : std::to_string(r.mismatches()) + "/" + formatCount(double(r.compared)) +
+                                   (r.mismatches() ? " (" + std::to_string(r.near_touching) + " near)" : ""),
+                 !r.octomap_compared ? "-"
+                                     : std::to_string(r.octomap_mismatches) + "/" + formatCount(double(r.octomap_compared)),
+                 r.fast_1thread.measured() ? std::to_string(r.thread_differences) : "-" });
+  }
+  voxels.print(out, "Voxelisation (medians; " + std::to_string(threads) +
+                        " threads; fast/ref = reference time / fast time; mismatch = cells where fast and "
+                        "reference differ / cells compared (near: within 1e-6 m of touching); octomap/ref = the "
+                        "same for the set_grid path's OctoMap at the compared cells' centres (unknown counts as "
+                        "wrong); 1T vs NT = cells differing between 1 and N threads; grids over " +
+                        formatCount(double(DENSE_MAX_CELLS)) + " cells get no dense grid here: '-')");
+  if (fast_only)
+  {
+    return;
+  }
+
+  Table stages({ "case", "2D", "octomap", "updateNode", "octo speedup", "octo equal", "nodes", "markers", "cubes",
+                 "leaves", "msg MiB" });
+  for (const CaseResult& r : results)
+  {
+    if (!r.skipped.empty() || !r.setgrid.measured())
+    {
+      continue;
+    }
+    const double message_bytes = double(r.bytes_occupancy + r.bytes_octomap_binary + r.bytes_octomap_full +
+                                        r.bytes_grid_3d + r.bytes_markers);
+    stages.add({ r.c.id, formatTiming(r.project), formatTiming(r.octomap), formatTiming(r.octomap_update_node),
+                 formatRatio(r.octomapSpeedup()),
+                 r.octomap_update_node.measured() ? (r.octomap_equal ? "yes" : "NO") : "-",
+                 formatCount(double(r.octree_nodes)), formatTiming(r.msg_markers), formatCount(double(r.marker_cubes)),
+                 formatCount(double(r.marker_leaves)) + (r.marker_min_level ? " (merged)" : ""),
+                 formatMiB(message_bytes) });
+  }
+  stages.print(out, "Stages (medians; octomap = serializeOctomap, both payloads; octo speedup = updateNode-per-cell "
+                    "time / octomap time, octo equal = the payloads are byte for byte the updateNode tree's "
+                    "writeBinaryData / writeData and the node counts equal (up to " +
+                        formatCount(double(UPDATE_NODE_MAX_CELLS)) +
+                        " cells); markers = OccupiedCubes and the marker array from the binary payload; cubes of "
+                        "the occupied leaves; msg = every message publish() sends)");
+
+  Table path({ "case", "cells", "set_grid", "setgrid/vox", "octo/vox", "ns/cell", "voxelise", "2D", "octomap",
+               "messages" });
+  for (const CaseResult& r : results)
+  {
+    if (!r.skipped.empty() || !r.setgrid.measured())
+    {
+      continue;
+    }
+    const double total = r.stage_voxelize + r.stage_project + r.stage_octomap + r.stage_messages;
+    const double vox = r.voxelizeSeconds();
+    path.add({ r.c.id, formatCount(double(r.cells)), formatTiming(r.setgrid),
+               formatRatio(vox > 0.0 ? r.setgrid.median() / vox : 0.0),
+               formatRatio(vox > 0.0 ? r.stage_octomap / vox : 0.0), nanoseconds(r.setgrid.median(), r.cells),
+               percent(r.stage_voxelize, total), percent(r.stage_project, total), percent(r.stage_octomap, total),
+               percent(r.stage_messages, total) });
+  }
+  path.print(out, "set_grid path (the node's buildSetGridMessages() + the bytes publish() sends for every topic; "
+                  "setgrid/vox and octo/vox = set_grid and its OctoMap stage against the fast voxelisation (a "
+                  "large case: its own voxelise stage); ns/cell = set_grid time per cell; stage shares of the "
+                  "stages' summed times (OctoMap, 2D and the messages run side by side))");
+
+  const CaseResult* house = findHouse(results, 0.05);
+  if (house)
+  {
+    Table cost({ "case", "voxelise", "2D", "octomap", "messages", "set_grid", "vs house@0.05" });
+    const auto stage_costs = [](const CaseResult& r) {
+      return std::vector<double>{ r.voxelizeSeconds(), r.stage_project, r.stage_octomap, r.stage_messages,
+                                  r.setgrid.median() };
+    };
+    const std::vector<double> base = stage_costs(*house);
+    for (const CaseResult& r : results)
+    {
+      if (!r.skipped.empty() || !r.setgrid.measured())
+      {
+        continue;
+      }
+      std::vector<std::string> row = { r.c.id };
+      const std::vector<double> costs = stage_costs(r);
+      for (const double c : costs)
+      {
+        row.push_back(nanoseconds(c, r.cells));
+      }
+      std::string ratios;
+      for (std::size_t n = 0; n < costs.size(); ++n)
+      {
+        const double ratio = (costs[n] / double(r.cells)) / (base[n] / double(house->cells));
+        ratios += (n ? " " : "") + (std::isfinite(ratio) ? fixedText(ratio, 2) : std::string("-"));
+      }
+      row.push_back(ratios);
+      cost.add(row);
+    }
+    cost.print(out, "Cost per cell, ns (median stage time / cells; voxelise = the fast voxeliser, or a large case's "
+                    "own stage; vs house@0.05 = each column's per-cell cost over the house's at 0.05 m)");
+  }
+
+  Table memory({ "case", "node peak", "messages", "node budget", "node", "CLI peak", "largest file", "CLI budget",
+                 "CLI", "node RSS", "CLI RSS" });
+  for (const CaseResult& r : results)
+  {
+    const MemoryResult& m = r.memory;
+    if (!r.skipped.empty() || !(m.node.measured || m.cli.measured))
+    {
+      continue;
+    }
+    const auto verdict = [](const ChildPeak& p, bool ok) {
+      return p.measured ? std::string(ok ? "ok" : "OVER") + (p.peak_reset ? "" : " (no reset)") : "error";
+    };
+    memory.add({ r.c.id, m.node.measured ? formatMiB(m.node.deltaBytes()) : "-", formatMiB(m.message_bytes),
+                 formatMiB(m.node_budget_bytes), verdict(m.node, m.nodeWithinBudget()),
+                 m.cli.measured ? formatMiB(m.cli.deltaBytes()) : "-", formatMiB(m.largest_file_bytes),
+                 formatMiB(m.cli_budget_bytes), verdict(m.cli, m.cliWithinBudget()),
+                 m.node.measured ? formatMiB(m.node.peak_bytes) : "-",
+                 m.cli.measured ? formatMiB(m.cli.peak_bytes) : "-" });
+  }
+  memory.print(out, "Peak memory, MiB, each path in a child process (peak = peak RSS above the loaded model; node = "
+                    "buildSetGridMessages() with every latched message alive, budget = those messages + 1 B/cell + "
+                    "64 MiB; CLI = map_builder_cli's build and files, budget = 1 B/cell + its largest file + 64 "
+                    "MiB; RSS = the whole process's peak, model and libraries included)");
+
+  Table stage_memory({ "case", "voxelise", "2D", "octomap", "+grid3d", "+octo msgs", "+markers", "grid", "octo bin",
+                       "octo full", "markers" });
+  for (const CaseResult& r : results)
+  {
+    const MemoryResult& m = r.memory;
+    if (!r.skipped.empty() || m.stages.empty())
+    {
+      continue;
+    }
+    std::vector<std::string> row = { r.c.id };
+    for (const StagePeak& stage : m.stages)
+    {
+      row.push_back(formatMiB(stage.peak_bytes));
+    }
+    row.resize(7);
+    for (double bytes : { m.grid_bytes, m.octomap_binary_bytes, m.octomap_full_bytes, m.marker_bytes })
+    {
+      row.push_back(formatMiB(bytes));
+    }
+    stage_memory.add(row);
+  }
+  stage_memory.print(out, "Memory by stage, MiB (peak RSS above the loaded model after each of the node's stages, run "
+                          "one by one with everything kept alive; the messages are written around the grid and the "
+                          "payloads; then the sizes of the grid and the messages)");
+}
+
+namespace
+{
+const CaseResult* findCase(const std::vector<CaseResult>& results, bool sample_world, double cell)
+{
+  for (const CaseResult& r : results)
+  {
+    if (r.skipped.empty() && r.c.sample_world == sample_world && std::abs(r.c.cell_m - cell) < 1e-9 &&
+        r.setgrid.measured() && r.c.source != HOUSE_SOURCE)
+    {
+      return &r;
+    }
+  }
+  return nullptr;
+}
+
+const CaseResult* findSource(const std::vector<CaseResult>& results, const char* source, double cell)
+{
+  for (const CaseResult& r : results)
+  {
+    if (r.skipped.empty() && r.c.source == source && std::abs(r.c.cell_m - cell) < 1e-9 && r.setgrid.measured())
+    {
+      return &r;
+    }
+  }
+  return nullptr;
+}
+
+const CaseResult* findAny(const std::vector<CaseResult>& results, const char* source)
+{
+  for (const CaseResult& r : results)
+  {
+    if (r.c.source == source)
+    {
+      return &r;
+    }
+  }
+  return nullptr;
+}
+}  // namespace
+
 std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
 {
   std::vector<TargetLine> lines;
-  auto fixed = [](double value, int digits) {
-    std::ostringstream out;
-    out << std::fixed << std::setprecision(digits) << value;
-    return out.str();
-  };
-
   {
     TargetLine speed{ "fast >= 1000x the FCL reference on every case with >= 1M cells", "n/a",
                       "no case with >= 1M cells" };
     TargetLine agree{ "fast == reference on every cell compared (SPEC 2, generic grids)", "n/a", "no cell compared" };
+    TargetLine octomap{ "the set_grid path's OctoMap == reference at every compared cell's centre", "n/a",
+                        "no cell compared" };
     double worst = 0.0;
-    std::string worst_case, offenders;
-    std::uint64_t mismatches = 0, near = 0, compared = 0;
+    std::string worst_case, offenders, octomap_offenders;
+    std::uint64_t mismatches = 0, near = 0, compared = 0, octomap_wrong = 0, octomap_compared = 0;
     bool any = false;
     for (const CaseResult& r : results)
     {
-      if (!r.skipped.empty() || !r.reference.measured())
+      if (!r.skipped.empty())
+      {
+        continue;
+      }
+      octomap_wrong += r.octomap_mismatches;
+      octomap_compared += r.octomap_compared;
+      if (r.octomap_mismatches)
+      {
+        octomap_offenders += (octomap_offenders.empty() ? "" : ", ") + r.c.id + " " + std::to_string(r.octomap_mismatches);
+      }
+      if (!r.compared)
       {
         continue;
       }
@@ -604,19 +743,27 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
                         " lie within 1e-6 m of touching (FCL's tolerance)";
       }
     }
+    if (octomap_compared)
+    {
+      octomap.status = octomap_wrong == 0 ? "PASS" : "FAIL";
+      octomap.detail = std::to_string(octomap_wrong) + " wrong or unknown in " + std::to_string(octomap_compared) +
+                       " cells" + (octomap_wrong ? " (" + octomap_offenders + ")" : "");
+    }
     lines.push_back(speed);
     lines.push_back(agree);
+    lines.push_back(octomap);
   }
   lines.push_back({ "fast >= 3x Open3D VoxelGrid.create_from_triangle_mesh_within_bounds", "n/a",
                     "run scripts/bench_peers" });
   {
-    TargetLine line{ "set_grid path <= 3x fast voxelisation on grids >= 10M cells", "n/a",
-                     "no case with >= 10M cells (add --house)" };
+    TargetLine line{ "set_grid path <= 3x fast voxelisation on grids >= 10M cells of 0.05 m and coarser", "n/a",
+                     "no such case (add --house)" };
     std::string detail;
     bool ok = true, any = false;
     for (const CaseResult& r : results)
     {
-      if (r.skipped.empty() && r.setgrid.measured() && r.cells >= SETGRID_TARGET_MIN_CELLS)
+      if (r.skipped.empty() && r.setgrid.measured() && r.fast.measured() && r.cells >= SETGRID_TARGET_MIN_CELLS &&
+          r.c.cell_m >= LINEARITY_COARSE_M - 1e-9)
       {
         any = true;
         ok = ok && r.setgridOverVoxelize() <= TARGET_SETGRID_OVER_VOXELIZE;
@@ -631,6 +778,20 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     lines.push_back(line);
   }
   {
+    TargetLine line{ "house at 0.02 m: OctoMap stage <= 2x fast voxelisation, set_grid <= 4x", "n/a",
+                     "needs --house" };
+    if (const CaseResult* fine = findSource(results, HOUSE_SOURCE, LINEARITY_FINE_M))
+    {
+      const double vox = fine->voxelizeSeconds();
+      const double octo = fine->stage_octomap / vox, total = fine->setgrid.median() / vox;
+      line.status = octo <= TARGET_FINE_OCTOMAP_OVER_VOXELIZE && total <= TARGET_FINE_SETGRID_OVER_VOXELIZE ? "PASS"
+                                                                                                           : "FAIL";
+      line.detail = "OctoMap " + formatRatio(octo) + ", set_grid " + formatRatio(total) + " (voxelise " +
+                    formatSeconds(vox) + ")";
+    }
+    lines.push_back(line);
+  }
+  {
     TargetLine line{ "OctoMap build >= 20x faster than updateNode per cell (bytes equal)", "n/a",
                      "no case with >= 1M cells" };
     double worst = 0.0;
@@ -639,7 +800,7 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     for (const CaseResult& r : results)
     {
       // Small grids measure fixed costs; the target is about real maps.
-      if (r.skipped.empty() && r.octomap.measured() && r.cells >= REFERENCE_TARGET_MIN_CELLS)
+      if (r.skipped.empty() && r.octomap_update_node.measured() && r.cells >= REFERENCE_TARGET_MIN_CELLS)
       {
         equal = equal && r.octomap_equal;
         if (!any || r.octomapSpeedup() < worst)
@@ -658,53 +819,152 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     }
     lines.push_back(line);
   }
-  {
-    TargetLine line{ "set_grid peak memory <= model + 2 B/cell + 64 MiB", "n/a", "" };
+  const auto budgetLine = [&](const char* name, bool node) {
+    TargetLine line{ name, "n/a", "no case measured" };
     bool any = false, ok = true;
     double worst_fraction = 0.0;
-    std::string worst_case;
+    std::string worst_case, errors;
     for (const CaseResult& r : results)
     {
-      if (r.skipped.empty() && r.memory.measured)
+      const MemoryResult& m = r.memory;
+      const ChildPeak& peak = node ? m.node : m.cli;
+      if (!r.skipped.empty())
+      {
+        continue;
+      }
+      if (!peak.error.empty())
+      {
+        ok = false;
+        errors += (errors.empty() ? "" : ", ") + r.c.id + ": " + peak.error;
+      }
+      if (!peak.measured)
+      {
+        continue;
+      }
+      any = true;
+      const double budget = node ? m.node_budget_bytes : m.cli_budget_bytes;
+      ok = ok && (node ? m.nodeWithinBudget() : m.cliWithinBudget());
+      const double fraction = peak.deltaBytes() / budget;
+      if (fraction >= worst_fraction)
+      {
+        worst_fraction = fraction;
+        worst_case = r.c.id + " " + formatMiB(peak.deltaBytes()) + " of " + formatMiB(budget) + " MiB";
+      }
+    }
+    if (any || !errors.empty())
+    {
+      line.status = ok ? "PASS" : "FAIL";
+      line.detail = any ? "closest " + worst_case + " (" + fixedText(100.0 * worst_fraction, 0) + "% of budget)" : "";
+      if (!errors.empty())
+      {
+        line.detail += (line.detail.empty() ? "" : "; ") + errors;
+      }
+    }
+    return line;
+  };
+  lines.push_back(budgetLine("node peak memory <= its latched messages + 1 B/cell + 64 MiB", true));
+  lines.push_back(budgetLine("CLI peak memory <= 1 B/cell + its largest file + 64 MiB", false));
+  {
+    TargetLine line{ "cost per cell at 0.02 m <= at 0.05 m (sample world: fast, set_grid; house: every stage)", "n/a",
+                     "needs the sample world or the house at 0.05 and 0.02 m" };
+    std::string detail;
+    bool ok = true, any = false;
+    const CaseResult* coarse = findCase(results, true, LINEARITY_COARSE_M);
+    const CaseResult* fine = findCase(results, true, LINEARITY_FINE_M);
+    auto growth = [](const CaseResult& fine_case, double fine_s, const CaseResult& coarse_case, double coarse_s) {
+      return (fine_s / double(fine_case.cells)) / (coarse_s / double(coarse_case.cells));
+    };
+    if (coarse && fine)
+    {
+      const double fast_growth = growth(*fine, fine->fast.median(), *coarse, coarse->fast.median());
+      const double setgrid_growth = growth(*fine, fine->setgrid.median(), *coarse, coarse->setgrid.median());
+      any = true;
+      ok = fast_growth <= TARGET_PER_CELL_GROWTH && setgrid_growth <= TARGET_PER_CELL_GROWTH;
+      detail = "sample world 0.02/0.05: fast " + fixedText(fast_growth, 2) + ", set_grid " +
+               fixedText(setgrid_growth, 2);
+    }
+    const CaseResult* house_coarse = findSource(results, HOUSE_SOURCE, LINEARITY_COARSE_M);
+    const CaseResult* house_fine = findSource(results, HOUSE_SOURCE, LINEARITY_FINE_M);
+    if (house_coarse && house_fine)
+    {
+      const char* names[5] = { "voxelise", "2D", "octomap", "messages", "set_grid" };
+      const double fine_s[5] = { house_fine->voxelizeSeconds(), house_fine->stage_project, house_fine->stage_octomap,
+                                 house_fine->stage_messages, house_fine->setgrid.median() };
+      const double coarse_s[5] = { house_coarse->voxelizeSeconds(), house_coarse->stage_project,
+                                   house_coarse->stage_octomap, house_coarse->stage_messages,
+                                   house_coarse->setgrid.median() };
+      detail += std::string(detail.empty() ? "" : "; ") + "house 0.02/0.05:";
+      for (int n = 0; n < 5; ++n)
+      {
+        const double g = growth(*house_fine, fine_s[n], *house_coarse, coarse_s[n]);
+        ok = ok && g <= TARGET_PER_CELL_GROWTH;
+        detail += std::string(" ") + names[n] + " " + fixedText(g, 2);
+      }
+      any = true;
+    }
+    if (any)
+    {
+      line.status = ok ? "PASS" : "FAIL";
+      line.detail = detail;
+    }
+    lines.push_back(line);
+  }
+  {
+    TargetLine line{ "terrain at 0.1 m: node and CLI complete, peak RSS <= 2 GB, set_grid per cell <= house@0.05's",
+                     "n/a", "needs --terrain" };
+    if (const CaseResult* terrain = findAny(results, TERRAIN_SOURCE))
+    {
+      const CaseResult* house = findSource(results, HOUSE_SOURCE, LINEARITY_COARSE_M);
+      const MemoryResult& m = terrain->memory;
+      if (!terrain->skipped.empty())
+      {
+        line.status = "FAIL";
+        line.detail = terrain->skipped;
+      }
+      else
+      {
+        const bool completed = m.node.measured && m.cli.measured;
+        const bool small = completed && m.node.peak_bytes <= TARGET_TERRAIN_PEAK_BYTES &&
+                           m.cli.peak_bytes <= TARGET_TERRAIN_PEAK_BYTES;
+        const double per_cell = terrain->setgrid.median() / double(terrain->cells);
+        const double house_per_cell = house ? house->setgrid.median() / double(house->cells) : 0.0;
+        line.status = small && house && per_cell <= house_per_cell ? "PASS" : "FAIL";
+        line.detail = "peak RSS node " + (m.node.measured ? formatMiB(m.node.peak_bytes) : "error " + m.node.error) +
+                      ", CLI " + (m.cli.measured ? formatMiB(m.cli.peak_bytes) : "error " + m.cli.error) +
+                      " MiB; set_grid " + nanoseconds(terrain->setgrid.median(), terrain->cells) + " ns/cell" +
+                      (house ? " against the house's " + nanoseconds(house->setgrid.median(), house->cells)
+                             : std::string(" (no house@0.05 to compare: add --house)"));
+      }
+    }
+    lines.push_back(line);
+  }
+  {
+    TargetLine line{ "markers <= max_marker_cubes cubes", "n/a", "" };
+    std::uint64_t most = 0;
+    std::string most_case;
+    bool any = false;
+    for (const CaseResult& r : results)
+    {
+      if (r.skipped.empty() && r.setgrid.measured())
       {
         any = true;
-        ok = ok && r.memory.withinBudget();
-        const double fraction = r.memory.deltaBytes() / r.memory.budget_bytes;
-        if (fraction >= worst_fraction)
+        if (r.marker_cubes >= most)
         {
-          worst_fraction = fraction;
-          worst_case = r.c.id + " " + formatMiB(r.memory.deltaBytes()) + " of " + formatMiB(r.memory.budget_bytes) +
-                       " MiB";
+          most = r.marker_cubes;
+          most_case = r.c.id;
         }
       }
     }
     if (any)
     {
-      line.status = ok ? "PASS" : "FAIL";
-      line.detail = "closest " + worst_case + " (" + fixed(100.0 * worst_fraction, 0) + "% of budget)";
-    }
-    lines.push_back(line);
-  }
-  {
-    TargetLine line{ "cost per cell at 0.02 m <= at 0.05 m (sample world)", "n/a",
-                     "needs the sample world at 0.05 and 0.02 m" };
-    const CaseResult* coarse = findCase(results, true, LINEARITY_COARSE_M);
-    const CaseResult* fine = findCase(results, true, LINEARITY_FINE_M);
-    if (coarse && fine)
-    {
-      auto perCell = [](const CaseResult& r, const Timing& t) { return t.median() / double(r.cells); };
-      const double fast_growth = perCell(*fine, fine->fast) / perCell(*coarse, coarse->fast);
-      const double setgrid_growth = perCell(*fine, fine->setgrid) / perCell(*coarse, coarse->setgrid);
-      line.status = fast_growth <= TARGET_PER_CELL_GROWTH && setgrid_growth <= TARGET_PER_CELL_GROWTH ? "PASS" : "FAIL";
-      line.detail = "per-cell cost ratio 0.02/0.05: fast voxelise " + fixed(fast_growth, 2) + ", set_grid " +
-                    fixed(setgrid_growth, 2) + " (cells x" + fixed(double(fine->cells) / double(coarse->cells), 1) +
-                    ", time x" + fixed(fine->setgrid.median() / coarse->setgrid.median(), 1) + ")";
+      const std::uint64_t limit = mb::MapBuilderConfig().max_marker_cubes;
+      line.status = most <= limit ? "PASS" : "FAIL";
+      line.detail = "most " + std::to_string(most) + " (" + most_case + ") of " + std::to_string(limit);
     }
     lines.push_back(line);
   }
   return lines;
 }
-
 
 std::string jsonReport(const std::vector<CaseResult>& results, const std::vector<TargetLine>& targets, int threads,
                        int runs, bool fast_only)
