@@ -8,30 +8,46 @@ namespace map_builder::core
 {
 namespace
 {
-/// Per level and z: the occupied leaves, and the inner nodes with an occupied leaf below.
+/// Per level and z (from first[level]): the occupied leaves, and the inner nodes with an occupied
+/// leaf below.
 struct CubeCounts
 {
   std::vector<std::uint64_t> leaves[OCTREE_ROOT_LEVEL + 1];
   std::vector<std::uint64_t> inners[OCTREE_ROOT_LEVEL + 1];
+  int first[OCTREE_ROOT_LEVEL + 1];
 
-  CubeCounts()
+  explicit CubeCounts(std::pair<int, int> z_keys)
   {
     for (unsigned level = 0; level <= OCTREE_ROOT_LEVEL; ++level)
     {
-      leaves[level].assign(std::size_t(65536) >> level, 0);
-      inners[level].assign(std::size_t(65536) >> level, 0);
+      first[level] = z_keys.first >> level;
+      const std::size_t count = std::size_t((z_keys.second >> level) - first[level] + 1);
+      leaves[level].assign(count, 0);
+      inners[level].assign(count, 0);
     }
   }
-  void inner(unsigned, int, int, int, const ChildCode (&)[8]) {}
-  void leaf(unsigned level, int, int, int z, bool occupied)
+  // The occupied leaves are counted from their parent's codes: children 0-3 lie at z 2z, 4-7 at 2z + 1.
+  static constexpr bool VISITS_LEAVES = false;
+  void inner(unsigned level, int, int, int z, std::uint16_t codes)
   {
-    if (occupied)
-      ++leaves[level][std::size_t(z)];
+    const std::uint16_t occupied = (codes >> 1) & ~codes & 0x5555;  // code 2: an occupied leaf
+    if (occupied & 0x00FF)
+      at(leaves[level - 1], 2 * z - first[level - 1]) += bitCount16(occupied & 0x00FF);
+    if (occupied & 0xFF00)
+      at(leaves[level - 1], 2 * z + 1 - first[level - 1]) += bitCount16(occupied & 0xFF00);
   }
+  bool descend(unsigned) const { return true; }
+  void leaf(unsigned, int, int, int, bool) {}
   void innerDone(unsigned level, int, int, int z, bool occupied)
   {
     if (occupied)
-      ++inners[level][std::size_t(z)];
+      ++at(inners[level], z - first[level]);
+  }
+  static std::uint64_t& at(std::vector<std::uint64_t>& counts, int z)
+  {
+    if (unsigned(z) >= counts.size())
+      throw MapBuilderError("OctoMap binary stream: an occupied node outside the grid's layers");
+    return counts[std::size_t(z)];
   }
 };
 
@@ -44,12 +60,15 @@ std::uint64_t sum(const std::vector<std::uint64_t>& counts)
 }
 }  // namespace
 
-OccupiedCubes::OccupiedCubes(const OctomapPayload& payload, std::uint64_t max_cubes)
-  : binary_(&payload.binary), resolution_(payload.resolution)
+OccupiedCubes::OccupiedCubes(const OctomapPayload& payload, std::uint64_t max_cubes, std::pair<int, int> z_keys)
+  : binary_(&payload.binary), z_keys_(z_keys), resolution_(payload.resolution)
 {
   if (max_cubes == 0)
     throw MapBuilderError("max_marker_cubes = 0: at least one cube must be allowed");
-  CubeCounts counts;
+  if (z_keys.first < 0 || z_keys.second >= (1 << OCTREE_ROOT_LEVEL) || z_keys.first > z_keys.second)
+    throw MapBuilderError("OccupiedCubes: z keys [" + std::to_string(z_keys.first) + ", " +
+                          std::to_string(z_keys.second) + "] are not a range of OctoMap keys");
+  CubeCounts counts(z_keys);
   walkBinaryStream(payload.binary, counts);
 
   std::uint64_t leaves_at_or_above[OCTREE_ROOT_LEVEL + 2] = {};
@@ -72,7 +91,7 @@ OccupiedCubes::OccupiedCubes(const OctomapPayload& payload, std::uint64_t max_cu
     {
       const std::uint64_t n = counts.leaves[level][z] + (level == min_level_ ? counts.inners[level][z] : 0);
       if (n)
-        slabs_.push_back({ level, int(z), n });
+        slabs_.push_back({ level, counts.first[level] + int(z), n });
     }
   }
 }

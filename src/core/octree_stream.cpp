@@ -19,8 +19,10 @@ class InnerOccupancy
 public:
   explicit InnerOccupancy(std::size_t inner_nodes) : bits_((inner_nodes + 63) / 64, 0) {}
 
-  void inner(unsigned level, int, int, int, const ChildCode (&)[8]) { open_[level] = next_++; }
+  void inner(unsigned level, int, int, int, std::uint16_t) { open_[level] = next_++; }
   void leaf(unsigned, int, int, int, bool) {}
+  static constexpr bool VISITS_LEAVES = true;
+  bool descend(unsigned) const { return true; }
   void innerDone(unsigned level, int, int, int, bool occupied)
   {
     if (occupied)
@@ -47,14 +49,16 @@ public:
     buffer_.resize(std::max(FULL_RECORD_BYTES, chunk_bytes - chunk_bytes % FULL_RECORD_BYTES));
   }
 
-  void inner(unsigned, int, int, int, const ChildCode (&codes)[8])
+  void inner(unsigned, int, int, int, std::uint16_t codes)
   {
     std::uint8_t mask = 0;
     for (unsigned c = 0; c < 8; ++c)
-      mask |= std::uint8_t(codes[c] != ChildCode::UNKNOWN) << c;
+      mask |= std::uint8_t(childCode(codes, c) != ChildCode::UNKNOWN) << c;
     record(occupancy_.occupied(next_inner_++), mask);
   }
   void leaf(unsigned, int, int, int, bool occupied) { record(occupied, 0); }
+  static constexpr bool VISITS_LEAVES = true;
+  bool descend(unsigned) const { return true; }
   void innerDone(unsigned, int, int, int, bool) {}
 
   std::uint64_t finish()

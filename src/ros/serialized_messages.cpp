@@ -4,7 +4,6 @@
 #include "map_builder/ros/msg_conversions.h"
 
 #include <boost/shared_array.hpp>
-#include <octomap/OcTree.h>
 
 #include <algorithm>
 #include <cmath>
@@ -138,6 +137,12 @@ double keyCentre(unsigned level, int z)
 }
 }  // namespace
 
+std::pair<int, int> gridZKeys(const core::GridSpec& spec)
+{
+  return { core::octreeKey(spec.grid_size, core::cellCenter(spec, 0, 0, 0).z()),
+           core::octreeKey(spec.grid_size, core::cellCenter(spec, 0, 0, spec.nz() - 1).z()) };
+}
+
 std::size_t grid3DHeadroom(const std_msgs::Header& header)
 {
   return 4 + ser::serializationLength(header) + ser::serializationLength(map_builder::GridSpec()) + 4;
@@ -184,9 +189,8 @@ Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const 
   slab.pose.orientation.w = 1.0;
 
   // Colours run over the OctoMap keys of the grid's lowest and highest layer.
-  const octomap::OcTree lattice(spec.grid_size);
-  const double key_low = lattice.coordToKey(core::cellCenter(spec, 0, 0, 0).z());
-  const double key_high = lattice.coordToKey(core::cellCenter(spec, 0, 0, spec.nz() - 1).z());
+  const std::pair<int, int> z_keys = gridZKeys(spec);
+  const double key_low = z_keys.first, key_high = z_keys.second;
   const auto color = [&](const core::OccupiedCubes::Slab& s) {
     return heightColor(key_high > key_low ? std::clamp((keyCentre(s.level, s.z) - key_low) / (key_high - key_low), 0.0, 1.0)
                                           : 0.0);
@@ -202,7 +206,7 @@ Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const 
   stream.next(std::uint32_t(1 + cubes.slabs().size()));
   stream.next(clear);
   // Each slab's marker is written up to its points, which the walk below fills in at each slab's cursor.
-  std::vector<std::uint8_t*> cursors[core::OCTREE_ROOT_LEVEL + 1];
+  std::vector<std::uint8_t*> cursors[core::OCTREE_ROOT_LEVEL + 1];  // per level, z from cubes.firstZ(level)
   for (const core::OccupiedCubes::Slab& s : cubes.slabs())
   {
     slab.id = int(65536 * s.level) + s.z;
@@ -212,8 +216,8 @@ Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const 
     stream.next(std::uint32_t(s.count));
     std::vector<std::uint8_t*>& level_cursors = cursors[s.level];
     if (level_cursors.empty())
-      level_cursors.assign(std::size_t(65536) >> s.level, nullptr);
-    level_cursors[std::size_t(s.z)] = stream.advance(std::uint32_t(POINT_BYTES * s.count));
+      level_cursors.assign(std::size_t(cubes.zCount(s.level)), nullptr);
+    level_cursors[std::size_t(s.z - cubes.firstZ(s.level))] = stream.advance(std::uint32_t(POINT_BYTES * s.count));
     writeMarkerAfterPoints(stream, slab);
   }
   expectFilled(stream, "occupied_cells_vis_array");
@@ -221,7 +225,7 @@ Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const 
   cubes.forEach([&](unsigned level, int x, int y, int z) {
     const double centre[3] = { core::octreeBlockCentre(resolution, level, x), core::octreeBlockCentre(resolution, level, y),
                                core::octreeBlockCentre(resolution, level, z) };
-    std::uint8_t*& out = cursors[level][std::size_t(z)];
+    std::uint8_t*& out = cursors[level][std::size_t(z - cubes.firstZ(level))];
     std::memcpy(out, centre, sizeof(centre));
     out += POINT_BYTES;
   });

@@ -379,6 +379,31 @@ std::uint64_t treeOrder(unsigned x, unsigned y, unsigned z)
   return code;
 }
 
+/// Reads the OctoMap's leaves for the cells of `order` (sorted by treeOrder()), in one pass.
+struct SampleWalker
+{
+  const std::vector<std::pair<std::uint64_t, std::size_t>>& order;
+  std::vector<std::int8_t> values;
+  std::size_t next = 0;
+  void inner(unsigned, int, int, int, std::uint16_t) {}
+  static constexpr bool VISITS_LEAVES = true;
+  bool descend(unsigned) const { return true; }
+  void innerDone(unsigned, int, int, int, bool) {}
+  void leaf(unsigned level, int x, int y, int z, bool occupied)
+  {
+    const std::uint64_t first = treeOrder(unsigned(x) << level, unsigned(y) << level, unsigned(z) << level);
+    const std::uint64_t end = first + (std::uint64_t(1) << (3 * level));
+    while (next < order.size() && order[next].first < first)
+    {
+      ++next;  // in unknown space: stays -1
+    }
+    for (; next < order.size() && order[next].first < end; ++next)
+    {
+      values[order[next].second] = occupied ? 1 : 0;
+    }
+  }
+};
+
 /**
  * The OctoMap's value at each sampled cell's centre, read from the binary payload: 1 occupied,
  * 0 free, -1 unknown. One walk of the tree with the cells sorted in its order, so it costs the
@@ -397,27 +422,7 @@ std::vector<std::int8_t> octomapAtCells(const mb::OctomapPayload& payload, const
     order[n] = { treeOrder(key[0], key[1], key[2]), n };
   }
   std::sort(order.begin(), order.end());
-  struct Walker
-  {
-    const std::vector<std::pair<std::uint64_t, std::size_t>>& order;
-    std::vector<std::int8_t> values;
-    std::size_t next = 0;
-    void inner(unsigned, int, int, int, const mb::ChildCode (&)[8]) {}
-    void innerDone(unsigned, int, int, int, bool) {}
-    void leaf(unsigned level, int x, int y, int z, bool occupied)
-    {
-      const std::uint64_t first = treeOrder(unsigned(x) << level, unsigned(y) << level, unsigned(z) << level);
-      const std::uint64_t end = first + (std::uint64_t(1) << (3 * level));
-      while (next < order.size() && order[next].first < first)
-      {
-        ++next;  // in unknown space: stays -1
-      }
-      for (; next < order.size() && order[next].first < end; ++next)
-      {
-        values[order[next].second] = occupied ? 1 : 0;
-      }
-    }
-  } walker{ order, std::vector<std::int8_t>(sample.size(), -1) };
+  SampleWalker walker{ order, std::vector<std::int8_t>(sample.size(), -1) };
   mb::walkBinaryStream(payload.binary, walker);
   return std::move(walker.values);
 }

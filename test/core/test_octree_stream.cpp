@@ -68,8 +68,10 @@ struct LeafCollector
 {
   std::vector<Leaf> leaves;
   std::uint64_t inner_nodes = 0;
-  void inner(unsigned, int, int, int, const ChildCode (&)[8]) { ++inner_nodes; }
+  void inner(unsigned, int, int, int, std::uint16_t) { ++inner_nodes; }
   void leaf(unsigned level, int x, int y, int z, bool occupied) { leaves.emplace_back(level, x, y, z, occupied); }
+  static constexpr bool VISITS_LEAVES = true;
+  bool descend(unsigned) const { return true; }
   void innerDone(unsigned, int, int, int, bool) {}
 };
 
@@ -128,6 +130,16 @@ TEST(OctreeStream, LeavesAreTheUpdateNodeTreesLeaves)
     std::sort(collector.leaves.begin(), collector.leaves.end());
     EXPECT_EQ(collector.leaves, leavesOf(*tree));
     EXPECT_EQ(2 * collector.inner_nodes, payload.binary.size());
+  }
+}
+
+TEST(OctreeStream, KeysAreOctomapsKeys)
+{
+  for (const double resolution : { 0.02, 0.05, 0.1, 0.3 })
+  {
+    const octomap::OcTree tree(resolution);
+    for (const double c : { -655.0, -3.7, -0.01, 0.0, 0.004, 0.05, 2.5, 17.3, 655.0 })
+      EXPECT_EQ(octreeKey(resolution, c), int(tree.coordToKey(c))) << resolution << " " << c;
   }
 }
 
@@ -273,6 +285,22 @@ TEST(OccupiedCubes, UnmergedCubesAreTheOccupiedLeaves)
     const OctomapPayload payload = serializeOctomap(grid, true, false, 1);
     const OccupiedCubes cubes(payload, 1u << 30);
     const std::vector<std::array<int, 4>> expected = expectedCubes(*tree, 0);
+    // Bounded by the grid's lowest and highest layer keys the cubes are the same.
+    const GridSpec& g = grid.spec();
+    const OccupiedCubes bounded(payload, 1u << 30,
+                                { octreeKey(g.grid_size, cellCenter(g, 0, 0, 0).z()),
+                                  octreeKey(g.grid_size, cellCenter(g, 0, 0, g.nz() - 1).z()) });
+    EXPECT_EQ(cubesOf(bounded), cubesOf(cubes));
+    if (grid.occupiedCount() > 0)
+    {
+      // A range that leaves out the top layer's key is refused, not silently cut.
+      const int top = octreeKey(g.grid_size, cellCenter(g, 0, 0, g.nz() - 1).z());
+      bool top_occupied = false;
+      for (const auto& cube : expected)
+        top_occupied = top_occupied || (cube[0] == 0 && cube[3] == top);
+      if (top_occupied)
+        EXPECT_THROW(OccupiedCubes(payload, 1u << 30, { 0, top - 1 }), MapBuilderError);
+    }
     EXPECT_FALSE(cubes.merged());
     EXPECT_EQ(cubes.count(), expected.size());
     EXPECT_EQ(cubes.leafCount(), expected.size());

@@ -4,6 +4,7 @@
 #include "map_builder/core/octree_stream.h"
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace map_builder::core
@@ -32,9 +33,12 @@ public:
 
   /**
    * @param max_cubes the most cubes to show, >= 1.
-   * @throws MapBuilderError for max_cubes == 0 or a malformed binary payload.
+   * @param z_keys the OctoMap z keys of the lowest and the highest cell layer (octreeKey()), which
+   *        bound every cube's height; the whole key range by default.
+   * @throws MapBuilderError for max_cubes == 0, a malformed binary payload, or a leaf outside z_keys.
    */
-  OccupiedCubes(const OctomapPayload& payload, std::uint64_t max_cubes);
+  OccupiedCubes(const OctomapPayload& payload, std::uint64_t max_cubes,
+                std::pair<int, int> z_keys = { 0, (1 << OCTREE_ROOT_LEVEL) - 1 });
 
   std::uint64_t count() const { return count_; }
   /// The occupied leaves of the tree (the cube count before merging).
@@ -47,6 +51,9 @@ public:
   double cubeSize(unsigned level) const { return resolution_ * double(1u << level); }
   /// Every slab holding a cube, by level, then z.
   const std::vector<Slab>& slabs() const { return slabs_; }
+  /// The z block coordinates a cube of `level` can have: [first, first + count).
+  int firstZ(unsigned level) const { return z_keys_.first >> level; }
+  int zCount(unsigned level) const { return (z_keys_.second >> level) - (z_keys_.first >> level) + 1; }
 
   /// Calls f(level, x, y, z) for every cube (block coordinates at its level, octreeBlockCentre()),
   /// in stream order, walking the payload again.
@@ -63,7 +70,10 @@ private:
   {
     unsigned min_level;
     F& f;
-    void inner(unsigned, int, int, int, const ChildCode (&)[8]) {}
+    void inner(unsigned, int, int, int, std::uint16_t) {}
+    static constexpr bool VISITS_LEAVES = true;
+    /// Below the merging level only whether a leaf is occupied counts.
+    bool descend(unsigned level) const { return level > min_level; }
     void leaf(unsigned level, int x, int y, int z, bool occupied)
     {
       if (occupied && level >= min_level)
@@ -77,6 +87,7 @@ private:
   };
 
   const PayloadBytes* binary_;
+  std::pair<int, int> z_keys_;
   double resolution_ = 0.0;
   std::uint64_t count_ = 0;
   std::uint64_t leaf_count_ = 0;

@@ -3,6 +3,7 @@
 #include "map_builder/core/errors.h"
 #include "map_builder/core/octomap_conversion.h"
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -45,6 +46,29 @@ inline double octreeBlockCentre(double resolution, unsigned level, int index)
   return (double(index - (32768 >> level)) + 0.5) * (resolution * double(1u << level));
 }
 
+/// OctoMap's key of a coordinate [m] at resolution g, as OcTree::coordToKey() computes it.
+inline int octreeKey(double resolution, double coordinate)
+{
+  return int(std::floor((1.0 / resolution) * coordinate)) + 32768;
+}
+
+/// Child c's code in an inner node's two stream bytes (low byte children 0-3, 2 bits each).
+inline ChildCode childCode(std::uint16_t codes, unsigned c)
+{
+  return ChildCode((codes >> (2 * c)) & 3);
+}
+
+/// The set bits of a 16-bit word (without the popcnt instruction the build may not target,
+/// __builtin_popcount() is a library call).
+inline unsigned bitCount16(std::uint16_t v)
+{
+  unsigned x = v;
+  x = x - ((x >> 1) & 0x5555u);
+  x = (x & 0x3333u) + ((x >> 2) & 0x3333u);
+  x = (x + (x >> 4)) & 0x0F0Fu;
+  return (x + (x >> 8)) & 0x1Fu;
+}
+
 namespace detail
 {
 template <class Visitor>
@@ -52,7 +76,7 @@ class BinaryStreamWalker
 {
 public:
   BinaryStreamWalker(const std::int8_t* data, std::size_t size, Visitor& visitor)
-    : pos_(data), end_(data + size), visitor_(visitor)
+    : pos_(reinterpret_cast<const std::uint8_t*>(data)), end_(pos_ + size), visitor_(visitor)
   {
   }
 
@@ -72,28 +96,45 @@ private:
   {
     if (end_ - pos_ < 2)
       throw MapBuilderError("OctoMap binary stream: truncated inside a node at level " + std::to_string(level));
-    const unsigned low = std::uint8_t(pos_[0]), high = std::uint8_t(pos_[1]);
+    const std::uint16_t codes = std::uint16_t(pos_[0] | pos_[1] << 8);
     pos_ += 2;
-    ChildCode codes[8];
-    for (unsigned c = 0; c < 8; ++c)
-      codes[c] = ChildCode(((c < 4 ? low : high) >> (2 * (c & 3))) & 3);
     visitor_.inner(level, x, y, z, codes);
+    // Children of a level-1 node are cells: none may be inner (code 3 has both bits set).
+    if (level == 1 && (codes & (codes >> 1) & 0x5555))
+      throw MapBuilderError("OctoMap binary stream: an inner node below the leaf level");
+    if (!visitor_.descend(level))
+    {
+      const bool below = skipChildren(level, codes);
+      visitor_.innerDone(level, x, y, z, below);
+      return below;
+    }
     bool occupied = false;
+    if constexpr (!Visitor::VISITS_LEAVES)
+    {
+      // Only the inner children need a step: the visitor reads the leaves from `codes`.
+      const std::uint16_t low = codes & 0x5555, high = (codes >> 1) & 0x5555;
+      occupied = (high & ~low) != 0;
+      nodes_ += std::uint64_t(bitCount16(std::uint16_t(low | high)));
+      for (std::uint16_t inner = low & high; inner != 0; inner &= std::uint16_t(inner - 1))
+      {
+        const unsigned c = unsigned(__builtin_ctz(inner)) / 2;
+        occupied = node(level - 1, 2 * x + int(c & 1), 2 * y + int((c >> 1) & 1), 2 * z + int(c >> 2)) || occupied;
+      }
+      visitor_.innerDone(level, x, y, z, occupied);
+      return occupied;
+    }
     for (unsigned c = 0; c < 8; ++c)
     {
-      if (codes[c] == ChildCode::UNKNOWN)
+      const ChildCode code = childCode(codes, c);
+      if (code == ChildCode::UNKNOWN)
         continue;
       ++nodes_;
       const int cx = 2 * x + int(c & 1), cy = 2 * y + int((c >> 1) & 1), cz = 2 * z + int(c >> 2);
-      if (codes[c] == ChildCode::INNER)
-      {
-        if (level == 1)
-          throw MapBuilderError("OctoMap binary stream: an inner node below the leaf level");
+      if (code == ChildCode::INNER)
         occupied = node(level - 1, cx, cy, cz) || occupied;
-      }
       else
       {
-        const bool leaf_occupied = codes[c] == ChildCode::OCCUPIED_LEAF;
+        const bool leaf_occupied = code == ChildCode::OCCUPIED_LEAF;
         visitor_.leaf(level - 1, cx, cy, cz, leaf_occupied);
         occupied = occupied || leaf_occupied;
       }
@@ -102,8 +143,28 @@ private:
     return occupied;
   }
 
-  const std::int8_t* pos_;
-  const std::int8_t* end_;
+  /// Steps over the subtrees below a node without visiting them (only inner nodes take bytes);
+  /// @returns whether a leaf below is occupied.
+  bool skipChildren(unsigned level, std::uint16_t codes)
+  {
+    const std::uint16_t low = codes & 0x5555, high = (codes >> 1) & 0x5555;
+    bool occupied = (high & ~low) != 0;  // a code 2 child
+    nodes_ += std::uint64_t(bitCount16(std::uint16_t(low | high)));
+    for (std::uint16_t inner = low & high; inner != 0; inner &= std::uint16_t(inner - 1))
+    {
+      if (end_ - pos_ < 2)
+        throw MapBuilderError("OctoMap binary stream: truncated inside a node at level " + std::to_string(level - 1));
+      const std::uint16_t child = std::uint16_t(pos_[0] | pos_[1] << 8);
+      pos_ += 2;
+      if (level == 2 && (child & (child >> 1) & 0x5555))
+        throw MapBuilderError("OctoMap binary stream: an inner node below the leaf level");
+      occupied = skipChildren(level - 1, child) || occupied;
+    }
+    return occupied;
+  }
+
+  const std::uint8_t* pos_;
+  const std::uint8_t* end_;
   Visitor& visitor_;
   std::uint64_t nodes_ = 0;
 };
@@ -111,10 +172,13 @@ private:
 
 /**
  * Walks the tree of a binary stream depth first, in the stream's order, calling
- * `visitor.inner(level, x, y, z, const ChildCode (&codes)[8])` on entering an inner node,
+ * `visitor.inner(level, x, y, z, std::uint16_t codes)` on entering an inner node (its two bytes,
+ * childCode() reads them),
  * `visitor.leaf(level, x, y, z, bool occupied)` for each leaf and
  * `visitor.innerDone(level, x, y, z, bool occupied)` on leaving an inner node (occupied: a leaf
  * below it is, so its log-odds are the clamping maximum, as updateInnerOccupancy() sets them).
+ * `visitor.descend(level)` false for an inner node steps over everything below it unvisited;
+ * a visitor whose `VISITS_LEAVES` is false gets no leaf() calls (it reads leaves from `codes`).
  * @returns the node count (OcTree::size()).
  * @throws MapBuilderError for a truncated stream, bytes after the tree or an inner node below level 1.
  */

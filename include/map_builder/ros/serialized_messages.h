@@ -13,6 +13,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cstddef>
+#include <utility>
 
 namespace map_builder
 {
@@ -63,6 +64,9 @@ Serialized<Grid3D> serializeGrid3D(const core::DenseGrid& grid, const std_msgs::
  */
 Serialized<octomap_msgs::Octomap> serializeOctomap(const core::OctomapPayload& payload, bool binary,
                                                    const std_msgs::Header& header);
+
+/// The OctoMap z keys of the grid's lowest and highest layer (OccupiedCubes' z_keys).
+std::pair<int, int> gridZKeys(const core::GridSpec& spec);
 
 /**
  * visualization_msgs/MarkerArray for rviz: a DELETEALL marker, then per slab of `cubes` (one cube
