@@ -110,6 +110,13 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   return maps;
 }
 
+void releaseFreedMemory()
+{
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
 bool keepFreedMemoryForReuse()
 {
 #if defined(__GLIBC__)

@@ -119,6 +119,7 @@ void MapBuilderServer::startUp()
   {
     model = std::make_shared<const core::LoadedModel>(
         core::loadScene(scene_, config_.model_options, config_.scene_name));
+    core::releaseFreedMemory();
     ROS_INFO_STREAM("map_builder: loaded " << model->summary());
     ROS_INFO_STREAM("map_builder: " << model->timingSummary());
     for (const std::string& warning : model->warnings)

@@ -188,6 +188,14 @@ struct CaseResult
   }
   /// The fast voxelisation, or for a large case the set_grid path's own voxelise stage.
   double voxelizeSeconds() const { return fast.measured() ? fast.median() : stage_voxelize; }
+  /// Each stage's time on its own: voxelise, 2D, OctoMap, markers (as measured one by one; a large
+  /// case has only the set_grid path's stages, which overlap), then the whole set_grid.
+  std::vector<double> stageCosts() const
+  {
+    return { voxelizeSeconds(), project.measured() ? project.median() : stage_project,
+             octomap.measured() ? octomap.median() : stage_octomap,
+             msg_markers.measured() ? msg_markers.median() : stage_messages, setgrid.median() };
+  }
 };
 
 /// Cases above this many cells get no dense grid in the bench (the fast voxeliser on its own, the

@@ -564,12 +564,8 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
   const CaseResult* house = findHouse(results, 0.05);
   if (house)
   {
-    Table cost({ "case", "voxelise", "2D", "octomap", "messages", "set_grid", "vs house@0.05" });
-    const auto stage_costs = [](const CaseResult& r) {
-      return std::vector<double>{ r.voxelizeSeconds(), r.stage_project, r.stage_octomap, r.stage_messages,
-                                  r.setgrid.median() };
-    };
-    const std::vector<double> base = stage_costs(*house);
+    Table cost({ "case", "voxelise", "2D", "octomap", "markers", "set_grid", "vs house@0.05" });
+    const std::vector<double> base = house->stageCosts();
     for (const CaseResult& r : results)
     {
       if (!r.skipped.empty() || !r.setgrid.measured())
@@ -577,7 +573,7 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
         continue;
       }
       std::vector<std::string> row = { r.c.id };
-      const std::vector<double> costs = stage_costs(r);
+      const std::vector<double> costs = r.stageCosts();
       for (const double c : costs)
       {
         row.push_back(nanoseconds(c, r.cells));
@@ -591,8 +587,10 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
       row.push_back(ratios);
       cost.add(row);
     }
-    cost.print(out, "Cost per cell, ns (median stage time / cells; voxelise = the fast voxeliser, or a large case's "
-                    "own stage; vs house@0.05 = each column's per-cell cost over the house's at 0.05 m)");
+    cost.print(out, "Cost per cell, ns (median time / cells of each stage run on its own: the fast voxeliser, the "
+                    "2D projection, serializeOctomap, the markers; then the whole set_grid; a large case has only "
+                    "its set_grid stages, which overlap; vs house@0.05 = each column's per-cell cost over the "
+                    "house's at 0.05 m)");
   }
 
   Table memory({ "case", "node peak", "messages", "node budget", "node", "CLI peak", "largest file", "CLI budget",
@@ -865,7 +863,9 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
   lines.push_back(budgetLine("node peak memory <= its latched messages + 1 B/cell + 64 MiB", true));
   lines.push_back(budgetLine("CLI peak memory <= 1 B/cell + its largest file + 64 MiB", false));
   {
-    TargetLine line{ "cost per cell at 0.02 m <= at 0.05 m (sample world: fast, set_grid; house: every stage)", "n/a",
+    TargetLine line{ "cost per cell at 0.02 m <= at 0.05 m (sample world: fast, set_grid; house: every stage on its own "
+                     "and set_grid)",
+                     "n/a",
                      "needs the sample world or the house at 0.05 and 0.02 m" };
     std::string detail;
     bool ok = true, any = false;
@@ -887,12 +887,8 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     const CaseResult* house_fine = findSource(results, HOUSE_SOURCE, LINEARITY_FINE_M);
     if (house_coarse && house_fine)
     {
-      const char* names[5] = { "voxelise", "2D", "octomap", "messages", "set_grid" };
-      const double fine_s[5] = { house_fine->voxelizeSeconds(), house_fine->stage_project, house_fine->stage_octomap,
-                                 house_fine->stage_messages, house_fine->setgrid.median() };
-      const double coarse_s[5] = { house_coarse->voxelizeSeconds(), house_coarse->stage_project,
-                                   house_coarse->stage_octomap, house_coarse->stage_messages,
-                                   house_coarse->setgrid.median() };
+      const char* names[5] = { "voxelise", "2D", "octomap", "markers", "set_grid" };
+      const std::vector<double> fine_s = house_fine->stageCosts(), coarse_s = house_coarse->stageCosts();
       detail += std::string(detail.empty() ? "" : "; ") + "house 0.02/0.05:";
       for (int n = 0; n < 5; ++n)
       {

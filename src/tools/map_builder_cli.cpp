@@ -441,6 +441,7 @@ int run(const Options& options)
     return fail(e.what());
   }
   const double load_seconds = secondsSince(start);
+  map_builder::core::releaseFreedMemory();
   reportWarnings(options, model);
   std::string fit_summary;
   if (options.has_fit)

@@ -99,4 +99,12 @@ constexpr std::size_t REUSED_BUFFER_MAX_BYTES = std::size_t(32) << 20;
  */
 bool keepFreedMemoryForReuse();
 
+/**
+ * Gives the heap's free pages back to the system, once, after a model is loaded: a parser's
+ * temporaries (assimp, Coin3D, sdformat) can peak at several times the triangles they leave, and
+ * freed heap memory stays resident until trimmed, beside the grid that is built next. glibc only;
+ * elsewhere nothing happens.
+ */
+void releaseFreedMemory();
+
 }  // namespace map_builder::core
