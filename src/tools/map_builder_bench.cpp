@@ -248,12 +248,13 @@ int main(int argc, char** argv)
       {
         r.notes.push_back("the fast voxeliser's grid depends on the thread count");
       }
-      if (!settings.export_dir.empty())
+      if (!settings.export_dir.empty() && r.skipped.empty())
       {
+        // A large case's triangles and grid only: its occupancy would not fit.
         mb::VoxelizeOptions options;
         options.threads = measure.threads;
-        const mb::DenseGrid grid = mb::FastVoxelizer().voxelize(*c.mesh, c.spec, options);
-        manifest.push_back(exportCase(settings.export_dir, r, &grid));
+        const mb::DenseGrid grid = r.large ? mb::DenseGrid() : mb::FastVoxelizer().voxelize(*c.mesh, c.spec, options);
+        manifest.push_back(exportCase(settings.export_dir, r, r.large ? nullptr : &grid));
       }
     }
     catch (const std::exception& e)

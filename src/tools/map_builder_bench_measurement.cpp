@@ -775,6 +775,11 @@ CaseResult measureCase(const MeasureSettings& settings, const Case& c)
 
   std::vector<std::uint64_t> sample;
   std::vector<std::uint8_t> decided;
+  if (result.large && settings.fast_only)
+  {
+    result.skipped = "no dense grid this large here, and --fast-only times only the dense voxeliser";
+    return result;
+  }
   if (!result.large)
   {
     measureDenseStages(settings, c, result, sample, decided);
