@@ -258,11 +258,11 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
         out.cube = { plan.first_cube[0] + tx, plan.first_cube[1] + ty, plan.first_cube[2] + tz };
         out.counts = detail::serializeCube(
             lattice, block, plan.level, out.cube,
-            [&out](const detail::SubtreeCounts& counts) {
+            [&out, full = options.octomap_full](const detail::SubtreeCounts& counts) {
               out.binary = detail::ReleasedBytes(2 * counts.inner);
-              if (options.octomap_full)
+              if (full)
                 out.full = detail::ReleasedBytes(detail::FULL_NODE_BYTES * counts.nodes);
-              return std::make_pair(out.binary.data(), options.octomap_full ? out.full.data() : nullptr);
+              return std::make_pair(out.binary.data(), full ? out.full.data() : nullptr);
             },
             1);
         time.octomap += secondsSince(begin);

@@ -39,16 +39,6 @@ std::string archivePathFrom(const core::MapBuilderConfig& config)
   return absolutePath(config.probability_data_file);
 }
 
-/// A marker array that only clears rviz's cubes: what occupied_cells_vis_array holds for a grid
-/// without a dense grid to draw.
-visualization_msgs::MarkerArray clearedMarkers(const std_msgs::Header& header)
-{
-  visualization_msgs::MarkerArray markers;
-  markers.markers.resize(1);
-  markers.markers[0].header = header;
-  markers.markers[0].action = visualization_msgs::Marker::DELETEALL;
-  return markers;
-}
 }  // namespace
 
 MapBuilderServer::MapBuilderServer(ros::NodeHandle nh, ros::NodeHandle pnh)
@@ -295,15 +285,13 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     map_metadata_pub_.publish(next->map.info);
     octomap_binary_pub_.publish(messages.octomap_binary);
     octomap_full_pub_.publish(messages.octomap_full);
-    // A grid built in tiles has no dense grid: grid_3d keeps its last message, and rviz's cubes are
-    // cleared (the markers come from the dense grid).
+    // A grid built in tiles has no dense grid: grid_3d keeps its last message. The markers come
+    // from the OctoMap, which every grid has.
     if (!tiled)
       grid_3d_pub_.publish(messages.grid_3d);
     map_offset_pub_.publish(messages.map_offset);
-    if (config_.publish_markers && !tiled)
+    if (config_.publish_markers)
       markers_pub_.publish(messages.markers);
-    else if (config_.publish_markers)
-      markers_pub_.publish(clearedMarkers(header));
     if (reused)
       probability_pub_.publish(probability);
     {
@@ -324,8 +312,7 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
             << " s, total " << response.build_seconds << " s" << (reused ? "; archived probabilities reused" : "");
     if (tiled)
       message << "; built tile by tile (" << spec.cellCount() << " cells, more than max_dense_cells = "
-              << config_.max_dense_cells << "): grid_3d" << (config_.publish_markers ? " and the marker cubes" : "")
-              << " not published, no probabilities reused, map_output refused for this grid";
+              << config_.max_dense_cells << "): grid_3d not published, no probabilities reused, map_output refused for this grid";
     ROS_INFO_STREAM("map_builder: " << message.str());
     // The load warnings say what the map lacks (a mesh Gazebo cannot load either, ...): every
     // answer carries them, so a client sees them without the node's log.

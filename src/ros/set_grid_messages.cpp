@@ -43,7 +43,9 @@ SetGridMessages buildSetGridMessages(const core::TriangleMesh& mesh, const core:
   };
   auto maps = std::make_shared<core::BuiltMaps>(core::buildMaps(mesh, spec, options));
   timed(serialize_ns, [&] {
-    out.grid_3d = serializeGrid3D(maps->grid, header);
+    // A grid built in tiles has no dense grid, so no grid_3d (its markers come from the OctoMap all the same).
+    if (!maps->tiled)
+      out.grid_3d = serializeGrid3D(maps->grid, header);
     out.map = toOccupancyGrid(spec, maps->map2d, header);
     out.map_offset = toMapOffset(spec, header);
   });

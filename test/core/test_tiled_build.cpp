@@ -4,12 +4,15 @@
 #include "map_builder/core/errors.h"
 #include "map_builder/core/map_building.h"
 #include "map_builder/core/map_files.h"
+#include "map_builder/core/occupied_cubes.h"
 #include "map_builder/core/octomap_conversion.h"
+#include "map_builder/core/octree_stream.h"
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -349,6 +352,40 @@ TEST(TiledBuild, MapFilesEqualTheDenseOnesWithoutBinvox)
   octomap::OcTree read(0.1);
   ASSERT_TRUE(read.readBinary(dir.file("tiled/scene.bt")));
   EXPECT_TRUE(read == *perCellTree(dense.grid));
+}
+
+TEST(TiledBuild, BinaryOnlyWithHeadroomAsTheCliAndTheNodeAskForIt)
+{
+  // The CLI asks for no full payload (it expands the .ot from the binary one), the node for
+  // headroom in front of both (its messages are written around them): a tiled build must honour
+  // both, and its binary payload must still give the dense build's full stream and markers.
+  const TriangleMesh mesh = tileScene();
+  const GridSpec spec = tileSpecs()[0];
+  const BuiltMaps dense = buildMaps(mesh, spec, withThreads(2));
+  BuildOptions options = withThreads(2, 3000);
+  options.octomap_full = false;
+  options.octomap_headroom.binary = 37;
+  const BuiltMaps tiled = buildMaps(mesh, spec, options);
+  ASSERT_TRUE(tiled.tiled);
+  EXPECT_TRUE(tiled.octomap.full.empty());
+  EXPECT_EQ(tiled.octomap.binary.headroom(), 37u);
+  EXPECT_TRUE(tiled.octomap.binary == dense.octomap.binary);
+  std::vector<std::int8_t> expanded;
+  expandFullStream(tiled.octomap, [&](const std::int8_t* data, std::size_t size) {
+    expanded.insert(expanded.end(), data, data + size);
+  });
+  EXPECT_TRUE(expanded == dense.octomap.full);
+
+  // Markers merged to a small limit, from either payload: the same cubes.
+  const OccupiedCubes from_tiles(tiled.octomap, 500), from_dense(dense.octomap, 500);
+  ASSERT_TRUE(from_tiles.merged());
+  EXPECT_EQ(from_tiles.count(), from_dense.count());
+  EXPECT_LE(from_tiles.count(), 500u);
+  std::vector<std::array<int, 4>> a, b;
+  from_tiles.forEach([&](unsigned level, int x, int y, int z) { a.push_back({ int(level), x, y, z }); });
+  from_dense.forEach([&](unsigned level, int x, int y, int z) { b.push_back({ int(level), x, y, z }); });
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a.size(), from_tiles.count());
 }
 
 }  // namespace map_builder::core

@@ -1,12 +1,14 @@
 // A grid of more cells than max_dense_cells (20000 in tiled_grid.test) through the running node:
 // built tile by tile, its latched 2D map and OctoMaps and the octomap_binary service must equal
 // those of a dense build of the same model and grid made here with the core, grid_3d must stay
-// the last dense grid's, the markers only clear rviz, map_output must be refused, and save_map
-// must write every file but the .binvox.
+// the last dense grid's, the markers must cover exactly the dense grid's occupied cells, map_output
+// must be refused, and save_map must write every file but the .binvox. max_cells is given as
+// 3.0e9, as a grid beyond 32-bit XmlRpc integers must be.
 #include "map_builder/core/map_builder_config.h"
 #include "map_builder/core/map_building.h"
 #include "map_builder/core/model_loader.h"
 #include "map_builder/ros/msg_conversions.h"
+#include "map_builder/ros/ros_params.h"
 
 #include <gtest/gtest.h>
 #include <map_builder/Grid3D.h>
@@ -20,6 +22,8 @@
 #include <ros/ros.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -84,6 +88,44 @@ bool contains(const std::string& text, const std::string& part)
   return text.find(part) != std::string::npos;
 }
 
+/// How many cubes of `markers` (after its DELETEALL) hold each cell centre of `spec`.
+std::vector<int> cubesPerCell(const visualization_msgs::MarkerArray& markers, const core::GridSpec& spec,
+                              std::size_t& cubes)
+{
+  const double g = spec.grid_size;
+  std::vector<int> covered(spec.cellCount(), 0);
+  cubes = 0;
+  for (std::size_t m = 1; m < markers.markers.size(); ++m)
+  {
+    const visualization_msgs::Marker& list = markers.markers[m];
+    EXPECT_EQ(list.type, visualization_msgs::Marker::CUBE_LIST);
+    const double size = list.scale.x;
+    cubes += list.points.size();
+    for (const geometry_msgs::Point& p : list.points)
+    {
+      const double c[3] = { p.x, p.y, p.z };
+      const double lower[3] = { spec.origin_x, spec.origin_y, core::cellLowerZ(spec, 0) };
+      const int count[3] = { spec.nx(), spec.ny(), spec.nz() };
+      int first[3], last[3];
+      for (int a = 0; a < 3; ++a)
+      {
+        first[a] = std::max(0, int(std::ceil((c[a] - 0.5 * size - lower[a]) / g - 0.5)));
+        last[a] = std::min(count[a] - 1, int(std::floor((c[a] + 0.5 * size - lower[a]) / g - 0.5)));
+      }
+      for (int k = first[2]; k <= last[2]; ++k)
+        for (int j = first[1]; j <= last[1]; ++j)
+          for (int i = first[0]; i <= last[0]; ++i)
+            ++covered[core::cellIndex(spec, i, j, k)];
+    }
+  }
+  return covered;
+}
+
+TEST(TiledGrid, MaxCellsBeyond32BitsIsReadFromADouble)
+{
+  EXPECT_EQ(map_builder::loadConfig(ros::NodeHandle("/map_builder")).max_cells, 3000000000u);
+}
+
 TEST(TiledGrid, LargeGridIsBuiltInTilesAndEqualsTheDenseMaps)
 {
   // First a grid that fits: grid_3d and the cubes are published.
@@ -139,16 +181,32 @@ TEST(TiledGrid, LargeGridIsBuiltInTilesAndEqualsTheDenseMaps)
   ASSERT_TRUE(ros::service::call(nh.resolveName("octomap_binary"), get));
   EXPECT_TRUE(get.response.map.data == dense.octomap.binary);
 
-  // grid_3d still holds the small grid; the markers only clear rviz.
+  // grid_3d still holds the small grid; the markers, read from the OctoMap, show the large one: in
+  // generic position no cell centre lies on a cube face, and with fewer occupied cells than
+  // max_marker_cubes (the default) every occupied cell is in one cube and no free cell in any.
   auto grid = waitForLatched<map_builder::Grid3D>("grid_3d");
   ASSERT_TRUE(grid);
   EXPECT_EQ(grid->header.stamp, first_grid->header.stamp);
   EXPECT_EQ(grid->data.size(), small_spec.cellCount());
   auto markers = waitForLatched<visualization_msgs::MarkerArray>("occupied_cells_vis_array");
   ASSERT_TRUE(markers);
-  ASSERT_EQ(markers->markers.size(), 1u);
+  ASSERT_GE(markers->markers.size(), 2u);
   EXPECT_EQ(markers->markers[0].action, visualization_msgs::Marker::DELETEALL);
   EXPECT_EQ(markers->markers[0].header.stamp, map->header.stamp);
+  ASSERT_LT(dense.occupied_3d, core::MapBuilderConfig().max_marker_cubes);
+  std::size_t cubes = 0;
+  const std::vector<int> covered = cubesPerCell(*markers, spec, cubes);
+  std::size_t occupied_uncovered = 0, covered_twice = 0, free_covered = 0;
+  for (std::size_t n = 0; n < covered.size(); ++n)
+  {
+    occupied_uncovered += dense.grid.cells()[n] && covered[n] == 0;
+    covered_twice += covered[n] > 1;
+    free_covered += !dense.grid.cells()[n] && covered[n] > 0;
+  }
+  EXPECT_EQ(occupied_uncovered, 0u);
+  EXPECT_EQ(covered_twice, 0u);
+  EXPECT_EQ(free_covered, 0u);
+  EXPECT_LE(cubes, dense.occupied_3d);
 
   // map_output has no dense grid to archive for.
   map_builder::MapOutput output;

@@ -22,7 +22,7 @@ struct SetGridMessages
   nav_msgs::OccupancyGrid map;  ///< `map`, its `info` is `map_metadata`; also the static_map answer
   geometry_msgs::PointStamped map_offset;
   Serialized<octomap_msgs::Octomap> octomap_binary, octomap_full;
-  Serialized<Grid3D> grid_3d;
+  Serialized<Grid3D> grid_3d;  ///< empty (no buffer) for a grid built in tiles
   Serialized<visualization_msgs::MarkerArray> markers;  ///< empty (no buffer) unless asked for
   std::uint64_t marker_cubes = 0;      ///< cubes in `markers`
   std::uint64_t marker_leaves = 0;     ///< occupied OctoMap leaves (cubes before merging)
@@ -35,7 +35,8 @@ struct SetGridMessages
  * (with `options`), the grid and the OctoMap payloads built with headroom for their messages, which
  * are written around them (grid_3d, octomap_binary, octomap_full: no copy), the markers from the
  * binary payload (OccupiedCubes, at most `max_marker_cubes` cubes) on the OctoMap's thread, then the
- * small messages (as structs: publish() serialises them).
+ * small messages (as structs: publish() serialises them). A grid built in tiles gets every message
+ * but grid_3d.
  * @throws what buildMaps() throws, core::MapBuilderError if a message cannot be made.
  */
 SetGridMessages buildSetGridMessages(const core::TriangleMesh& mesh, const core::GridSpec& spec,
