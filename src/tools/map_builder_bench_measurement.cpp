@@ -55,8 +55,13 @@ double cliBudgetBytes(double largest_file_bytes, std::uint64_t cells)
 
 namespace
 {
-/// The node's defaults, as config/map_builder.yaml sets them.
-const mb::MapBuilderConfig NODE_CONFIG;
+/// The node's defaults, as config/map_builder.yaml sets them, but for max_cells, raised as the README
+/// tells a user of outdoor worlds to (`max_cells: 3.0e9`): SPEC's 500M would refuse the terrain.
+const mb::MapBuilderConfig NODE_CONFIG = []() {
+  mb::MapBuilderConfig config;
+  config.max_cells = 3000000000ULL;
+  return config;
+}();
 
 /// A "VmXXX:" field of /proc/self/status in bytes, or -1.
 double procStatusBytes(const char* field)
