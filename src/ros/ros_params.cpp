@@ -7,6 +7,7 @@
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include <climits>
+#include <cstdlib>
 #include <optional>
 #include <utility>
 #include <cmath>
@@ -71,13 +72,24 @@ void read(const ros::NodeHandle& nh, const std::string& name, std::string& field
   field = std::string(value);
 }
 
-// Integers also accept a double with an integral value (YAML "5e8" arrives as a double).
+// Integers also accept a double with an integral value: XmlRpc integers have 32 bits, so a larger
+// count arrives as a double (YAML "3.0e+9", a launch file's value="3.0e9").
 long long readInteger(const ros::NodeHandle& nh, const std::string& name, long long fallback, long long min_value,
                       long long max_value)
 {
   XmlRpc::XmlRpcValue value;
   if (!nh.getParam(name, value))
     return fallback;
+  if (value.getType() == XmlRpc::XmlRpcValue::TypeString)
+  {
+    // YAML 1.1 (rosparam) reads an exponent without its sign, "3.0e9", as text.
+    const std::string text = value;
+    char* end = nullptr;
+    std::strtod(text.c_str(), &end);
+    if (!text.empty() && end && *end == '\0')
+      wrongType(name, value,
+                "an integer (YAML reads a number whose exponent has no sign as text: write 3.0e+9, not 3.0e9)");
+  }
   if (!isNumber(value))
     wrongType(name, value, "an integer");
   const double number = asDouble(value);

@@ -56,7 +56,7 @@ double cliBudgetBytes(double largest_file_bytes, std::uint64_t cells)
 namespace
 {
 /// The node's defaults, as config/map_builder.yaml sets them, but for max_cells, raised as the README
-/// tells a user of outdoor worlds to (`max_cells: 3.0e9`): SPEC's 500M would refuse the terrain.
+/// tells a user of outdoor worlds to (`max_cells: 3.0e+9`): SPEC's 500M would refuse the terrain.
 const mb::MapBuilderConfig NODE_CONFIG = []() {
   mb::MapBuilderConfig config;
   config.max_cells = 3000000000ULL;

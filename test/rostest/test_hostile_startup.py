@@ -48,6 +48,8 @@ BAD_PARAMETERS = [
     ("max_cells 0", {"max_cells": 0}, ["max_cells"]),
     ("max_cells 1.5", {"max_cells": 1.5}, ["max_cells"]),
     ("max_cells text", {"max_cells": "many"}, ["max_cells", "many"]),
+    # What rosparam makes of "max_cells: 3.0e9" (YAML 1.1 needs the exponent's sign for a float).
+    ("max_cells 3.0e9 read as text", {"max_cells": "3.0e9"}, ["max_cells", "3.0e9", "write 3.0e+9"]),
     ("threads -1", {"threads": -1}, ["threads", "-1"]),
     ("threads 5000", {"threads": 5000}, ["threads", "5000"]),
     ("model_scale 0", {"model_scale": 0.0}, ["model_scale"]),
