@@ -21,6 +21,7 @@
 #include <ros/service_traits.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -379,31 +380,45 @@ TEST(MapBuilderRos, BadRequestsAreRefusedAndMapsStay)
 TEST(MapBuilderRos, StaticMapAnswersDuringALargeBuild)
 {
   ASSERT_TRUE(callSetGrid(testGrid()).success);
-  // A grid large enough that building and publishing it takes seconds.
+  // The largest grid max_cells allows here (2400 x 2000 x 52 = 249.6M cells): a build of a few
+  // tenths of a second at least. static_map is asked every 10 ms while it runs; a server that
+  // served it from the build's thread would answer only once the build is done.
   SetGrid::Request large = testGrid();
   large.grid_size = 0.01;
-  large.grid_number_x = 2000;
+  large.grid_number_x = 2400;
   large.grid_number_y = 2000;
-  large.grid_number_z_hi = 48;
+  large.grid_number_z_hi = 50;
   large.grid_number_z_lo = 2;
   const auto start = std::chrono::steady_clock::now();
   auto build = std::async(std::launch::async, [&] { return callSetGrid(large); });
-  ros::WallDuration(0.3).sleep();
+  auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
 
   ros::NodeHandle nh;
-  nav_msgs::GetMap srv;
-  const auto call_start = std::chrono::steady_clock::now();
-  ASSERT_TRUE(ros::service::call(nh.resolveName("static_map"), srv));
-  const double call_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - call_start).count();
-  const bool build_still_running = build.wait_for(std::chrono::seconds(0)) != std::future_status::ready;
+  int answers_while_building = 0;
+  double slowest = 0.0, latest_while_building = 0.0;
+  while (build.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready)
+  {
+    nav_msgs::GetMap srv;
+    const auto call_start = std::chrono::steady_clock::now();
+    ASSERT_TRUE(ros::service::call(nh.resolveName("static_map"), srv));
+    slowest = std::max(slowest, since(call_start));
+    if (build.wait_for(std::chrono::seconds(0)) == std::future_status::ready)
+      break;
+    ++answers_while_building;
+    latest_while_building = since(start);
+    // Until the build is published the answer is the previous map, not a half-made one.
+    if (srv.response.map.info.width != std::uint32_t(testGrid().grid_number_x))
+      EXPECT_EQ(srv.response.map.info.width, std::uint32_t(large.grid_number_x));
+  }
   const SetGrid::Response response = build.get();
-  const double build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double build_seconds = since(start);
   EXPECT_TRUE(response.success) << response.message;
-  EXPECT_TRUE(build_still_running) << "the large build finished in " << build_seconds
-                                   << " s, before static_map was answered; make it larger";
-  EXPECT_LT(call_seconds, 1.0);
-  // The answer is the previous map, not the one being built.
-  EXPECT_EQ(srv.response.map.info.width, std::uint32_t(testGrid().grid_number_x));
+  EXPECT_LT(slowest, 1.0);
+  // Answered while the node was well into the build (not only before it had begun).
+  EXPECT_GE(latest_while_building, 0.1) << answers_while_building << " answer(s) during a build of " << build_seconds
+                                        << " s; make it larger";
 }
 
 }  // namespace
