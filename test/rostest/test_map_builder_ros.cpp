@@ -5,6 +5,7 @@
 #include "map_builder/core/model_loader.h"
 #include "map_builder/core/voxelizer.h"
 #include "map_builder/ros/msg_conversions.h"
+#include "node_test_clients.h"
 
 #include <geometry_msgs/PointStamped.h>
 #include <gtest/gtest.h>
@@ -34,6 +35,9 @@ namespace
 {
 using map_builder::SetGrid;
 namespace core = map_builder::core;
+using map_builder::test::callSetGrid;
+using map_builder::test::countCellsInCubes;
+using map_builder::test::waitForLatched;
 
 // The grid every check uses: the sample world's bounds, origin off the g lattice by 0.37 g.
 SetGrid::Request testGrid()
@@ -63,31 +67,6 @@ const core::DenseGrid& referenceGrid()
     return core::ReferenceVoxelizer().voxelize(model.mesh, map_builder::fromSetGridRequest(testGrid()));
   }();
   return grid;
-}
-
-template <class Msg>
-boost::shared_ptr<const Msg> waitForLatched(const std::string& topic, double timeout_s = 30.0)
-{
-  ros::NodeHandle nh;
-  boost::shared_ptr<const Msg> received;
-  ros::Subscriber sub = nh.subscribe<Msg>(topic, 1, [&](const boost::shared_ptr<const Msg>& msg) { received = msg; });
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-  while (!received && ros::WallTime::now() < deadline && ros::ok())
-  {
-    ros::spinOnce();
-    ros::WallDuration(0.01).sleep();
-  }
-  return received;
-}
-
-SetGrid::Response callSetGrid(const SetGrid::Request& request)
-{
-  ros::NodeHandle nh;
-  SetGrid srv;
-  srv.request = request;
-  EXPECT_TRUE(ros::service::waitForService(nh.resolveName("set_grid"), ros::Duration(30.0)));
-  EXPECT_TRUE(ros::service::call(nh.resolveName("set_grid"), srv));
-  return srv.response;
 }
 
 std::string formatDouble(double value)
@@ -176,23 +155,7 @@ void expectMarkersCoverTheGrid(const visualization_msgs::MarkerArray& markers, c
     EXPECT_DOUBLE_EQ(list.scale.z, size);
     EXPECT_FALSE(list.points.empty());
     cubes += list.points.size();
-    for (const geometry_msgs::Point& p : list.points)
-    {
-      // The cells whose centres lie inside the cube [p - size/2, p + size/2].
-      const double c[3] = { p.x, p.y, p.z };
-      const double lower[3] = { spec.origin_x, spec.origin_y, core::cellLowerZ(spec, 0) };
-      const int count[3] = { spec.nx(), spec.ny(), spec.nz() };
-      int first[3], last[3];
-      for (int a = 0; a < 3; ++a)
-      {
-        first[a] = std::max(0, int(std::ceil((c[a] - 0.5 * size - lower[a]) / g - 0.5)));
-        last[a] = std::min(count[a] - 1, int(std::floor((c[a] + 0.5 * size - lower[a]) / g - 0.5)));
-      }
-      for (int k = first[2]; k <= last[2]; ++k)
-        for (int j = first[1]; j <= last[1]; ++j)
-          for (int i = first[0]; i <= last[0]; ++i)
-            ++covered[core::cellIndex(spec, i, j, k)];
-    }
+    countCellsInCubes(list, spec, covered);
   }
   std::size_t occupied_uncovered = 0, covered_twice = 0, free_covered = 0;
   for (std::size_t n = 0; n < covered.size(); ++n)
@@ -206,7 +169,9 @@ void expectMarkersCoverTheGrid(const visualization_msgs::MarkerArray& markers, c
   EXPECT_LE(cubes, std::size_t(max_cubes));
   // Fewer occupied cells than the limit: nothing is merged, the cubes are occupied leaves only.
   if (expected.occupiedCount() <= std::uint64_t(max_cubes))
+  {
     EXPECT_EQ(free_covered, 0u);
+  }
 }
 
 TEST(MapBuilderRos, LatchedMapsArriveAndMatchTheReference)
@@ -410,7 +375,9 @@ TEST(MapBuilderRos, StaticMapAnswersDuringALargeBuild)
     latest_while_building = since(start);
     // Until the build is published the answer is the previous map, not a half-made one.
     if (srv.response.map.info.width != std::uint32_t(testGrid().grid_number_x))
+    {
       EXPECT_EQ(srv.response.map.info.width, std::uint32_t(large.grid_number_x));
+    }
   }
   const SetGrid::Response response = build.get();
   const double build_seconds = since(start);

@@ -8,6 +8,7 @@
 #include "map_builder/core/map_building.h"
 #include "map_builder/core/model_loader.h"
 #include "map_builder/ros/msg_conversions.h"
+#include "node_test_clients.h"
 #include "map_builder/ros/ros_params.h"
 
 #include <gtest/gtest.h>
@@ -32,6 +33,9 @@ namespace
 {
 using map_builder::SetGrid;
 namespace core = map_builder::core;
+using map_builder::test::callSetGrid;
+using map_builder::test::countCellsInCubes;
+using map_builder::test::waitForLatched;
 
 constexpr std::uint64_t MAX_DENSE_CELLS = 20000;  // as tiled_grid.test sets it
 
@@ -58,31 +62,6 @@ SetGrid::Request gridAt(double g, double shift)
   return request;
 }
 
-template <class Msg>
-boost::shared_ptr<const Msg> waitForLatched(const std::string& topic, double timeout_s = 30.0)
-{
-  ros::NodeHandle nh;
-  boost::shared_ptr<const Msg> received;
-  ros::Subscriber sub = nh.subscribe<Msg>(topic, 1, [&](const boost::shared_ptr<const Msg>& msg) { received = msg; });
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-  while (!received && ros::WallTime::now() < deadline && ros::ok())
-  {
-    ros::spinOnce();
-    ros::WallDuration(0.01).sleep();
-  }
-  return received;
-}
-
-SetGrid::Response callSetGrid(const SetGrid::Request& request)
-{
-  ros::NodeHandle nh;
-  SetGrid srv;
-  srv.request = request;
-  EXPECT_TRUE(ros::service::waitForService(nh.resolveName("set_grid"), ros::Duration(30.0)));
-  EXPECT_TRUE(ros::service::call(nh.resolveName("set_grid"), srv));
-  return srv.response;
-}
-
 bool contains(const std::string& text, const std::string& part)
 {
   return text.find(part) != std::string::npos;
@@ -92,31 +71,14 @@ bool contains(const std::string& text, const std::string& part)
 std::vector<int> cubesPerCell(const visualization_msgs::MarkerArray& markers, const core::GridSpec& spec,
                               std::size_t& cubes)
 {
-  const double g = spec.grid_size;
   std::vector<int> covered(spec.cellCount(), 0);
   cubes = 0;
   for (std::size_t m = 1; m < markers.markers.size(); ++m)
   {
     const visualization_msgs::Marker& list = markers.markers[m];
     EXPECT_EQ(list.type, visualization_msgs::Marker::CUBE_LIST);
-    const double size = list.scale.x;
     cubes += list.points.size();
-    for (const geometry_msgs::Point& p : list.points)
-    {
-      const double c[3] = { p.x, p.y, p.z };
-      const double lower[3] = { spec.origin_x, spec.origin_y, core::cellLowerZ(spec, 0) };
-      const int count[3] = { spec.nx(), spec.ny(), spec.nz() };
-      int first[3], last[3];
-      for (int a = 0; a < 3; ++a)
-      {
-        first[a] = std::max(0, int(std::ceil((c[a] - 0.5 * size - lower[a]) / g - 0.5)));
-        last[a] = std::min(count[a] - 1, int(std::floor((c[a] + 0.5 * size - lower[a]) / g - 0.5)));
-      }
-      for (int k = first[2]; k <= last[2]; ++k)
-        for (int j = first[1]; j <= last[1]; ++j)
-          for (int i = first[0]; i <= last[0]; ++i)
-            ++covered[core::cellIndex(spec, i, j, k)];
-    }
+    countCellsInCubes(list, spec, covered);
   }
   return covered;
 }
