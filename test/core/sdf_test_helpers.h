@@ -16,6 +16,26 @@
 
 namespace map_builder::core::test
 {
+/// Expects loadModel(path) to fail with a ModelLoadError holding every fragment; returns its
+/// message (empty, with a failure recorded, when the model loaded).
+inline std::string expectLoadError(const std::string& path, std::initializer_list<std::string> fragments,
+                                   const ModelLoadOptions& options = ModelLoadOptions())
+{
+  try
+  {
+    loadModel(path, ModelPlacement(), options);
+  }
+  catch (const ModelLoadError& e)
+  {
+    const std::string message = e.what();
+    for (const std::string& fragment : fragments)
+      EXPECT_NE(message.find(fragment), std::string::npos) << "'" << fragment << "' not in: " << message;
+    return message;
+  }
+  ADD_FAILURE() << "no ModelLoadError for " << path;
+  return "";
+}
+
 /// Writes test files into a fresh folder, removed afterwards.
 class SdfFiles : public ::testing::Test
 {
@@ -36,19 +56,11 @@ protected:
   void expectError(const std::string& path, std::initializer_list<std::string> fragments,
                    const ModelLoadOptions& options = ModelLoadOptions())
   {
-    try
-    {
-      loadModel(path, ModelPlacement(), options);
-      ADD_FAILURE() << "no ModelLoadError for " << path;
-    }
-    catch (const ModelLoadError& e)
-    {
-      const std::string message = e.what();
-      EXPECT_NE(message.find(path), std::string::npos) << message;
-      for (const std::string& fragment : fragments)
-        EXPECT_NE(message.find(fragment), std::string::npos) << "'" << fragment << "' not in: " << message;
-      EXPECT_EQ(message.find('\n'), std::string::npos) << "multi-line message: " << message;
-    }
+    const std::string message = expectLoadError(path, fragments, options);
+    if (message.empty())
+      return;
+    EXPECT_NE(message.find(path), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << "multi-line message: " << message;
   }
   const TempDir temp_{ "map_builder_sdf_test" };
   const std::string dir_ = temp_.path();

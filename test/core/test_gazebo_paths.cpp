@@ -8,6 +8,7 @@
 #include "map_builder/core/model_loader.h"
 
 #include "../../src/core/gazebo_paths.h"
+#include "sdf_test_helpers.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
@@ -26,6 +27,7 @@ namespace map_builder::core
 namespace
 {
 namespace fs = std::filesystem;
+using test::expectLoadError;
 
 const std::string GAZEBO_DATA = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/gazebo";
 const std::string PACKAGE_DIR = GAZEBO_DATA + "/map_builder_test_world";
@@ -102,21 +104,6 @@ protected:
     return { { "ROS_PACKAGE_PATH", ros_package_path }, { "HOME", home_.path() },
              { "GAZEBO_MODEL_PATH", std::nullopt },   { "GAZEBO_RESOURCE_PATH", std::nullopt },
              { "SDF_PATH", std::nullopt } };
-  }
-  void expectLoadError(const std::string& path, std::initializer_list<std::string> fragments,
-                       const ModelLoadOptions& options = ModelLoadOptions())
-  {
-    try
-    {
-      loadModel(path, ModelPlacement(), options);
-      ADD_FAILURE() << "no ModelLoadError for " << path;
-    }
-    catch (const ModelLoadError& e)
-    {
-      const std::string message = e.what();
-      for (const std::string& fragment : fragments)
-        EXPECT_NE(message.find(fragment), std::string::npos) << "'" << fragment << "' not in: " << message;
-    }
   }
   const test::TempDir home_{ "map_builder_empty_home" };
   const test::TempDir temp_{ "map_builder_gazebo_paths" };
