@@ -88,7 +88,7 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
     const auto begin = std::chrono::steady_clock::now();
     maps.octomap = serializeOctomap(maps.grid, true, options.octomap_full, octomap_threads, options.octomap_headroom);
     maps.octomap_seconds = secondsSince(begin);
-    maps.occupied_3d = countOccupied(maps.grid.cells());
+    maps.occupied_3d = maps.octomap.occupied_cells;
     if (options.octomap_consumer)
       options.octomap_consumer(maps.octomap);
   };

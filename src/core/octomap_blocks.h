@@ -112,6 +112,8 @@ struct SubtreeCounts
   std::uint8_t state = ABSENT;
   std::uint64_t nodes = 0;  ///< nodes written (0 unless MIXED)
   std::uint64_t inner = 0;  ///< inner nodes among them
+  /// serializeCube() only: the occupied cells it read (every cell whose key lies in the cube).
+  std::uint64_t occupied_cells = 0;
 };
 
 /// Where serializeCube() writes: called once, with the counts, when the cube is inner; returns the

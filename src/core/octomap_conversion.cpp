@@ -144,6 +144,8 @@ struct MaskPlane
   std::vector<std::uint8_t> sides[3];
   /// Per x block: childPresence() of its x sides alone, and how many of its x keys hold cells.
   std::vector<std::uint8_t> x_presence, x_count;
+  /// Occupied cells among those read (every cell of the box's keys).
+  std::uint64_t occupied_cells = 0;
 
   std::size_t index(int bx, int by, int bz) const
   {
@@ -178,6 +180,27 @@ void maskRow(const std::uint8_t* const (&rows)[4], int blocks, std::uint8_t* __r
       mask |= unsigned(rows[r][2 * b] != 0) << (2 * r) | unsigned(rows[r][2 * b + 1] != 0) << (2 * r + 1);
     out[b] = std::uint8_t(mask);
   }
+}
+
+/// The non-zero bytes of [data, data + n), counted while the row is in cache (a pass of its own over
+/// the grid would cost as much as reading it for the masks).
+inline unsigned countNonZero(const std::uint8_t* data, int n)
+{
+  unsigned count = 0;
+  int i = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  __m128i zeros = zero;
+  for (; i + 16 <= n; i += 16)
+  {
+    const __m128i is_zero = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + i)), zero);
+    zeros = _mm_add_epi64(zeros, _mm_sad_epu8(_mm_and_si128(is_zero, _mm_set1_epi8(1)), zero));
+  }
+  count = unsigned(i) - unsigned(_mm_cvtsi128_si32(zeros) + _mm_cvtsi128_si32(_mm_unpackhi_epi64(zeros, zeros)));
+#endif
+  for (; i < n; ++i)
+    count += data[i] != 0;
+  return count;
 }
 
 /// Cells [cell, cell + length) of a row (relative to the key box's first cell) whose keys are
@@ -384,8 +407,10 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
 
   const std::size_t row_bytes = 2 * std::size_t(plane.n[0]);
   const std::uint64_t box_cells = std::uint64_t(cell_count) * std::uint64_t(plane.n[1]) * std::uint64_t(plane.n[2]) * 4;
+  std::vector<std::uint64_t> slab_occupied(std::size_t(plane.n[2]), 0);
   parallelFor(plane.n[2], box_cells >= PARALLEL_MIN_CELLS ? threads : 1, [&](int slab) {
     const int key_count = keys, offset = key_offset;
+    std::uint64_t occupied = 0;
     const std::size_t bytes = row_bytes;
     std::vector<std::uint8_t> buffers(5 * bytes, 0);
     const std::uint8_t* const zero_row = buffers.data() + 4 * bytes;
@@ -419,6 +444,7 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
           for (int j = j0; j < j0 + nj; ++j, first_row = false)
           {
             const std::uint8_t* src = cells.row(j, k) + row_offset;
+            occupied += countNonZero(src, cell_count);
             if (!groups.empty())
             {
               gatherGroups(groups.data(), groups.size(), src, dst, first_row);
@@ -448,7 +474,10 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
       }
       maskRow(rows, plane.n[0], plane.masks.data() + plane.index(plane.lo[0], by, bz));
     }
+    slab_occupied[std::size_t(slab)] = occupied;
   });
+  for (const std::uint64_t occupied : slab_occupied)
+    plane.occupied_cells += occupied;
   return plane;
 }
 
@@ -1104,7 +1133,8 @@ SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, u
   {
     TileBuilder tile(tile_level);
     std::vector<std::uint8_t> storage(TileBuilder::storageBytes(tile_level));
-    const SubtreeCounts counts = tile.build(plane, cube, storage.data());
+    SubtreeCounts counts = tile.build(plane, cube, storage.data());
+    counts.occupied_cells = plane.occupied_cells;
     if (counts.state & MIXED)
     {
       const auto place = allocate(counts);
@@ -1140,7 +1170,8 @@ SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, u
   forEachTile([&](TileBuilder& builder, int t) {
     top.setChild(std::size_t(t), builder.build(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t)));
   });
-  const SubtreeCounts counts = top.build();
+  SubtreeCounts counts = top.build();
+  counts.occupied_cells = plane.occupied_cells;
   if (!(counts.state & MIXED))
     return counts;
   const auto place = allocate(counts);
@@ -1272,6 +1303,7 @@ OctomapPayload serializeGrid(const DenseGrid& grid, bool binary, bool full, int 
       },
       threads);
   payload.node_count = root.nodes;
+  payload.occupied_cells = root.occupied_cells;
   return payload;
 }
 

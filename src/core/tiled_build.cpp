@@ -278,6 +278,7 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
   const double assembly_seconds = secondsSince(begin);
   for (const std::uint64_t count : occupied)
     maps.occupied_3d += count;
+  maps.octomap.occupied_cells = maps.occupied_3d;
   maps.occupied_2d = std::uint64_t(std::count(maps.map2d.begin(), maps.map2d.end(), 1));
   for (const StageTimes& time : times)
   {

@@ -192,6 +192,9 @@ void expectPayloadOf(const DenseGrid& grid, const octomap::OcTree& expected)
     EXPECT_EQ(payload.resolution, grid.spec().grid_size);
     EXPECT_EQ(payload.node_count, expected.size());
     EXPECT_EQ(payload.node_count, expected.calcNumNodes());
+    // Counted as the grid is read: every cell, also two cells sharing a key at the half-cell shift.
+    EXPECT_EQ(payload.occupied_cells,
+              std::uint64_t(std::count_if(grid.cells().begin(), grid.cells().end(), [](std::uint8_t v) { return v != 0; })));
     EXPECT_TRUE(payload.binary == binary) << firstDifference(payload.binary, binary);
     EXPECT_TRUE(payload.full == full) << firstDifference(payload.full, full);
   }

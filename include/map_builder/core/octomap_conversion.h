@@ -39,6 +39,8 @@ struct OctomapPayload
 {
   double resolution = 0.0;       ///< g [m]: the message's `resolution`, the files' `res`
   std::uint64_t node_count = 0;  ///< OcTree::size() (inner nodes too): the files' `size`
+  /// The grid's occupied cells (serializeOctomap() counts them as it reads the grid).
+  std::uint64_t occupied_cells = 0;
   PayloadBytes binary;           ///< byte for byte OcTree::writeBinaryData(); empty if not asked for
   PayloadBytes full;             ///< byte for byte OcTree::writeData(); empty if not asked for
 };
