@@ -636,7 +636,7 @@ public:
   {
     bind(plane, tile, storage);
     int begin2[3], end2[3];  // the tile's level-2 blocks that have children inside the plane
-    bool whole = true;
+    bool whole = true, inside_x = true;
     for (int a = 0; a < 3; ++a)
     {
       const int begin1 = std::max(first1_[a], plane.lo[a]) - first1_[a];
@@ -644,18 +644,30 @@ public:
       begin2[a] = begin1 >> 1;
       end2[a] = (end1 + 1) >> 1;
       whole = whole && begin1 == 0 && end1 == blocks1_;
+      if (a == 0)
+        inside_x = begin1 == 0 && end1 == blocks1_;
     }
     std::uint8_t* level2 = levels_[2];
     if (!whole)
       std::memset(level2, ABSENT, std::size_t(1) << (3 * (level_ - 2)));
     std::uint64_t nodes = 0, inner = 0;
+    const bool whole_x = inside_x && fullyPresentAlongX(plane);
     for (int z = begin2[2]; z < end2[2]; ++z)
     {
       for (int y = begin2[1]; y < end2[1]; ++y)
       {
+        const unsigned yz_morton = MORTON.axis[y] << 1 | MORTON.axis[z] << 2;
+        // Most of a grid is free space: four rows of all-free (or all-occupied) blocks whose cells are
+        // all present make a row of level-2 leaves, with no level-1 state to work out.
+        const int uniform = whole_x ? uniformRows(first1_[1] + 2 * y, first1_[2] + 2 * z) : -1;
+        if (uniform >= 0)
+        {
+          for (int x = 0; x < blocks1_ / 2; ++x)
+            level2[MORTON.axis[x] | yz_morton] = std::uint8_t(uniform);
+          continue;
+        }
         for (int r = 0; r < 4; ++r)
           levelOneRow(first1_[1] + 2 * y + (r & 1), first1_[2] + 2 * z + (r >> 1), rows_[r].data(), nodes, inner);
-        const unsigned yz_morton = MORTON.axis[y] << 1 | MORTON.axis[z] << 2;
         for (int x = begin2[0]; x < end2[0]; ++x)
         {
           const std::uint64_t v = childrenOfLevel2(x);
@@ -720,6 +732,53 @@ private:
       levels_[l] = storage;
       storage += std::size_t(1) << (3 * (level_ - l));
     }
+  }
+
+  /// Whether every x key of the tile holds cells (the tile lying inside the plane along x).
+  bool fullyPresentAlongX(const MaskPlane& plane) const
+  {
+    const std::uint8_t* presence = plane.x_presence.data() + (first1_[0] - plane.lo[0]);
+    for (int x = 0; x < blocks1_; ++x)
+      if (presence[x] != 0xFF)
+        return false;
+    return true;
+  }
+
+  /// For the four level-1 rows below the tile's row of level-2 blocks from (by, bz), the tile being
+  /// inside the plane and present along x: 0 when every key of theirs holds cells and none is
+  /// occupied, 1 when every one is, else -1.
+  int uniformRows(int by, int bz) const
+  {
+    const MaskPlane& plane = *plane_;
+    unsigned any = 0, all = 0xFF;
+    for (int r = 0; r < 4; ++r)
+    {
+      const int y = by + (r & 1) - plane.lo[1], z = bz + (r >> 1) - plane.lo[2];
+      if (unsigned(y) >= unsigned(plane.n[1]) || unsigned(z) >= unsigned(plane.n[2]) ||
+          childPresence(3, plane.sides[1][std::size_t(y)], plane.sides[2][std::size_t(z)]) != 0xFF)
+        return -1;
+      const std::uint8_t* masks = plane.masks.data() + plane.index(first1_[0], by + (r & 1), bz + (r >> 1));
+      int x = 0;
+#if defined(__SSE2__)
+      __m128i or_v = _mm_setzero_si128(), and_v = _mm_set1_epi8(-1);
+      for (; x + 16 <= blocks1_; x += 16)
+      {
+        const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(masks + x));
+        or_v = _mm_or_si128(or_v, v);
+        and_v = _mm_and_si128(and_v, v);
+      }
+      any |= _mm_movemask_epi8(_mm_cmpeq_epi8(or_v, _mm_setzero_si128())) != 0xFFFF ? 0xFFu : 0u;
+      all &= _mm_movemask_epi8(_mm_cmpeq_epi8(and_v, _mm_set1_epi8(-1))) == 0xFFFF ? 0xFFu : 0u;
+#endif
+      for (; x < blocks1_; ++x)
+      {
+        any |= masks[x];
+        all &= masks[x];
+      }
+      if (any != 0 && all != 0xFF)
+        return -1;
+    }
+    return any == 0 ? 0 : OCCUPIED;
   }
 
   /// The level-1 states of the tile's row of blocks (by, bz) into `out` (ABSENT outside the plane),

@@ -685,6 +685,32 @@ TEST(SerializeOctomap, UniformTilesPruneAboveTheTileLevel)
   }
 }
 
+TEST(SerializeOctomap, FreeSpaceAndSolidSlabsAcrossTiles)
+{
+  // Rows of level-2 blocks over uniform free or occupied cells take a shortcut when the tile lies
+  // inside the grid along x: grids several tiles long, mostly free, with a solid slab spanning
+  // whole tiles, a wall across it and single cells, cut part-way through tiles in y and z; on
+  // the lattice, off it and half a cell off it.
+  const double g = 0.05;
+  const GridSpec specs[] = {
+    makeSpec(-3.2, 0.0, 0.0, g, 192, 70, 40, 0),
+    makeSpec(-3.2 + 0.37 * g, 0.61 * g, 0.23 * g, g, 150, 70, 36, 5),
+    makeSpec(-3.2 + 0.5 * g, 0.5 * g, -0.5 * g, g, 150, 40, 20, 20),
+  };
+  for (const GridSpec& spec : specs)
+  {
+    SCOPED_TRACE(spec.toString());
+    DenseGrid grid(spec);
+    forEachCell(spec, [&](int i, int j, int k) {
+      const bool slab = k >= 2 && k < 12 && j >= 3;   // solid, across every tile along x
+      const bool wall = i == 70 && k >= 12;             // a one-cell wall standing on it
+      const bool speck = (i * 7 + j * 13 + k * 29) % 997 == 0;
+      grid.set(i, j, k, std::uint8_t(slab || wall || speck));
+    });
+    expectPayloadOf(grid, *leafwiseTree(grid));
+  }
+}
+
 TEST(SerializeOctomap, HalfCellShiftEqualsTheLeafwiseTree)
 {
   const GridSpec spec = makeSpec(-19.975, -19.925, 0.025, 0.05, 60, 40, 6, 4);
