@@ -73,39 +73,40 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   maps.grid = FastVoxelizer().voxelize(mesh, spec, options.voxelize);
   maps.voxelize_seconds = secondsSince(start);
 
-  // The OctoMap, the 2D map and the caller's consumers only read the grid: on several cores they run
-  // side by side, handed out in this order to whichever thread is free (the OctoMap and the first
-  // consumer being the long ones). The OctoMap gets every thread when only the quick 2D map runs beside
-  // it, else one thread (both payloads in one walk).
+  // The OctoMap, the 2D map and the caller's consumers only read the grid. The OctoMap is the long
+  // stage and gets every thread (one fewer beside grid consumers). The 2D map then runs beside the
+  // OctoMap consumer (the markers: a walk of the finished payload on one thread), where it hides in
+  // that walk's time instead of taking a core and memory bandwidth from the OctoMap.
   const int threads = detail::resolveThreads(options.voxelize.threads);
   const std::size_t consumers = options.grid_consumers.size();
   const int octomap_threads = consumers ? std::max(1, threads - 1) : threads;
-  // The default 2D rule is one pass over the grid, quick on one thread beside the others; the exact
-  // prism rule (clearance or max height) rasterises the mesh again and gets every thread.
+  // The default 2D rule is one pass over the grid, quick on one thread; the exact prism rule
+  // (clearance or max height) rasterises the mesh again and gets every thread.
   const bool exact_2d = options.projection.ground_clearance_m != 0.0 || options.projection.max_height_m != 0.0;
   const int project_threads = exact_2d ? threads : 1;
-  const auto octomap = [&]() {
+  // Tasks: the OctoMap, then the consumers.
+  detail::parallelFor(int(consumers) + 1, threads, [&](int task) {
+    if (task > 0)
+    {
+      options.grid_consumers[task - 1](maps.grid);
+      return;
+    }
     const auto begin = std::chrono::steady_clock::now();
     maps.octomap = serializeOctomap(maps.grid, true, options.octomap_full, octomap_threads, options.octomap_headroom);
     maps.octomap_seconds = secondsSince(begin);
     maps.occupied_3d = maps.octomap.occupied_cells;
-    if (options.octomap_consumer)
+  });
+  // Tasks: the 2D map, then the OctoMap consumer.
+  detail::parallelFor(options.octomap_consumer ? 2 : 1, threads, [&](int task) {
+    if (task > 0)
+    {
       options.octomap_consumer(maps.octomap);
-  };
-  const auto project = [&]() {
+      return;
+    }
     const auto begin = std::chrono::steady_clock::now();
     maps.map2d = project2d(mesh, maps.grid, options.projection, options.voxelize.fill_interior, project_threads);
     maps.occupied_2d = countOccupied(maps.map2d);
     maps.project_seconds = secondsSince(begin);
-  };
-  // Tasks: the OctoMap, the consumers, then the 2D map.
-  detail::parallelFor(int(consumers) + 2, threads, [&](int task) {
-    if (task == 0)
-      octomap();
-    else if (std::size_t(task) <= consumers)
-      options.grid_consumers[task - 1](maps.grid);
-    else
-      project();
   });
   return maps;
 }

@@ -50,14 +50,13 @@ struct BuildOptions
   /// Free bytes in front of each OctoMap payload, for its message's header (the grid's are
   /// `voxelize.headroom_bytes`).
   OctomapHeadroom octomap_headroom;
-  /// Optional work on the finished 3D grid, e.g. building the grid_3d and the marker messages: each
-  /// is called once, from one of the build's threads, while the OctoMap, the 2D map and the other
-  /// consumers are made from the same read-only grid. Put the longest first. An exception one
-  /// throws fails the build.
+  /// Optional work on the finished 3D grid: each is called once, from one of the build's threads,
+  /// while the OctoMap and the other consumers are made from the same read-only grid. Put the
+  /// longest first. An exception one throws fails the build.
   std::vector<std::function<void(const DenseGrid&)>> grid_consumers;
-  /// Optional work on the finished OctoMap payloads (e.g. building their messages), called once on
-  /// the OctoMap's thread right after it, while the grid consumers may still run. An exception it
-  /// throws fails the build.
+  /// Optional work on the finished OctoMap payloads (e.g. building their messages and the markers),
+  /// called once when the OctoMap and the grid consumers are done, while the 2D map is projected on
+  /// another thread. An exception it throws fails the build.
   std::function<void(const OctomapPayload&)> octomap_consumer;
 };
 
@@ -73,9 +72,10 @@ bool buildsInTiles(const GridSpec& spec, std::uint64_t max_dense_cells);
 void checkBuild(const GridSpec& spec, const BuildOptions& options);
 
 /**
- * checkBuild(), then voxelises with the fast voxeliser, and serialises the OctoMap
- * (serializeOctomap(), both payloads), projects the 2D map and calls `options.grid_consumers`;
- * with more than one thread (`options.voxelize.threads`) these run side by side. A grid of more
+ * checkBuild(), then voxelises with the fast voxeliser, serialises the OctoMap (serializeOctomap(),
+ * both payloads) beside `options.grid_consumers`, then projects the 2D map beside
+ * `options.octomap_consumer`; with more than one thread (`options.voxelize.threads`) each pair runs
+ * side by side. A grid of more
  * than `options.max_dense_cells` cells is built tile by tile instead (buildMapsInTiles()): the
  * same 2D map and OctoMap, byte for byte, no dense grid, and the grid consumers are not called
  * (the OctoMap consumer is).
