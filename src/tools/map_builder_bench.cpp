@@ -272,7 +272,9 @@ int main(int argc, char** argv)
             << MAX_SHORT_RUNS << " runs)\n";
   std::cout << "grids: model bounds + margin, origin (0.37, 0.61, 0.23) cell off the lattice (generic position)\n";
   std::cout << "allocator: freed buffers up to " << mb::REUSED_BUFFER_MAX_BYTES / (1024 * 1024)
-            << " MiB stay in the heap for reuse (keepFreedMemoryForReuse(), as the node)\n";
+            << " MiB stay in the heap for reuse (keepFreedMemoryForReuse(), as the node); each timed run starts from "
+               "a trimmed heap (releaseFreedMemory()), as the node's first build after loading and the CLI's: larger "
+               "buffers are fresh pages\n";
   for (const CaseResult& r : results)
   {
     if (!r.skipped.empty())

@@ -19,7 +19,6 @@
 #include <octomap/OcTree.h>
 
 #include <malloc.h>
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -86,13 +85,6 @@ bool resetPeakRss()
   clear << "5";
   clear.flush();
   return bool(clear);
-}
-
-double maxRssBytes()
-{
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) * 1024.0;
 }
 
 // ------------------------------------------------------------------------------------------ messages
@@ -676,17 +668,15 @@ void measureDenseStages(const MeasureSettings& settings, const Case& c, CaseResu
   // Fast voxeliser, all threads and one thread (the result must not depend on the count).
   mb::DenseGrid grid;
   const mb::FastVoxelizer fast;
-  result.fast = timeRuns(runs, [&]() {
-    grid = mb::DenseGrid();
-    grid = fast.voxelize(mesh, spec, voxelizeOptions(settings.threads));
-  });
+  result.fast = timeRuns(
+      runs, [&]() { grid = fast.voxelize(mesh, spec, voxelizeOptions(settings.threads)); },
+      [&]() { grid = mb::DenseGrid(); });
   result.occupied_3d = grid.occupiedCount();
   {
     mb::DenseGrid grid_1thread;
-    result.fast_1thread = timeRuns(runs, [&]() {
-      grid_1thread = mb::DenseGrid();
-      grid_1thread = fast.voxelize(mesh, spec, voxelizeOptions(1));
-    });
+    result.fast_1thread = timeRuns(
+        runs, [&]() { grid_1thread = fast.voxelize(mesh, spec, voxelizeOptions(1)); },
+        [&]() { grid_1thread = mb::DenseGrid(); });
     result.thread_differences = countDifferences(grid, grid_1thread);
   }
   if (settings.fast_only)
@@ -702,9 +692,9 @@ void measureDenseStages(const MeasureSettings& settings, const Case& c, CaseResu
   {
     const mb::ReferenceVoxelizer reference;
     mb::DenseGrid reference_grid;
-    result.reference = timeRuns(runs, [&]() {
-      reference_grid = reference.voxelize(mesh, spec, voxelizeOptions(settings.threads));
-    });
+    result.reference = timeRuns(
+        runs, [&]() { reference_grid = reference.voxelize(mesh, spec, voxelizeOptions(settings.threads)); },
+        [&]() { reference_grid = mb::DenseGrid(); });
     result.reference_s = result.reference.median();
     compareFull(grid, reference_grid, result);
     sample = sampleCells(spec, spec.cellCount());
@@ -724,22 +714,22 @@ void measureDenseStages(const MeasureSettings& settings, const Case& c, CaseResu
 
   progress(c.id + ": 2D projection, OctoMap, markers");
   std::vector<std::uint8_t> map2d;
-  result.project = timeRuns(runs, [&]() {
-    map2d = mb::project2d(mesh, grid, mb::ProjectionOptions(), false, settings.threads);
-  });
+  result.project = timeRuns(
+      runs, [&]() { map2d = mb::project2d(mesh, grid, mb::ProjectionOptions(), false, settings.threads); },
+      [&]() { std::vector<std::uint8_t>().swap(map2d); });
   result.occupied_2d = std::uint64_t(std::count_if(map2d.begin(), map2d.end(), [](std::uint8_t v) { return v; }));
 
   mb::OctomapPayload payload;
-  result.octomap = timeRuns(runs, [&]() {
-    payload = mb::OctomapPayload();
-    payload = mb::serializeOctomap(grid, true, true, settings.threads);
-  });
+  result.octomap = timeRuns(
+      runs, [&]() { payload = mb::serializeOctomap(grid, true, true, settings.threads); },
+      [&]() { payload = mb::OctomapPayload(); });
   result.octree_nodes = payload.node_count;
   if (result.cells <= UPDATE_NODE_MAX_CELLS)
   {
     progress(c.id + ": OctoMap by updateNode per cell");
     std::unique_ptr<octomap::OcTree> baseline;
-    result.octomap_update_node = timeRuns(runs, [&]() { baseline = octreeByUpdateNode(grid); });
+    result.octomap_update_node =
+        timeRuns(runs, [&]() { baseline = octreeByUpdateNode(grid); }, [&]() { baseline.reset(); });
     result.octomap_equal = baseline->size() == payload.node_count && payload.binary == treeBytes(*baseline, true) &&
                            payload.full == treeBytes(*baseline, false);
   }
@@ -749,10 +739,8 @@ void measureDenseStages(const MeasureSettings& settings, const Case& c, CaseResu
   const std_msgs::Header header = benchHeader();
   ros::SerializedMessage message;
   const auto timeMessage = [&](auto make) {
-    return timeRuns(runs, [&]() {
-      message = ros::SerializedMessage();
-      message = make();
-    });
+    return timeRuns(
+        runs, [&]() { message = make(); }, [&]() { message = ros::SerializedMessage(); });
   };
   result.msg_occupancy = timeMessage([&]() {
     const nav_msgs::OccupancyGrid map = mr::toOccupancyGrid(spec, map2d, header);
@@ -799,14 +787,16 @@ CaseResult measureCase(const MeasureSettings& settings, const Case& c)
   std::optional<PublishedBytes> last;
   try
   {
-    result.setgrid = timeRuns(settings.runs, [&]() {
-      last.reset();
-      last = runSetGrid(mesh, spec, settings.threads);
-      voxelize_s.push_back(last->messages.maps->voxelize_seconds);
-      project_s.push_back(last->messages.maps->project_seconds);
-      octomap_s.push_back(last->messages.maps->octomap_seconds);
-      messages_s.push_back(last->messages.messages_seconds);
-    });
+    result.setgrid = timeRuns(
+        settings.runs,
+        [&]() {
+          last = runSetGrid(mesh, spec, settings.threads);
+          voxelize_s.push_back(last->messages.maps->voxelize_seconds);
+          project_s.push_back(last->messages.maps->project_seconds);
+          octomap_s.push_back(last->messages.maps->octomap_seconds);
+          messages_s.push_back(last->messages.messages_seconds);
+        },
+        [&]() { last.reset(); });
   }
   catch (const mb::MapBuilderError& e)
   {

@@ -4,6 +4,8 @@
 
 #include "map_builder_bench_cases.h"
 
+#include "map_builder/core/map_building.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstddef>
@@ -57,9 +59,13 @@ struct Timing
   }
 };
 
-/// Runs `body` up to `runs` times; a first run longer than LONG_RUN_S is enough on its own.
-template <typename Body>
-Timing timeRuns(int runs, Body body)
+/**
+ * Runs `body` up to `runs` times; a first run longer than LONG_RUN_S is enough on its own. Before
+ * each run, untimed, `release` frees what the last run made (so the run does not time its
+ * predecessor's munmap, nor reuse its pages), then the heap is trimmed.
+ */
+template <typename Body, typename Release>
+Timing timeRuns(int runs, Body body, Release release)
 {
   Timing timing;
   double total = 0.0;
@@ -67,6 +73,12 @@ Timing timeRuns(int runs, Body body)
   // so that one scheduler hiccup on these VMs is not its median.
   for (int r = 0; r < runs || (runs > 1 && total < SHORT_STAGE_S && r < MAX_SHORT_RUNS); ++r)
   {
+    // Every run starts from a trimmed heap, as a build in the node (which trims after loading, and
+    // whose large buffers are fresh mappings) and in the CLI does: memory an earlier stage freed would
+    // otherwise spare some runs their page faults and not others, and ratios of stages would compare
+    // a grid written into resident pages with one written into fresh ones.
+    release();
+    core::releaseFreedMemory();
     const Clock::time_point start = Clock::now();
     body();
     timing.seconds.push_back(secondsSince(start));
@@ -78,6 +90,13 @@ Timing timeRuns(int runs, Body body)
     }
   }
   return timing;
+}
+
+/// timeRuns() of a body that frees nothing of its own.
+template <typename Body>
+Timing timeRuns(int runs, Body body)
+{
+  return timeRuns(runs, body, []() {});
 }
 
 /// Peak and live RSS above the baseline after one stage of the set_grid path.
