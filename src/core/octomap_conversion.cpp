@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <cstring>
 #include <istream>
+#include <memory>
 #include <new>
 #include <sstream>
 #include <streambuf>
@@ -139,7 +140,7 @@ struct MaskPlane
 {
   int lo[3] = { 0, 0, 0 };  // first block per axis
   int n[3] = { 0, 0, 0 };   // blocks per axis
-  std::vector<std::uint8_t> masks;
+  std::unique_ptr<std::uint8_t[]> masks;  // every mask is written, so never zeroed first
   /// Per axis and block (relative to lo): bit 0 when its low key holds cells of the box, bit 1 the high one.
   std::vector<std::uint8_t> sides[3];
   /// Per x block: childPresence() of its x sides alone, and how many of its x keys hold cells.
@@ -365,7 +366,7 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
     plane.x_presence.push_back(childPresence(sides, 3, 3));
     plane.x_count.push_back(SIDE_COUNT[sides]);
   }
-  plane.masks.resize(std::size_t(plane.n[0]) * std::size_t(plane.n[1]) * std::size_t(plane.n[2]));
+  plane.masks.reset(new std::uint8_t[std::size_t(plane.n[0]) * std::size_t(plane.n[1]) * std::size_t(plane.n[2])]);
 
   // Along x, the box's cells as runs whose keys are consecutive: one run for the whole row off the
   // half-cell shift; at it, a new run starts where two cells share a key (its first cell is ORed
@@ -472,7 +473,7 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
         }
         rows[r] = key_row;
       }
-      maskRow(rows, plane.n[0], plane.masks.data() + plane.index(plane.lo[0], by, bz));
+      maskRow(rows, plane.n[0], plane.masks.get() + plane.index(plane.lo[0], by, bz));
     }
     slab_occupied[std::size_t(slab)] = occupied;
   });
@@ -757,7 +758,7 @@ private:
       if (unsigned(y) >= unsigned(plane.n[1]) || unsigned(z) >= unsigned(plane.n[2]) ||
           childPresence(3, plane.sides[1][std::size_t(y)], plane.sides[2][std::size_t(z)]) != 0xFF)
         return -1;
-      const std::uint8_t* masks = plane.masks.data() + plane.index(first1_[0], by + (r & 1), bz + (r >> 1));
+      const std::uint8_t* masks = plane.masks.get() + plane.index(first1_[0], by + (r & 1), bz + (r >> 1));
       int x = 0;
 #if defined(__SSE2__)
       __m128i or_v = _mm_setzero_si128(), and_v = _mm_set1_epi8(-1);
@@ -798,7 +799,7 @@ private:
     const std::uint8_t y_sides = plane.sides[1][std::size_t(y)], z_sides = plane.sides[2][std::size_t(z)];
     const std::uint8_t yz = childPresence(3, y_sides, z_sides);
     const unsigned yz_count = unsigned(SIDE_COUNT[y_sides] * SIDE_COUNT[z_sides]);
-    const std::uint8_t* __restrict masks = plane.masks.data() + plane.index(x0, by, bz);
+    const std::uint8_t* __restrict masks = plane.masks.get() + plane.index(x0, by, bz);
     const std::uint8_t* __restrict x_presence = plane.x_presence.data() + (x0 - plane.lo[0]);
     const std::uint8_t* __restrict x_count = plane.x_count.data() + (x0 - plane.lo[0]);
     std::uint8_t* __restrict row = out + (x0 - first1_[0]);
@@ -894,7 +895,7 @@ private:
         const int y = by + int(r & 1), z = bz + int(r >> 1);
         const std::uint8_t yz = childPresence(3, plane.sides[1][std::size_t(y)], plane.sides[2][std::size_t(z)]);
         const std::uint8_t* row =
-            plane.masks.data() + std::size_t(bx) + std::size_t(plane.n[0]) * (std::size_t(y) + std::size_t(plane.n[1]) * std::size_t(z));
+            plane.masks.get() + std::size_t(bx) + std::size_t(plane.n[0]) * (std::size_t(y) + std::size_t(plane.n[1]) * std::size_t(z));
         for (unsigned d = 0; d < 2; ++d)
         {
           present[2 * r + d] = std::uint8_t(childPresence(x_sides[d], 3, 3) & yz);
@@ -1110,7 +1111,7 @@ void adviseHugePages(void* data, std::size_t bytes)
 /// Sizes a stream exactly; its bytes are then written, never read first.
 void allocateStream(PayloadBytes& stream, std::size_t bytes, std::size_t headroom)
 {
-  stream = PayloadBytes(bytes, headroom);
+  stream = PayloadBytes(bytes, headroom, UNINITIALIZED);
   adviseHugePages(stream.data(), bytes);
 }
 

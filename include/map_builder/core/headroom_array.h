@@ -20,10 +20,17 @@ namespace map_builder::core
  * (allocation()) instead of copying the elements behind a header elsewhere.
  *
  * A value type like std::vector: copies are deep (fresh allocation, same headroom, headroom not
- * taken), moves leave the source empty. Elements start zero: the memory comes from calloc(),
- * which maps large arrays as fresh zero pages without writing them, so only the pages that get
- * written become resident.
+ * taken), moves leave the source empty. Elements start zero (unless made UNINITIALIZED): the
+ * memory comes from calloc(), which maps large arrays as fresh zero pages without writing them, so
+ * only the pages that get written become resident.
  */
+/// Selects HeadroomArray's constructor whose elements start unspecified, for an array its maker
+/// writes whole (calloc would zero resident heap pages only to have them overwritten).
+struct UninitializedTag
+{
+};
+constexpr UninitializedTag UNINITIALIZED{};
+
 template <typename T>
 class HeadroomArray
 {
@@ -39,7 +46,9 @@ public:
 
   HeadroomArray() = default;
   /// `size` zero elements after `headroom` free bytes. @throws std::bad_alloc.
-  explicit HeadroomArray(std::size_t size, std::size_t headroom = 0) { allocate(size, headroom); }
+  explicit HeadroomArray(std::size_t size, std::size_t headroom = 0) { allocate(size, headroom, true); }
+  /// `size` elements of unspecified value after `headroom` free bytes. @throws std::bad_alloc.
+  HeadroomArray(std::size_t size, std::size_t headroom, UninitializedTag) { allocate(size, headroom, false); }
   HeadroomArray(const HeadroomArray& other) { copyFrom(other.data(), other.size(), other.headroom_); }
   HeadroomArray(HeadroomArray&& other) noexcept { swap(other); }
   HeadroomArray& operator=(const HeadroomArray& other)
@@ -130,12 +139,12 @@ private:
     ~Block() { std::free(bytes); }
   };
 
-  void allocate(std::size_t size, std::size_t headroom)
+  void allocate(std::size_t size, std::size_t headroom, bool zero)
   {
     if (size == 0 && headroom == 0)
       return;
     auto block = std::make_shared<Block>();
-    block->bytes = static_cast<std::uint8_t*>(std::calloc(headroom + size, 1));
+    block->bytes = static_cast<std::uint8_t*>(zero ? std::calloc(headroom + size, 1) : std::malloc(headroom + size));
     if (!block->bytes)
       throw std::bad_alloc();
     block_ = std::move(block);
@@ -145,7 +154,7 @@ private:
   }
   void copyFrom(const T* values, std::size_t size, std::size_t headroom)
   {
-    allocate(size, headroom);
+    allocate(size, headroom, false);
     if (size)
       std::memcpy(data_, values, size);
   }
