@@ -230,7 +230,6 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
         const std::size_t layer = width * depth;
         cells.assign(layer * std::size_t(k1 - k0), 0);
         detail::rasterizeTriangles(column_mesh, tile_bounds, cells.data(), 1);
-        occupied[std::size_t(column)] += std::uint64_t(cells.size() - std::size_t(std::count(cells.begin(), cells.end(), 0)));
         time.voxelize += secondsSince(begin);
 
         if (!exact_2d)
@@ -265,6 +264,8 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
               return std::make_pair(out.binary.data(), full ? out.full.data() : nullptr);
             },
             1);
+        // The tile holds exactly the cells of its cube's keys, all of which the OctoMap counted as it read them.
+        occupied[std::size_t(column)] += out.counts.occupied_cells;
         time.octomap += secondsSince(begin);
       }
       ++done_columns;
