@@ -1,7 +1,8 @@
 #pragma once
 // Small builders shared by the tests: a grid from its eight values, a box as triangles, a temporary
-// folder, a file's bytes and an OcTree's serialised bytes.
+// folder, a file's bytes, an OcTree's serialised bytes and the OcTrees SPEC section 4 defines.
 
+#include "map_builder/core/dense_grid.h"
 #include "map_builder/core/grid_spec.h"
 #include "map_builder/core/triangle_mesh.h"
 
@@ -12,10 +13,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <system_error>
+#include <unordered_map>
 #include <vector>
 
 namespace map_builder::core::test
@@ -96,6 +99,51 @@ inline std::vector<std::int8_t> streamBytes(const octomap::OcTree& tree, bool bi
   EXPECT_TRUE(binary ? tree.writeBinaryData(stream) : tree.writeData(stream));
   const std::string bytes = stream.str();
   return std::vector<std::int8_t>(bytes.begin(), bytes.end());
+}
+
+/// The slow definition of SPEC section 4: one lazy updateNode() per cell centre, then inner nodes,
+/// then prune. Half a cell off the lattice two centres can share a leaf, which this does not OR
+/// (the last cell's value is added to the first's): leafwiseTree() is the definition there.
+inline std::unique_ptr<octomap::OcTree> updateNodeTree(const DenseGrid& grid)
+{
+  const GridSpec& spec = grid.spec();
+  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
+  for (int k = 0; k < spec.nz(); ++k)
+    for (int j = 0; j < spec.ny(); ++j)
+      for (int i = 0; i < spec.nx(); ++i)
+      {
+        const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+        octomap::OcTreeKey key;
+        EXPECT_TRUE(tree->coordToKeyChecked(c.x(), c.y(), c.z(), key));
+        tree->updateNode(key, grid.occupied(i, j, k) ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog(),
+                         true);
+      }
+  tree->updateInnerOccupancy();
+  tree->prune();
+  return tree;
+}
+
+/// The tree SPEC section 4 describes for any grid, built independently of the conversion: each leaf
+/// that coordToKey() gives a cell centre is occupied if any cell rounding to it is, else free; then
+/// inner nodes and pruning. Off the half-cell shift this is updateNodeTree().
+inline std::unique_ptr<octomap::OcTree> leafwiseTree(const DenseGrid& grid)
+{
+  const GridSpec& spec = grid.spec();
+  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
+  std::unordered_map<octomap::OcTreeKey, bool, octomap::OcTreeKey::KeyHash> leaf_occupied;
+  for (int k = 0; k < spec.nz(); ++k)
+    for (int j = 0; j < spec.ny(); ++j)
+      for (int i = 0; i < spec.nx(); ++i)
+      {
+        const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+        const octomap::OcTreeKey key = tree->coordToKey(c.x(), c.y(), c.z());
+        leaf_occupied[key] = leaf_occupied[key] || grid.occupied(i, j, k);
+      }
+  for (const auto& leaf : leaf_occupied)
+    tree->setNodeValue(leaf.first, leaf.second ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog(), true);
+  tree->updateInnerOccupancy();
+  tree->prune();
+  return tree;
 }
 
 }  // namespace map_builder::core::test

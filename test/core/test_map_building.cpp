@@ -32,6 +32,7 @@ using test::makeSpec;
 using test::readBytes;
 using test::streamBytes;
 using test::TempDir;
+using test::updateNodeTree;
 
 /// The closed box [lo, hi] as 12 triangles.
 void addBox(TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
@@ -66,25 +67,6 @@ TriangleMesh scatteredMesh()
                                Eigen::Vector3d(x(rng), y(rng), z(rng)) });
   }
   return mesh;
-}
-
-/// The SPEC section 4 tree by its definition: one lazy updateNode() per cell centre, inner nodes, prune.
-std::unique_ptr<octomap::OcTree> perCellTree(const DenseGrid& grid)
-{
-  const GridSpec& spec = grid.spec();
-  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
-  for (int k = 0; k < spec.nz(); ++k)
-    for (int j = 0; j < spec.ny(); ++j)
-      for (int i = 0; i < spec.nx(); ++i)
-      {
-        const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-        const float log_odds =
-            grid.occupied(i, j, k) ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog();
-        tree->updateNode(tree->coordToKey(c.x(), c.y(), c.z()), log_odds, true);
-      }
-  tree->updateInnerOccupancy();
-  tree->prune();
-  return tree;
 }
 
 void expectPayloadOfTree(const OctomapPayload& payload, const octomap::OcTree& tree)
@@ -124,7 +106,7 @@ TEST(MapBuilding, SquareByHand)
           EXPECT_EQ(maps.grid.at(i, j, k), (k == 1 && i < 2 && j < 2) ? 1 : 0) << i << " " << j << " " << k;
     EXPECT_EQ(maps.occupied_2d, 4u);
     EXPECT_EQ(maps.map2d, (std::vector<std::uint8_t>{ 1, 1, 0, 1, 1, 0, 0, 0, 0 }));
-    expectPayloadOfTree(maps.octomap, *perCellTree(maps.grid));
+    expectPayloadOfTree(maps.octomap, *updateNodeTree(maps.grid));
     EXPECT_GE(maps.voxelize_seconds, 0.0);
     EXPECT_GE(maps.project_seconds, 0.0);
     EXPECT_GE(maps.octomap_seconds, 0.0);
@@ -151,7 +133,7 @@ TEST(MapBuilding, EveryMapIsTheStagesOwnAndIndependentOfThreads)
     EXPECT_EQ(one.occupied_3d, grid.occupiedCount());
     EXPECT_GT(one.occupied_3d, 1000u);
     EXPECT_EQ(one.map2d, project2d(mesh, grid, ProjectionOptions(), fill, 1));
-    expectPayloadOfTree(one.octomap, *perCellTree(grid));
+    expectPayloadOfTree(one.octomap, *updateNodeTree(grid));
 
     options.voxelize.threads = 2;
     const BuiltMaps two = buildMaps(mesh, spec, options);
@@ -190,7 +172,7 @@ TEST(MapBuilding, GridConsumersSeeTheFinishedGridOnce)
         EXPECT_EQ(calls[c], 1) << "consumer " << c;
         EXPECT_TRUE(seen[c] == maps.grid) << "consumer " << c;
       }
-      expectPayloadOfTree(maps.octomap, *perCellTree(maps.grid));
+      expectPayloadOfTree(maps.octomap, *updateNodeTree(maps.grid));
     }
     BuildOptions failing = withThreads(threads);
     failing.grid_consumers = {
@@ -219,7 +201,7 @@ TEST(MapBuilding, OctomapFilesFromThePayloadEqualTheTreeRoute)
   const std::vector<std::string> written = writeAllMapFiles(dir.path(), "scene", maps);
   ASSERT_EQ(written.size(), 6u);
 
-  const auto tree = perCellTree(maps.grid);
+  const auto tree = updateNodeTree(maps.grid);
   writeOctomapFile(dir.file("tree.bt"), *tree, true);
   writeOctomapFile(dir.file("tree.ot"), *tree, false);
   const std::string bt = readBytes(dir.file("scene.bt")), ot = readBytes(dir.file("scene.ot"));

@@ -20,8 +20,10 @@ namespace map_builder::core
 {
 namespace
 {
+using test::leafwiseTree;
 using test::makeSpec;
 using test::streamBytes;
+using test::updateNodeTree;
 
 /// Calls f(i, j, k) for every cell, x fastest.
 template <typename F>
@@ -37,23 +39,6 @@ void forEachCell(const GridSpec& spec, F f)
       }
     }
   }
-}
-
-/// The slow definition of SPEC section 4: one lazy updateNode() per cell, then inner nodes, then prune.
-std::unique_ptr<octomap::OcTree> referenceTree(const DenseGrid& grid)
-{
-  const GridSpec& spec = grid.spec();
-  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
-  forEachCell(spec, [&](int i, int j, int k) {
-    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-    octomap::OcTreeKey key;
-    EXPECT_TRUE(tree->coordToKeyChecked(c.x(), c.y(), c.z(), key));
-    tree->updateNode(key, grid.occupied(i, j, k) ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog(),
-                     true);
-  });
-  tree->updateInnerOccupancy();
-  tree->prune();
-  return tree;
 }
 
 /// Node for node: every node (inner ones too) in the same order with the same key, depth and log-odds.
@@ -138,29 +123,6 @@ DenseGrid randomGrid(const GridSpec& spec, unsigned seed)
     grid.set(i, j, k, flip(rng) ? 1 - v : v);
   });
   return grid;
-}
-
-/// The tree SPEC section 4 describes for any grid, built independently of toOcTree(): each leaf that
-/// coordToKey() gives a cell centre is occupied if any cell rounding to it is, else free; then inner
-/// nodes and pruning. Off the half-cell shift this is referenceTree().
-std::unique_ptr<octomap::OcTree> leafwiseTree(const DenseGrid& grid)
-{
-  const GridSpec& spec = grid.spec();
-  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
-  std::unordered_map<octomap::OcTreeKey, bool, octomap::OcTreeKey::KeyHash> leaf_occupied;
-  forEachCell(spec, [&](int i, int j, int k) {
-    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-    const octomap::OcTreeKey key = tree->coordToKey(c.x(), c.y(), c.z());
-    leaf_occupied[key] = leaf_occupied[key] || grid.occupied(i, j, k);
-  });
-  for (const auto& leaf : leaf_occupied)
-  {
-    tree->setNodeValue(leaf.first, leaf.second ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog(),
-                       true);
-  }
-  tree->updateInnerOccupancy();
-  tree->prune();
-  return tree;
 }
 
 /// The first byte where two payloads differ, for a readable failure.
@@ -249,7 +211,7 @@ TEST(OctomapConversion, TwoByTwoByTwoMixed)
   EXPECT_DOUBLE_EQ(y, 2.0);
   EXPECT_DOUBLE_EQ(z, 2.0);
   expectCellsMatch(*tree, grid);
-  expectSameTree(*tree, *referenceTree(grid));
+  expectSameTree(*tree, *updateNodeTree(grid));
   expectSettled(*tree);
 }
 
@@ -271,7 +233,7 @@ TEST(OctomapConversion, TwoByTwoByTwoUniformIsOneLeaf)
     EXPECT_DOUBLE_EQ(leaf.getZ(), 1.0);
     EXPECT_EQ(leaf->getLogOdds(), value ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog());
     expectCellsMatch(*tree, grid);
-    expectSameTree(*tree, *referenceTree(grid));
+    expectSameTree(*tree, *updateNodeTree(grid));
   }
 }
 
@@ -314,7 +276,7 @@ TEST(OctomapConversion, NegativeOriginWithLowerLayers)
   }
   EXPECT_EQ(covered_cells, 30u);
   expectCellsMatch(*tree, grid);
-  expectSameTree(*tree, *referenceTree(grid));
+  expectSameTree(*tree, *updateNodeTree(grid));
   expectSettled(*tree);
 }
 
@@ -344,7 +306,7 @@ TEST(OctomapConversion, OffLatticeOriginShiftsLeaves)
     EXPECT_NEAR(leaf_centre.z(), -0.426 + 0.2 * k - shift, 1e-6);
   });
   expectCellsMatch(*tree, grid);
-  expectSameTree(*tree, *referenceTree(grid));
+  expectSameTree(*tree, *updateNodeTree(grid));
   expectSettled(*tree);
 }
 
@@ -369,7 +331,7 @@ TEST(OctomapConversion, UniformCubeAcrossTheRootPrunesToEightLeaves)
       EXPECT_EQ(it->getLogOdds(), value ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog());
     }
     expectCellsMatch(*tree, grid);
-    expectSameTree(*tree, *referenceTree(grid));
+    expectSameTree(*tree, *updateNodeTree(grid));
   }
 }
 
@@ -381,7 +343,7 @@ TEST(OctomapConversion, AlignedUniformCubeIsOneLeaf)
   ASSERT_EQ(tree->getNumLeafNodes(), 1u);
   EXPECT_EQ(tree->begin_leafs().getDepth(), 12u);
   EXPECT_FALSE(tree->isNodeOccupied(*tree->begin_leafs()));
-  expectSameTree(*tree, *referenceTree(grid));
+  expectSameTree(*tree, *updateNodeTree(grid));
 }
 
 TEST(OctomapConversion, RandomGridEqualsPerCellReference)
@@ -397,7 +359,7 @@ TEST(OctomapConversion, RandomGridEqualsPerCellReference)
       const DenseGrid grid = randomGrid(spec, seed);
       const auto tree = toOcTree(grid);
       expectCellsMatch(*tree, grid);
-      expectSameTree(*tree, *referenceTree(grid));
+      expectSameTree(*tree, *updateNodeTree(grid));
       expectSettled(*tree);
     }
   }
@@ -539,7 +501,7 @@ TEST(SerializeOctomap, TwoByTwoByTwoMixedByHand)
   EXPECT_EQ(payload.node_count, 24u);
   EXPECT_TRUE(payload.binary == binary) << firstDifference(payload.binary, binary);
   EXPECT_TRUE(payload.full == full) << firstDifference(payload.full, full);
-  expectPayloadOf(grid, *referenceTree(grid));
+  expectPayloadOf(grid, *updateNodeTree(grid));
 }
 
 TEST(SerializeOctomap, UniformTwoByTwoByTwoByHand)
@@ -589,7 +551,7 @@ TEST(SerializeOctomap, RandomGridsEqualThePerCellTreesBytes)
     {
       SCOPED_TRACE(spec.toString() + " seed " + std::to_string(seed));
       const DenseGrid grid = randomGrid(spec, seed);
-      expectPayloadOf(grid, *referenceTree(grid));
+      expectPayloadOf(grid, *updateNodeTree(grid));
     }
   }
 }
@@ -614,7 +576,7 @@ TEST(SerializeOctomap, UniformAndPatternedGrids)
         const int values[4] = { 0, 1, (i + j + k) % 2, (k / 2) % 2 };
         grid.set(i, j, k, std::uint8_t(values[pattern]));
       });
-      expectPayloadOf(grid, *referenceTree(grid));
+      expectPayloadOf(grid, *updateNodeTree(grid));
     }
   }
 }
@@ -629,7 +591,7 @@ TEST(SerializeOctomap, AnyNonZeroCellIsOccupied)
   {
     cell = cell ? std::uint8_t(value(rng)) : 0;
   }
-  expectPayloadOf(grid, *referenceTree(binary));
+  expectPayloadOf(grid, *updateNodeTree(binary));
 }
 
 TEST(SerializeOctomap, LargeGridOnBothThreads)
@@ -637,7 +599,7 @@ TEST(SerializeOctomap, LargeGridOnBothThreads)
   // Large enough for the threaded pyramid levels and concurrent payloads (600k cells).
   const double g = 0.05;
   const DenseGrid grid = randomGrid(makeSpec(-2.0 + 0.37 * g, 1.0 + 0.61 * g, 0.23 * g, g, 100, 100, 50, 10), 11);
-  const auto tree = referenceTree(grid);
+  const auto tree = updateNodeTree(grid);
   ASSERT_GT(tree->size(), 100000u);
   expectPayloadOf(grid, *tree);
 }
@@ -673,13 +635,13 @@ TEST(SerializeOctomap, UniformTilesPruneAboveTheTileLevel)
   // ancestors at depths 11..15 each hold 8 children and the depth-15 one its 8 cells: 48 more.
   DenseGrid grid(makeSpec(0, 0, 0, 0.1, 128, 64, 64, 0));
   grid.set(100, 40, 5, 1);
-  const auto expected = referenceTree(grid);
+  const auto expected = updateNodeTree(grid);
   EXPECT_EQ(expected->size(), 60u);
   expectPayloadOf(grid, *expected);
   for (const std::uint8_t value : { 0, 1 })
   {
     std::fill(grid.cells().begin(), grid.cells().end(), value);
-    const auto uniform = referenceTree(grid);
+    const auto uniform = updateNodeTree(grid);
     EXPECT_EQ(uniform->size(), 12u);
     expectPayloadOf(grid, *uniform);
   }
@@ -724,7 +686,7 @@ TEST(SerializeOctomap, HalfCellShiftEqualsTheLeafwiseTree)
 TEST(SerializeOctomap, EitherPayloadAlone)
 {
   const DenseGrid grid = randomGrid(makeSpec(-1.55, 2.05, 0.3, 0.05, 64, 48, 15, 5), 5);
-  const auto tree = referenceTree(grid);
+  const auto tree = updateNodeTree(grid);
   const OctomapPayload binary_only = serializeOctomap(grid, true, false, 2);
   EXPECT_EQ(binary_only.node_count, tree->size());
   EXPECT_TRUE(binary_only.binary == streamBytes(*tree, true));
@@ -740,7 +702,7 @@ TEST(SerializeOctomap, PayloadsReadBackAsTheTree)
   // The bytes are what OctoMap reads: readBinaryData() and readData() on a tree of the same resolution.
   const DenseGrid grid = randomGrid(makeSpec(-1.55 + 0.37 * 0.05, 2.05, 0.3, 0.05, 64, 48, 15, 5), 9);
   const OctomapPayload payload = serializeOctomap(grid);
-  const auto expected = referenceTree(grid);
+  const auto expected = updateNodeTree(grid);
   {
     std::stringstream stream(std::string(payload.binary.begin(), payload.binary.end()));
     octomap::OcTree read(0.05);

@@ -29,24 +29,7 @@ namespace map_builder::core
 namespace
 {
 using test::makeSpec;
-
-/// SPEC section 4 by its definition: one lazy updateNode() per cell centre, inner nodes, prune.
-std::unique_ptr<octomap::OcTree> treeByUpdateNode(const DenseGrid& grid)
-{
-  const GridSpec& spec = grid.spec();
-  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
-  for (int k = 0; k < spec.nz(); ++k)
-    for (int j = 0; j < spec.ny(); ++j)
-      for (int i = 0; i < spec.nx(); ++i)
-      {
-        const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-        tree->updateNode(tree->coordToKey(c.x(), c.y(), c.z()),
-                         grid.occupied(i, j, k) ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog(), true);
-      }
-  tree->updateInnerOccupancy();
-  tree->prune();
-  return tree;
-}
+using test::updateNodeTree;
 
 /// A leaf as (level, x, y, z, occupied), level 0 one cell wide.
 using Leaf = std::tuple<unsigned, int, int, int, bool>;
@@ -123,7 +106,7 @@ TEST(OctreeStream, LeavesAreTheUpdateNodeTreesLeaves)
   for (const DenseGrid& grid : testGrids())
   {
     SCOPED_TRACE(grid.spec().toString());
-    const auto tree = treeByUpdateNode(grid);
+    const auto tree = updateNodeTree(grid);
     const OctomapPayload payload = serializeOctomap(grid, true, false, 1);
     LeafCollector collector;
     EXPECT_EQ(walkBinaryStream(payload.binary, collector), tree->size());
@@ -171,7 +154,7 @@ TEST(OctreeStream, FullStreamFromTheBinaryOneIsWriteData)
   for (const DenseGrid& grid : testGrids())
   {
     SCOPED_TRACE(grid.spec().toString());
-    const auto tree = treeByUpdateNode(grid);
+    const auto tree = updateNodeTree(grid);
     const std::vector<std::int8_t> expected = test::streamBytes(*tree, false);
     const OctomapPayload payload = serializeOctomap(grid, true, false, 1);
     // Piece sizes smaller than, equal to and not a multiple of a node's 5 bytes, and the default.
@@ -281,7 +264,7 @@ TEST(OccupiedCubes, UnmergedCubesAreTheOccupiedLeaves)
   for (const DenseGrid& grid : testGrids())
   {
     SCOPED_TRACE(grid.spec().toString());
-    const auto tree = treeByUpdateNode(grid);
+    const auto tree = updateNodeTree(grid);
     const OctomapPayload payload = serializeOctomap(grid, true, false, 1);
     const OccupiedCubes cubes(payload, 1u << 30);
     const std::vector<std::array<int, 4>> expected = expectedCubes(*tree, 0);
@@ -331,7 +314,7 @@ TEST(OccupiedCubes, MergingFitsTheLimitAndCoversEveryOccupiedCell)
   for (const DenseGrid& grid : testGrids())
   {
     SCOPED_TRACE(grid.spec().toString());
-    const auto tree = treeByUpdateNode(grid);
+    const auto tree = updateNodeTree(grid);
     const OctomapPayload payload = serializeOctomap(grid, true, false, 1);
     const std::uint64_t leaves = expectedCubes(*tree, 0).size();
     for (const std::uint64_t max_cubes : { leaves, leaves / 2, leaves / 7, std::uint64_t(3), std::uint64_t(1) })

@@ -15,7 +15,6 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
-#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -25,6 +24,7 @@ namespace map_builder::core
 namespace
 {
 using test::boxMesh;
+using test::leafwiseTree;
 using test::makeSpec;
 using test::readBytes;
 using test::streamBytes;
@@ -74,34 +74,6 @@ void expectSameMaps(const BuiltMaps& tiled, const BuiltMaps& dense)
   EXPECT_EQ(tiled.octomap.node_count, dense.octomap.node_count);
   EXPECT_TRUE(tiled.octomap.binary == dense.octomap.binary);
   EXPECT_TRUE(tiled.octomap.full == dense.octomap.full);
-}
-
-/**
- * The SPEC section 4 tree by its definition: per cell centre, the leaf coordToKey() gives it set with
- * updateNode() (occupied if any cell of that leaf is: half a cell off the lattice two centres can
- * share one), then inner nodes and pruning.
- */
-std::unique_ptr<octomap::OcTree> perCellTree(const DenseGrid& grid)
-{
-  const GridSpec& spec = grid.spec();
-  auto tree = std::make_unique<octomap::OcTree>(spec.grid_size);
-  std::map<octomap::OcTreeKey, bool, bool (*)(const octomap::OcTreeKey&, const octomap::OcTreeKey&)> leaves(
-      [](const octomap::OcTreeKey& a, const octomap::OcTreeKey& b) {
-        return std::lexicographical_compare(&a[0], &a[0] + 3, &b[0], &b[0] + 3);
-      });
-  for (int k = 0; k < spec.nz(); ++k)
-    for (int j = 0; j < spec.ny(); ++j)
-      for (int i = 0; i < spec.nx(); ++i)
-      {
-        const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-        bool& occupied = leaves[tree->coordToKey(c.x(), c.y(), c.z())];
-        occupied = occupied || grid.occupied(i, j, k);
-      }
-  for (const auto& leaf : leaves)
-    tree->updateNode(leaf.first, leaf.second ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog(), true);
-  tree->updateInnerOccupancy();
-  tree->prune();
-  return tree;
 }
 
 /// Grids over tileScene(): on and off the lattice, half a cell off it (cells sharing keys),
@@ -231,7 +203,7 @@ TEST(TiledBuild, EqualsThePerCellTree)
     const BuiltMaps dense = buildMaps(mesh, spec, withThreads(1));
     const BuiltMaps tiled = buildMaps(mesh, spec, withThreads(2, 5000));
     ASSERT_TRUE(tiled.tiled);
-    const auto tree = perCellTree(dense.grid);
+    const auto tree = leafwiseTree(dense.grid);
     EXPECT_EQ(tiled.octomap.node_count, tree->size());
     EXPECT_TRUE(tiled.octomap.binary == streamBytes(*tree, true));
     EXPECT_TRUE(tiled.octomap.full == streamBytes(*tree, false));
@@ -351,7 +323,7 @@ TEST(TiledBuild, MapFilesEqualTheDenseOnesWithoutBinvox)
   // OctoMap reads the tiled .bt back as the per-cell tree.
   octomap::OcTree read(0.1);
   ASSERT_TRUE(read.readBinary(dir.file("tiled/scene.bt")));
-  EXPECT_TRUE(read == *perCellTree(dense.grid));
+  EXPECT_TRUE(read == *leafwiseTree(dense.grid));
 }
 
 TEST(TiledBuild, BinaryOnlyWithHeadroomAsTheCliAndTheNodeAskForIt)
