@@ -48,7 +48,7 @@ if(NOT MAP_BUILDER_CORE_ONLY)
 
   catkin_package(
     INCLUDE_DIRS include
-    LIBRARIES map_builder_core map_builder_ros
+    LIBRARIES map_builder_maps map_builder_loaders map_builder_ros
     CATKIN_DEPENDS roscpp nodelet std_msgs geometry_msgs nav_msgs visualization_msgs octomap_msgs message_runtime
     DEPENDS OCTOMAP EIGEN3
   )
@@ -62,22 +62,40 @@ endif()
 #catkin_lint: ignore uninstalled_script
 
 # ---------------------------------------------------------------- ROS-free core
-file(GLOB MB_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
-add_library(map_builder_core ${MB_CORE_SOURCES})
-target_include_directories(map_builder_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
-target_link_libraries(map_builder_core PUBLIC Eigen3::Eigen octomap octomath Threads::Threads
-  PRIVATE fcl assimp::assimp Coin::Coin ZLIB::ZLIB sdformat12::sdformat12 console_bridge::console_bridge
+# Three libraries split by what they depend on (see doc/layout.md). Each folder's private headers
+# live in its internal/ subfolder and are found through src/, which no installed target exports.
+macro(mb_core_library name)
+  add_library(${name} ${ARGN})
+  target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endmacro()
+
+# The maps: grids, voxelisation, OctoMaps, 2D projection and map files. Eigen, OctoMap and zlib only.
+file(GLOB MB_MAPS_SOURCES CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/src/geometry/*.cpp ${PROJECT_SOURCE_DIR}/src/voxel/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/octomap/*.cpp ${PROJECT_SOURCE_DIR}/src/build/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/*.cpp ${PROJECT_SOURCE_DIR}/src/util/*.cpp)
+mb_core_library(map_builder_maps ${MB_MAPS_SOURCES})
+target_link_libraries(map_builder_maps PUBLIC Eigen3::Eigen octomap octomath Threads::Threads PRIVATE ZLIB::ZLIB)
+
+# The model loaders and the settings that select them: every third-party parser lives here.
+file(GLOB_RECURSE MB_LOADERS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/loaders/*.cpp)
+mb_core_library(map_builder_loaders ${MB_LOADERS_SOURCES} src/map_builder_config.cpp)
+target_link_libraries(map_builder_loaders PUBLIC map_builder_maps
+  PRIVATE assimp::assimp Coin::Coin sdformat12::sdformat12 console_bridge::console_bridge
   urdfdom::urdfdom_model GDAL::GDAL ${FREEIMAGE_LIBRARY} tinyxml2::tinyxml2)
-target_include_directories(map_builder_core SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
-set_target_properties(map_builder_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(map_builder_loaders SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
+
+# The FCL reference voxeliser: linked by the tests and the benchmark only, never installed.
+mb_core_library(map_builder_reference src/reference/fcl_voxelizer.cpp)
+target_link_libraries(map_builder_reference PUBLIC map_builder_maps PRIVATE fcl)
 
 # Tools that need no roscore.
 foreach(tool map_builder_archive map_builder_cli)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/src/tools/${tool}.cpp)
-    add_executable(${tool} src/tools/${tool}.cpp)
-    target_link_libraries(${tool} map_builder_core)
-    install(TARGETS ${tool} RUNTIME DESTINATION ${MB_BIN_DESTINATION})
-  endif()
+  add_executable(${tool} src/tools/${tool}.cpp)
+  target_link_libraries(${tool} map_builder_loaders)
+  install(TARGETS ${tool} RUNTIME DESTINATION ${MB_BIN_DESTINATION})
 endforeach()
 
 file(GLOB MB_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
@@ -95,24 +113,24 @@ if(NOT MAP_BUILDER_CORE_ONLY)
 
   file(GLOB MB_ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
   add_library(map_builder_ros ${MB_ROS_SOURCES})
-  target_link_libraries(map_builder_ros map_builder_core ${catkin_LIBRARIES})
+  target_link_libraries(map_builder_ros map_builder_loaders ${catkin_LIBRARIES})
   add_dependencies(map_builder_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
 
-  add_library(map_builder_nodelet src/nodelet/map_builder_nodelet.cpp)
+  add_library(map_builder_nodelet src/nodes/map_builder_nodelet.cpp)
   target_link_libraries(map_builder_nodelet map_builder_ros ${catkin_LIBRARIES})
 
-  add_executable(map_builder_node src/nodelet/map_builder_node.cpp)
+  add_executable(map_builder_node src/nodes/map_builder_node.cpp)
   target_link_libraries(map_builder_node map_builder_ros ${catkin_LIBRARIES})
 
-  add_executable(map_builder_saver src/nodelet/map_builder_saver.cpp)
+  add_executable(map_builder_saver src/nodes/map_builder_saver.cpp)
   target_link_libraries(map_builder_saver map_builder_ros ${catkin_LIBRARIES})
 
   # The benchmark times the node's own message serialisation (no roscore needed).
-  add_executable(map_builder_bench src/tools/map_builder_bench.cpp src/tools/map_builder_bench_cases.cpp
-    src/tools/map_builder_bench_measurement.cpp src/tools/map_builder_bench_tables.cpp)
-  target_link_libraries(map_builder_bench map_builder_ros ${catkin_LIBRARIES})
+  file(GLOB MB_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
+  add_executable(map_builder_bench ${MB_BENCH_SOURCES})
+  target_link_libraries(map_builder_bench map_builder_ros map_builder_reference ${catkin_LIBRARIES})
 
-  install(TARGETS map_builder_core map_builder_ros map_builder_nodelet
+  install(TARGETS map_builder_maps map_builder_loaders map_builder_ros map_builder_nodelet
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -124,8 +142,9 @@ if(NOT MAP_BUILDER_CORE_ONLY)
   if(CATKIN_ENABLE_TESTING)
     find_package(rostest REQUIRED)
     catkin_add_gtest(test_core ${MB_CORE_TESTS})
-    target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY}
-      sdformat12::sdformat12)
+    target_link_libraries(test_core map_builder_loaders map_builder_reference ZLIB::ZLIB GDAL::GDAL
+      ${FREEIMAGE_LIBRARY} sdformat12::sdformat12)
+    target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
     target_include_directories(test_core SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
     target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})
 
@@ -140,7 +159,7 @@ if(NOT MAP_BUILDER_CORE_ONLY)
     foreach(src ${MB_ROSTEST_SOURCES})
       get_filename_component(name ${src} NAME_WE)
       add_executable(${name} EXCLUDE_FROM_ALL ${src})
-      target_link_libraries(${name} map_builder_ros ${catkin_LIBRARIES} ${GTEST_LIBRARIES})
+      target_link_libraries(${name} map_builder_ros map_builder_reference ${catkin_LIBRARIES} ${GTEST_LIBRARIES})
       target_compile_definitions(${name} PRIVATE ${MB_TEST_DEFINITIONS})
       add_dependencies(tests ${name})
     endforeach()
@@ -155,8 +174,9 @@ else()
   # catkin_lint evaluates both branches and sees the catkin branch's test_core first.
   #catkin_lint: ignore_once order_violation
   add_executable(test_core ${MB_CORE_TESTS})
-  target_link_libraries(test_core map_builder_core fcl ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY} sdformat12::sdformat12
-    GTest::gtest)
+  target_link_libraries(test_core map_builder_loaders map_builder_reference ZLIB::ZLIB GDAL::GDAL ${FREEIMAGE_LIBRARY}
+    sdformat12::sdformat12 GTest::gtest)
+  target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_include_directories(test_core SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
   target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})
   add_test(NAME test_core COMMAND test_core)

@@ -1,6 +1,6 @@
 #include "map_builder/ros/msg_conversions.h"
 
-#include "map_builder/core/errors.h"
+#include "map_builder/util/errors.h"
 
 #include <algorithm>
 

@@ -1,7 +1,7 @@
 #include "map_builder/ros/ros_params.h"
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
 
 #include <ros/package.h>
 #include <xmlrpcpp/XmlRpcValue.h>

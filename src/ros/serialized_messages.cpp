@@ -1,6 +1,6 @@
 #include "map_builder/ros/serialized_messages.h"
 
-#include "map_builder/core/errors.h"
+#include "map_builder/util/errors.h"
 #include "map_builder/ros/msg_conversions.h"
 
 #include <boost/shared_array.hpp>

@@ -1,8 +1,8 @@
 // map_builder_archive: inspects and validates `.map` probability archives (SPEC section 5)
 // without a roscore.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/probability_archive.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/io/probability_archive.h"
 
 #include <algorithm>
 #include <cstdint>

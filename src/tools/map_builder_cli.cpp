@@ -1,14 +1,14 @@
 // map_builder_cli: builds every map of one grid from a model file without ROS and writes them as
 // files (map_server PGM + YAML, OctoMap .bt/.ot, binvox, PNG), with the same core as the node.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/grid_fitting.h"
-#include "map_builder/core/map_builder_config.h"
-#include "map_builder/core/map_building.h"
-#include "map_builder/core/map_files.h"
-#include "map_builder/core/model_loader.h"
-#include "map_builder/core/octomap_conversion.h"
-#include "map_builder/core/scene.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/map_builder_config.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/loaders/scene.h"
 
 #include <unistd.h>
 

@@ -2,8 +2,8 @@
 // The SDF tests' fixture: files written into a fresh folder, worlds around a few models, and the
 // check that a load fails with a one-line ModelLoadError naming the file and the reason.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
 
 #include "test_helpers.h"
 

@@ -1,7 +1,7 @@
 // Exact orientation predicates. Every expected sign is derived by hand in the comment next to it, or computed
 // with 128-bit integer arithmetic on inputs that are exact multiples of a power of two.
 
-#include "../../src/core/exact_predicates.h"
+#include "geometry/internal/exact_predicates.h"
 
 #include <gtest/gtest.h>
 

@@ -4,10 +4,10 @@
 // an empty folder (no Gazebo model database), as in a plain shell on a machine without Gazebo.
 // Expected geometry is worked out from the fixtures' numbers, written in their comments.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
 
-#include "../../src/core/gazebo_paths.h"
+#include "loaders/gazebo/internal/gazebo_paths.h"
 #include "sdf_test_helpers.h"
 #include "test_helpers.h"
 

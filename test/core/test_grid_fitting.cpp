@@ -2,11 +2,11 @@
 // points are not exact in floating point, negative coordinates, flat geometry), the ground plane,
 // the z options, every refusal, and fits of fixture worlds and meshes whose bounds are known.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/grid_fitting.h"
-#include "map_builder/core/map_building.h"
-#include "map_builder/core/model_loader.h"
-#include "map_builder/core/octomap_conversion.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/octomap/octomap_conversion.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>

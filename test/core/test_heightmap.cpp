@@ -1,13 +1,13 @@
 // <heightmap> tests. The images are written here byte by byte (a small PNG encoder over zlib,
 // independent of the FreeImage reader under test; JPEG through FreeImage's writer) and the DEMs
 // with GDAL; every expected height, triangle and cell is worked out by hand from the Gazebo 11
-// rules listed in src/core/heightmap.h, in the comments next to it.
+// rules listed in src/loaders/gazebo/internal/heightmap.h, in the comments next to it.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
-#include "map_builder/core/voxelizer.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/voxel/voxelizer.h"
 
-#include "../../src/core/heightmap.h"
+#include "loaders/gazebo/internal/heightmap.h"
 #include "test_helpers.h"
 
 #include <FreeImage.h>

@@ -2,9 +2,9 @@
 // Small builders shared by the tests: a grid from its eight values, a box as triangles, a temporary
 // folder, a file's bytes, an OcTree's serialised bytes and the OcTrees SPEC section 4 defines.
 
-#include "map_builder/core/dense_grid.h"
-#include "map_builder/core/grid_spec.h"
-#include "map_builder/core/triangle_mesh.h"
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>

@@ -1,9 +1,9 @@
 #include "test_helpers.h"
-#include "map_builder/core/map_building.h"
+#include "map_builder/build/map_building.h"
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/map_files.h"
-#include "map_builder/core/octomap_conversion.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/octomap/octomap_conversion.h"
 
 #include <gtest/gtest.h>
 #if defined(__GLIBC__)

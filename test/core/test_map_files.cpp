@@ -3,9 +3,9 @@
 // reference tool (octomap, binvox2bt), and compared with cells chosen by hand.
 
 #include "test_helpers.h"
-#include "map_builder/core/errors.h"
-#include "map_builder/core/map_building.h"
-#include "map_builder/core/map_files.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/io/map_files.h"
 
 #include <gtest/gtest.h>
 #include <octomap/AbstractOcTree.h>

@@ -1,9 +1,9 @@
 // Model loader tests. Every expected count and bound is worked out by hand from the fixture's
 // geometry (stated in each fixture's header comment and repeated here), not taken from a load.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
-#include "map_builder/core/voxelizer.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/voxel/voxelizer.h"
 
 #include "test_helpers.h"
 

@@ -1,7 +1,7 @@
 #include "test_helpers.h"
-#include "map_builder/core/octomap_conversion.h"
+#include "map_builder/octomap/octomap_conversion.h"
 
-#include "map_builder/core/errors.h"
+#include "map_builder/util/errors.h"
 
 #include <gtest/gtest.h>
 

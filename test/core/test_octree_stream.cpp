@@ -2,13 +2,13 @@
 // cubes: every expectation comes from an OcTree filled by one updateNode() per cell (OctoMap's own
 // leaves, keys and centres) or from the dense grid itself.
 
-#include "map_builder/core/dense_grid.h"
-#include "map_builder/core/errors.h"
-#include "map_builder/core/grid_spec.h"
-#include "map_builder/core/headroom_array.h"
-#include "map_builder/core/occupied_cubes.h"
-#include "map_builder/core/octomap_conversion.h"
-#include "map_builder/core/octree_stream.h"
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/headroom_array.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/octomap/octree_stream.h"
 
 #include "test_helpers.h"
 

@@ -1,5 +1,5 @@
-#include "map_builder/core/errors.h"
-#include "map_builder/core/probability_archive.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/io/probability_archive.h"
 
 #include "test_helpers.h"
 

@@ -2,9 +2,9 @@
 // every face below is an exact binary fraction and the expected cells follow from the closed-prism rule by hand.
 
 #include "test_helpers.h"
-#include "map_builder/core/errors.h"
-#include "map_builder/core/projection_2d.h"
-#include "map_builder/core/voxelizer.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/build/projection_2d.h"
+#include "map_builder/voxel/voxelizer.h"
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
 // Composed scenes (map_models): concatenation, placement per entry, the archive name rule, errors,
 // and the configuration checks of map_models / exclude_models / scene_name.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/map_builder_config.h"
-#include "map_builder/core/scene.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/map_builder_config.h"
+#include "map_builder/loaders/scene.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>

@@ -4,13 +4,13 @@
 // exactly the same grid. Grids are in generic position (no face on a cell plane), so rounding in
 // the two ways of composing poses cannot change a cell.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
-#include "map_builder/core/projection_2d.h"
-#include "map_builder/core/scene.h"
-#include "map_builder/core/voxelizer.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/build/projection_2d.h"
+#include "map_builder/loaders/scene.h"
+#include "map_builder/voxel/voxelizer.h"
 
-#include "../../src/core/sdf_loader.h"
+#include "loaders/gazebo/internal/sdf_loader.h"
 #include "sdf_test_helpers.h"
 #include "test_helpers.h"
 

@@ -3,11 +3,11 @@
 // Fixtures: test/data/sdf/tolerance/ (each states its geometry in its header comment) and small
 // worlds written here. Expected bounds and counts are worked out from the boxes' sizes and poses.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
 
-#include "../../src/core/sdf_tolerance.h"
-#include "../../src/core/xml_text.h"
+#include "loaders/gazebo/internal/sdf_tolerance.h"
+#include "loaders/gazebo/internal/xml_text.h"
 #include "sdf_test_helpers.h"
 
 #include <gtest/gtest.h>

@@ -1,12 +1,12 @@
 #include "test_helpers.h"
-#include "map_builder/core/tiled_build.h"
+#include "map_builder/build/tiled_build.h"
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/map_building.h"
-#include "map_builder/core/map_files.h"
-#include "map_builder/core/occupied_cubes.h"
-#include "map_builder/core/octomap_conversion.h"
-#include "map_builder/core/octree_stream.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/octomap/octree_stream.h"
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>

@@ -2,13 +2,13 @@
 // shapes written as SDF and against sdformat's own URDF conversion (cell for cell), package://
 // meshes, exclude_models on links, geometry_source, xacro (present, and absent by PATH), errors.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/grid_fitting.h"
-#include "map_builder/core/map_building.h"
-#include "map_builder/core/model_loader.h"
-#include "../../src/core/sdf_loader.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/loaders/model_loader.h"
+#include "loaders/gazebo/internal/sdf_loader.h"
 #include "test_helpers.h"
-#include "../../src/core/urdf_loader.h"
+#include "loaders/urdf/internal/urdf_loader.h"
 
 #include <gtest/gtest.h>
 

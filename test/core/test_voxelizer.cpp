@@ -3,9 +3,10 @@
 // compared with the FCL reference on meshes and models.
 
 #include "test_helpers.h"
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
-#include "map_builder/core/voxelizer.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/reference/fcl_voxelizer.h"
+#include "map_builder/voxel/voxelizer.h"
 
 #include <gtest/gtest.h>
 
@@ -677,20 +678,13 @@ TEST(VoxelizerReference, ProbeAgreesWithVoxelize)
   EXPECT_GT(grid.occupiedCount(), 100u);
 }
 
-TEST(Voxelizer, FactoryNamesAndErrors)
+/// Both voxelisers by name, so one test body checks the same contract on each.
+DenseGrid voxelizeWith(const std::string& name, const TriangleMesh& mesh, const GridSpec& spec,
+                       const VoxelizeOptions& options = VoxelizeOptions())
 {
-  EXPECT_EQ(makeVoxelizer("fast")->name(), "fast");
-  EXPECT_EQ(makeVoxelizer("reference")->name(), "reference");
-  EXPECT_THROW(makeVoxelizer("open3d"), ParameterError);
-  try
-  {
-    makeVoxelizer("Fast");
-    ADD_FAILURE() << "no ParameterError";
-  }
-  catch (const ParameterError& e)
-  {
-    EXPECT_NE(std::string(e.what()).find("\"Fast\""), std::string::npos) << e.what();
-  }
+  if (name == "reference")
+    return ReferenceVoxelizer().voxelize(mesh, spec, options);
+  return FastVoxelizer().voxelize(mesh, spec, options);
 }
 
 TEST(Voxelizer, InvalidSpecIsRefused)
@@ -698,9 +692,9 @@ TEST(Voxelizer, InvalidSpecIsRefused)
   const TriangleMesh cube = boxMesh(Vec(0, 0, 0), Vec(1, 1, 1));
   for (const char* name : {"fast", "reference"})
   {
-    EXPECT_THROW(makeVoxelizer(name)->voxelize(cube, makeSpec(0, 0, 0, 0.0, 4, 4, 4, 0)), GridSpecError) << name;
-    EXPECT_THROW(makeVoxelizer(name)->voxelize(cube, makeSpec(0, 0, 0, 0.1, 0, 4, 4, 0)), GridSpecError) << name;
-    EXPECT_THROW(makeVoxelizer(name)->voxelize(cube, makeSpec(NAN, 0, 0, 0.1, 4, 4, 4, 0)), GridSpecError) << name;
+    EXPECT_THROW(voxelizeWith(name, cube, makeSpec(0, 0, 0, 0.0, 4, 4, 4, 0)), GridSpecError) << name;
+    EXPECT_THROW(voxelizeWith(name, cube, makeSpec(0, 0, 0, 0.1, 0, 4, 4, 0)), GridSpecError) << name;
+    EXPECT_THROW(voxelizeWith(name, cube, makeSpec(NAN, 0, 0, 0.1, 4, 4, 4, 0)), GridSpecError) << name;
   }
 }
 
@@ -712,8 +706,8 @@ TEST(Voxelizer, EmptyMeshAndNonFiniteTrianglesOccupyNothing)
   bad.triangles.push_back({Vec(0, 0, 0), Vec(INFINITY, 0, 0), Vec(0, 1, 0)});
   for (const char* name : {"fast", "reference"})
   {
-    EXPECT_EQ(makeVoxelizer(name)->voxelize(TriangleMesh(), spec).occupiedCount(), 0u) << name;
-    EXPECT_EQ(makeVoxelizer(name)->voxelize(bad, spec).occupiedCount(), 0u) << name;
+    EXPECT_EQ(voxelizeWith(name, TriangleMesh(), spec).occupiedCount(), 0u) << name;
+    EXPECT_EQ(voxelizeWith(name, bad, spec).occupiedCount(), 0u) << name;
   }
 }
 
@@ -744,7 +738,7 @@ TEST(Voxelizer, ProgressFromTheCallingThread)
       seen.push_back(fraction);
       other_thread = other_thread || std::this_thread::get_id() != caller;
     };
-    makeVoxelizer(name)->voxelize(mesh, spec, options);
+    voxelizeWith(name, mesh, spec, options);
     ASSERT_FALSE(seen.empty()) << name;
     EXPECT_FALSE(other_thread) << name;
     EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end())) << name;

@@ -5,9 +5,9 @@
 // Each returns "" when the input was handled as the contract says (decoded, or refused with the
 // core's typed error naming the input) and otherwise a description of the violation.
 
-#include "map_builder/core/errors.h"
-#include "map_builder/core/model_loader.h"
-#include "map_builder/core/probability_archive.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/io/probability_archive.h"
 
 #include <unistd.h>
 

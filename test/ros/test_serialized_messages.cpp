@@ -1,9 +1,9 @@
 // The messages serialised straight from the maps must be byte for byte what roscpp makes of the
 // message structs a subscriber receives, built here independently from the grid, cell by cell.
 
-#include "map_builder/core/dense_grid.h"
-#include "map_builder/core/errors.h"
-#include "map_builder/core/octomap_conversion.h"
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/ros/serialized_messages.h"
 #include "map_builder/ros/set_grid_messages.h"
 

@@ -2,7 +2,7 @@
 // marker cube holds (by the cell centres inside it, as rviz draws it).
 #pragma once
 
-#include "map_builder/core/grid_spec.h"
+#include "map_builder/geometry/grid_spec.h"
 
 #include <gtest/gtest.h>
 #include <map_builder/SetGrid.h>

@@ -1,7 +1,7 @@
 // config/map_builder.yaml, loaded as the launch file loads it, must equal the compiled defaults,
 // and name no parameter the node does not read.
-#include "map_builder/core/errors.h"
-#include "map_builder/core/map_builder_config.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/map_builder_config.h"
 #include "map_builder/ros/ros_params.h"
 
 #include <gtest/gtest.h>

@@ -1,10 +1,10 @@
 #pragma once
 
-#include "map_builder/core/grid_spec.h"
-#include "map_builder/core/map_building.h"
-#include "map_builder/core/map_builder_config.h"
-#include "map_builder/core/model_loader.h"
-#include "map_builder/core/scene.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/map_builder_config.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/loaders/scene.h"
 
 #include <map_builder/FitGrid.h>
 #include <map_builder/MapOutput.h>

@@ -1,9 +1,9 @@
 #pragma once
 
-#include "map_builder/core/grid_fitting.h"
-#include "map_builder/core/grid_spec.h"
-#include "map_builder/core/octomap_conversion.h"
-#include "map_builder/core/probability_archive.h"
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/io/probability_archive.h"
 
 #include <geometry_msgs/PointStamped.h>
 #include <map_builder/FitGrid.h>

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "map_builder/core/map_builder_config.h"
+#include "map_builder/map_builder_config.h"
 
 #include <ros/node_handle.h>
 

@@ -1,8 +1,8 @@
 #pragma once
 
-#include "map_builder/core/dense_grid.h"
-#include "map_builder/core/occupied_cubes.h"
-#include "map_builder/core/octomap_conversion.h"
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
 
 #include <map_builder/Grid3D.h>
 #include <octomap_msgs/Octomap.h>

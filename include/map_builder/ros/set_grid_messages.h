@@ -1,8 +1,8 @@
 #pragma once
 
-#include "map_builder/core/grid_spec.h"
-#include "map_builder/core/map_building.h"
-#include "map_builder/core/triangle_mesh.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 #include "map_builder/ros/serialized_messages.h"
 

@@ -1,0 +1,243 @@
+#pragma once
+// map_builder_bench's measurement: times every stage of a set_grid on one case, checks the fast
+// voxeliser against the FCL reference, and measures the set_grid path's peak memory in a child process.
+
+#include "cases.h"
+
+#include "map_builder/build/map_building.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace map_builder::bench
+{
+using Clock = std::chrono::steady_clock;
+
+/// Grids up to this size are voxelised whole by the reference; larger ones are sampled.
+constexpr std::uint64_t FULL_REFERENCE_MAX_CELLS = 200000;
+constexpr std::size_t REFERENCE_SAMPLE_CELLS = 200000;
+constexpr std::size_t QUICK_REFERENCE_SAMPLE_CELLS = 20000;
+/// FCL's contact tolerance; SPEC section 2 allows differences only this close to touching [m].
+constexpr double FCL_TOLERANCE_M = 1e-6;
+constexpr std::size_t MAX_LISTED_MISMATCHES = 1000;
+constexpr std::size_t MAX_NOTED_MISMATCHES = 5;
+/// A stage whose first run takes longer than this is run once (the median of one run).
+constexpr double LONG_RUN_S = 10.0;
+/// Stages faster than this in all their runs get more runs (bench_peers times Open3D the same way).
+constexpr double SHORT_STAGE_S = 0.02;
+constexpr int MAX_SHORT_RUNS = 200;
+/// The slack of both memory budgets (README, "What a grid costs").
+constexpr double MEMORY_SLACK_BYTES = 64.0 * 1024.0 * 1024.0;
+
+// ------------------------------------------------------------------------------------------ timing
+
+inline double secondsSince(Clock::time_point start)
+{
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+struct Timing
+{
+  std::vector<double> seconds;
+  bool single_long_run = false;  // stopped after one run longer than LONG_RUN_S
+
+  bool measured() const { return !seconds.empty(); }
+  double median() const
+  {
+    if (seconds.empty())
+    {
+      return 0.0;
+    }
+    std::vector<double> sorted = seconds;
+    std::sort(sorted.begin(), sorted.end());
+    const std::size_t n = sorted.size();
+    return n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
+  }
+};
+
+/**
+ * Runs `body` up to `runs` times; a first run longer than LONG_RUN_S is enough on its own. Before
+ * each run, untimed, `release` frees what the last run made (so the run does not time its
+ * predecessor's munmap, nor reuse its pages), then the heap is trimmed.
+ */
+template <typename Body, typename Release>
+Timing timeRuns(int runs, Body body, Release release)
+{
+  Timing timing;
+  double total = 0.0;
+  // A stage of microseconds is repeated until SHORT_STAGE_S have passed (up to MAX_SHORT_RUNS runs),
+  // so that one scheduler hiccup on these VMs is not its median.
+  for (int r = 0; r < runs || (runs > 1 && total < SHORT_STAGE_S && r < MAX_SHORT_RUNS); ++r)
+  {
+    // Every run starts from a trimmed heap, as a build in the node (which trims after loading, and
+    // whose large buffers are fresh mappings) and in the CLI does: memory an earlier stage freed would
+    // otherwise spare some runs their page faults and not others, and ratios of stages would compare
+    // a grid written into resident pages with one written into fresh ones.
+    release();
+    core::releaseFreedMemory();
+    const Clock::time_point start = Clock::now();
+    body();
+    timing.seconds.push_back(secondsSince(start));
+    total += timing.seconds.back();
+    if (r == 0 && runs > 1 && timing.seconds[0] > LONG_RUN_S)
+    {
+      timing.single_long_run = true;
+      break;
+    }
+  }
+  return timing;
+}
+
+/// timeRuns() of a body that frees nothing of its own.
+template <typename Body>
+Timing timeRuns(int runs, Body body)
+{
+  return timeRuns(runs, body, []() {});
+}
+
+/// Peak and live RSS above the baseline after one stage of the set_grid path.
+struct StagePeak
+{
+  std::string name;
+  double peak_bytes = 0.0;
+  double live_bytes = 0.0;
+};
+
+/// One run of the node's or the command-line tool's path in a child process, from its loaded model.
+struct ChildPeak
+{
+  bool measured = false;
+  std::string error;
+  bool peak_reset = false;      // false: the peak may include the model loader's own peak
+  double baseline_bytes = 0.0;  // RSS with the model loaded, before the build
+  double peak_bytes = 0.0;      // peak RSS (VmHWM) during the build
+
+  double deltaBytes() const { return peak_bytes - baseline_bytes; }
+};
+
+struct MemoryResult
+{
+  double model_bytes = 0.0;
+  /// The node: buildSetGridMessages() and every message publish() sends, all alive at the end as the
+  /// latched topics keep them. Budget: those messages' bytes + 1 B/cell + 64 MiB.
+  ChildPeak node;
+  double message_bytes = 0.0;
+  double node_budget_bytes = 0.0;
+  /// map_builder_cli: buildMaps() without the full payload, then writeAllMapFiles() freeing each map.
+  /// Budget: 1 B/cell + its largest file + 64 MiB.
+  ChildPeak cli;
+  double largest_file_bytes = 0.0;
+  double files_bytes = 0.0;
+  double cli_budget_bytes = 0.0;
+  /// The node's stages one call at a time, everything kept alive, and the sizes of the large maps.
+  std::vector<StagePeak> stages;
+  double grid_bytes = 0.0, octomap_binary_bytes = 0.0, octomap_full_bytes = 0.0, marker_bytes = 0.0;
+
+  bool nodeWithinBudget() const { return node.measured && node.deltaBytes() <= node_budget_bytes; }
+  bool cliWithinBudget() const { return cli.measured && cli.deltaBytes() <= cli_budget_bytes; }
+};
+
+/// The node's budget above its loaded model: its latched messages + 1 B/cell + MEMORY_SLACK_BYTES.
+double nodeBudgetBytes(double message_bytes, std::uint64_t cells);
+/// The command-line tool's budget above its loaded model: 1 B/cell + its largest file + MEMORY_SLACK_BYTES.
+double cliBudgetBytes(double largest_file_bytes, std::uint64_t cells);
+
+// ------------------------------------------------------------------------------------------ cases
+
+struct CaseResult
+{
+  Case c;
+  std::uint64_t cells = 0;
+  std::uint64_t occupied_3d = 0;
+  std::uint64_t occupied_2d = 0;
+  std::string skipped;  // non-empty: why the case was not measured
+  std::vector<std::string> notes;
+  /// Too large for a dense grid in the bench (DENSE_MAX_CELLS): only the set_grid path, the CLI
+  /// path and the OctoMap against the reference are measured.
+  bool large = false;
+
+  // Reference.
+  bool reference_sampled = false;
+  Timing reference;            // full voxelise, or the sample's probes
+  double reference_build_s = 0.0;  // sampled: one CellProbe construction (BVH build)
+  double reference_s = 0.0;    // full median, or build + per-cell time x cells
+  std::uint64_t compared = 0;
+  std::uint64_t fast_only = 0;       // fast 1, reference 0
+  std::uint64_t reference_only = 0;  // fast 0, reference 1
+  std::vector<std::uint64_t> mismatch_cells;  // the first MAX_LISTED_MISMATCHES cell indices
+  std::uint64_t near_touching = 0;  // mismatches decided differently by moving the box faces <= 1e-6 m
+  /// The set_grid path's OctoMap at the sampled cells' centres against the reference.
+  std::uint64_t octomap_compared = 0;
+  std::uint64_t octomap_mismatches = 0;  // occupancy differs, or the centre is unknown
+
+  // Fast voxeliser.
+  Timing fast;
+  Timing fast_1thread;
+  std::uint64_t thread_differences = 0;  // cells differing between the N-thread and 1-thread grids
+
+  Timing project;
+  Timing octomap;  // serializeOctomap(), both payloads, as buildMaps() calls it
+  Timing octomap_update_node;  // not run above UPDATE_NODE_MAX_CELLS
+  bool octomap_equal = false;  // payloads byte for byte the updateNode tree's, node counts equal
+  std::size_t octree_nodes = 0;
+
+  Timing msg_occupancy, msg_markers;  // msg_markers: OccupiedCubes and the marker array
+  std::size_t bytes_occupancy = 0, bytes_octomap_binary = 0, bytes_octomap_full = 0, bytes_grid_3d = 0,
+              bytes_markers = 0;
+  std::uint64_t marker_cubes = 0, marker_leaves = 0;
+  unsigned marker_min_level = 0;
+
+  Timing setgrid;
+  // Medians of each set_grid stage over the set_grid runs.
+  double stage_voxelize = 0.0, stage_project = 0.0, stage_octomap = 0.0, stage_messages = 0.0;
+
+  MemoryResult memory;
+
+  std::uint64_t mismatches() const { return fast_only + reference_only; }
+  double speedup() const { return fast.measured() && fast.median() > 0.0 ? reference_s / fast.median() : 0.0; }
+  double setgridOverVoxelize() const { return fast.median() > 0.0 ? setgrid.median() / fast.median() : 0.0; }
+  double octomapSpeedup() const
+  {
+    return octomap.median() > 0.0 && octomap_update_node.measured() ? octomap_update_node.median() / octomap.median()
+                                                                   : 0.0;
+  }
+  /// The fast voxelisation, or for a large case the set_grid path's own voxelise stage.
+  double voxelizeSeconds() const { return fast.measured() ? fast.median() : stage_voxelize; }
+  /// Each stage's time on its own: voxelise, 2D, OctoMap, markers (as measured one by one; a large
+  /// case has only the set_grid path's stages, which overlap), then the whole set_grid.
+  std::vector<double> stageCosts() const
+  {
+    return { voxelizeSeconds(), project.measured() ? project.median() : stage_project,
+             octomap.measured() ? octomap.median() : stage_octomap,
+             msg_markers.measured() ? msg_markers.median() : stage_messages, setgrid.median() };
+  }
+};
+
+/// Cases above this many cells get no dense grid in the bench (the fast voxeliser on its own, the
+/// one-thread run, the stages one by one): a grid the node builds in tiles need not fit.
+constexpr std::uint64_t DENSE_MAX_CELLS = 600000000;
+/// The updateNode baseline builds a pointer tree of every cell: above this it takes minutes and GBs.
+constexpr std::uint64_t UPDATE_NODE_MAX_CELLS = 20000000;
+
+/// How a run measures (from the command line).
+struct MeasureSettings
+{
+  int runs = 5;
+  int threads = 0;           // as given: 0 = all cores
+  int resolved_threads = 1;  // the count used
+  bool fast_only = false;    // only the fast voxeliser (scripts/bench_peers)
+  std::size_t reference_sample = REFERENCE_SAMPLE_CELLS;
+};
+
+/// Measures case `c` (which must be usable): every stage, the reference, the set_grid path and its
+/// memory. A case the node refuses comes back with `skipped` saying why. @throws what a stage throws.
+CaseResult measureCase(const MeasureSettings& settings, const Case& c);
+
+/// The memory child's main(): `--memory-child SOURCE SPEC THREADS MODE` (see measureMemoryInChild()).
+int memoryChild(const std::string& source, const std::string& spec_text, int threads, const std::string& mode);
+
+}  // namespace map_builder::bench

@@ -1,0 +1,148 @@
+#include "map_builder/geometry/grid_spec.h"
+
+#include "map_builder/util/errors.h"
+
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+namespace map_builder::core
+{
+namespace
+{
+// OctoMap keys are 16-bit with the origin at key 32768: a coordinate maps to a key only when
+// |coordinate| < 32768 * resolution.
+constexpr double OCTOMAP_KEY_HALF_RANGE = 32768.0;
+
+std::string fullPrecision(double value)
+{
+  std::ostringstream out;
+  out << std::setprecision(std::numeric_limits<double>::max_digits10) << value;
+  return out.str();
+}
+
+[[noreturn]] void refuse(const std::string& field, const std::string& value, const std::string& reason)
+{
+  throw GridSpecError("invalid grid: " + field + " = " + value + ": " + reason);
+}
+}  // namespace
+
+std::uint64_t GridSpec::cellCount() const
+{
+  if (grid_number_x < 0 || grid_number_y < 0 || nz() < 0)
+    return 0;
+  return std::uint64_t(grid_number_x) * std::uint64_t(grid_number_y) * std::uint64_t(nz());
+}
+
+std::uint64_t GridSpec::layerCellCount() const
+{
+  if (grid_number_x < 0 || grid_number_y < 0)
+    return 0;
+  return std::uint64_t(grid_number_x) * std::uint64_t(grid_number_y);
+}
+
+bool GridSpec::operator==(const GridSpec& other) const
+{
+  return firstDifference(other).empty();
+}
+
+std::string GridSpec::firstDifference(const GridSpec& other) const
+{
+  // Plain == on doubles: NaN differs from everything, -0.0 equals 0.0 (same cell boxes).
+  if (!(origin_x == other.origin_x))
+    return "origin_x";
+  if (!(origin_y == other.origin_y))
+    return "origin_y";
+  if (!(origin_z == other.origin_z))
+    return "origin_z";
+  if (!(grid_size == other.grid_size))
+    return "grid_size";
+  if (grid_number_x != other.grid_number_x)
+    return "grid_number_x";
+  if (grid_number_y != other.grid_number_y)
+    return "grid_number_y";
+  if (grid_number_z_hi != other.grid_number_z_hi)
+    return "grid_number_z_hi";
+  if (grid_number_z_lo != other.grid_number_z_lo)
+    return "grid_number_z_lo";
+  return "";
+}
+
+std::string GridSpec::toString() const
+{
+  std::ostringstream out;
+  out << "origin (" << fullPrecision(origin_x) << ", " << fullPrecision(origin_y) << ", " << fullPrecision(origin_z)
+      << ") size " << fullPrecision(grid_size) << " cells " << grid_number_x << " x " << grid_number_y << " x ("
+      << grid_number_z_hi << " above + " << grid_number_z_lo << " below)";
+  return out.str();
+}
+
+void GridSpec::validate(std::uint64_t max_cells) const
+{
+  const std::pair<const char*, double> doubles[] = {
+    { "origin_x", origin_x }, { "origin_y", origin_y }, { "origin_z", origin_z }, { "grid_size", grid_size }
+  };
+  for (const auto& field : doubles)
+    if (!std::isfinite(field.second))
+      refuse(field.first, fullPrecision(field.second), "must be a finite number");
+  if (!(grid_size > 0.0))
+    refuse("grid_size", fullPrecision(grid_size), "must be greater than 0");
+  if (grid_number_x < 1)
+    refuse("grid_number_x", std::to_string(grid_number_x), "must be at least 1");
+  if (grid_number_y < 1)
+    refuse("grid_number_y", std::to_string(grid_number_y), "must be at least 1");
+  if (grid_number_z_hi < 0)
+    refuse("grid_number_z_hi", std::to_string(grid_number_z_hi), "must be at least 0");
+  if (grid_number_z_lo < 0)
+    refuse("grid_number_z_lo", std::to_string(grid_number_z_lo), "must be at least 0");
+  if (nz() < 1)
+    refuse("grid_number_z_hi + grid_number_z_lo", std::to_string(nz()), "the grid needs at least one layer");
+  if (cellCount() > max_cells)
+    refuse("grid_number_x * grid_number_y * (grid_number_z_hi + grid_number_z_lo)", std::to_string(cellCount()),
+           "more cells than max_cells = " + std::to_string(max_cells));
+
+  // The extreme cell centres along each axis must have OctoMap keys.
+  const double limit = OCTOMAP_KEY_HALF_RANGE * grid_size;
+  const Eigen::Vector3d lowest = cellCenter(*this, 0, 0, 0);
+  const Eigen::Vector3d highest = cellCenter(*this, nx() - 1, ny() - 1, nz() - 1);
+  const char* origin_names[] = { "origin_x", "origin_y", "origin_z" };
+  const double origins[] = { origin_x, origin_y, origin_z };
+  for (int axis = 0; axis < 3; ++axis)
+  {
+    const double worst = std::max(std::abs(lowest[axis]), std::abs(highest[axis]));
+    if (!(worst < limit))
+      refuse(origin_names[axis], fullPrecision(origins[axis]),
+             "the grid reaches a cell centre at " + fullPrecision(worst) + " m from 0 along that axis, outside "
+             "OctoMap's key range (|coordinate| < 32768 * grid_size = " + fullPrecision(limit) + " m)");
+  }
+}
+
+Eigen::Vector3d cellCenter(const GridSpec& spec, int i, int j, int k)
+{
+  const double half = 0.5 * spec.grid_size;
+  return Eigen::Vector3d(cellLowerX(spec, i) + half, cellLowerY(spec, j) + half, cellLowerZ(spec, k) + half);
+}
+
+Eigen::Vector3d gridMin(const GridSpec& spec)
+{
+  return Eigen::Vector3d(cellLowerX(spec, 0), cellLowerY(spec, 0), cellLowerZ(spec, 0));
+}
+
+Eigen::Vector3d gridMax(const GridSpec& spec)
+{
+  return Eigen::Vector3d(cellLowerX(spec, spec.nx()), cellLowerY(spec, spec.ny()), cellLowerZ(spec, spec.nz()));
+}
+
+int floorCell(double p, double lower, double grid_size)
+{
+  const double cell = std::floor((p - lower) / grid_size);
+  // Saturate instead of overflowing for points far outside any grid.
+  if (cell < double(std::numeric_limits<int>::min() / 2))
+    return std::numeric_limits<int>::min() / 2;
+  if (cell > double(std::numeric_limits<int>::max() / 2))
+    return std::numeric_limits<int>::max() / 2;
+  return int(cell);
+}
+
+}  // namespace map_builder::core

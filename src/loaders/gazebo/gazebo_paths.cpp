@@ -1,0 +1,437 @@
+#include "loaders/gazebo/internal/gazebo_paths.h"
+
+#include "loaders/gazebo/internal/sdf_loader.h"
+
+#include <sys/stat.h>
+#include <tinyxml2.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <utility>
+
+namespace map_builder::core
+{
+namespace detail
+{
+namespace
+{
+namespace fs = std::filesystem;
+
+std::vector<std::string> splitList(const std::string& value)
+{
+  std::vector<std::string> items;
+  std::istringstream in(value);
+  for (std::string item; std::getline(in, item, ':');)
+    if (!item.empty())
+      items.push_back(item);
+  return items;
+}
+
+std::string environment(const char* name)
+{
+  const char* value = std::getenv(name);
+  return value == nullptr ? "" : value;
+}
+
+bool pathExists(const fs::path& path)
+{
+  std::error_code error;
+  return fs::exists(path, error);
+}
+
+bool isDirectory(const fs::path& path)
+{
+  std::error_code error;
+  return fs::is_directory(path, error);
+}
+
+void addUnique(std::vector<std::string>& list, const std::string& item)
+{
+  if (!item.empty() && std::find(list.begin(), list.end(), item) == list.end())
+    list.push_back(item);
+}
+
+std::string lower(std::string text)
+{
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
+  return text;
+}
+
+/// Gazebo's own install folders, /usr/share/gazebo-11 and the like (its setup.sh puts them first).
+std::vector<std::string> gazeboShareDirs()
+{
+  std::vector<std::string> dirs;
+  std::error_code error;
+  for (fs::directory_iterator it("/usr/share", error), end; !error && it != end; it.increment(error))
+  {
+    const std::string name = it->path().filename().string();
+    if (name.compare(0, 6, "gazebo") == 0 && name.find("ros") == std::string::npos && isDirectory(it->path()))
+      dirs.push_back(it->path().string());
+  }
+  std::sort(dirs.begin(), dirs.end());
+  return dirs;
+}
+
+/// `${prefix}` replaced by the package folder, then split at ':' (as rospack plugins expands it).
+std::vector<std::string> expandExport(std::string value, const std::string& prefix)
+{
+  for (std::size_t at = value.find("${prefix}"); at != std::string::npos; at = value.find("${prefix}", at))
+  {
+    value.replace(at, 9, prefix);
+    at += prefix.size();
+  }
+  return splitList(value);
+}
+
+/// Reads one package.xml: its name (the folder's name if it has none) and its gazebo_ros exports.
+RosPackage readPackage(const fs::path& dir)
+{
+  RosPackage package;
+  package.dir = dir.string();
+  package.name = dir.filename().string();
+  tinyxml2::XMLDocument document;
+  if (document.LoadFile((dir / "package.xml").c_str()) != tinyxml2::XML_SUCCESS)
+    return package;
+  const tinyxml2::XMLElement* root = document.FirstChildElement("package");
+  if (root == nullptr)
+    return package;
+  if (const tinyxml2::XMLElement* name = root->FirstChildElement("name"); name != nullptr && name->GetText())
+  {
+    std::string text = name->GetText();
+    text.erase(0, text.find_first_not_of(" \t\r\n"));
+    text.erase(text.find_last_not_of(" \t\r\n") + 1);
+    if (!text.empty())
+      package.name = text;
+  }
+  for (const tinyxml2::XMLElement* exports = root->FirstChildElement("export"); exports != nullptr;
+       exports = exports->NextSiblingElement("export"))
+  {
+    for (const tinyxml2::XMLElement* entry = exports->FirstChildElement("gazebo_ros"); entry != nullptr;
+         entry = entry->NextSiblingElement("gazebo_ros"))
+    {
+      if (const char* models = entry->Attribute("gazebo_model_path"))
+        for (const std::string& path : expandExport(models, package.dir))
+          addUnique(package.gazebo_model_paths, path);
+      if (const char* media = entry->Attribute("gazebo_media_path"))
+        for (const std::string& path : expandExport(media, package.dir))
+          addUnique(package.gazebo_media_paths, path);
+    }
+  }
+  return package;
+}
+
+/// rospack's crawl: depth first, a package folder ends the descent; each real folder once.
+void crawl(const fs::path& dir, int depth, std::set<std::pair<dev_t, ino_t>>& seen, std::vector<RosPackage>& found)
+{
+  struct stat info;
+  if (stat(dir.c_str(), &info) != 0 || !S_ISDIR(info.st_mode) || !seen.insert({ info.st_dev, info.st_ino }).second)
+    return;
+  if (pathExists(dir / "CATKIN_IGNORE"))
+    return;
+  if (pathExists(dir / "package.xml"))
+  {
+    found.push_back(readPackage(dir));
+    return;
+  }
+  if (depth == 0 || pathExists(dir / "rospack_nosubdirs"))
+    return;
+  std::vector<fs::path> children;
+  std::error_code error;
+  for (fs::directory_iterator it(dir, error), end; !error && it != end; it.increment(error))
+  {
+    const std::string name = it->path().filename().string();
+    if (!name.empty() && name[0] != '.')
+      children.push_back(it->path());
+  }
+  std::sort(children.begin(), children.end());
+  for (const fs::path& child : children)
+    crawl(child, depth - 1, seen, found);
+}
+
+/// Deep enough for any source workspace; rospack's limit is larger, but nothing is that deep.
+constexpr int MAX_CRAWL_DEPTH = 12;
+
+/// A file in `dir` whose name equals `name` but for letter case, or "".
+std::string caseVariant(const fs::path& dir, const std::string& name)
+{
+  std::error_code error;
+  const std::string wanted = lower(name);
+  for (fs::directory_iterator it(dir, error), end; !error && it != end; it.increment(error))
+  {
+    const std::string candidate = it->path().filename().string();
+    if (candidate != name && lower(candidate) == wanted)
+      return it->path().string();
+  }
+  return "";
+}
+
+/// For a path that does not exist: the same path with some elements in another letter case, or "".
+std::string caseInsensitiveMatch(const fs::path& path)
+{
+  fs::path resolved = path.root_path();
+  for (const fs::path& element : path.relative_path())
+  {
+    const std::string name = element.string();
+    if (pathExists(resolved / name))
+      resolved /= name;
+    else
+    {
+      const std::string variant = caseVariant(resolved, name);
+      if (variant.empty())
+        return "";
+      resolved = variant;
+    }
+  }
+  return resolved.string();
+}
+
+}  // namespace
+
+std::shared_ptr<const RosPackages> rosPackages(const std::string& ros_package_path)
+{
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const RosPackages>> cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto cached = cache.find(ros_package_path);
+  if (cached != cache.end())
+    return cached->second;
+
+  std::vector<RosPackage> found;
+  std::set<std::pair<dev_t, ino_t>> seen;
+  for (const std::string& root : splitList(ros_package_path))
+    crawl(root, MAX_CRAWL_DEPTH, seen, found);
+  auto packages = std::make_shared<RosPackages>();
+  for (RosPackage& package : found)
+  {
+    auto inserted = packages->by_name.emplace(package.name, std::move(package));
+    if (inserted.second)
+      packages->in_order.push_back(&inserted.first->second);
+  }
+  cache.emplace(ros_package_path, packages);
+  return packages;
+}
+
+const std::string& standInModelDir()
+{
+  // Written by map_builder from Gazebo's description of the two models (gazebo_models' sun and
+  // ground_plane): only what a map needs, the geometry and the names.
+  struct StandIns
+  {
+    std::string dir;
+    StandIns()
+    {
+      std::error_code error;
+      std::string pattern = (fs::temp_directory_path(error) / "map_builder_gazebo_models_XXXXXX").string();
+      if (error || mkdtemp(&pattern[0]) == nullptr)
+        return;
+      const std::string config = "<?xml version=\"1.0\"?>\n<model>\n  <name>NAME</name>\n  <version>1.0</version>\n"
+                                 "  <sdf version=\"1.6\">model.sdf</sdf>\n  <description>map_builder's stand-in for "
+                                 "Gazebo's model://NAME</description>\n</model>\n";
+      auto configFor = [&config](const std::string& name) {
+        std::string text = config;
+        for (std::size_t at = text.find("NAME"); at != std::string::npos; at = text.find("NAME", at + name.size()))
+          text.replace(at, 4, name);
+        return text;
+      };
+      const std::string sun =
+          "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">\n  <light type=\"directional\" name=\"sun\">\n"
+          "    <cast_shadows>true</cast_shadows>\n    <pose>0 0 10 0 0 0</pose>\n"
+          "    <diffuse>0.8 0.8 0.8 1</diffuse>\n    <specular>0.2 0.2 0.2 1</specular>\n"
+          "    <direction>-0.5 0.1 -0.9</direction>\n  </light>\n</sdf>\n";
+      const std::string plane = "<geometry><plane><normal>0 0 1</normal><size>100 100</size></plane></geometry>";
+      const std::string ground = "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">\n  <model name=\"ground_plane\">\n"
+                                 "    <static>true</static>\n    <link name=\"link\">\n"
+                                 "      <collision name=\"collision\">" +
+                                 plane + "</collision>\n      <visual name=\"visual\">" + plane +
+                                 "</visual>\n    </link>\n  </model>\n</sdf>\n";
+      const std::vector<std::pair<std::string, std::string>> files = {
+        { "sun/model.config", configFor("sun") },
+        { "sun/model.sdf", sun },
+        { "ground_plane/model.config", configFor("ground_plane") },
+        { "ground_plane/model.sdf", ground },
+      };
+      for (const auto& file : files)
+      {
+        const fs::path path = fs::path(pattern) / file.first;
+        fs::create_directories(path.parent_path(), error);
+        std::ofstream out(path, std::ios::binary);
+        out << file.second;
+        out.close();
+        if (error || !out)
+        {
+          fs::remove_all(pattern, error);
+          return;
+        }
+      }
+      dir = pattern;
+    }
+    ~StandIns()
+    {
+      std::error_code ignored;
+      if (!dir.empty())
+        fs::remove_all(dir, ignored);
+    }
+  };
+  static const StandIns stand_ins;
+  return stand_ins.dir;
+}
+
+GazeboPaths::GazeboPaths(const std::string& world_dir)
+  : world_dir_(world_dir), packages_(rosPackages(environment("ROS_PACKAGE_PATH")))
+{
+  const std::vector<std::string> share = gazeboShareDirs();
+  const std::string home = environment("HOME");
+  if (!home.empty())
+    addUnique(model_dirs_, home + "/.gazebo/models");
+  for (const std::string& dir : share)
+    if (isDirectory(fs::path(dir) / "models"))
+      addUnique(model_dirs_, dir + "/models");
+  for (const std::string& dir : splitList(environment("GAZEBO_MODEL_PATH")))
+    addUnique(model_dirs_, dir);
+  for (const RosPackage* package : packages_->in_order)
+    for (const std::string& dir : package->gazebo_model_paths)
+      addUnique(model_dirs_, dir);
+  for (const std::string& dir : splitList(environment("SDF_PATH")))
+    addUnique(model_dirs_, dir);
+  addUnique(model_dirs_, world_dir_);
+  addUnique(model_dirs_, standInModelDir());
+
+  for (const std::string& dir : share)
+    addUnique(resource_dirs_, dir);
+  for (const std::string& dir : splitList(environment("GAZEBO_RESOURCE_PATH")))
+    addUnique(resource_dirs_, dir);
+  for (const RosPackage* package : packages_->in_order)
+    for (const std::string& dir : package->gazebo_media_paths)
+      addUnique(resource_dirs_, dir);
+}
+
+std::string GazeboPaths::findResource(const std::string& name, std::string& searched) const
+{
+  searched.clear();
+  for (const std::string& dir : resource_dirs_)
+  {
+    for (const char* suffix : { "", "models", "media/models", "Media/models" })
+    {
+      const fs::path candidate = fs::path(dir) / suffix / name;
+      if (pathExists(candidate))
+        return candidate.lexically_normal().string();
+    }
+    searched += (searched.empty() ? "" : ", ") + dir;
+  }
+  return "";
+}
+
+std::string GazeboPaths::resolve(const std::string& uri, const std::string& file_dir, std::string& searched) const
+{
+  searched.clear();
+  std::vector<fs::path> tried;
+  auto first = [&tried](const std::vector<fs::path>& candidates) -> std::string {
+    for (const fs::path& candidate : candidates)
+    {
+      if (pathExists(candidate))
+        return candidate.lexically_normal().string();
+      tried.push_back(candidate.lexically_normal());
+    }
+    return "";
+  };
+  auto join = [](const std::vector<std::string>& dirs) {
+    std::string text;
+    for (const std::string& dir : dirs)
+      text += (text.empty() ? "" : ", ") + dir;
+    return text.empty() ? std::string("(none)") : text;
+  };
+  // A name that differs only in letter case is the usual reason (a world written on a
+  // case-insensitive file system); Gazebo does not find it either.
+  auto caseHint = [&tried]() -> std::string {
+    for (const fs::path& path : tried)
+    {
+      const std::string variant = caseInsensitiveMatch(path);
+      if (!variant.empty())
+        return " (" + variant + " exists, in another letter case)";
+    }
+    return "";
+  };
+
+  const std::size_t colon = uri.find("://");
+  const std::string scheme = colon == std::string::npos ? "" : lower(uri.substr(0, colon));
+  std::string rest = colon == std::string::npos ? uri : uri.substr(colon + 3);
+  std::string found;
+  if (scheme == "model" || scheme == "package")
+  {
+    // model:///NAME/rest is model://NAME/rest: Gazebo appends the part after "://" to each folder.
+    rest.erase(0, rest.find_first_not_of('/'));
+    const std::size_t slash = rest.find('/');
+    const std::string name = rest.substr(0, slash);
+    const std::string inner = slash == std::string::npos ? "" : rest.substr(slash + 1);
+    const auto package = packages_->by_name.find(name);
+    const bool has_package = package != packages_->by_name.end();
+    auto inPackage = [&]() { return has_package ? first({ fs::path(package->second.dir) / inner }) : std::string(); };
+    if (scheme == "package")
+      found = inPackage();
+    if (found.empty())
+    {
+      std::vector<fs::path> candidates;
+      for (const std::string& dir : model_dirs_)
+        candidates.push_back(fs::path(dir) / rest);
+      found = first(candidates);
+    }
+    if (found.empty() && scheme == "model")
+      found = inPackage();
+    if (found.empty())
+      searched = "looked for '" + rest + "' in " + join(model_dirs_) +
+                 (has_package ? " and in ROS package '" + name + "' (" + package->second.dir + ")" :
+                                "; no ROS package '" + name + "' on ROS_PACKAGE_PATH") +
+                 caseHint();
+    return found;
+  }
+  if (!scheme.empty() && scheme != "file")
+  {
+    searched = "the '" + scheme + "://' scheme is not supported: nothing is downloaded";
+    return "";
+  }
+  if (rest.empty())
+  {
+    searched = "the URI names no file";
+    return "";
+  }
+  if (fs::path(rest).is_absolute())
+  {
+    std::vector<fs::path> candidates = { rest };
+    for (const std::string& dir : model_dirs_)
+      candidates.push_back(fs::path(dir) / fs::path(rest).relative_path());
+    found = first(candidates);
+    if (found.empty())
+      searched = "looked for " + rest + ", also below " + join(model_dirs_) + caseHint();
+    return found;
+  }
+  std::vector<std::string> near;  // the naming file's folder and the world's, each once
+  for (const std::string& dir : { file_dir, world_dir_ })
+    if (!dir.empty() && std::find(near.begin(), near.end(), dir) == near.end())
+      near.push_back(dir);
+  std::vector<fs::path> candidates;
+  for (const std::string& dir : near)
+    candidates.push_back(fs::path(dir) / rest);
+  for (const std::string& dir : resource_dirs_)
+    for (const char* suffix : { "", "models", "media/models", "Media/models" })
+      candidates.push_back(fs::path(dir) / suffix / rest);
+  found = first(candidates);
+  if (found.empty())
+    searched = "looked for '" + rest + "' in " + join(near) + ", then in the resource folders " +
+               join(resource_dirs_) + " (each also under models/, media/models/ and Media/models/)" + caseHint();
+  return found;
+}
+
+std::string resolveSdfUri(const std::string& uri, const std::string& file_dir, const std::string& world_dir,
+                          std::string& searched)
+{
+  return GazeboPaths(world_dir).resolve(uri, file_dir, searched);
+}
+
+}  // namespace detail
+}  // namespace map_builder::core

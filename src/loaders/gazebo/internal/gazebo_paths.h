@@ -1,0 +1,109 @@
+#pragma once
+
+// Private to src/loaders (and its tests): where Gazebo 11, started by gazebo_ros, finds what a world
+// names. Read gazebo-classic gazebo/common/SystemPaths.cc (FindFileURI, FindFile: the model paths,
+// GAZEBO_RESOURCE_PATH with its "models", "media/models" and "Media/models" suffixes) and
+// gazebo_ros src/gazebo_ros_paths_plugin.cpp (the `gazebo_ros` exports of the packages it appends
+// to those paths). The search order is written once, in GazeboPaths, and in the README.
+//
+// One decision differs on purpose: Gazebo also looks in its working directory (under roslaunch
+// that is ~/.ros), so what it finds would depend on where it was started; map_builder never does,
+// and relative URIs are looked up next to the SDF file that names them instead (as sdformat does).
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace map_builder::core
+{
+namespace detail
+{
+/// One package on ROS_PACKAGE_PATH, with the paths its package.xml exports to gazebo_ros.
+struct RosPackage
+{
+  std::string name;
+  std::string dir;
+  /// `<export><gazebo_ros gazebo_model_path="..."/>`, `${prefix}` replaced by `dir`, split at ':'.
+  std::vector<std::string> gazebo_model_paths;
+  /// `<export><gazebo_ros gazebo_media_path="..."/>`, likewise (they extend GAZEBO_RESOURCE_PATH).
+  std::vector<std::string> gazebo_media_paths;
+};
+
+/// The packages below the folders of a ROS_PACKAGE_PATH value, by name.
+struct RosPackages
+{
+  std::map<std::string, RosPackage> by_name;
+  std::vector<const RosPackage*> in_order;  ///< crawl order: folders of the path in order, then depth first
+};
+
+/**
+ * The packages on `ros_package_path` (':'-separated folders), crawled as rospack crawls: a folder
+ * holding package.xml is a package and is not entered; folders holding CATKIN_IGNORE are skipped,
+ * rospack_nosubdirs stops the descent, hidden folders are skipped, symlinked folders are followed
+ * once. The first package of a name wins. Each value of the path is crawled once per process and
+ * cached (a world load never crawls twice).
+ */
+std::shared_ptr<const RosPackages> rosPackages(const std::string& ros_package_path);
+
+/**
+ * The folder holding Gazebo's two most-included models, written by map_builder for machines
+ * without Gazebo's model database: `sun` (a directional light: no geometry) and `ground_plane`
+ * (model "ground_plane", link "link", a <plane> collision and visual of normal (0, 0, 1) and size
+ * 100 x 100 m at z = 0, as Gazebo's). Created once per process in the temporary directory and
+ * removed at exit; "" if it cannot be created.
+ */
+const std::string& standInModelDir();
+
+/**
+ * Where Gazebo looks, read from the environment when constructed:
+ *
+ * model:// (and package:// after its package), in this order —
+ *  1. ~/.gazebo/models (Gazebo's model database, first in Gazebo's own list),
+ *  2. /usr/share/gazebo* /models (what Gazebo's setup.sh, sourced by gazebo_ros, puts first),
+ *  3. GAZEBO_MODEL_PATH,
+ *  4. the gazebo_model_path exports of the packages on ROS_PACKAGE_PATH,
+ *  5. SDF_PATH, then the world file's folder (map_builder's additions),
+ *  6. the built-in stand-ins for sun and ground_plane (standInModelDir()),
+ *  7. a ROS package of that name (model://NAME/rest as <package NAME>/rest).
+ *
+ * file:// and plain relative URIs: the folder of the SDF file naming it, the world's folder, then
+ * every resource folder R — /usr/share/gazebo*, GAZEBO_RESOURCE_PATH, the gazebo_media_path
+ * exports — as R/x, R/models/x, R/media/models/x, R/Media/models/x. Absolute paths as they are,
+ * then below each model folder (as Gazebo's FindFile). Never the working directory.
+ */
+class GazeboPaths
+{
+public:
+  /// `world_dir`: the folder of the world file ("" for a world name lookup).
+  explicit GazeboPaths(const std::string& world_dir);
+
+  /// Folders of steps 1 to 6 above, in order, each once.
+  const std::vector<std::string>& modelDirs() const { return model_dirs_; }
+  /// The resource folders, in order.
+  const std::vector<std::string>& resourceDirs() const { return resource_dirs_; }
+  /// The packages on ROS_PACKAGE_PATH.
+  const RosPackages& packages() const { return *packages_; }
+
+  /**
+   * Resolves a mesh or include URI to an existing path: `model://NAME/rest` (also written
+   * `model:///NAME/rest`), `package://PKG/rest`, `file://` and plain paths, as above. `file_dir`
+   * is the folder of the SDF file that names the URI. Returns "" when nothing exists; `searched`
+   * then says where it looked (and names a file that differs only in letter case, which Gazebo
+   * does not find either).
+   */
+  std::string resolve(const std::string& uri, const std::string& file_dir, std::string& searched) const;
+
+  /// A relative file name (e.g. `worlds/empty.world`) in the resource folders, as gzserver finds
+  /// the world it is given; "" if none holds it. `searched` lists the folders.
+  std::string findResource(const std::string& name, std::string& searched) const;
+
+private:
+  std::string world_dir_;
+  std::vector<std::string> model_dirs_;
+  std::vector<std::string> resource_dirs_;
+  std::shared_ptr<const RosPackages> packages_;
+};
+
+}  // namespace detail
+}  // namespace map_builder::core

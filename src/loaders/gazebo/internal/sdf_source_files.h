@@ -1,0 +1,103 @@
+#pragma once
+
+// Private to src/loaders: the SDF files of one load as sdformat will read them. Gazebo 11 reads
+// SDF with TinyXML and checks no value ranges; sdformat 12 reads with tinyxml2 and refuses a
+// whole world for a negative friction coefficient in one included model. Files that need it are
+// read from repaired copies in a temporary folder: every edit keeps the line numbers, and each
+// <include> on the way to a copy is pointed at the copy, so sdformat reads the copies whatever
+// folder its own lookup would take. Every <include> is resolved here through GazeboPaths first:
+// one Gazebo's folders do not hold is refused before sdformat could find it elsewhere (in the
+// working directory).
+
+#include "loaders/gazebo/internal/gazebo_paths.h"
+#include "loaders/gazebo/internal/xml_text.h"
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace map_builder::core
+{
+namespace detail
+{
+/// A value bound sdformat 12 checks (the spec's min / max) that a value broke.
+struct ValueBound
+{
+  bool is_minimum = true;
+  double limit = 0.0;
+};
+
+class SdfSourceFiles
+{
+public:
+  /// `world` is the file the user gave; `paths` resolves <include> URIs as Gazebo does.
+  SdfSourceFiles(const std::string& world, const GazeboPaths& paths);
+  ~SdfSourceFiles();
+  SdfSourceFiles(const SdfSourceFiles&) = delete;
+  SdfSourceFiles& operator=(const SdfSourceFiles&) = delete;
+
+  /**
+   * Reads the world and every SDF file it includes, resolving each <include><uri> with
+   * GazeboPaths::resolve() (relative URIs next to the file naming them) and a model folder to its
+   * SDF file by its model.config as sdformat does, applies the TinyXML leniencies (xml_text.h)
+   * and the elements dropped so far, writes the copies that need writing and returns the file
+   * sdformat is to load. Safe to call again after dropElements().
+   * @throws ModelLoadError naming the world: an <include> that cannot be resolved (the file
+   *         naming it unless it is the world, the line and the folders searched), or the files of
+   *         an include cycle (sdformat would recurse without end).
+   */
+  std::string prepare();
+
+  /**
+   * Drops from the SDF file `file` (the user's path or its copy) the element `name` that starts
+   * at `line`, and, when `bound` is given, every other element `name` in that file outside
+   * `<geometry>` whose number breaks the same bound. Returns the number dropped (0 when the
+   * element cannot be found or was dropped already).
+   */
+  std::size_t dropElements(const std::string& file, int line, const std::string& name,
+                           const std::optional<ValueBound>& bound, bool (*droppable)(const std::string& path));
+
+  /// The user's file for `path` when it is one of the copies, else `path`.
+  std::string original(const std::string& path) const;
+  /// `text` with every copy's path replaced by the user's file.
+  std::string originalPaths(std::string text) const;
+  /// Every copy written, copy path -> the user's file.
+  std::map<std::string, std::string> copies() const;
+  /// Number of SDF files read (the world and every file it includes).
+  std::size_t fileCount() const { return files_.size(); }
+  /// One line per file read with a TinyXML leniency: the file (not for the world itself), the lines and
+  /// what was read as TinyXML reads it ("<file>: line 5: XML declaration after a comment, line 9: ...").
+  std::vector<std::string> leniencyNotes() const;
+
+private:
+  struct Include
+  {
+    std::size_t uri_begin = 0, uri_end = 0;  ///< the <uri> element's content
+    std::string target;                      ///< the SDF file it resolves to, "" when none or not SDF
+  };
+  struct SourceFile
+  {
+    std::string text;
+    XmlScan scan;
+    std::vector<Include> includes;
+    std::set<int> dropped;  ///< element indices
+    std::string copy;       ///< path of the copy, "" when sdformat reads the file itself
+  };
+
+  SourceFile& read(const std::string& path, std::vector<std::string>& stack);
+  bool needsCopy(const std::string& path, std::map<std::string, bool>& memo) const;
+  void writeCopy(const std::string& path, std::map<std::string, bool>& memo);
+  std::string copyPath(const std::string& path);
+  /// How the user knows `source`: the world as they gave it, every other file by its full path.
+  std::string shown(const std::string& source) const;
+
+  const std::string world_;
+  const GazeboPaths& paths_;
+  std::map<std::string, SourceFile> files_;
+  std::string temp_dir_;
+};
+
+}  // namespace detail
+}  // namespace map_builder::core

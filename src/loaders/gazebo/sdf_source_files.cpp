@@ -1,0 +1,270 @@
+// The SDF files of one load as sdformat will read them (see sdf_source_files.h).
+
+#include "loaders/gazebo/internal/sdf_source_files.h"
+
+#include "loaders/internal/loaders_internal.h"
+#include "map_builder/loaders/model_loader.h"
+
+#include <sdf/Filesystem.hh>
+#include <sdf/parser.hh>
+
+#include <stdlib.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace map_builder::core
+{
+namespace detail
+{
+namespace
+{
+namespace fs = std::filesystem;
+
+std::string normalPath(const std::string& path)
+{
+  std::error_code error;
+  const fs::path absolute = fs::absolute(fs::path(path), error);
+  return (error ? fs::path(path) : absolute).lexically_normal().string();
+}
+
+std::string readText(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+bool parseNumber(const std::string& text, double& value)
+{
+  if (text.empty())
+    return false;
+  char* end = nullptr;
+  errno = 0;
+  value = std::strtod(text.c_str(), &end);
+  return errno == 0 && end != nullptr && *end == '\0';
+}
+
+}  // namespace
+
+SdfSourceFiles::SdfSourceFiles(const std::string& world, const GazeboPaths& paths)
+  : world_(world), paths_(paths)
+{
+}
+
+SdfSourceFiles::~SdfSourceFiles()
+{
+  if (!temp_dir_.empty())
+  {
+    std::error_code ignored;
+    fs::remove_all(temp_dir_, ignored);
+  }
+}
+
+SdfSourceFiles::SourceFile& SdfSourceFiles::read(const std::string& path, std::vector<std::string>& stack)
+{
+  if (std::find(stack.begin(), stack.end(), path) != stack.end())
+  {
+    std::string cycle;
+    for (auto it = std::find(stack.begin(), stack.end(), path); it != stack.end(); ++it)
+      cycle += *it + " -> ";
+    throw modelLoadError(world_, "its <include>s form a cycle: " + cycle + path);
+  }
+  auto known = files_.find(path);
+  if (known != files_.end())
+    return known->second;
+
+  SourceFile& file = files_[path];
+  file.text = readText(path);
+  file.scan = scanXml(file.text);
+  stack.push_back(path);
+  const std::vector<XmlElementSpan>& elements = file.scan.elements;
+  for (std::size_t e = 0; e < elements.size(); ++e)
+  {
+    if (elements[e].name != "uri" || elements[e].parent < 0 || elements[e].has_children ||
+        elements[std::size_t(elements[e].parent)].name != "include")
+      continue;
+    Include include;
+    include.uri_begin = elements[e].content_begin;
+    include.uri_end = elements[e].content_end;
+    // A model folder is read as sdformat's resolveFileNameFromUri() reads it: its model.config names the SDF file.
+    const std::string uri = elementText(file.text, elements[e]);
+    if (uri.empty())
+      continue;  // sdformat's own error
+    std::string searched;
+    std::string target = paths_.resolve(uri, fs::path(path).parent_path().string(), searched);
+    if (target.empty())
+      throw modelLoadError(world_, (path == normalPath(world_) ? std::string() : path + " ") + "line " +
+                                       std::to_string(elements[std::size_t(elements[e].parent)].line) + ": <include> uri '" + uri +
+                                       "' cannot be resolved (" + searched + ")");
+    if (sdf::filesystem::is_directory(target))
+      target = sdf::getModelFilePath(target);
+    if (!target.empty() && isSdfFile(target) && fs::is_regular_file(target))
+    {
+      include.target = normalPath(target);
+      read(include.target, stack);
+    }
+    file.includes.push_back(include);
+  }
+  stack.pop_back();
+  return file;
+}
+
+bool SdfSourceFiles::needsCopy(const std::string& path, std::map<std::string, bool>& memo) const
+{
+  auto known = memo.find(path);
+  if (known != memo.end())
+    return known->second;
+  const SourceFile& file = files_.at(path);
+  bool needed = !file.scan.leniencies.empty() || !file.dropped.empty();
+  for (const Include& include : file.includes)
+    needed = (!include.target.empty() && needsCopy(include.target, memo)) || needed;
+  memo[path] = needed;
+  return needed;
+}
+
+std::string SdfSourceFiles::copyPath(const std::string& path)
+{
+  SourceFile& file = files_.at(path);
+  if (!file.copy.empty())
+    return file.copy;
+  if (temp_dir_.empty())
+  {
+    std::string pattern = (fs::temp_directory_path() / "map_builder_sdf_XXXXXX").string();
+    if (mkdtemp(&pattern[0]) == nullptr)
+      throw modelLoadError(world_, "cannot create a temporary folder for repaired copies of its SDF files: " +
+                                       std::string(std::strerror(errno)));
+    temp_dir_ = pattern;
+  }
+  std::size_t index = 0;
+  for (const auto& [other, source] : files_)
+    index += !source.copy.empty();
+  file.copy = (fs::path(temp_dir_) / (std::to_string(index) + "_" + fs::path(path).filename().string())).string();
+  return file.copy;
+}
+
+void SdfSourceFiles::writeCopy(const std::string& path, std::map<std::string, bool>& memo)
+{
+  SourceFile& file = files_.at(path);
+  std::vector<XmlEdit> edits;
+  for (const TinyXmlLeniency& leniency : file.scan.leniencies)
+    edits.push_back(leniency.edit);
+  for (int e : file.dropped)
+  {
+    const XmlElementSpan& element = file.scan.elements[std::size_t(e)];
+    edits.push_back(XmlEdit{ element.begin, element.end - element.begin, "" });
+  }
+  for (const Include& include : file.includes)
+    if (!include.target.empty() && needsCopy(include.target, memo))
+      edits.push_back(XmlEdit{ include.uri_begin, include.uri_end - include.uri_begin, copyPath(include.target) });
+  const std::string copy = copyPath(path);
+  std::ofstream out(copy, std::ios::binary | std::ios::trunc);
+  out << applyXmlEdits(file.text, edits);
+  out.close();
+  if (!out)
+    throw modelLoadError(world_, "cannot write the repaired copy " + copy + " of " + path);
+}
+
+std::string SdfSourceFiles::prepare()
+{
+  const std::string world = normalPath(world_);
+  std::vector<std::string> stack;
+  read(world, stack);
+  std::map<std::string, bool> memo;
+  for (auto& [path, file] : files_)
+    if (needsCopy(path, memo))
+      writeCopy(path, memo);
+  return needsCopy(world, memo) ? files_.at(world).copy : world_;
+}
+
+std::size_t SdfSourceFiles::dropElements(const std::string& path, int line, const std::string& name,
+                                         const std::optional<ValueBound>& bound,
+                                         bool (*droppable)(const std::string& path))
+{
+  auto found = files_.find(normalPath(original(path)));
+  if (found == files_.end())
+    return 0;
+  SourceFile& file = found->second;
+  const std::vector<XmlElementSpan>& elements = file.scan.elements;
+  std::size_t dropped = 0;
+  for (std::size_t e = 0; e < elements.size(); ++e)
+  {
+    if (elements[e].name != name || file.dropped.count(int(e)) || !droppable(elementPath(file.scan, int(e))))
+      continue;
+    bool drop = elements[e].line == line;
+    double value = 0.0;
+    if (!drop && bound && !elements[e].has_children && parseNumber(elementText(file.text, elements[e]), value))
+      drop = bound->is_minimum ? value < bound->limit : value > bound->limit;
+    if (drop)
+    {
+      file.dropped.insert(int(e));
+      ++dropped;
+    }
+  }
+  return dropped;
+}
+
+std::string SdfSourceFiles::shown(const std::string& source) const
+{
+  return source == normalPath(world_) ? world_ : source;
+}
+
+std::string SdfSourceFiles::original(const std::string& path) const
+{
+  for (const auto& [source, file] : files_)
+    if (!file.copy.empty() && file.copy == path)
+      return shown(source);
+  return path;
+}
+
+std::map<std::string, std::string> SdfSourceFiles::copies() const
+{
+  std::map<std::string, std::string> copies;
+  for (const auto& [source, file] : files_)
+    if (!file.copy.empty())
+      copies[file.copy] = shown(source);
+  return copies;
+}
+
+std::string SdfSourceFiles::originalPaths(std::string text) const
+{
+  for (const auto& [source, file] : files_)
+  {
+    if (file.copy.empty())
+      continue;
+    const std::string user = shown(source);
+    for (std::size_t at = text.find(file.copy); at != std::string::npos; at = text.find(file.copy, at + user.size()))
+      text.replace(at, file.copy.size(), user);
+  }
+  return text;
+}
+
+std::vector<std::string> SdfSourceFiles::leniencyNotes() const
+{
+  constexpr std::size_t MAX_LISTED = 3;
+  std::vector<std::string> notes;
+  for (const auto& [path, file] : files_)
+  {
+    const std::vector<TinyXmlLeniency>& leniencies = file.scan.leniencies;
+    if (leniencies.empty())
+      continue;
+    // The world's own lines without its name (the warning starts with it), another file's with its path.
+    std::string note = path == normalPath(world_) ? "" : path + ":";
+    for (std::size_t l = 0; l < leniencies.size() && l < MAX_LISTED; ++l)
+      note += std::string(l ? ", " : note.empty() ? "" : " ") + "line " + std::to_string(leniencies[l].line) + ": " +
+              leniencies[l].what;
+    if (leniencies.size() > MAX_LISTED)
+      note += " and " + std::to_string(leniencies.size() - MAX_LISTED) + " more";
+    notes.push_back(note);
+  }
+  return notes;
+}
+
+}  // namespace detail
+}  // namespace map_builder::core

@@ -1,0 +1,80 @@
+#pragma once
+
+// Private to src/loaders: the two format back ends behind loadModel(). Each returns the model's
+// triangles in file coordinates (metres, Z up) before the user's placement is applied, and throws
+// ModelLoadError through modelLoadError() for anything it cannot read.
+
+#include "map_builder/util/errors.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/geometry/triangle_mesh.h"
+
+#include <string>
+#include <vector>
+
+struct aiMesh;
+
+namespace map_builder::core
+{
+namespace detail
+{
+/// How the loaders' messages name things and print numbers: 'name', and 9 significant digits.
+inline std::string quoted(const std::string& text) { return "'" + text + "'"; }
+std::string number(double value);
+
+/// The error every loader throws: `Cannot load model "<path>": <reason>`.
+ModelLoadError modelLoadError(const std::string& path, const std::string& reason);
+
+/**
+ * A fault Gazebo 11 tolerates in a world (it logs an error and simulates the rest: a mesh it
+ * cannot find or read, an sdformat 12 check it does not make, see sdf_tolerance.h): appended to
+ * `model.warnings` as "<path>: <what>" (with " (tolerated: <why>)" when `why` is given), or, with
+ * `options.strict_world`, thrown as the load error. Every tolerated fault of every loader goes
+ * through here, so that they are listed, counted and refused alike.
+ * @throws ModelLoadError through modelLoadError(path, ...) when `options.strict_world`.
+ */
+void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
+                   LoadedModel& model, const std::string& why = "");
+
+/// VRML97 through Coin3D. `format` receives a description such as "VRML97 (Coin3D)".
+TriangleMesh loadVrml(const std::string& path, std::string& format);
+
+/// Any format assimp reads. `format` receives "assimp: <importer name>".
+TriangleMesh loadWithAssimp(const std::string& path, std::string& format);
+
+/// One part of a mesh file (see MeshParts) and the names it answers to.
+struct MeshPart
+{
+  std::vector<std::string> names;
+  TriangleMesh triangles;
+};
+
+/// A mesh file's triangles in map axes (readMeshScene() in assimp_loader.cpp), by parts.
+struct MeshParts
+{
+  std::string format;  ///< "assimp: <importer name>"
+  /**
+   * COLLADA: one part per primitive group, named as Gazebo's ColladaLoader names submeshes, in
+   * its loading order. Other formats: one part per assimp mesh, named after it and its nodes.
+   */
+  std::vector<MeshPart> parts;
+  /// COLLADA: a <submesh> is the first part of its name, as Gazebo's Mesh::GetSubMesh(); else every part of it.
+  bool first_match_only = false;
+
+  /// Every part, in order.
+  TriangleMesh all() const;
+  /**
+   * The SDF <submesh> `name` of the file `path`; with `center` moved so that its bounding box is
+   * centred on the origin (Gazebo's SubMesh::Center()).
+   * @throws ModelLoadError naming `path` when no part of that name has triangles (listing the names).
+   */
+  TriangleMesh submesh(const std::string& path, const std::string& name, bool center) const;
+};
+
+/// Reads a mesh file through assimp. @throws ModelLoadError naming the file and assimp's reason.
+MeshParts loadMeshParts(const std::string& path);
+
+/// Appends the triangles of one assimp mesh, moved by `world`; points and lines are skipped.
+void appendAssimpMesh(const aiMesh& part, const Eigen::Affine3d& world, TriangleMesh& mesh);
+
+}  // namespace detail
+}  // namespace map_builder::core

@@ -1,0 +1,322 @@
+// Mesh files through assimp: how their axes and units become map coordinates (readMeshScene(),
+// the one place for it), the whole file, and its parts as Gazebo names them (SDF <submesh>).
+
+#include "loaders/internal/loaders_internal.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/commonMetaData.h>
+#include <assimp/config.h>
+#include <assimp/importerdesc.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <string>
+#include <utility>
+
+namespace map_builder::core
+{
+namespace detail
+{
+namespace
+{
+/// assimp's name for a COLLADA node without a `name` attribute when it is told to keep COLLADA names.
+const char* const COLLADA_AUTO_NAME = "$ColladaAutoName$_";
+
+std::string lowerExtension(const std::string& path)
+{
+  const std::size_t slash = path.find_last_of('/');
+  const std::size_t dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+  {
+    return "";
+  }
+  std::string ext = path.substr(dot + 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+bool isCollada(const std::string& ext) { return ext == "dae" || ext == "zae"; }
+
+bool isGltf(const std::string& ext) { return ext == "gltf" || ext == "glb"; }
+
+Eigen::Affine3d toEigen(const aiMatrix4x4& m)
+{
+  Eigen::Matrix4d matrix;
+  matrix << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4;
+  return Eigen::Affine3d(matrix);
+}
+
+/**
+ * assimp 5.2's COLLADA reader never finishes a <p> index list that holds a character its integer
+ * parser does not consume: it appends zeros until memory runs out (a 1.5 kB file took 5 GB within
+ * a minute). Such a file is refused before assimp sees it. The check is conservative: between
+ * <p> and </p> only digits, signs, blanks and line ends pass (no entity, comment or CDATA).
+ */
+void checkColladaIndexLists(const std::string& path, const std::string& ext)
+{
+  std::ifstream file(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  std::string head = text.substr(0, 4096);
+  std::transform(head.begin(), head.end(), head.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext != "dae" && head.find("<collada") == std::string::npos)
+  {
+    return;
+  }
+  for (std::size_t tag = text.find("<p"); tag != std::string::npos; tag = text.find("<p", tag + 2))
+  {
+    const std::size_t after = tag + 2;
+    if (after >= text.size() || !(text[after] == '>' || std::isspace(static_cast<unsigned char>(text[after]))))
+    {
+      continue;  // <param>, <polylist>, ...
+    }
+    const std::size_t open_end = text.find('>', after);
+    if (open_end == std::string::npos || text[open_end - 1] == '/')
+    {
+      continue;
+    }
+    for (std::size_t i = open_end + 1; i < text.size() && text.compare(i, 3, "</p") != 0; ++i)
+    {
+      const unsigned char c = static_cast<unsigned char>(text[i]);
+      // Exactly what assimp's strtol10() and SkipSpacesAndLineEnd() step over.
+      if (!std::isdigit(c) && c != ' ' && c != '\t' && c != '\r' && c != '\n' && c != '-' && c != '+')
+      {
+        char shown[48];
+        std::snprintf(shown, sizeof(shown), std::isprint(c) ? "'%c'" : "byte 0x%02x", c);
+        throw modelLoadError(path, "COLLADA <p> index list at line " +
+                                       std::to_string(1 + std::count(text.begin(), text.begin() + long(i), '\n')) +
+                                       " holds " + shown + ": only integers are allowed there");
+      }
+    }
+  }
+}
+
+
+/// The importer that read the scene as it names itself, else the one registered for the extension.
+std::string importerName(const Assimp::Importer& importer, const aiScene& scene, const std::string& ext)
+{
+  aiString name;
+  if (scene.mMetaData != nullptr && scene.mMetaData->Get(AI_METADATA_SOURCE_FORMAT, name) && name.length > 0)
+  {
+    return name.C_Str();
+  }
+  const std::size_t index = importer.GetImporterIndex(ext.c_str());
+  const aiImporterDesc* desc = index == static_cast<std::size_t>(-1) ? nullptr : importer.GetImporterInfo(index);
+  return desc != nullptr && desc->mName != nullptr ? desc->mName : "unknown importer";
+}
+
+/// A mesh file read by assimp, and the transform from its scene's root frame to map axes.
+struct MeshScene
+{
+  Assimp::Importer importer;
+  const aiScene* scene = nullptr;
+  Eigen::Affine3d to_map = Eigen::Affine3d::Identity();
+  std::string format;
+};
+
+/**
+ * Reads `path` with the one convention every mesh path uses (map_model, map_models, SDF meshes
+ * and SDF submeshes), so a file means what the ROS tools make of it:
+ *
+ * - COLLADA (.dae, .zae): the vertices as written, through every node transform, scaled by
+ *   `<unit meter>`; `<up_axis>` is ignored. Gazebo classic loads it so
+ *   (gazebo/common/ColladaLoader.cc: Load() applies only `<unit meter>`, LoadNode() the node
+ *   transforms), and so do rviz (src/rviz/mesh_loader.cpp: buildMesh() skips assimp's root
+ *   transform, which holds its up-axis turn, and getMeshUnitRescale() applies `<unit>`) and
+ *   MoveIt's collision meshes (geometric_shapes src/mesh_operations.cpp resets the root transform
+ *   for the same reason). assimp 5.2 would turn Z_UP and X_UP files Y-up through its root node,
+ *   which is the `<visual_scene>` itself, never an authored node;
+ *   AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION leaves that root with the `<unit>` scale only, so
+ *   walking every node transform from the root gives Gazebo's vertices. COLLADA names are kept
+ *   (AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES) for colladaParts().
+ * - glTF (.gltf, .glb): Y up by its specification, turned Z up by +90 deg about x,
+ *   (x, y, z) -> (x, -z, y), as ROS 2's rviz does.
+ * - Everything else (OBJ, STL, PLY, ...): as written, metres and Z up, as Gazebo's and rviz's loaders.
+ *
+ * No aiProcess_FindDegenerates: zero-area triangles still touch cells and are kept.
+ */
+void readMeshScene(const std::string& path, MeshScene& mesh)
+{
+  const std::string ext = lowerExtension(path);
+  checkColladaIndexLists(path, ext);
+  mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);
+  try
+  {
+    mesh.scene = mesh.importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+  }
+  catch (const std::exception& e)
+  {
+    throw modelLoadError(path, std::string("assimp failed: ") + e.what());
+  }
+  if (mesh.scene == nullptr)
+    throw modelLoadError(path, std::string("assimp cannot read it: ") + mesh.importer.GetErrorString());
+  if (mesh.scene->mRootNode == nullptr)
+    throw modelLoadError(path, "assimp read no scene graph (no root node)");
+  mesh.format = "assimp: " + importerName(mesh.importer, *mesh.scene, ext);
+  if (isGltf(ext))
+  {
+    Eigen::Matrix3d y_up_to_z_up;
+    y_up_to_z_up << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+    mesh.to_map.linear() = y_up_to_z_up;
+  }
+}
+
+/**
+ * COLLADA parts as Gazebo classic's ColladaLoader names its submeshes (ColladaLoader.cc:
+ * LoadNode(), LoadTriangles(), LoadPolylist()): every primitive group of a node's geometry is a
+ * submesh named after the `name` attribute of the node LoadNode() entered last. LoadNode()
+ * records a node's name, then loads its child nodes, and only then its own geometry, so a
+ * node's geometry takes the name of its last named descendant, and a node without a `name` the
+ * name of the node loaded before it; ids never count. Gazebo's Mesh::GetSubMesh() returns the
+ * first submesh of a name, so parts are listed in that loading order and each has one name.
+ * assimp names nodes after the `name` attribute, nameless ones COLLADA_AUTO_NAME<n>; its root is
+ * the `<visual_scene>`, which Gazebo does not name. Known differences, both rare in model files:
+ * within one geometry Gazebo loads all `<triangles>` groups before the `<polylist>` ones where
+ * assimp keeps the file's order, so "first" can differ when a geometry mixes both; and assimp
+ * also loads the geometry of a node that has an `<instance_node>`, and every instance, where
+ * Gazebo loads only the first instance.
+ */
+void colladaParts(const aiScene& scene, const aiNode& node, const Eigen::Affine3d& parent, std::string& current,
+                  std::vector<MeshPart>& parts)
+{
+  const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
+  const std::string name = node.mName.C_Str();
+  if (&node != scene.mRootNode && name.compare(0, std::char_traits<char>::length(COLLADA_AUTO_NAME),
+                                               COLLADA_AUTO_NAME) != 0)
+    current = name;
+  for (unsigned int c = 0; c < node.mNumChildren; ++c)
+    colladaParts(scene, *node.mChildren[c], world, current, parts);
+  for (unsigned int n = 0; n < node.mNumMeshes; ++n)
+  {
+    MeshPart part;
+    part.names = { current };
+    appendAssimpMesh(*scene.mMeshes[node.mMeshes[n]], world, part.triangles);
+    parts.push_back(std::move(part));
+  }
+}
+
+/**
+ * Parts of any other format: one per assimp mesh, named after the mesh and after its node and
+ * every node above it (an OBJ object `o part_a` is a node of that name with one mesh per material).
+ */
+void otherParts(const aiScene& scene, const aiNode& node, const Eigen::Affine3d& parent,
+                std::vector<std::string>& node_names, std::vector<MeshPart>& parts)
+{
+  const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
+  if (node.mName.length > 0)
+    node_names.push_back(node.mName.C_Str());
+  for (unsigned int n = 0; n < node.mNumMeshes; ++n)
+  {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[n]];
+    MeshPart part;
+    part.names = node_names;
+    if (mesh.mName.length > 0)
+      part.names.push_back(mesh.mName.C_Str());
+    appendAssimpMesh(mesh, world, part.triangles);
+    parts.push_back(std::move(part));
+  }
+  for (unsigned int c = 0; c < node.mNumChildren; ++c)
+    otherParts(scene, *node.mChildren[c], world, node_names, parts);
+  if (node.mName.length > 0)
+    node_names.pop_back();
+}
+
+}  // namespace
+
+void appendAssimpMesh(const aiMesh& part, const Eigen::Affine3d& world, TriangleMesh& mesh)
+{
+  for (unsigned int f = 0; f < part.mNumFaces; ++f)
+  {
+    const aiFace& face = part.mFaces[f];
+    // After aiProcess_Triangulate only points and lines have another index count: no surface.
+    if (face.mNumIndices != 3)
+      continue;
+    Triangle triangle;
+    for (int v = 0; v < 3; ++v)
+    {
+      const aiVector3D& p = part.mVertices[face.mIndices[v]];
+      triangle[v] = world * Eigen::Vector3d(p.x, p.y, p.z);
+    }
+    mesh.triangles.push_back(triangle);
+  }
+}
+
+MeshParts loadMeshParts(const std::string& path)
+{
+  MeshScene mesh;
+  readMeshScene(path, mesh);
+  MeshParts result;
+  result.format = mesh.format;
+  result.first_match_only = isCollada(lowerExtension(path));
+  if (result.first_match_only)
+  {
+    std::string current;
+    colladaParts(*mesh.scene, *mesh.scene->mRootNode, mesh.to_map, current, result.parts);
+  }
+  else
+  {
+    std::vector<std::string> node_names;
+    otherParts(*mesh.scene, *mesh.scene->mRootNode, mesh.to_map, node_names, result.parts);
+  }
+  return result;
+}
+
+TriangleMesh MeshParts::all() const
+{
+  TriangleMesh mesh;
+  std::size_t count = 0;
+  for (const MeshPart& part : parts)
+    count += part.triangles.size();
+  mesh.triangles.reserve(count);
+  for (const MeshPart& part : parts)
+    mesh.append(part.triangles);
+  return mesh;
+}
+
+TriangleMesh MeshParts::submesh(const std::string& path, const std::string& name, bool center) const
+{
+  TriangleMesh triangles;
+  std::set<std::string> names;
+  for (const MeshPart& part : parts)
+  {
+    names.insert(part.names.begin(), part.names.end());
+    if (std::find(part.names.begin(), part.names.end(), name) == part.names.end())
+      continue;
+    triangles.append(part.triangles);
+    if (first_match_only)
+      break;
+  }
+  if (triangles.empty())
+  {
+    std::string available;
+    for (const std::string& n : names)
+      if (!n.empty())
+        available += (available.empty() ? "'" : ", '") + n + "'";
+    throw modelLoadError(path, "it has no submesh '" + name + "' with triangles (names: " +
+                                   (available.empty() ? "none" : available) + ")");
+  }
+  if (center)
+  {
+    Eigen::Affine3d shift = Eigen::Affine3d::Identity();
+    shift.translation() = -triangles.bounds().center();
+    triangles.transform(shift);
+  }
+  return triangles;
+}
+
+TriangleMesh loadWithAssimp(const std::string& path, std::string& format)
+{
+  const MeshParts parts = loadMeshParts(path);
+  format = parts.format;
+  return parts.all();
+}
+
+}  // namespace detail
+}  // namespace map_builder::core

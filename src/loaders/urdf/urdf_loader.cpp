@@ -1,0 +1,514 @@
+// URDF back end of loadModel(): urdfdom (the parser sdformat and ROS use) reads the robot tree,
+// and the links are placed here, at every joint's zero position.
+//
+// Decisions, also in the README:
+// - Links are placed as robot_state_publisher places them without joint states: the chain of
+//   joint origins from the root, whatever the joint type. Where Gazebo and rviz/MoveIt agree
+//   (every link with an <inertial>), this is what sdformat's URDF converter gives after lumping
+//   fixed joints (a test checks it against that converter). Where they differ, the map follows
+//   rviz and MoveIt: sdformat leaves out a link without <inertial> (or with zero mass) and the
+//   links below it unless a fixed joint lumps it into a parent — a whole workcell written for
+//   MoveIt would vanish — and it rewrites package:// as model://, so the converter is not used.
+// - Shapes and their tessellation are the SDF loader's: URDF's cylinder, like SDF's, is centred
+//   on its origin along z. A mesh filename is resolved as an SDF mesh URI (package:// through
+//   ROS_PACKAGE_PATH first; relative names against the URDF's folder) and loaded like map_model,
+//   then scaled by its `scale` (negative factors mirror, as rviz draws them). A mesh that cannot
+//   be found or read is a tolerated fault (rviz, MoveIt and Gazebo show the robot without it):
+//   a load warning, or the load error under strict_world.
+
+#include "loaders/urdf/internal/urdf_loader.h"
+
+#include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/errors.h"
+#include "loaders/gazebo/internal/sdf_loader.h"
+#include "loaders/gazebo/internal/sdf_parsing.h"
+
+#include <console_bridge/console.h>
+#include <fcntl.h>
+#include <fnmatch.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+namespace map_builder::core
+{
+namespace detail
+{
+namespace
+{
+namespace fs = std::filesystem;
+
+/// Text without terminal colour codes and surrounding white space.
+std::string plainText(const std::string& text)
+{
+  std::string plain;
+  for (std::size_t i = 0; i < text.size(); ++i)
+  {
+    if (text[i] == '\033')
+    {
+      while (i < text.size() && !std::isalpha(static_cast<unsigned char>(text[i])))
+        ++i;
+      continue;
+    }
+    plain += text[i];
+  }
+  const std::size_t begin = plain.find_first_not_of(" \t\r\n");
+  const std::size_t end = plain.find_last_not_of(" \t\r\n");
+  return begin == std::string::npos ? "" : plain.substr(begin, end - begin + 1);
+}
+
+/**
+ * For the duration of one urdfdom parse, the warnings and errors it logs through console_bridge
+ * from this thread are collected (the core prints nothing); other threads' messages still reach
+ * the previous handler. Taken under sdformatMutex(), which every capture of console_bridge holds.
+ */
+class ConsoleBridgeCapture : public console_bridge::OutputHandler
+{
+public:
+  ConsoleBridgeCapture() : previous_(console_bridge::getOutputHandler()), thread_(std::this_thread::get_id())
+  {
+    console_bridge::useOutputHandler(this);
+  }
+  ~ConsoleBridgeCapture() override { console_bridge::useOutputHandler(previous_); }
+  ConsoleBridgeCapture(const ConsoleBridgeCapture&) = delete;
+  ConsoleBridgeCapture& operator=(const ConsoleBridgeCapture&) = delete;
+
+  void log(const std::string& text, console_bridge::LogLevel level, const char* filename, int line) override
+  {
+    if (std::this_thread::get_id() != thread_)
+    {
+      if (previous_ != nullptr)
+        previous_->log(text, level, filename, line);
+      return;
+    }
+    const std::string message = plainText(text);
+    std::string& sink = level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR ? errors_ : warnings_;
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN && !message.empty())
+      sink += (sink.empty() ? "" : "; ") + message;
+  }
+
+  const std::string& errors() const { return errors_; }
+  const std::string& warnings() const { return warnings_; }
+
+private:
+  console_bridge::OutputHandler* previous_;
+  std::thread::id thread_;
+  std::string errors_, warnings_;
+};
+
+Eigen::Affine3d toEigen(const urdf::Pose& pose)
+{
+  Eigen::Affine3d transform = Eigen::Affine3d::Identity();
+  // As the SDF loader: quaternion to matrix keeps a yaw-only rotation's z row and column exact.
+  const urdf::Rotation& q = pose.rotation;
+  transform.linear() = Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized().toRotationMatrix();
+  transform.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  return transform;
+}
+
+bool endsWith(const std::string& text, const std::string& suffix)
+{
+  return text.size() >= suffix.size() && text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string lower(std::string text)
+{
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
+  return text;
+}
+
+/// The first executable `command` in PATH's folders, or "". `path` receives PATH.
+std::string findOnPath(const std::string& command, std::string& path)
+{
+  const char* value = std::getenv("PATH");
+  path = value == nullptr ? "" : value;
+  std::istringstream dirs(path);
+  for (std::string dir; std::getline(dirs, dir, ':');)
+  {
+    const fs::path candidate = fs::path(dir.empty() ? "." : dir) / command;
+    std::error_code error;
+    if (fs::is_regular_file(candidate, error) && access(candidate.c_str(), X_OK) == 0)
+      return candidate.string();
+  }
+  return "";
+}
+
+/// The last `count` non-empty lines of `text`, joined by " | ".
+std::string lastLines(const std::string& text, std::size_t count)
+{
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+  {
+    line = plainText(line);
+    if (!line.empty())
+      lines.push_back(line);
+  }
+  std::string joined;
+  for (std::size_t i = lines.size() > count ? lines.size() - count : 0; i < lines.size(); ++i)
+    joined += (joined.empty() ? "" : " | ") + lines[i];
+  return joined;
+}
+
+class UrdfReader
+{
+public:
+  UrdfReader(const std::string& path, const ModelLoadOptions& options, LoadedModel& model)
+    : path_(path)
+    , dir_(fs::absolute(fs::path(path)).parent_path().string())
+    , options_(options)
+    , model_(model)
+    , pattern_used_(options.exclude_models.size(), false)
+  {
+  }
+
+  void read()
+  {
+    const bool xacro = endsWith(lower(path_), ".xacro");
+    const std::string text = xacro ? expandXacro(path_) : readFile();
+    urdf::ModelInterfaceSharedPtr robot;
+    std::string errors, warnings;
+    {
+      std::lock_guard<std::mutex> lock(sdformatMutex());
+      ConsoleBridgeCapture capture;
+      robot = urdf::parseURDF(text);
+      errors = capture.errors();
+      warnings = capture.warnings();
+    }
+    // urdfdom drops some malformed elements with an error and still returns a model: that would
+    // change the geometry, so any error refuses the file.
+    if (!robot || !robot->getRoot() || !errors.empty())
+      throw modelLoadError(path_, std::string(xacro ? "the URDF that xacro wrote" : "it") +
+                                      " is not a URDF urdfdom can read: " +
+                                      (errors.empty() ? "no reason given" : errors));
+    if (!warnings.empty())
+      model_.warnings.push_back(path_ + ": urdfdom: " + warnings);
+    model_.format = std::string(xacro ? "URDF from xacro" : "URDF") + " (urdfdom), " +
+                    toString(options_.geometry_source) + " geometry";
+
+    const std::string& name = robot->getName();
+    std::size_t links = 0;
+    if (excluded(name, name))
+      model_.excluded_models.push_back(name);
+    else
+      addLink(*robot->getRoot(), Eigen::Affine3d::Identity(), name, links);
+
+    for (std::size_t p = 0; p < options_.exclude_models.size(); ++p)
+      if (!pattern_used_[p])
+        model_.warnings.push_back(path_ + ": exclude_models pattern '" + options_.exclude_models[p] +
+                                  "' matches neither the robot '" + name + "' nor any of its links");
+    if (model_.mesh.empty())
+    {
+      std::string reason = "the URDF has no geometry to map: " + std::to_string(links) + " link(s) with no " +
+                           toString(options_.geometry_source) + " geometry";
+      if (!model_.excluded_models.empty())
+      {
+        reason += ", excluded by exclude_models: ";
+        for (std::size_t i = 0; i < model_.excluded_models.size(); ++i)
+          reason += (i ? ", " : "") + model_.excluded_models[i];
+      }
+      if (left_out_ > 0)
+        reason += ", " + std::to_string(left_out_) + " mesh element(s) left out: " + model_.warnings.back();
+      else if (options_.geometry_source == GeometrySource::COLLISION && model_.excluded_models.empty())
+        reason += " (geometry_source: visual maps its <visual> elements)";
+      throw modelLoadError(path_, reason);
+    }
+  }
+
+private:
+  std::string readFile() const
+  {
+    std::ifstream in(path_, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (!in.good() && !in.eof())
+      throw modelLoadError(path_, "the file cannot be read");
+    return text.str();
+  }
+
+  bool excluded(const std::string& name, const std::string& scoped)
+  {
+    bool any = false;
+    for (std::size_t p = 0; p < options_.exclude_models.size(); ++p)
+    {
+      const char* pattern = options_.exclude_models[p].c_str();
+      if (fnmatch(pattern, name.c_str(), 0) == 0 || fnmatch(pattern, scoped.c_str(), 0) == 0)
+        pattern_used_[p] = any = true;
+    }
+    return any;
+  }
+
+  [[noreturn]] void fail(const std::string& where, const std::string& reason) const
+  {
+    throw modelLoadError(path_, where + ": " + reason);
+  }
+
+  void addLink(const urdf::Link& link, const Eigen::Affine3d& pose, const std::string& robot, std::size_t& links)
+  {
+    const std::string scoped = robot + "::" + link.name;
+    if (excluded(link.name, scoped))
+    {
+      model_.excluded_models.push_back(scoped);
+      return;
+    }
+    ++links;
+    const std::string where = "link " + quoted(link.name);
+    if (options_.geometry_source == GeometrySource::COLLISION)
+    {
+      for (std::size_t c = 0; c < link.collision_array.size(); ++c)
+      {
+        const urdf::Collision& collision = *link.collision_array[c];
+        addGeometry(collision.geometry, pose * toEigen(collision.origin),
+                    where + " collision " + (collision.name.empty() ? "#" + std::to_string(c + 1) : quoted(collision.name)));
+      }
+    }
+    else
+    {
+      for (std::size_t v = 0; v < link.visual_array.size(); ++v)
+      {
+        const urdf::Visual& visual = *link.visual_array[v];
+        addGeometry(visual.geometry, pose * toEigen(visual.origin),
+                    where + " visual " + (visual.name.empty() ? "#" + std::to_string(v + 1) : quoted(visual.name)));
+      }
+    }
+    for (const urdf::LinkSharedPtr& child : link.child_links)
+      addLink(*child, pose * toEigen(child->parent_joint->parent_to_joint_origin_transform), robot, links);
+  }
+
+  void checkSize(const std::string& what, double value, const std::string& where) const
+  {
+    if (!std::isfinite(value) || value < 0.0)
+      fail(where, what + " " + number(value) + " is not a finite number >= 0");
+  }
+
+  void addTriangles(TriangleMesh shape, const Eigen::Affine3d& pose)
+  {
+    shape.transform(pose);
+    model_.mesh.append(shape);
+  }
+
+  void addGeometry(const urdf::GeometrySharedPtr& geometry, const Eigen::Affine3d& pose, const std::string& where)
+  {
+    if (!geometry)
+      return;
+    switch (geometry->type)
+    {
+      case urdf::Geometry::BOX:
+      {
+        const urdf::Vector3& dim = static_cast<const urdf::Box&>(*geometry).dim;
+        const Eigen::Vector3d size(dim.x, dim.y, dim.z);
+        for (int a = 0; a < 3; ++a)
+          checkSize("box size", size[a], where);
+        return addTriangles(boxTriangles(size), pose);
+      }
+      case urdf::Geometry::CYLINDER:
+      {
+        const urdf::Cylinder& cylinder = static_cast<const urdf::Cylinder&>(*geometry);
+        checkSize("cylinder radius", cylinder.radius, where);
+        checkSize("cylinder length", cylinder.length, where);
+        return addTriangles(cylinderTriangles(cylinder.radius, cylinder.length), pose);
+      }
+      case urdf::Geometry::SPHERE:
+      {
+        const double r = static_cast<const urdf::Sphere&>(*geometry).radius;
+        checkSize("sphere radius", r, where);
+        return addTriangles(ellipsoidTriangles(Eigen::Vector3d(r, r, r)), pose);
+      }
+      case urdf::Geometry::MESH:
+        return addMesh(static_cast<const urdf::Mesh&>(*geometry), pose, where);
+    }
+  }
+
+  void addMesh(const urdf::Mesh& mesh, const Eigen::Affine3d& pose, const std::string& where)
+  {
+    const Eigen::Vector3d scale(mesh.scale.x, mesh.scale.y, mesh.scale.z);
+    if (!scale.allFinite() || (scale.array() == 0.0).any())
+      fail(where, "mesh scale (" + number(scale.x()) + ", " + number(scale.y()) + ", " + number(scale.z()) +
+                      ") must be finite and non-zero");
+    auto cached = meshes_.find(mesh.filename);
+    if (cached == meshes_.end())
+    {
+      // A mesh that cannot be found or read is what rviz, MoveIt and Gazebo leave out of the
+      // robot with an error while showing the rest: a tolerated fault, as in an SDF world.
+      std::string searched, unreadable;
+      TriangleMesh triangles;
+      const std::string file = resolveSdfUri(mesh.filename, dir_, dir_, searched);
+      if (file.empty())
+        unreadable = "cannot be resolved (" + searched + ")";
+      else if (isSdfFile(file) || isUrdfFile(file))
+        fail(where, "mesh " + quoted(mesh.filename) + " names a world or robot description, not a mesh");
+      else
+      {
+        try
+        {
+          triangles = loadModel(file).mesh;
+        }
+        catch (const ModelLoadError& e)
+        {
+          unreadable = std::string("cannot be read: ") + e.what();
+        }
+      }
+      cached = meshes_.emplace(mesh.filename, CachedMesh{ std::move(triangles), unreadable }).first;
+    }
+    if (!cached->second.unreadable.empty())
+    {
+      ++left_out_;
+      return tolerateFault(path_,
+                           where + ": mesh " + quoted(mesh.filename) + " " + cached->second.unreadable +
+                               "; the element is left out of the map, as rviz, MoveIt and Gazebo show the "
+                               "robot without it",
+                           options_, model_);
+    }
+    addTriangles(cached->second.triangles, pose * Eigen::Scaling(scale));
+  }
+
+  const std::string path_;
+  const std::string dir_;
+  const ModelLoadOptions& options_;
+  LoadedModel& model_;
+  std::vector<bool> pattern_used_;
+  struct CachedMesh
+  {
+    TriangleMesh triangles;
+    std::string unreadable;  ///< why the file could not be used; empty when it loaded
+  };
+  std::map<std::string, CachedMesh> meshes_;
+  std::size_t left_out_ = 0;  ///< mesh elements left out as tolerated faults
+};
+
+}  // namespace
+
+std::string expandXacro(const std::string& path)
+{
+  std::string search_path;
+  const std::string xacro = findOnPath("xacro", search_path);
+  const std::string file = fs::absolute(fs::path(path)).lexically_normal().string();
+  if (xacro.empty())
+  {
+    std::string urdf = fs::path(file).filename().string();
+    urdf = urdf.substr(0, urdf.size() - std::string(".xacro").size());
+    if (!endsWith(lower(urdf), ".urdf"))
+      urdf += ".urdf";
+    throw modelLoadError(path, "it is a xacro file and the xacro command is not on PATH (" +
+                                   (search_path.empty() ? std::string("PATH is empty") : "PATH=" + search_path) +
+                                   "); install xacro (a ROS distribution's xacro package puts it on PATH; Debian 12 "
+                                   "packages none; pip's xacro expands files without $(find ...)) or expand the file "
+                                   "first: xacro " + file + " > " + urdf);
+  }
+
+  int out[2], err[2];
+  if (pipe2(out, O_CLOEXEC) != 0)
+    throw modelLoadError(path, std::string("cannot run xacro: ") + std::strerror(errno));
+  if (pipe2(err, O_CLOEXEC) != 0)
+  {
+    const int saved = errno;
+    close(out[0]);
+    close(out[1]);
+    throw modelLoadError(path, std::string("cannot run xacro: ") + std::strerror(saved));
+  }
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, err[1], STDERR_FILENO);
+  // Includes relative to the file then resolve the same whichever rule the xacro version follows.
+  const std::string dir = fs::path(file).parent_path().string();
+  posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
+  std::vector<std::string> args = { xacro, file };
+  std::vector<char*> argv;
+  for (std::string& arg : args)
+    argv.push_back(arg.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, xacro.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(out[1]);
+  close(err[1]);
+  if (spawned != 0)
+  {
+    close(out[0]);
+    close(err[0]);
+    throw modelLoadError(path, "cannot run " + xacro + ": " + std::strerror(spawned));
+  }
+
+  std::string output, errors;
+  pollfd fds[2] = { { out[0], POLLIN, 0 }, { err[0], POLLIN, 0 } };
+  std::string* sinks[2] = { &output, &errors };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(XACRO_TIMEOUT_SECONDS);
+  bool timed_out = false;
+  int open_fds = 2;
+  while (open_fds > 0)
+  {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0)
+    {
+      timed_out = true;
+      break;
+    }
+    const int ready = poll(fds, 2, int(std::min<long long>(left.count(), 1000)));
+    if (ready < 0 && errno != EINTR)
+      break;
+    for (int f = 0; f < 2 && ready > 0; ++f)
+    {
+      if (fds[f].fd < 0 || !(fds[f].revents & (POLLIN | POLLHUP | POLLERR)))
+        continue;
+      char buffer[65536];
+      const ssize_t n = read(fds[f].fd, buffer, sizeof(buffer));
+      if (n > 0)
+        sinks[f]->append(buffer, std::size_t(n));
+      else if (n == 0 || errno != EINTR)
+      {
+        close(fds[f].fd);
+        fds[f].fd = -1;
+        --open_fds;
+      }
+    }
+  }
+  for (pollfd& fd : fds)
+    if (fd.fd >= 0)
+      close(fd.fd);
+  if (timed_out)
+    kill(pid, SIGKILL);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR)
+  {
+  }
+  if (timed_out)
+    throw modelLoadError(path, "xacro did not finish within " + std::to_string(XACRO_TIMEOUT_SECONDS) + " s");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+  {
+    const std::string how = WIFEXITED(status) ? "exit status " + std::to_string(WEXITSTATUS(status)) :
+                                                "signal " + std::to_string(WTERMSIG(status));
+    const std::string said = lastLines(errors, 3);
+    throw modelLoadError(path, xacro + " failed (" + how + ")" + (said.empty() ? "" : ": " + said));
+  }
+  if (plainText(output).empty())
+    throw modelLoadError(path, xacro + " wrote no URDF");
+  return output;
+}
+
+void loadUrdf(const std::string& path, const ModelLoadOptions& options, LoadedModel& model)
+{
+  UrdfReader(path, options, model).read();
+}
+
+}  // namespace detail
+}  // namespace map_builder::core

@@ -1,0 +1,190 @@
+#pragma once
+
+// The OctoMap of SPEC section 4 serialised cube by cube (not installed): shared by
+// serializeOctomap() (the whole grid at once) and the tiled build (one key-aligned block of the
+// grid at a time, then the blocks' subtrees joined under the root).
+
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/octomap/octomap_conversion.h"
+
+#include <octomap/OcTree.h>
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <utility>
+#include <vector>
+
+namespace map_builder::core
+{
+namespace detail
+{
+/// Depth of every OcTree: the root is the cube of level 16, a leaf of resolution g is level 0.
+constexpr unsigned TREE_DEPTH = 16;
+
+/// The state of a key-aligned cube. Without MIXED or ABSENT it is a cube fully covered by cells of
+/// one value (0 free, 1 occupied), i.e. a pruned leaf. ABSENT never combines with another bit.
+constexpr std::uint8_t OCCUPIED = 1;  // some cell below is occupied (inner nodes hold the max)
+constexpr std::uint8_t MIXED = 2;     // mixed values or partly outside the grid: an inner node
+constexpr std::uint8_t ABSENT = 4;    // no cell below: no node
+
+/// Bytes of one node in writeData()'s stream: the float log-odds, then the child bit mask.
+constexpr std::size_t FULL_NODE_BYTES = sizeof(float) + 1;
+
+/**
+ * One axis of a grid in OctoMap's key space: the key coordToKey() gives each cell centre, which
+ * never decreases with the cell index. Off the half-cell shift the keys are consecutive; at it,
+ * floor rounding can give two neighbours one key and skip the next key, so a key holds 0, 1 or
+ * 2 cells. The cells of any key range are consecutive.
+ */
+class KeyAxis
+{
+public:
+  KeyAxis() = default;
+  /// @throws GridSpecError naming `caller` when a cell centre has no key.
+  KeyAxis(const octomap::OcTree& lattice, const GridSpec& spec, int axis, const char* caller);
+
+  /// The smallest and the largest key of a cell centre.
+  int firstKey() const { return first_key_; }
+  int lastKey() const { return first_key_ + int(cell_begin_.size()) - 2; }
+  int cellCount() const { return int(keys_.size()); }
+  int keyOf(int cell) const { return keys_[std::size_t(cell)]; }
+  /// True when cell c has key firstKey() + c for every cell.
+  bool contiguous() const { return contiguous_; }
+  /// The first cell whose key is at least `key` (cellCount() when none is).
+  int firstCellFrom(int key) const
+  {
+    if (key <= first_key_)
+      return 0;
+    if (key > lastKey())
+      return cellCount();
+    return cell_begin_[std::size_t(key - first_key_)];
+  }
+  /// The cells of `key`: [firstCellFrom(key), firstCellFrom(key + 1)).
+  int cellsOf(int key) const { return firstCellFrom(key + 1) - firstCellFrom(key); }
+
+private:
+  int first_key_ = 0;
+  bool contiguous_ = true;
+  std::vector<int> keys_;        // per cell
+  std::vector<int> cell_begin_;  // per key of [firstKey, lastKey + 1]: firstCellFrom(key)
+};
+
+/// The three key axes of a grid and the values OctoMap gives its leaves.
+struct KeyLattice
+{
+  /// Validates nothing but the key range. @throws GridSpecError naming `caller` for a centre without a key.
+  KeyLattice(const GridSpec& spec, const char* caller);
+
+  KeyAxis axis[3];
+  double resolution = 0.0;  ///< OcTree::getResolution() for g
+  float occupied_log = 0.0f;
+  float free_log = 0.0f;
+};
+
+/**
+ * A box of a grid's cells: cells [begin[a], end[a]) along each axis a, stored x fastest from
+ * `cells` (which points at cell (begin[0], begin[1], begin[2])); any non-zero byte is occupied.
+ */
+struct CellBlock
+{
+  const std::uint8_t* cells = nullptr;
+  std::array<int, 3> begin{ { 0, 0, 0 } };
+  std::array<int, 3> end{ { 0, 0, 0 } };
+
+  std::size_t rowStride() const { return std::size_t(end[0] - begin[0]); }
+  std::size_t layerStride() const { return rowStride() * std::size_t(end[1] - begin[1]); }
+  /// Cell (begin[0], j, k).
+  const std::uint8_t* row(int j, int k) const
+  {
+    return cells + std::size_t(j - begin[1]) * rowStride() + std::size_t(k - begin[2]) * layerStride();
+  }
+};
+
+/**
+ * The size of the serialised subtree of one key-aligned cube: what its node and every node below it
+ * add to writeBinaryData()'s stream (2 bytes per inner node) and to writeData()'s (FULL_NODE_BYTES
+ * per node), in OctoMap's depth-first order. A leaf or absent cube adds nothing itself: its parent
+ * writes a leaf's record.
+ */
+struct SubtreeCounts
+{
+  std::uint8_t state = ABSENT;
+  std::uint64_t nodes = 0;  ///< nodes written (0 unless MIXED)
+  std::uint64_t inner = 0;  ///< inner nodes among them
+  /// serializeCube() only: the occupied cells it read (every cell whose key lies in the cube).
+  std::uint64_t occupied_cells = 0;
+};
+
+/// Where serializeCube() writes: called once, with the counts, when the cube is inner; returns the
+/// start of the place for its 2 * inner binary and FULL_NODE_BYTES * nodes full bytes (nullptr: that
+/// stream is not written).
+using SubtreeAllocator = std::function<std::pair<std::int8_t*, std::int8_t*>(const SubtreeCounts&)>;
+
+/**
+ * Serialises the subtree of the key cube of `level` (2 <= level <= TREE_DEPTH) at cube coordinates
+ * `cube` (its keys are [cube << level, (cube + 1) << level) per axis) from `cells`, which must
+ * hold every grid cell whose key lies in that cube. With level TREE_DEPTH and cube 0 it is the whole
+ * tree (whose root is inner for any grid: 32767 cells fill no level-15 cube). The bytes never
+ * depend on `threads`.
+ */
+SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level,
+                            const std::array<int, 3>& cube, const SubtreeAllocator& allocate, int threads);
+
+/**
+ * Bytes whose memory goes back to the system as soon as they are freed (mapped pages, not the
+ * heap, above a few pages): the tiled build holds every tile's subtree until they are joined, and
+ * each one freed as it is copied keeps the peak near one copy of the payloads.
+ */
+class ReleasedBytes
+{
+public:
+  ReleasedBytes() = default;
+  /// `size` bytes, contents unspecified. @throws std::bad_alloc.
+  explicit ReleasedBytes(std::size_t size);
+  ~ReleasedBytes() { reset(); }
+  ReleasedBytes(ReleasedBytes&& other) noexcept { swap(other); }
+  ReleasedBytes& operator=(ReleasedBytes&& other) noexcept
+  {
+    ReleasedBytes(std::move(other)).swap(*this);
+    return *this;
+  }
+  ReleasedBytes(const ReleasedBytes&) = delete;
+  ReleasedBytes& operator=(const ReleasedBytes&) = delete;
+
+  std::int8_t* data() { return data_; }
+  const std::int8_t* data() const { return data_; }
+  std::size_t size() const { return size_; }
+  void reset();
+
+private:
+  void swap(ReleasedBytes& other) noexcept
+  {
+    std::swap(data_, other.data_);
+    std::swap(size_, other.size_);
+    std::swap(mapped_, other.mapped_);
+  }
+  std::int8_t* data_ = nullptr;
+  std::size_t size_ = 0;
+  bool mapped_ = false;
+};
+
+/// A cube of one level, and its serialised subtree, as the tiled build collects them.
+struct CubeSubtree
+{
+  std::array<int, 3> cube{ { 0, 0, 0 } };
+  SubtreeCounts counts;
+  ReleasedBytes binary, full;  ///< its bytes, when inner and asked for
+};
+
+/**
+ * The whole tree's payload from the subtrees of disjoint key cubes of one level (>= 2) that
+ * together hold every cell of the grid: the tree above them is built from their states, and
+ * each subtree's bytes are copied into place and freed. Byte for byte what serializeOctomap()
+ * gives for the same cells, with `headroom` free bytes in front of each payload.
+ */
+OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::vector<CubeSubtree>& cubes, bool binary,
+                               bool full, const OctomapHeadroom& headroom);
+
+}  // namespace detail
+}  // namespace map_builder::core
