@@ -3,9 +3,11 @@
   <name>map_builder</name>
   <version>0.1.0</version>
   <description>
-    Builds exact 3D voxel grids, OctoMaps and 2D occupancy grids from a robot's environment model
-    (VRML97 or any mesh format assimp reads) on request, and keeps an archive of obstacle-probability
-    grids. A ROS 1 nodelet and node around a ROS-free core.
+    Builds exact 3D voxel grids, OctoMaps and 2D occupancy grids on request from a robot's
+    environment model: Gazebo SDF worlds and models (.world, .sdf) with their heightmap terrains
+    (images and DEMs), URDF and xacro files, any mesh format assimp reads (COLLADA, glTF, OBJ, STL,
+    PLY, ...) and VRML97. Keeps an archive of obstacle-probability grids. A ROS 1 nodelet and node
+    around a ROS-free core.
   </description>
   <maintainer email="maintainers@map-builder.invalid">map_builder maintainers</maintainer>
   <license>BSD-3-Clause</license>
