@@ -11,7 +11,7 @@
        world_name goes to map_model as it is: a path, or a name such as worlds/empty.world that
        gzserver finds through GAZEBO_RESOURCE_PATH. The grid is initial_grid {fit: true, grid_size,
        margin}: the world's finite geometry plus the margin, on the cell lattice, origin_z set by
-       the ground plane (README, "One line from a world to its maps"). -->
+       the ground plane (doc/contract.md section 1, "The fitted grid"). -->
   <arg name="world_name" default="worlds/empty.world" doc="the world, as gazebo_ros's empty_world.launch takes it"/>
   <arg name="grid_size" default="0.05" doc="cell edge [m]"/>
   <arg name="margin" default="0.5" doc="free space kept around the world's geometry on every side [m]"/>
