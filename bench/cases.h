@@ -25,7 +25,7 @@ constexpr double TERRAIN_CELL_M = 0.1;
 /// The terrain's square side and the height of its grid above the lowest ground [m].
 constexpr double TERRAIN_SIZE_M = 300.0;
 constexpr double TERRAIN_AIR_M = 30.0;
-/// The grid origin sits this fraction of a cell off the g lattice (SPEC section 2, generic position).
+/// The grid origin sits this fraction of a cell off the g lattice (doc/contract.md section 2, generic position).
 // Different shifts per axis: with one shift on all three, an edge along x = y through cell
 // corners stays on the lattice (the tests use the same generic position).
 constexpr double LATTICE_SHIFT[3] = { 0.37, 0.61, 0.23 };

@@ -1,7 +1,7 @@
 // map_builder_bench: times the FCL reference and the fast voxeliser, the 2D projection, the OctoMap
 // build, the message serialisation and the whole set_grid path on real models, checks the fast
 // voxeliser against the reference, and compares every figure with the performance targets
-// (README, "Benchmark"). No roscore needed. The cases, the measurement and the tables live in
+// (doc/benchmark.md). No roscore needed. The cases, the measurement and the tables live in
 // map_builder_bench_cases, _measurement and _tables.
 
 #include "cases.h"

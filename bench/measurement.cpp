@@ -55,8 +55,8 @@ double cliBudgetBytes(double largest_file_bytes, std::uint64_t cells)
 
 namespace
 {
-/// The node's defaults, as config/map_builder.yaml sets them, but for max_cells, raised as the README
-/// tells a user of outdoor worlds to (`max_cells: 3.0e+9`): SPEC's 500M would refuse the terrain.
+/// The node's defaults, as config/map_builder.yaml sets them, but for max_cells, raised as doc/contract.md section 7
+/// tells a user of outdoor worlds to (`max_cells: 3.0e+9`): the default 500M (doc/contract.md section 7) would refuse the terrain.
 const mb::MapBuilderConfig NODE_CONFIG = []() {
   mb::MapBuilderConfig config;
   config.max_cells = 3000000000ULL;
@@ -272,7 +272,7 @@ bool boxMeetsMesh(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, const 
   return false;
 }
 
-/// SPEC section 2 allows differences only where FCL's tolerance decides: a cell the fast voxeliser
+/// doc/contract.md section 2 allows differences only where FCL's tolerance decides: a cell the fast voxeliser
 /// marks must stop meeting the mesh when shrunk by 1e-6 m, a cell only the reference marks must
 /// meet it when grown by 1e-6 m. Adds notes listing the first mismatched cells.
 void classifyMismatches(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, CaseResult& result)

@@ -21,7 +21,7 @@ using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t FULL_REFERENCE_MAX_CELLS = 200000;
 constexpr std::size_t REFERENCE_SAMPLE_CELLS = 200000;
 constexpr std::size_t QUICK_REFERENCE_SAMPLE_CELLS = 20000;
-/// FCL's contact tolerance; SPEC section 2 allows differences only this close to touching [m].
+/// FCL's contact tolerance; doc/contract.md section 2 allows differences only this close to touching [m].
 constexpr double FCL_TOLERANCE_M = 1e-6;
 constexpr std::size_t MAX_LISTED_MISMATCHES = 1000;
 constexpr std::size_t MAX_NOTED_MISMATCHES = 5;
@@ -30,7 +30,7 @@ constexpr double LONG_RUN_S = 10.0;
 /// Stages faster than this in all their runs get more runs (bench_peers times Open3D the same way).
 constexpr double SHORT_STAGE_S = 0.02;
 constexpr int MAX_SHORT_RUNS = 200;
-/// The slack of both memory budgets (README, "What a grid costs").
+/// The slack of both memory budgets (doc/costs.md).
 constexpr double MEMORY_SLACK_BYTES = 64.0 * 1024.0 * 1024.0;
 
 // ------------------------------------------------------------------------------------------ timing

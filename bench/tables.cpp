@@ -689,7 +689,7 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
   {
     TargetLine speed{ "fast >= 1000x the FCL reference on every case with >= 1M cells", "n/a",
                       "no case with >= 1M cells" };
-    TargetLine agree{ "fast == reference on every cell compared (SPEC 2, generic grids)", "n/a", "no cell compared" };
+    TargetLine agree{ "fast == reference on every cell compared (doc/contract.md section 2, generic grids)", "n/a", "no cell compared" };
     TargetLine octomap{ "the set_grid path's OctoMap == reference at every compared cell's centre", "n/a",
                         "no cell compared" };
     double worst = 0.0;

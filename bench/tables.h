@@ -12,7 +12,7 @@
 
 namespace map_builder::bench
 {
-// Targets (README, "Benchmark").
+// Targets (doc/benchmark.md).
 constexpr double TARGET_REFERENCE_SPEEDUP = 1000.0;
 constexpr std::uint64_t REFERENCE_TARGET_MIN_CELLS = 1000000;
 constexpr double TARGET_SETGRID_OVER_VOXELIZE = 3.0;

@@ -1,4 +1,4 @@
-# The eight SetGrid values (SPEC section 1): cell (i,j,k) is the closed box
+# The eight SetGrid values (doc/contract.md section 1): cell (i,j,k) is the closed box
 # [ox+i*g, ox+(i+1)*g] x [oy+j*g, oy+(j+1)*g] x [oz+(k-LO)*g, oz+(k-LO+1)*g], metres, map frame.
 float64 origin_x
 float64 origin_y

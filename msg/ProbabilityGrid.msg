@@ -1,4 +1,4 @@
-# Obstacle probabilities from the archive, reused for a matching grid (SPEC section 6).
+# Obstacle probabilities from the archive, reused for a matching grid (doc/contract.md section 6).
 Header header
 GridSpec spec
 string model_name

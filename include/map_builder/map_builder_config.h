@@ -12,7 +12,7 @@
 namespace map_builder::core
 {
 /**
- * Every setting of SPEC section 7 with its default. The defaults live here only: the ROS
+ * Every setting of doc/contract.md section 7 with its default. The defaults live here only: the ROS
  * parameter loader, the command-line tool and config/map_builder.yaml (checked by a test) all
  * take them from this struct.
  */

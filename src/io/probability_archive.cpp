@@ -24,7 +24,7 @@ namespace map_builder::core
 {
 namespace
 {
-// The NUL that ends the model name must lie among the first 256 bytes (SPEC section 5).
+// The NUL that ends the model name must lie among the first 256 bytes (doc/contract.md section 5).
 constexpr std::size_t NAME_FIELD_LIMIT = 256;
 // Six uint16 date fields, four float64 grid values, four uint16 counts.
 constexpr std::size_t FIXED_HEADER_BYTES = 6 * 2 + 4 * 8 + 4 * 2;

@@ -1,4 +1,4 @@
-// map_builder_archive: inspects and validates `.map` probability archives (SPEC section 5)
+// map_builder_archive: inspects and validates `.map` probability archives (doc/contract.md section 5)
 // without a roscore.
 
 #include "map_builder/util/errors.h"

@@ -1,6 +1,6 @@
 #pragma once
 // Small builders shared by the tests: a grid from its eight values, a box as triangles, a temporary
-// folder, a file's bytes, an OcTree's serialised bytes and the OcTrees SPEC section 4 defines.
+// folder, a file's bytes, an OcTree's serialised bytes and the OcTrees doc/contract.md section 4 defines.
 
 #include "map_builder/geometry/dense_grid.h"
 #include "map_builder/geometry/grid_spec.h"
@@ -101,7 +101,7 @@ inline std::vector<std::int8_t> streamBytes(const octomap::OcTree& tree, bool bi
   return std::vector<std::int8_t>(bytes.begin(), bytes.end());
 }
 
-/// The slow definition of SPEC section 4: one lazy updateNode() per cell centre, then inner nodes,
+/// The slow definition of doc/contract.md section 4: one lazy updateNode() per cell centre, then inner nodes,
 /// then prune. Half a cell off the lattice two centres can share a leaf, which this does not OR
 /// (the last cell's value is added to the first's): leafwiseTree() is the definition there.
 inline std::unique_ptr<octomap::OcTree> updateNodeTree(const DenseGrid& grid)
@@ -123,7 +123,7 @@ inline std::unique_ptr<octomap::OcTree> updateNodeTree(const DenseGrid& grid)
   return tree;
 }
 
-/// The tree SPEC section 4 describes for any grid, built independently of the conversion: each leaf
+/// The tree doc/contract.md section 4 describes for any grid, built independently of the conversion: each leaf
 /// that coordToKey() gives a cell centre is occupied if any cell rounding to it is, else free; then
 /// inner nodes and pruning. Off the half-cell shift this is updateNodeTree().
 inline std::unique_ptr<octomap::OcTree> leafwiseTree(const DenseGrid& grid)

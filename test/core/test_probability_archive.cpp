@@ -40,7 +40,7 @@ constexpr std::size_t NX_OFFSET = 47;
 constexpr std::size_t PROBABILITY_OFFSET = 55;
 constexpr std::size_t SAMPLE_LENGTH = 119;  // 3 name + 12 date + 32 grid + 8 counts + 8 x 8 probabilities
 
-// The SPEC section 5 bytes of sampleArchive(), written out by hand (IEEE-754 binary64, little-endian).
+// The doc/contract.md section 5 bytes of sampleArchive(), written out by hand (IEEE-754 binary64, little-endian).
 const unsigned char SAMPLE_BYTES[] = {
   0x61, 0x62, 0x00,                                // "ab", NUL
   0xe8, 0x07, 0x03, 0x00, 0x05, 0x00,              // 2024, 3, 5

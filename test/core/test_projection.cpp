@@ -1,4 +1,4 @@
-// The 2D projection (SPEC section 3). Grids use g = 1/8 and origins on multiples of 1/8, so every cell bound and
+// The 2D projection (doc/contract.md section 3). Grids use g = 1/8 and origins on multiples of 1/8, so every cell bound and
 // every face below is an exact binary fraction and the expected cells follow from the closed-prism rule by hand.
 
 #include "test_helpers.h"

@@ -140,7 +140,7 @@ TEST_F(Urdf, WorkcellEqualsTheSameShapesWrittenAsSdf)
   // The fitted grid, and one in generic position. At 0.035 m no face but the plate's bottom (z = 0,
   // exact in both) lies on a cell plane: sdformat resolves some poses 1 ulp off (the fixture's
   // z = 0.8 comes out as 0.8000000000000002), which decides cells whose plane a face lies in
-  // exactly, as with FCL's tolerance (SPEC section 2); the URDF path keeps such values exact.
+  // exactly, as with FCL's tolerance (doc/contract.md section 2); the URDF path keeps such values exact.
   GridFitRequest fit;
   fit.grid_size = 0.035;
   fit.margin_m = 0.1;

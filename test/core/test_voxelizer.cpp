@@ -1,4 +1,4 @@
-// Voxelisers (SPEC section 2). Expected cells of the hand-made meshes are derived in the comments from the closed
+// Voxelisers (doc/contract.md section 2). Expected cells of the hand-made meshes are derived in the comments from the closed
 // box rule on grids whose bounds are exact binary fractions, so no rounding is involved; the fast voxeliser is then
 // compared with the FCL reference on meshes and models.
 

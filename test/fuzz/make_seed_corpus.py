@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Writes the seed corpora of the fuzz targets into test/fuzz/corpus/ (run it again after a change).
 
-archive/: .map files laid out by hand from the byte table of SPEC section 5, valid ones and one of
+archive/: .map files laid out by hand from the byte table of doc/contract.md section 5, valid ones and one of
 each rejection. model/: a selector byte (0 .wrl, 1 .obj, 2 .stl, 3 .dae, as fuzz_targets.h maps
 it) followed by a small model file of that format exercising the parser's features.
 """

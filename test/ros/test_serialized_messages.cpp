@@ -307,7 +307,7 @@ TEST(SerializedMessages, OctomapIsTheMessageStructByteForByte)
 TEST(SerializedMessages, SetGridMessagesCarryEveryMapOfTheBuild)
 {
   // A 0.5 m cube from (0.3, 0.3, 0.3) in a 2 m grid of 0.25 m cells: cells 1..3 on each axis
-  // (SPEC 2: a cell is occupied where the surface touches it).
+  // (doc/contract.md section 2: a cell is occupied where the surface touches it).
   const core::TriangleMesh mesh = core::test::boxMesh(Eigen::Vector3d(0.3, 0.3, 0.3), Eigen::Vector3d(0.8, 0.8, 0.8));
   const core::GridSpec spec = core::test::makeSpec(0, 0, 0, 0.25, 8, 8, 8, 0);
   const std_msgs::Header header = testHeader();

@@ -1,7 +1,7 @@
 """Helpers shared by the hostile-input, load and crash rostests (not a test itself).
 
 Everything here is written from the contract, independently of the node's code: the .map parser
-follows the byte table of SPEC section 5, the expected cell counts are worked out per request.
+follows the byte table of doc/contract.md section 5, the expected cell counts are worked out per request.
 """
 import math
 import os

@@ -37,7 +37,7 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   EXPECT_EQ(loaded.threads, defaults.threads);
   EXPECT_EQ(loaded.has_initial_grid, defaults.has_initial_grid);
 
-  // Every parameter of SPEC section 7 but the optional initial_grid is listed in the file.
+  // Every parameter of doc/contract.md section 7 but the optional initial_grid is listed in the file.
   const std::set<std::string> known = { "map_model", "model_pose", "model_scale", "map_models", "exclude_models",
                                         "geometry_source", "strict_world", "scene_name", "probability_data_file",
                                         "reuse_latest_archive", "frame_id", "fill_interior", "ground_clearance",

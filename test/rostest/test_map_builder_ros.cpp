@@ -1,6 +1,6 @@
 // Talks to a running map_builder (node or nodelet, per the .test file) through real service
 // clients and latched subscriptions, and checks every map against an independent computation:
-// the FCL reference voxeliser on the same model, on a grid in generic position (SPEC section 2).
+// the FCL reference voxeliser on the same model, on a grid in generic position (doc/contract.md section 2).
 #include "map_builder/map_builder_config.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/reference/fcl_voxelizer.h"

@@ -22,9 +22,9 @@ struct BuiltMaps
   GridSpec spec;  ///< the grid built (buildMaps() sets it either way)
   /// The grid built: `spec` of a tiled build, the dense grid's own spec otherwise.
   const GridSpec& gridSpec() const { return tiled ? spec : grid.spec(); }
-  DenseGrid grid;                        ///< SPEC section 2, surface or interior-filled
-  std::vector<std::uint8_t> map2d;       ///< SPEC section 3, NX*NY bytes, 1 occupied
-  /// SPEC section 4, serialised (no OcTree is built): `octomap.binary` / `octomap.full` are the
+  DenseGrid grid;                        ///< doc/contract.md section 2, surface or interior-filled
+  std::vector<std::uint8_t> map2d;       ///< doc/contract.md section 3, NX*NY bytes, 1 occupied
+  /// doc/contract.md section 4, serialised (no OcTree is built): `octomap.binary` / `octomap.full` are the
   /// `data` of the octomap_binary / octomap_full messages and the .bt / .ot payloads.
   OctomapPayload octomap;
   std::uint64_t occupied_3d = 0;
@@ -64,7 +64,7 @@ struct BuildOptions
 bool buildsInTiles(const GridSpec& spec, std::uint64_t max_dense_cells);
 
 /**
- * Checks what buildMaps() checks before any work: `spec` (SPEC section 1, with
+ * Checks what buildMaps() checks before any work: `spec` (doc/contract.md section 1, with
  * `options.max_cells`), and for a grid built in tiles that fill_interior is off (it needs the
  * connectivity of the whole grid at once).
  * @throws GridSpecError naming the field, its value and the reason.

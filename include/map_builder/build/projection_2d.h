@@ -8,7 +8,7 @@
 
 namespace map_builder::core
 {
-/// The 2D rule's options (SPEC section 3).
+/// The 2D rule's options (doc/contract.md section 3).
 struct ProjectionOptions
 {
   /// Height above origin_z where the projected prism starts [m]; >= 0. 0 keeps the original rule.
@@ -18,7 +18,7 @@ struct ProjectionOptions
 };
 
 /**
- * The prism of SPEC section 3's exact rule: [z_low, z_high] = [oz + ground_clearance, oz + top].
+ * The prism of doc/contract.md section 3's exact rule: [z_low, z_high] = [oz + ground_clearance, oz + top].
  * @returns false when `options` keep the original rule (any occupied cell at or above origin_z),
  *          which needs no prism; z_low > z_high is an empty prism (the clearance above the top).
  * @throws ParameterError for an option that is negative or not finite.
@@ -26,7 +26,7 @@ struct ProjectionOptions
 bool exactProjectionRange(const GridSpec& spec, const ProjectionOptions& options, double& z_low, double& z_high);
 
 /**
- * The 2D map of SPEC section 3: NX*NY bytes in OccupancyGrid row order, 1 where the closed prism
+ * The 2D map of doc/contract.md section 3: NX*NY bytes in OccupancyGrid row order, 1 where the closed prism
  * [cell x range] x [cell y range] x [oz + ground_clearance, oz + top] meets the model, else 0.
  * With default options this is exactly OR over k >= LO of grid(i, j, k) and the mesh is not read.
  * Otherwise the mesh is tested exactly against each prism (touching counts), and with interior

@@ -9,7 +9,7 @@
 namespace map_builder::core
 {
 /**
- * A dense 3D occupancy grid: one byte per cell, 0 free, 1 occupied, in SPEC section 1 order
+ * A dense 3D occupancy grid: one byte per cell, 0 free, 1 occupied, in doc/contract.md section 1 order
  * (cellIndex()). One byte keeps the grid directly usable as the `grid_3d` message payload: with
  * headroom for that message's header in front of the cells, the message is written around the grid
  * instead of copying it (see HeadroomArray).

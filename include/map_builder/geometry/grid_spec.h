@@ -8,7 +8,7 @@
 
 namespace map_builder::core
 {
-/// Largest grid accepted unless configured otherwise (SPEC section 7, `max_cells`).
+/// Largest grid accepted unless configured otherwise (doc/contract.md section 7, `max_cells`).
 constexpr std::uint64_t DEFAULT_MAX_CELLS = 500000000ULL;
 
 /**
@@ -20,7 +20,7 @@ constexpr std::uint64_t DEFAULT_MAX_CELLS = 500000000ULL;
 constexpr std::uint64_t DEFAULT_MAX_DENSE_CELLS = std::uint64_t(1) << 28;
 
 /**
- * The eight SetGrid values of SPEC section 1.
+ * The eight SetGrid values of doc/contract.md section 1.
  *
  * Cell (i, j, k), 0 <= i < nx, 0 <= j < ny, 0 <= k < nz(), is the closed box
  *   [ox + i*g, ox + (i+1)*g] x [oy + j*g, oy + (j+1)*g] x [oz + (k-LO)*g, oz + (k-LO+1)*g]
@@ -58,14 +58,14 @@ struct GridSpec
   std::string firstDifference(const GridSpec& other) const;
 
   /**
-   * Checks SPEC section 1: finite doubles, g > 0, NX >= 1, NY >= 1, HI >= 0, LO >= 0, NZ >= 1,
+   * Checks doc/contract.md section 1: finite doubles, g > 0, NX >= 1, NY >= 1, HI >= 0, LO >= 0, NZ >= 1,
    * cellCount() <= max_cells, every cell centre inside OctoMap's key range (|c| < 32768 g).
    * @throws GridSpecError naming the field, its value and the reason.
    */
   void validate(std::uint64_t max_cells = DEFAULT_MAX_CELLS) const;
 };
 
-/// Linear index i + NX*(j + NY*k) of SPEC section 1 (x fastest, then y, then z).
+/// Linear index i + NX*(j + NY*k) of doc/contract.md section 1 (x fastest, then y, then z).
 inline std::size_t cellIndex(const GridSpec& spec, int i, int j, int k)
 {
   return std::size_t(i) + std::size_t(spec.nx()) * (std::size_t(j) + std::size_t(spec.ny()) * std::size_t(k));

@@ -38,7 +38,7 @@ struct TriangleMesh
 bool isDegenerate(const Triangle& triangle);
 
 /**
- * The pose of SPEC section 7's `model_pose`: translation (x, y, z) [m] and fixed-axis roll,
+ * The pose of doc/contract.md section 7's `model_pose`: translation (x, y, z) [m] and fixed-axis roll,
  * pitch, yaw [rad] (R = Rz(yaw) * Ry(pitch) * Rx(roll), the ROS/tf convention).
  */
 Eigen::Affine3d poseFromXYZRPY(double x, double y, double z, double roll, double pitch, double yaw);

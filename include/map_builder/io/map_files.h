@@ -20,7 +20,7 @@ struct BuiltMaps;
  * top image row is the grid's highest y row; the YAML names the image relative to itself, with
  * resolution g, origin [origin_x, origin_y, 0.0], negate 0, occupied_thresh 0.65,
  * free_thresh 0.196. Each file is written to a temporary name and renamed into place.
- * @param map2d NX*NY bytes, non-zero occupied, SPEC section 1 row order.
+ * @param map2d NX*NY bytes, non-zero occupied, doc/contract.md section 1 row order.
  * @returns the two paths written. @throws MapBuilderError naming the file and the reason.
  */
 std::vector<std::string> writeMapServerFiles(const std::string& base, const GridSpec& spec,
@@ -65,7 +65,7 @@ void writeBinvox(const std::string& path, const DenseGrid& grid);
 /**
  * Writes the 2D map as an 8-bit grayscale PNG with the PGM's pixels: 254 free, 0 occupied, top
  * row = highest y. Written atomically.
- * @param map2d NX*NY bytes, non-zero occupied, SPEC section 1 row order.
+ * @param map2d NX*NY bytes, non-zero occupied, doc/contract.md section 1 row order.
  * @throws MapBuilderError naming the file and the reason.
  */
 void writePng(const std::string& path, const GridSpec& spec, const std::vector<std::uint8_t>& map2d);

@@ -8,7 +8,7 @@
 
 namespace map_builder::core
 {
-/// Local calendar time stored in an archive header (SPEC section 5).
+/// Local calendar time stored in an archive header (doc/contract.md section 5).
 struct ArchiveTime
 {
   std::uint16_t year = 1970, month = 1, day = 1, hour = 0, minute = 0, second = 0;
@@ -21,24 +21,24 @@ struct ArchiveTime
 /// The local system time now.
 ArchiveTime archiveTimeNow();
 
-/// One `.map` file's content (SPEC section 5).
+/// One `.map` file's content (doc/contract.md section 5).
 struct ProbabilityArchive
 {
   std::string model_name;  ///< ASCII, no NUL, shorter than 256 bytes
   ArchiveTime time;
   GridSpec spec;
-  std::vector<double> probability;  ///< spec.cellCount() values in [0, 1], SPEC section 1 order
+  std::vector<double> probability;  ///< spec.cellCount() values in [0, 1], doc/contract.md section 1 order
 };
 
-/// `<name>` with every byte outside A-Z a-z 0-9 - _ . replaced by '_' (SPEC section 5).
+/// `<name>` with every byte outside A-Z a-z 0-9 - _ . replaced by '_' (doc/contract.md section 5).
 std::string sanitizeModelName(const std::string& name);
 
-/// Serialises to the exact byte layout of SPEC section 5 (little-endian on any host).
+/// Serialises to the exact byte layout of doc/contract.md section 5 (little-endian on any host).
 /// @throws ArchiveError if the content is not valid (name, grid, count, probability range).
 std::string encodeArchive(const ProbabilityArchive& archive);
 
 /**
- * Parses and validates bytes in the SPEC section 5 layout.
+ * Parses and validates bytes in the doc/contract.md section 5 layout.
  * @param source the file name used in error messages.
  * @throws ArchiveError naming `source` and the first fault: unterminated name, date out of
  *         range, invalid grid, wrong length (with expected and actual), non-finite or

@@ -10,7 +10,7 @@
 
 namespace map_builder::core
 {
-/// How a model file is placed in the map frame (SPEC section 7).
+/// How a model file is placed in the map frame (doc/contract.md section 7).
 struct ModelPlacement
 {
   /// x y z roll pitch yaw [m, rad] of the model in the map frame.
@@ -58,17 +58,17 @@ struct ModelLoadOptions
  *   file, DEF/USE, nested Transforms (center, scale, scaleOrientation), IndexedFaceSet and the
  *   Box/Cylinder/Sphere/Cone/ElevationGrid/Extrusion primitives.
  * - Gazebo SDF (`.world`, `.sdf`; SDF 1.4 and later through sdformat) as described in
- *   sdf_loader.cpp and the README: every model's collision (or, with
+ *   sdf_loader.cpp and doc/gazebo_worlds.md: every model's collision (or, with
  *   `options.geometry_source`, visual) geometry placed by the world, model, nested-model, link and
  *   geometry poses; `options.exclude_models` drops models; <plane> collisions become `planes`.
  * - URDF (`.urdf`, and `.xacro` expanded by the `xacro` command on PATH) through urdfdom, as
- *   described in urdf_loader.h and the README: every link at its joints' zero position, its
+ *   described in urdf_loader.h and doc/urdf.md: every link at its joints' zero position, its
  *   collision (or visual) elements; package:// meshes through ROS_PACKAGE_PATH;
  *   `options.exclude_models` matches the robot and its links.
  * - Any other format through assimp, with every node transform applied (the root's too, which
  *   carries COLLADA's `<unit>`).
  *
- * Conventions (SPEC section 8): metres, Z up, as the ROS tools load each format. COLLADA
+ * Conventions (doc/contract.md section 8): metres, Z up, as the ROS tools load each format. COLLADA
  * (`.dae`, `.zae`): the vertices as written through the node transforms, scaled by `<unit meter>`,
  * `<up_axis>` ignored, as Gazebo's ColladaLoader, rviz and MoveIt load it. glTF (`.gltf`, `.glb`),
  * Y-up by its specification, is turned Z-up by (x, y, z) -> (x, -z, y). OBJ, STL, PLY and the

@@ -12,7 +12,7 @@
 namespace map_builder::core
 {
 /**
- * The OctoMap of SPEC section 4: resolution g; every grid cell sets the leaf that contains its
+ * The OctoMap of doc/contract.md section 4: resolution g; every grid cell sets the leaf that contains its
  * centre — occupied cells at the clamping maximum log-odds, free cells at the clamping minimum —
  * then inner nodes are updated and the tree pruned. Space outside the grid stays unknown.
  *

@@ -11,7 +11,7 @@
 namespace map_builder::core
 {
 /**
- * The reference of SPEC section 2: an fcl::Box(g, g, g) at every cell centre collided with an
+ * The reference of doc/contract.md section 2: an fcl::Box(g, g, g) at every cell centre collided with an
  * fcl::BVHModel<OBBRSS> of the mesh. Slow (a few 1e5 cells per second) but it is the definition
  * the fast voxeliser is tested against. FCL decides cells within ~1e-6 m of touching by rounding.
  */

@@ -21,7 +21,7 @@
 
 namespace map_builder
 {
-/// The eight fields of a SetGrid request, in SPEC section 1's struct (no validation).
+/// The eight fields of a SetGrid request, in doc/contract.md section 1's struct (no validation).
 core::GridSpec fromSetGridRequest(const SetGrid::Request& request);
 
 /// A FitGrid request's fit (each has_<name> flag sets its optional value; no validation).
@@ -31,7 +31,7 @@ core::GridSpec fromMsg(const map_builder::GridSpec& msg);
 map_builder::GridSpec toMsg(const core::GridSpec& spec);
 
 /// Resolution g, NX x NY cells, origin (ox, oy, oz) with identity orientation: cell (i, j) of the
-/// map is column i, row j of SPEC section 1, so the OccupancyGrid's row-major data needs no flip.
+/// map is column i, row j of doc/contract.md section 1, so the OccupancyGrid's row-major data needs no flip.
 nav_msgs::MapMetaData toMapMetaData(const core::GridSpec& spec, const ros::Time& load_time);
 
 /// 100 where `map2d` is non-zero, 0 elsewhere (every cell inside the grid is known).

@@ -10,7 +10,7 @@
 namespace map_builder
 {
 /**
- * Reads every private parameter of SPEC section 7, each with core::MapBuilderConfig's field as its
+ * Reads every private parameter of doc/contract.md section 7, each with core::MapBuilderConfig's field as its
  * default, and validates the result.
  * @throws core::ParameterError naming the parameter, its value and the reason (wrong type included).
  */

@@ -47,7 +47,7 @@ std::size_t grid3DHeadroom(const std_msgs::Header& header);
 std::size_t octomapHeadroom(const std_msgs::Header& header);
 
 /**
- * map_builder/Grid3D: `header`, the grid's GridSpec, its 0/1 cells in SPEC section 1 order. When
+ * map_builder/Grid3D: `header`, the grid's GridSpec, its 0/1 cells in doc/contract.md section 1 order. When
  * the grid's cells have grid3DHeadroom(header) bytes of headroom not yet taken, the message is
  * written in place around them (the message then shares the grid's allocation); otherwise the
  * cells are copied into a new buffer.

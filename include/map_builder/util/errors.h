@@ -13,7 +13,7 @@ public:
   using std::runtime_error::runtime_error;
 };
 
-/// A grid request (SPEC section 1) that is not valid; the message names the field and value.
+/// A grid request (doc/contract.md section 1) that is not valid; the message names the field and value.
 class GridSpecError : public MapBuilderError
 {
 public:

@@ -11,10 +11,10 @@
 
 namespace map_builder::core
 {
-/// Options shared by every voxeliser (SPEC sections 2 and 7).
+/// Options shared by every voxeliser (doc/contract.md sections 2 and 7).
 struct VoxelizeOptions
 {
-  /// Also occupy empty cells that cannot reach the grid boundary (SPEC section 2, interior fill).
+  /// Also occupy empty cells that cannot reach the grid boundary (doc/contract.md section 2, interior fill).
   bool fill_interior = false;
   /// Worker threads; 0 means one per hardware core. The result never depends on it.
   int threads = 0;
@@ -25,7 +25,7 @@ struct VoxelizeOptions
 };
 
 /**
- * Turns a triangle mesh into the dense grid of SPEC section 2 (surface mode): a cell is 1 iff
+ * Turns a triangle mesh into the dense grid of doc/contract.md section 2 (surface mode): a cell is 1 iff
  * its closed box meets at least one triangle (touching counts), then optionally interior fill.
  *
  * Triangle-driven exact voxeliser: each triangle is tested only against the cells its bounds
@@ -49,7 +49,7 @@ public:
 bool triangleIntersectsBox(const Triangle& triangle, const Eigen::Vector3d& box_min, const Eigen::Vector3d& box_max);
 
 /**
- * Interior fill of SPEC section 2, in place: every 0 cell not 6-connected through 0 cells to the
+ * Interior fill of doc/contract.md section 2, in place: every 0 cell not 6-connected through 0 cells to the
  * grid's outer boundary becomes 1.
  */
 void fillInterior(DenseGrid& grid);

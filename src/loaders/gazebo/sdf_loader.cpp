@@ -3,7 +3,7 @@
 // geometry into map-frame triangles. Running sdformat is sdf_parsing.cpp, URI lookup gazebo_paths.cpp,
 // shape tessellation sdf_shapes.cpp, mesh files assimp_loader.cpp.
 //
-// Decisions, also in the README:
+// Decisions, also in doc/gazebo_worlds.md:
 // - Every model is mapped, static or not (a world's furniture is often non-static); the robot and
 //   other moving things are left out with exclude_models. Actors and lights are never mapped.
 //   A world left with no geometry at all is an error, since its map would be empty.

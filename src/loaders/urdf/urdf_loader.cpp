@@ -1,7 +1,7 @@
 // URDF back end of loadModel(): urdfdom (the parser sdformat and ROS use) reads the robot tree,
 // and the links are placed here, at every joint's zero position.
 //
-// Decisions, also in the README:
+// Decisions, also in doc/urdf.md:
 // - Links are placed as robot_state_publisher places them without joint states: the chain of
 //   joint origins from the root, whatever the joint type. Where Gazebo and rviz/MoveIt agree
 //   (every link with an <inertial>), this is what sdformat's URDF converter gives after lumping

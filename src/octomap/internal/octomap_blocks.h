@@ -1,6 +1,6 @@
 #pragma once
 
-// The OctoMap of SPEC section 4 serialised cube by cube (not installed): shared by
+// The OctoMap of doc/contract.md section 4 serialised cube by cube (not installed): shared by
 // serializeOctomap() (the whole grid at once) and the tiled build (one key-aligned block of the
 // grid at a time, then the blocks' subtrees joined under the root).
 

@@ -2,7 +2,7 @@
 
 // Private to src/loaders: what an SDF load does with each fault sdformat 12 reports, and with a mesh
 // it cannot load — refuse the world, or map it with a warning — decided once, in one table (sdf_tolerance.cpp, mirrored in
-// the README's "What is tolerated" table). The rule: the map holds the collision geometry Gazebo
+// the "What is tolerated" table of doc/gazebo_worlds.md). The rule: the map holds the collision geometry Gazebo
 // 11 simulates; a fault that leaves that geometry unknown is an error, any other a warning.
 
 #include "map_builder/loaders/model_loader.h"
