@@ -91,6 +91,13 @@ target_include_directories(map_builder_loaders SYSTEM PRIVATE ${FREEIMAGE_INCLUD
 mb_core_library(map_builder_reference src/reference/fcl_voxelizer.cpp)
 target_link_libraries(map_builder_reference PUBLIC map_builder_maps PRIVATE fcl)
 
+# The Python module (python/): off under the sanitizers, whose runtime an interpreter does not load.
+option(MAP_BUILDER_PYTHON "Build the Python module map_builder_py (Debian: pybind11-dev, python3-numpy)" ON)
+if(MAP_BUILDER_PYTHON AND NOT MAP_BUILDER_SANITIZE)
+  set(MB_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/map_builder_py)
+  add_subdirectory(python)
+endif()
+
 # Tools that need no roscore.
 foreach(tool map_builder_archive map_builder_cli)
   add_executable(${tool} src/tools/${tool}.cpp)

@@ -43,6 +43,9 @@
   <!-- optional: map_builder.launch rviz:=true and demo.launch open it -->
   <exec_depend>rviz</exec_depend>
 
+  <build_depend>pybind11-dev</build_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>

@@ -1,0 +1,79 @@
+"""map_builder's core from Python: exact maps of a world from its 3D model.
+
+Five lines from a Gazebo world to its maps::
+
+    import map_builder_py as mb
+    world = mb.load("bookstore.world")            # SDF, URDF/xacro, VRML97 or any assimp mesh
+    grid = world.fit(0.05, margin=0.2)            # as the fit_grid service fits it
+    maps = mb.build(world, grid, ground_clearance=0.1, projection_max_height=0.3)
+    maps.write("maps", "bookstore")               # .pgm .yaml .bt .ot .binvox .png
+
+``maps.grid_3d`` (uint8, shape (NZ, NY, NX)) and ``maps.map_2d`` (int8, shape (NY, NX), 100 occupied,
+0 free, OccupancyGrid order) are read-only NumPy views of the core's buffers: no copy is made, and
+each view keeps its maps alive. The maps are byte for byte those of the ROS 1 node and the CLI for
+the same model and grid (doc/contract.md section 9).
+"""
+
+from typing import Iterable, Optional, Sequence, Tuple, Union
+
+from ._core import (  # noqa: F401  (the module's public names)
+    DEFAULT_MAX_CELLS,
+    DEFAULT_MAX_DENSE_CELLS,
+    Archive,
+    ArchiveError,
+    Error,
+    GridSpec,
+    GridSpecError,
+    Maps,
+    Model,
+    ModelLoadError,
+    ParameterError,
+    read_archive,
+    write_archive,
+)
+from . import _core
+
+__all__ = [
+    "load", "build", "GridSpec", "Model", "Maps", "Archive", "read_archive", "write_archive",
+    "Error", "ModelLoadError", "GridSpecError", "ParameterError", "ArchiveError",
+    "DEFAULT_MAX_CELLS", "DEFAULT_MAX_DENSE_CELLS",
+]
+
+Pose = Sequence[float]
+SceneEntry = Union[str, Tuple[str, Pose], Tuple[str, Pose, float]]
+
+
+def _entry(entry: SceneEntry):
+    if isinstance(entry, str):
+        return (entry, (0.0,) * 6, 1.0)
+    file, pose, *rest = entry
+    pose = tuple(float(v) for v in pose)
+    if len(pose) != 6:
+        raise ParameterError(f"pose of {file!r}: {len(pose)} values, expected 6 (x y z roll pitch yaw)")
+    return (str(file), pose, float(rest[0]) if rest else 1.0)
+
+
+def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = (0, 0, 0, 0, 0, 0), scale: float = 1.0, *,
+         exclude_models: Iterable[str] = (), geometry_source: str = "collision", strict_world: bool = False,
+         scene_name: str = "") -> Model:
+    """Loads a model file as map_model (with pose and scale), or a composed scene as map_models.
+
+    ``model`` is a file name or a list of entries ``file``, ``(file, pose)`` or ``(file, pose, scale)``.
+    The options are the node's parameters of the same name. Load warnings are in ``Model.warnings``.
+    Raises ModelLoadError with the core's message.
+    """
+    if isinstance(model, (str, bytes)) or hasattr(model, "__fspath__"):
+        entries = [(str(model), tuple(float(v) for v in pose), float(scale))]
+        if len(entries[0][1]) != 6:
+            raise ParameterError(f"model_pose: {len(entries[0][1])} values, expected 6 (x y z roll pitch yaw)")
+    else:
+        entries = [_entry(e) for e in model]
+    return _core._load(entries, list(exclude_models), geometry_source, bool(strict_world), scene_name)
+
+
+def build(model: Model, spec: GridSpec, *, fill_interior: bool = False, ground_clearance: float = 0.0,
+          projection_max_height: float = 0.0, threads: int = 0, max_cells: int = DEFAULT_MAX_CELLS,
+          max_dense_cells: int = DEFAULT_MAX_DENSE_CELLS) -> Maps:
+    """Builds every map of ``spec`` from ``model`` as set_grid does (the GIL is released meanwhile)."""
+    return _core._build(model, spec, bool(fill_interior), float(ground_clearance), float(projection_max_height),
+                        int(threads), int(max_cells), int(max_dense_cells))
