@@ -103,7 +103,8 @@ protected:
   {
     return { { "ROS_PACKAGE_PATH", ros_package_path }, { "HOME", home_.path() },
              { "GAZEBO_MODEL_PATH", std::nullopt },   { "GAZEBO_RESOURCE_PATH", std::nullopt },
-             { "SDF_PATH", std::nullopt } };
+             { "SDF_PATH", std::nullopt },            { "GZ_FUEL_CACHE_PATH", std::nullopt },
+             { "IGN_FUEL_CACHE_PATH", std::nullopt } };
   }
   const test::TempDir home_{ "map_builder_empty_home" };
   const test::TempDir temp_{ "map_builder_gazebo_paths" };
@@ -192,6 +193,48 @@ TEST_F(GazeboPathsTest, WithoutTheExportsTheMediaPathMeshIsNotFound)
   expectLoadError(PACKAGE_DIR + "/worlds/pkg.world",
                   { "<include> uri 'model://test_crate_pkg' cannot be resolved", home_.path() + "/.gazebo/models",
                     "no ROS package 'test_crate_pkg' on ROS_PACKAGE_PATH" });
+}
+
+TEST_F(GazeboPathsTest, FuelIncludesAndTheirMeshesComeFromTheFuelCache)
+{
+  // Two Fuel models cached as gz-fuel-tools caches them (fuel_cache.h): Crate in gz-sim's cache,
+  // versions 1 (a 5 m box, not taken) and 2, whose mesh URI is the Fuel file URL FixPaths()
+  // writes and which includes Pallet by the old host, cached by Ignition.
+  ScopedEnvironment environment(plainShell(""));
+  const std::string crate = home_.path() + "/.gz/fuel/fuel.gazebosim.org/openrobotics/models/crate/";
+  writeBoxModel(crate, "1", 5.0);
+  write(crate + "2/model.config", "<?xml version=\"1.0\"?><model><name>Crate</name><sdf version=\"1.6\">model.sdf</sdf>"
+                                  "</model>");
+  write(crate + "2/model.sdf",
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><model name=\"crate\"><static>true</static>"
+        "<link name=\"link\"><collision name=\"c\"><geometry><mesh><uri>"
+        "https://fuel.gazebosim.org/1.0/openrobotics/models/crate/2/files/meshes/crate.obj</uri></mesh></geometry>"
+        "</collision></link><include><uri>https://fuel.ignitionrobotics.org/1.0/OpenRobotics/models/Pallet</uri>"
+        "<pose>0 0 1 0 0 0</pose></include></model></sdf>");
+  // The unit cube [0, 1]^3: 12 triangles.
+  write(crate + "2/meshes/crate.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+                                      "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+                                      "f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+  // Pallet: a 2 m box on z = 0 (12 triangles), z [0, 2] in its frame.
+  writeBoxModel(home_.path() + "/.ignition/fuel/fuel.ignitionrobotics.org/openrobotics/models/pallet", "1", 2.0);
+  const std::string world = dir_ + "/fuel.world";
+  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include>"
+               "<uri>https://fuel.gazebosim.org/1.0/OpenRobotics/models/Crate</uri><pose>10 0 0 0 0 0</pose>"
+               "</include></world></sdf>");
+  const LoadedModel loaded = loadModel(world);
+  EXPECT_TRUE(loaded.warnings.empty()) << loaded.warnings.front();
+  // The cube at x = 10: [10, 11] x [0, 1] x [0, 1]; the pallet 1 m up at x = 10: [9, 11] x [-1, 1] x [1, 3].
+  EXPECT_EQ(loaded.mesh.size(), 24u);
+  EXPECT_EQ(loaded.mesh.bounds().min(), Eigen::Vector3d(9, -1, 0));
+  EXPECT_EQ(loaded.mesh.bounds().max(), Eigen::Vector3d(11, 1, 3));
+
+  // A model not in the cache: refused, naming both cache folders and the download command.
+  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include>"
+               "<uri>https://fuel.gazebosim.org/1.0/OpenRobotics/models/Missing</uri></include></world></sdf>");
+  expectLoadError(world, { "<include> uri 'https://fuel.gazebosim.org/1.0/OpenRobotics/models/Missing' cannot be "
+                           "resolved (not in the Fuel cache: looked for fuel.gazebosim.org/openrobotics/models/missing/"
+                           "<highest version> in " + home_.path() + "/.gz/fuel, " + home_.path() + "/.ignition/fuel;",
+                           "`gz fuel download -u \"https://fuel.gazebosim.org/1.0/OpenRobotics/models/Missing\"`" });
 }
 
 TEST_F(GazeboPathsTest, StandInsForSunAndGroundPlaneMatchGazebosModels)

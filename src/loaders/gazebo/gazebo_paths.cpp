@@ -2,6 +2,8 @@
 
 #include "loaders/gazebo/internal/sdf_loader.h"
 
+#include "loaders/gazebo/internal/fuel_cache.h"
+
 #include <sys/stat.h>
 #include <tinyxml2.h>
 
@@ -283,7 +285,9 @@ const std::string& standInModelDir()
 }
 
 GazeboPaths::GazeboPaths(const std::string& world_dir)
-  : world_dir_(world_dir), packages_(rosPackages(environment("ROS_PACKAGE_PATH")))
+  : world_dir_(world_dir)
+  , packages_(rosPackages(environment("ROS_PACKAGE_PATH")))
+  , fuel_cache_dirs_(fuelCacheRoots())
 {
   const std::vector<std::string> share = gazeboShareDirs();
   const std::string home = environment("HOME");
@@ -389,6 +393,20 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
                                 "; no ROS package '" + name + "' on ROS_PACKAGE_PATH") +
                  caseHint();
     return found;
+  }
+  if (scheme == "http" || scheme == "https")
+  {
+    // A Fuel model, world or file, from the Fuel cache as gz-fuel-tools reads it (fuel_cache.h).
+    if (!parseFuelUri(uri))
+    {
+      searched = "an " + scheme + ":// URI that names no Fuel model, world or file is not supported: nothing is "
+                 "downloaded";
+      return "";
+    }
+    const FuelResolution fuel = resolveFuelUri(uri, fuel_cache_dirs_);
+    if (!fuel.found())
+      searched = fuel.reason;
+    return fuel.found() ? fuel.path.lexically_normal().string() : std::string();
   }
   if (!scheme.empty() && scheme != "file")
   {

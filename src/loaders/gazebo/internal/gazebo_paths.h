@@ -10,6 +10,7 @@
 // that is ~/.ros), so what it finds would depend on where it was started; map_builder never does,
 // and relative URIs are looked up next to the SDF file that names them instead (as sdformat does).
 
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -71,6 +72,9 @@ const std::string& standInModelDir();
  * every resource folder R — /usr/share/gazebo*, GAZEBO_RESOURCE_PATH, the gazebo_media_path
  * exports — as R/x, R/models/x, R/media/models/x, R/Media/models/x. Absolute paths as they are,
  * then below each model folder (as Gazebo's FindFile). Never the working directory.
+ *
+ * http:// and https:// Fuel URIs (a model, a world or a file of either): in the Fuel cache
+ * folders of fuelCacheRoots() (fuel_cache.h), as gz-fuel-tools finds them; nothing is downloaded.
  */
 class GazeboPaths
 {
@@ -84,10 +88,13 @@ public:
   const std::vector<std::string>& resourceDirs() const { return resource_dirs_; }
   /// The packages on ROS_PACKAGE_PATH.
   const RosPackages& packages() const { return *packages_; }
+  /// The Fuel cache folders, in search order (fuelCacheRoots()).
+  const std::vector<std::filesystem::path>& fuelCacheDirs() const { return fuel_cache_dirs_; }
 
   /**
    * Resolves a mesh or include URI to an existing path: `model://NAME/rest` (also written
-   * `model:///NAME/rest`), `package://PKG/rest`, `file://` and plain paths, as above. `file_dir`
+   * `model:///NAME/rest`), `package://PKG/rest`, `file://` and plain paths, and Fuel URIs (a
+   * model or world URI to its cached version folder), as above. `file_dir`
    * is the folder of the SDF file that names the URI. Returns "" when nothing exists; `searched`
    * then says where it looked (and names a file that differs only in letter case, which Gazebo
    * does not find either).
@@ -103,6 +110,7 @@ private:
   std::vector<std::string> model_dirs_;
   std::vector<std::string> resource_dirs_;
   std::shared_ptr<const RosPackages> packages_;
+  std::vector<std::filesystem::path> fuel_cache_dirs_;
 };
 
 }  // namespace detail
