@@ -1,13 +1,12 @@
 #pragma once
 // map_builder_bench's measurement: times every stage of a set_grid on one case, checks the fast
-// voxeliser against the FCL reference, and measures the set_grid path's peak memory in a child process.
+// voxeliser against the FCL reference (reference_check.h), and measures the set_grid path's peak
+// memory in a child process (memory_peaks.h).
 
 #include "cases.h"
+#include "memory_peaks.h"
+#include "timing.h"
 
-#include "map_builder/build/map_building.h"
-
-#include <algorithm>
-#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -15,8 +14,6 @@
 
 namespace map_builder::bench
 {
-using Clock = std::chrono::steady_clock;
-
 /// Grids up to this size are voxelised whole by the reference; larger ones are sampled.
 constexpr std::uint64_t FULL_REFERENCE_MAX_CELLS = 200000;
 constexpr std::size_t REFERENCE_SAMPLE_CELLS = 200000;
@@ -25,128 +22,6 @@ constexpr std::size_t QUICK_REFERENCE_SAMPLE_CELLS = 20000;
 constexpr double FCL_TOLERANCE_M = 1e-6;
 constexpr std::size_t MAX_LISTED_MISMATCHES = 1000;
 constexpr std::size_t MAX_NOTED_MISMATCHES = 5;
-/// A stage whose first run takes longer than this is run once (the median of one run).
-constexpr double LONG_RUN_S = 10.0;
-/// Stages faster than this in all their runs get more runs (bench_peers times Open3D the same way).
-constexpr double SHORT_STAGE_S = 0.02;
-constexpr int MAX_SHORT_RUNS = 200;
-/// The slack of both memory budgets (doc/costs.md).
-constexpr double MEMORY_SLACK_BYTES = 64.0 * 1024.0 * 1024.0;
-
-// ------------------------------------------------------------------------------------------ timing
-
-inline double secondsSince(Clock::time_point start)
-{
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-struct Timing
-{
-  std::vector<double> seconds;
-  bool single_long_run = false;  // stopped after one run longer than LONG_RUN_S
-
-  bool measured() const { return !seconds.empty(); }
-  double median() const
-  {
-    if (seconds.empty())
-    {
-      return 0.0;
-    }
-    std::vector<double> sorted = seconds;
-    std::sort(sorted.begin(), sorted.end());
-    const std::size_t n = sorted.size();
-    return n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
-  }
-};
-
-/**
- * Runs `body` up to `runs` times; a first run longer than LONG_RUN_S is enough on its own. Before
- * each run, untimed, `release` frees what the last run made (so the run does not time its
- * predecessor's munmap, nor reuse its pages), then the heap is trimmed.
- */
-template <typename Body, typename Release>
-Timing timeRuns(int runs, Body body, Release release)
-{
-  Timing timing;
-  double total = 0.0;
-  // A stage of microseconds is repeated until SHORT_STAGE_S have passed (up to MAX_SHORT_RUNS runs),
-  // so that one scheduler hiccup on these VMs is not its median.
-  for (int r = 0; r < runs || (runs > 1 && total < SHORT_STAGE_S && r < MAX_SHORT_RUNS); ++r)
-  {
-    // Every run starts from a trimmed heap, as a build in the node (which trims after loading, and
-    // whose large buffers are fresh mappings) and in the CLI does: memory an earlier stage freed would
-    // otherwise spare some runs their page faults and not others, and ratios of stages would compare
-    // a grid written into resident pages with one written into fresh ones.
-    release();
-    core::releaseFreedMemory();
-    const Clock::time_point start = Clock::now();
-    body();
-    timing.seconds.push_back(secondsSince(start));
-    total += timing.seconds.back();
-    if (r == 0 && runs > 1 && timing.seconds[0] > LONG_RUN_S)
-    {
-      timing.single_long_run = true;
-      break;
-    }
-  }
-  return timing;
-}
-
-/// timeRuns() of a body that frees nothing of its own.
-template <typename Body>
-Timing timeRuns(int runs, Body body)
-{
-  return timeRuns(runs, body, []() {});
-}
-
-/// Peak and live RSS above the baseline after one stage of the set_grid path.
-struct StagePeak
-{
-  std::string name;
-  double peak_bytes = 0.0;
-  double live_bytes = 0.0;
-};
-
-/// One run of the node's or the command-line tool's path in a child process, from its loaded model.
-struct ChildPeak
-{
-  bool measured = false;
-  std::string error;
-  bool peak_reset = false;      // false: the peak may include the model loader's own peak
-  double baseline_bytes = 0.0;  // RSS with the model loaded, before the build
-  double peak_bytes = 0.0;      // peak RSS (VmHWM) during the build
-
-  double deltaBytes() const { return peak_bytes - baseline_bytes; }
-};
-
-struct MemoryResult
-{
-  double model_bytes = 0.0;
-  /// The node: buildSetGridMessages() and every message publish() sends, all alive at the end as the
-  /// latched topics keep them. Budget: those messages' bytes + 1 B/cell + 64 MiB.
-  ChildPeak node;
-  double message_bytes = 0.0;
-  double node_budget_bytes = 0.0;
-  /// map_builder_cli: buildMaps() without the full payload, then writeAllMapFiles() freeing each map.
-  /// Budget: 1 B/cell + its largest file + 64 MiB.
-  ChildPeak cli;
-  double largest_file_bytes = 0.0;
-  double files_bytes = 0.0;
-  double cli_budget_bytes = 0.0;
-  /// The node's stages one call at a time, everything kept alive, and the sizes of the large maps.
-  std::vector<StagePeak> stages;
-  double grid_bytes = 0.0, octomap_binary_bytes = 0.0, octomap_full_bytes = 0.0, marker_bytes = 0.0;
-
-  bool nodeWithinBudget() const { return node.measured && node.deltaBytes() <= node_budget_bytes; }
-  bool cliWithinBudget() const { return cli.measured && cli.deltaBytes() <= cli_budget_bytes; }
-};
-
-/// The node's budget above its loaded model: its latched messages + 1 B/cell + MEMORY_SLACK_BYTES.
-double nodeBudgetBytes(double message_bytes, std::uint64_t cells);
-/// The command-line tool's budget above its loaded model: 1 B/cell + its largest file + MEMORY_SLACK_BYTES.
-double cliBudgetBytes(double largest_file_bytes, std::uint64_t cells);
-
-// ------------------------------------------------------------------------------------------ cases
 
 struct CaseResult
 {
@@ -236,8 +111,5 @@ struct MeasureSettings
 /// Measures case `c` (which must be usable): every stage, the reference, the set_grid path and its
 /// memory. A case the node refuses comes back with `skipped` saying why. @throws what a stage throws.
 CaseResult measureCase(const MeasureSettings& settings, const Case& c);
-
-/// The memory child's main(): `--memory-child SOURCE SPEC THREADS MODE` (see measureMemoryInChild()).
-int memoryChild(const std::string& source, const std::string& spec_text, int threads, const std::string& mode);
 
 }  // namespace map_builder::bench
