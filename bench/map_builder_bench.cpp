@@ -1,12 +1,15 @@
 // map_builder_bench: times the FCL reference and the fast voxeliser, the 2D projection, the OctoMap
 // build, the message serialisation and the whole set_grid path on real models, checks the fast
 // voxeliser against the reference, and compares every figure with the performance targets
-// (doc/benchmark.md). No roscore needed. The cases, the measurement and the tables live in
-// map_builder_bench_cases, _measurement and _tables.
+// (doc/benchmark.md). No roscore needed. The cases live in cases.cpp; the measurement in
+// measurement.cpp (timing.h, reference_check.cpp, memory_peaks.cpp in child processes, build_paths.cpp);
+// the report in text_report.cpp, targets.cpp and json_report.cpp.
 
 #include "cases.h"
+#include "json_report.h"
 #include "measurement.h"
-#include "tables.h"
+#include "targets.h"
+#include "text_report.h"
 
 #include "map_builder/build/map_building.h"
 #include "map_builder/voxel/voxelizer.h"
@@ -16,7 +19,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -266,37 +268,16 @@ int main(int argc, char** argv)
     results.push_back(r);
   }
 
-  std::cout << "map_builder_bench: " << measure.resolved_threads << " threads, median of " << measure.runs
-            << " runs per stage (a stage whose first run exceeds " << LONG_RUN_S << " s is run once; one of "
-            << SHORT_STAGE_S * 1e3 << " ms or less in all is repeated for " << SHORT_STAGE_S * 1e3 << " ms, up to "
-            << MAX_SHORT_RUNS << " runs)\n";
-  std::cout << "grids: model bounds + margin, origin (0.37, 0.61, 0.23) cell off the lattice (generic position)\n";
-  std::cout << "allocator: freed buffers up to " << mb::REUSED_BUFFER_MAX_BYTES / (1024 * 1024)
-            << " MiB stay in the heap for reuse (keepFreedMemoryForReuse(), as the node); each timed run starts from "
-               "a trimmed heap (releaseFreedMemory()), as the node's first build after loading and the CLI's: larger "
-               "buffers are fresh pages\n";
-  for (const CaseResult& r : results)
-  {
-    if (!r.skipped.empty())
-    {
-      std::cout << "  skipped " << r.c.id << ": " << r.skipped << "\n";
-    }
-    for (const std::string& note : r.notes)
-    {
-      std::cout << "  note " << r.c.id << ": " << note << "\n";
-    }
-  }
+  printPreamble(std::cout, results, measure.resolved_threads, measure.runs);
   printTables(std::cout, results, measure.resolved_threads, measure.fast_only);
 
   std::vector<TargetLine> targets;
   if (!measure.fast_only)
   {
     targets = evaluateTargets(results);
-    std::cout << "\nTargets\n";
+    printTargets(std::cout, targets);
     for (const TargetLine& t : targets)
     {
-      std::cout << "  [" << std::setw(4) << t.status << "] " << t.name << (t.detail.empty() ? "" : ": ") << t.detail
-                << "\n";
       failed = failed || t.status == "FAIL";
     }
   }

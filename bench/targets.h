@@ -1,12 +1,9 @@
 #pragma once
-// map_builder_bench's report: the tables printed, the targets checked, the JSON written, and the
-// cases exported for scripts/bench_peers.
+// map_builder_bench's targets (doc/benchmark.md): each rule, the figures that decide it, PASS or FAIL.
 
 #include "measurement.h"
 
-#include "map_builder/geometry/dense_grid.h"
-
-#include <ostream>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -33,24 +30,12 @@ struct TargetLine
   std::string status;  // PASS, FAIL, n/a
   std::string detail;
 };
-/// The voxelisation, stage, set_grid path and memory tables of the measured cases.
-void printTables(std::ostream& out, const std::vector<CaseResult>& results, int threads, bool fast_only);
 
 /// Every target, PASS, FAIL or n/a (no case it applies to), with the figures that decide it.
 std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results);
 
-/// Every figure of the run as one JSON document.
-std::string jsonReport(const std::vector<CaseResult>& results, const std::vector<TargetLine>& targets, int threads,
-                       int runs, bool fast_only);
-
-/**
- * Writes case `r` into `dir` for scripts/bench_peers: its triangles (<case>.ply, binary PLY), its
- * fast occupancy (<case>.occ, a byte per cell, when `grid` is given) and <case>.json.
- * @returns the manifest entry (cases.json) naming <case>.json. @throws core::MapBuilderError.
- */
-std::string exportCase(const std::string& dir, const CaseResult& r, const core::DenseGrid* grid);
-
-/// cases.json: the thread count and the manifest entries of exportCase().
-std::string exportManifest(const std::vector<std::string>& manifest, int threads);
+/// The measured case of `source` (HOUSE_SOURCE, TERRAIN_SOURCE, a file) at cell size `cell` whose
+/// set_grid path was timed, as the targets compare against it; null when there is none.
+const CaseResult* findSource(const std::vector<CaseResult>& results, const char* source, double cell);
 
 }  // namespace map_builder::bench

@@ -1,0 +1,29 @@
+#pragma once
+// map_builder_bench's JSON: every figure of a run (--json FILE), and the cases exported for
+// scripts/bench_peers (--export-mesh DIR).
+
+#include "measurement.h"
+#include "targets.h"
+
+#include "map_builder/geometry/dense_grid.h"
+
+#include <string>
+#include <vector>
+
+namespace map_builder::bench
+{
+/// Every figure of the run as one JSON document.
+std::string jsonReport(const std::vector<CaseResult>& results, const std::vector<TargetLine>& targets, int threads,
+                       int runs, bool fast_only);
+
+/**
+ * Writes case `r` into `dir` for scripts/bench_peers: its triangles (<case>.ply, binary PLY), its
+ * fast occupancy (<case>.occ, a byte per cell, when `grid` is given) and <case>.json.
+ * @returns the manifest entry (cases.json) naming <case>.json. @throws core::MapBuilderError.
+ */
+std::string exportCase(const std::string& dir, const CaseResult& r, const core::DenseGrid* grid);
+
+/// cases.json: the thread count and the manifest entries of exportCase().
+std::string exportManifest(const std::vector<std::string>& manifest, int threads);
+
+}  // namespace map_builder::bench
