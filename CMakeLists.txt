@@ -125,10 +125,13 @@ if(NOT MAP_BUILDER_CORE_ONLY)
   add_executable(map_builder_saver src/nodes/map_builder_saver.cpp)
   target_link_libraries(map_builder_saver map_builder_ros ${catkin_LIBRARIES})
 
-  # The benchmark times the node's own message serialisation (no roscore needed).
+  # The benchmark times the node's own message serialisation (no roscore needed); its JSON report is
+  # written with nlohmann-json (header-only).
+  find_package(nlohmann_json 3 REQUIRED)
   file(GLOB MB_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
   add_executable(map_builder_bench ${MB_BENCH_SOURCES})
-  target_link_libraries(map_builder_bench map_builder_ros map_builder_reference ${catkin_LIBRARIES})
+  target_link_libraries(map_builder_bench map_builder_ros map_builder_reference nlohmann_json::nlohmann_json
+    ${catkin_LIBRARIES})
 
   install(TARGETS map_builder_maps map_builder_loaders map_builder_ros map_builder_nodelet
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -38,6 +38,8 @@
   <depend>tinyxml2</depend>
 
   <build_depend>message_generation</build_depend>
+  <!-- map_builder_bench writes its JSON report with nlohmann-json (header-only) -->
+  <build_depend>nlohmann-json-dev</build_depend>
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rosservice</exec_depend>
   <!-- optional: map_builder.launch rviz:=true and demo.launch open it -->

@@ -1,374 +1,230 @@
 #include "json_report.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/geometry/grid_spec.h"
-
-#include <algorithm>
-#include <cctype>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <iomanip>
-#include <sstream>
+#include <cstdint>
 #include <thread>
 
 namespace map_builder::bench
 {
-namespace fs = std::filesystem;
 namespace mb = map_builder::core;
+
+Json jsonNumber(double value)
+{
+  // Below 2^53 every whole double is exactly an integer.
+  constexpr double EXACT_INTEGERS = 9007199254740992.0;
+  if (std::isfinite(value) && value == std::floor(value) && std::abs(value) < EXACT_INTEGERS)
+  {
+    return Json(std::int64_t(value));
+  }
+  return Json(value);
+}
+
+Json specJson(const mb::GridSpec& spec)
+{
+  Json json = Json::object();
+  json["origin_x"] = jsonNumber(spec.origin_x);
+  json["origin_y"] = jsonNumber(spec.origin_y);
+  json["origin_z"] = jsonNumber(spec.origin_z);
+  json["grid_size"] = jsonNumber(spec.grid_size);
+  json["grid_number_x"] = int(spec.grid_number_x);
+  json["grid_number_y"] = int(spec.grid_number_y);
+  json["grid_number_z_hi"] = int(spec.grid_number_z_hi);
+  json["grid_number_z_lo"] = int(spec.grid_number_z_lo);
+  return json;
+}
+
+Json vectorJson(const Eigen::Vector3d& v)
+{
+  return Json::array({ jsonNumber(v.x()), jsonNumber(v.y()), jsonNumber(v.z()) });
+}
+
+std::string jsonText(const Json& json)
+{
+  // Non-finite numbers are written as null, as JSON has no other spelling for them.
+  return json.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+}
 
 namespace
 {
-// ------------------------------------------------------------------------------------------ export
-
-void writeBinary(std::ofstream& out, const void* data, std::size_t size)
+Json timingJson(const Timing& timing)
 {
-  out.write(static_cast<const char*>(data), std::streamsize(size));
+  Json json = Json::object();
+  json["median_s"] = jsonNumber(timing.median());
+  json["runs"] = int(timing.seconds.size());
+  json["single_long_run"] = timing.single_long_run;
+  Json seconds = Json::array();
+  for (const double s : timing.seconds)
+  {
+    seconds.push_back(jsonNumber(s));
+  }
+  json["seconds"] = seconds;
+  return json;
 }
 
-/// Binary little-endian PLY, a vertex per triangle corner (double precision), faces 3 indices.
-void writePly(const std::string& path, const Case& c)
+/// Null when the case has not been measured (or the stage was not run).
+Json optionalTiming(const Timing& timing)
 {
-  const mb::TriangleMesh& mesh = *c.mesh;
-  std::ofstream out(path, std::ios::binary);
-  out << "ply\nformat binary_little_endian 1.0\ncomment map_builder_bench case " << c.id << "\nelement vertex "
-      << 3 * mesh.size() << "\nproperty double x\nproperty double y\nproperty double z\nelement face " << mesh.size()
-      << "\nproperty list uchar int vertex_indices\nend_header\n";
-  for (const mb::Triangle& triangle : mesh.triangles)
-  {
-    for (const Eigen::Vector3d& vertex : triangle)
-    {
-      const double xyz[3] = { vertex.x(), vertex.y(), vertex.z() };
-      writeBinary(out, xyz, sizeof(xyz));
-    }
-  }
-  for (std::size_t t = 0; t < mesh.size(); ++t)
-  {
-    const std::uint8_t three = 3;
-    const std::int32_t indices[3] = { std::int32_t(3 * t), std::int32_t(3 * t + 1), std::int32_t(3 * t + 2) };
-    writeBinary(out, &three, 1);
-    writeBinary(out, indices, sizeof(indices));
-  }
-  out.flush();
-  if (!out)
-  {
-    throw mb::MapBuilderError("cannot write '" + path + "'");
-  }
+  return timing.measured() ? timingJson(timing) : Json(nullptr);
 }
 
-// ------------------------------------------------------------------------------------------ JSON
-
-std::string jsonString(const std::string& text)
+Json peakJson(const ChildPeak& peak)
 {
-  std::ostringstream out;
-  out << '"';
-  for (const unsigned char ch : text)
-  {
-    if (ch == '"' || ch == '\\')
-    {
-      out << '\\' << ch;
-    }
-    else if (ch < 0x20)
-    {
-      out << "\\u" << std::hex << std::setw(4) << std::setfill('0') << int(ch) << std::dec << std::setfill(' ');
-    }
-    else
-    {
-      out << ch;
-    }
-  }
-  out << '"';
-  return out.str();
+  Json json = Json::object();
+  json["measured"] = peak.measured;
+  json["error"] = peak.error;
+  json["peak_reset"] = peak.peak_reset;
+  json["baseline_rss_bytes"] = jsonNumber(peak.baseline_bytes);
+  json["peak_rss_bytes"] = jsonNumber(peak.peak_bytes);
+  json["peak_above_model_bytes"] = jsonNumber(peak.deltaBytes());
+  return json;
 }
 
-std::string jsonNumber(double value)
+Json memoryJson(const MemoryResult& m)
 {
-  if (!std::isfinite(value))
+  Json stages = Json::array();
+  for (const StagePeak& stage : m.stages)
   {
-    return "null";
+    Json json = Json::object();
+    json["stage"] = stage.name;
+    json["peak_bytes"] = jsonNumber(stage.peak_bytes);
+    json["live_bytes"] = jsonNumber(stage.live_bytes);
+    stages.push_back(json);
   }
-  std::ostringstream out;
-  out << std::setprecision(17) << value;
-  return out.str();
+  Json json = Json::object();
+  json["model_bytes"] = jsonNumber(m.model_bytes);
+  json["node"] = peakJson(m.node);
+  json["node_message_bytes"] = jsonNumber(m.message_bytes);
+  json["node_budget_bytes"] = jsonNumber(m.node_budget_bytes);
+  json["node_within_budget"] = m.nodeWithinBudget();
+  json["cli"] = peakJson(m.cli);
+  json["cli_largest_file_bytes"] = jsonNumber(m.largest_file_bytes);
+  json["cli_files_bytes"] = jsonNumber(m.files_bytes);
+  json["cli_budget_bytes"] = jsonNumber(m.cli_budget_bytes);
+  json["cli_within_budget"] = m.cliWithinBudget();
+  json["stages"] = stages;
+  json["grid_bytes"] = jsonNumber(m.grid_bytes);
+  json["octomap_binary_bytes"] = jsonNumber(m.octomap_binary_bytes);
+  json["octomap_full_bytes"] = jsonNumber(m.octomap_full_bytes);
+  json["marker_bytes"] = jsonNumber(m.marker_bytes);
+  return json;
 }
 
-/// A JSON object built field by field; values are already-encoded JSON.
-class JsonObject
+Json caseJson(const CaseResult& r)
 {
-public:
-  JsonObject& raw(const std::string& key, const std::string& json)
-  {
-    fields_.emplace_back(key, json);
-    return *this;
-  }
-  JsonObject& add(const std::string& key, double value) { return raw(key, jsonNumber(value)); }
-  JsonObject& add(const std::string& key, std::uint64_t value) { return raw(key, std::to_string(value)); }
-  JsonObject& add(const std::string& key, int value) { return raw(key, std::to_string(value)); }
-  JsonObject& add(const std::string& key, bool value) { return raw(key, value ? "true" : "false"); }
-  JsonObject& add(const std::string& key, const std::string& value) { return raw(key, jsonString(value)); }
-  JsonObject& add(const std::string& key, const char* value) { return raw(key, jsonString(value)); }
-  std::string str(int indent = 0) const
-  {
-    const std::string pad(std::size_t(indent + 2), ' ');
-    std::string out = "{\n";
-    for (std::size_t n = 0; n < fields_.size(); ++n)
-    {
-      out += pad + jsonString(fields_[n].first) + ": " + fields_[n].second + (n + 1 < fields_.size() ? ",\n" : "\n");
-    }
-    return out + std::string(std::size_t(indent), ' ') + "}";
-  }
-
-private:
-  std::vector<std::pair<std::string, std::string>> fields_;
-};
-
-std::string jsonArray(const std::vector<std::string>& items, int indent = 0)
-{
-  if (items.empty())
-  {
-    return "[]";
-  }
-  const std::string pad(std::size_t(indent + 2), ' ');
-  std::string out = "[\n";
-  for (std::size_t n = 0; n < items.size(); ++n)
-  {
-    out += pad + items[n] + (n + 1 < items.size() ? ",\n" : "\n");
-  }
-  return out + std::string(std::size_t(indent), ' ') + "]";
-}
-
-std::string jsonVector(const Eigen::Vector3d& v)
-{
-  return "[" + jsonNumber(v.x()) + ", " + jsonNumber(v.y()) + ", " + jsonNumber(v.z()) + "]";
-}
-
-std::string jsonSpec(const mb::GridSpec& spec, int indent)
-{
-  return JsonObject()
-      .add("origin_x", spec.origin_x)
-      .add("origin_y", spec.origin_y)
-      .add("origin_z", spec.origin_z)
-      .add("grid_size", spec.grid_size)
-      .add("grid_number_x", int(spec.grid_number_x))
-      .add("grid_number_y", int(spec.grid_number_y))
-      .add("grid_number_z_hi", int(spec.grid_number_z_hi))
-      .add("grid_number_z_lo", int(spec.grid_number_z_lo))
-      .str(indent);
-}
-
-std::string jsonTiming(const Timing& timing, int indent)
-{
-  std::vector<std::string> runs;
-  for (double s : timing.seconds)
-  {
-    runs.push_back(jsonNumber(s));
-  }
-  std::string list = "[";
-  for (std::size_t n = 0; n < runs.size(); ++n)
-  {
-    list += (n ? ", " : "") + runs[n];
-  }
-  list += "]";
-  return JsonObject()
-      .add("median_s", timing.median())
-      .add("runs", int(timing.seconds.size()))
-      .add("single_long_run", timing.single_long_run)
-      .raw("seconds", list)
-      .str(indent);
-}
-
-/// Empty when the case has not been measured (or the stage was not run).
-void addTiming(JsonObject& object, const std::string& key, const Timing& timing, int indent)
-{
-  object.raw(key, timing.measured() ? jsonTiming(timing, indent) : "null");
-}
-
-std::string jsonCase(const CaseResult& r, int indent)
-{
-  const int in = indent + 2;
-  JsonObject object;
-  object.add("id", r.c.id)
-      .add("model", r.c.model)
-      .add("source", r.c.source)
-      .add("default_case", r.c.default_case)
-      .add("cell_size", r.c.cell_m)
-      .raw("spec", jsonSpec(r.c.spec, in))
-      .raw("min_bound", jsonVector(mb::gridMin(r.c.spec)))
-      .raw("max_bound", jsonVector(mb::gridMax(r.c.spec)))
-      .add("cells", r.cells)
-      .add("triangles", std::uint64_t(r.c.mesh ? r.c.mesh->size() : 0));
+  Json json = Json::object();
+  json["id"] = r.c.id;
+  json["model"] = r.c.model;
+  json["source"] = r.c.source;
+  json["default_case"] = r.c.default_case;
+  json["cell_size"] = jsonNumber(r.c.cell_m);
+  json["spec"] = specJson(r.c.spec);
+  json["min_bound"] = vectorJson(mb::gridMin(r.c.spec));
+  json["max_bound"] = vectorJson(mb::gridMax(r.c.spec));
+  json["cells"] = r.cells;
+  json["triangles"] = std::uint64_t(r.c.mesh ? r.c.mesh->size() : 0);
   if (!r.skipped.empty())
   {
-    return object.add("skipped", r.skipped).str(indent);
+    json["skipped"] = r.skipped;
+    return json;
   }
-  std::vector<std::string> notes;
-  for (const std::string& note : r.notes)
-  {
-    notes.push_back(jsonString(note));
-  }
-  object.raw("notes", jsonArray(notes, in))
-      .add("occupied_3d", r.occupied_3d)
-      .add("occupied_2d", r.occupied_2d);
-  addTiming(object, "fast", r.fast, in);
-  addTiming(object, "fast_1thread", r.fast_1thread, in);
-  object.add("thread_count_differences", r.thread_differences);
+  json["notes"] = r.notes;
+  json["occupied_3d"] = r.occupied_3d;
+  json["occupied_2d"] = r.occupied_2d;
+  json["fast"] = optionalTiming(r.fast);
+  json["fast_1thread"] = optionalTiming(r.fast_1thread);
+  json["thread_count_differences"] = r.thread_differences;
   if (r.reference.measured())
   {
-    object
-        .raw("reference", JsonObject()
-                              .add("mode", r.reference_sampled ? "sampled" : "full")
-                              .add("seconds", r.reference_s)
-                              .add("probe_build_s", r.reference_build_s)
-                              .raw("timing", jsonTiming(r.reference, in + 2))
-                              .add("compared_cells", r.compared)
-                              .add("mismatches", r.mismatches())
-                              .add("fast_only", r.fast_only)
-                              .add("reference_only", r.reference_only)
-                              .add("classified", std::uint64_t(r.mismatch_cells.size()))
-                              .add("near_touching", r.near_touching)
-                              .str(in))
-        .add("speedup_reference_over_fast", r.speedup());
+    Json reference = Json::object();
+    reference["mode"] = r.reference_sampled ? "sampled" : "full";
+    reference["seconds"] = jsonNumber(r.reference_s);
+    reference["probe_build_s"] = jsonNumber(r.reference_build_s);
+    reference["timing"] = timingJson(r.reference);
+    reference["compared_cells"] = r.compared;
+    reference["mismatches"] = r.mismatches();
+    reference["fast_only"] = r.fast_only;
+    reference["reference_only"] = r.reference_only;
+    reference["classified"] = std::uint64_t(r.mismatch_cells.size());
+    reference["near_touching"] = r.near_touching;
+    json["reference"] = reference;
+    json["speedup_reference_over_fast"] = jsonNumber(r.speedup());
   }
-  addTiming(object, "project_2d", r.project, in);
-  addTiming(object, "octomap", r.octomap, in);
-  addTiming(object, "octomap_update_node", r.octomap_update_node, in);
+  json["project_2d"] = optionalTiming(r.project);
+  json["octomap"] = optionalTiming(r.octomap);
+  json["octomap_update_node"] = optionalTiming(r.octomap_update_node);
   if (r.octomap.measured())
   {
-    object.add("octomap_equal_to_update_node", r.octomap_equal)
-        .add("octree_nodes", std::uint64_t(r.octree_nodes))
-        .add("speedup_update_node_over_octomap", r.octomapSpeedup());
+    json["octomap_equal_to_update_node"] = r.octomap_equal;
+    json["octree_nodes"] = std::uint64_t(r.octree_nodes);
+    json["speedup_update_node_over_octomap"] = jsonNumber(r.octomapSpeedup());
   }
   if (r.octomap_compared)
   {
-    object.add("octomap_compared_cells", r.octomap_compared).add("octomap_mismatches", r.octomap_mismatches);
+    json["octomap_compared_cells"] = r.octomap_compared;
+    json["octomap_mismatches"] = r.octomap_mismatches;
   }
   if (r.setgrid.measured())
   {
-    JsonObject messages;
-    addTiming(messages, "occupancy_grid", r.msg_occupancy, in + 2);
-    addTiming(messages, "markers", r.msg_markers, in + 2);
-    messages.add("bytes_occupancy_grid", std::uint64_t(r.bytes_occupancy))
-        .add("bytes_octomap_binary", std::uint64_t(r.bytes_octomap_binary))
-        .add("bytes_octomap_full", std::uint64_t(r.bytes_octomap_full))
-        .add("bytes_grid_3d", std::uint64_t(r.bytes_grid_3d))
-        .add("bytes_markers", std::uint64_t(r.bytes_markers))
-        .add("marker_cubes", r.marker_cubes)
-        .add("marker_leaves", r.marker_leaves)
-        .add("marker_min_level", int(r.marker_min_level));
-    object.raw("messages", messages.str(in))
-        .add("octree_nodes", std::uint64_t(r.octree_nodes))
-        .add("large", r.large)
-        .raw("setgrid", jsonTiming(r.setgrid, in))
-        .raw("setgrid_stages_median_s", JsonObject()
-                                            .add("voxelize", r.stage_voxelize)
-                                            .add("project_2d", r.stage_project)
-                                            .add("octomap", r.stage_octomap)
-                                            .add("messages", r.stage_messages)
-                                            .str(in))
-        .add("setgrid_over_fast_voxelize", r.setgridOverVoxelize());
+    Json messages = Json::object();
+    messages["occupancy_grid"] = optionalTiming(r.msg_occupancy);
+    messages["markers"] = optionalTiming(r.msg_markers);
+    messages["bytes_occupancy_grid"] = std::uint64_t(r.bytes_occupancy);
+    messages["bytes_octomap_binary"] = std::uint64_t(r.bytes_octomap_binary);
+    messages["bytes_octomap_full"] = std::uint64_t(r.bytes_octomap_full);
+    messages["bytes_grid_3d"] = std::uint64_t(r.bytes_grid_3d);
+    messages["bytes_markers"] = std::uint64_t(r.bytes_markers);
+    messages["marker_cubes"] = r.marker_cubes;
+    messages["marker_leaves"] = r.marker_leaves;
+    messages["marker_min_level"] = int(r.marker_min_level);
+    Json stages = Json::object();
+    stages["voxelize"] = jsonNumber(r.stage_voxelize);
+    stages["project_2d"] = jsonNumber(r.stage_project);
+    stages["octomap"] = jsonNumber(r.stage_octomap);
+    stages["messages"] = jsonNumber(r.stage_messages);
+    json["messages"] = messages;
+    // A large case has no OctoMap stage of its own, so its node count is written here; a dense case's
+    // keeps its place above.
+    json["octree_nodes"] = std::uint64_t(r.octree_nodes);
+    json["large"] = r.large;
+    json["setgrid"] = timingJson(r.setgrid);
+    json["setgrid_stages_median_s"] = stages;
+    json["setgrid_over_fast_voxelize"] = jsonNumber(r.setgridOverVoxelize());
   }
   const MemoryResult& m = r.memory;
   if (m.node.measured || !m.node.error.empty() || m.cli.measured || !m.cli.error.empty())
   {
-    auto peak = [&](const ChildPeak& p, int pad) {
-      return JsonObject()
-          .add("measured", p.measured)
-          .add("error", p.error)
-          .add("peak_reset", p.peak_reset)
-          .add("baseline_rss_bytes", p.baseline_bytes)
-          .add("peak_rss_bytes", p.peak_bytes)
-          .add("peak_above_model_bytes", p.deltaBytes())
-          .str(pad);
-    };
-    std::vector<std::string> stages;
-    for (const StagePeak& stage : m.stages)
-    {
-      stages.push_back(JsonObject()
-                           .add("stage", stage.name)
-                           .add("peak_bytes", stage.peak_bytes)
-                           .add("live_bytes", stage.live_bytes)
-                           .str(in + 4));
-    }
-    object.raw("memory", JsonObject()
-                             .add("model_bytes", m.model_bytes)
-                             .raw("node", peak(m.node, in + 2))
-                             .add("node_message_bytes", m.message_bytes)
-                             .add("node_budget_bytes", m.node_budget_bytes)
-                             .add("node_within_budget", m.nodeWithinBudget())
-                             .raw("cli", peak(m.cli, in + 2))
-                             .add("cli_largest_file_bytes", m.largest_file_bytes)
-                             .add("cli_files_bytes", m.files_bytes)
-                             .add("cli_budget_bytes", m.cli_budget_bytes)
-                             .add("cli_within_budget", m.cliWithinBudget())
-                             .raw("stages", jsonArray(stages, in + 2))
-                             .add("grid_bytes", m.grid_bytes)
-                             .add("octomap_binary_bytes", m.octomap_binary_bytes)
-                             .add("octomap_full_bytes", m.octomap_full_bytes)
-                             .add("marker_bytes", m.marker_bytes)
-                             .str(in));
+    json["memory"] = memoryJson(m);
   }
-  return object.str(indent);
+  return json;
 }
 }  // namespace
 
 std::string jsonReport(const std::vector<CaseResult>& results, const std::vector<TargetLine>& targets, int threads,
                        int runs, bool fast_only)
 {
-  std::vector<std::string> cases, target_objects;
+  Json cases = Json::array();
   for (const CaseResult& r : results)
   {
-    cases.push_back(jsonCase(r, 4));
+    cases.push_back(caseJson(r));
   }
+  Json target_objects = Json::array();
   for (const TargetLine& t : targets)
   {
-    target_objects.push_back(JsonObject().add("target", t.name).add("status", t.status).add("detail", t.detail).str(4));
+    Json json = Json::object();
+    json["target"] = t.name;
+    json["status"] = t.status;
+    json["detail"] = t.detail;
+    target_objects.push_back(json);
   }
-  return JsonObject()
-             .add("tool", "map_builder_bench")
-             .add("threads", threads)
-             .add("runs", runs)
-             .add("hardware_threads", int(std::thread::hardware_concurrency()))
-             .add("fast_only", fast_only)
-             .raw("cases", jsonArray(cases, 2))
-             .raw("targets", jsonArray(target_objects, 2))
-             .str() +
-         "\n";
-}
-
-std::string exportCase(const std::string& dir, const CaseResult& r, const mb::DenseGrid* grid)
-{
-  std::string file = r.c.id;
-  auto unsafe = [](char ch) { return !(std::isalnum((unsigned char)ch) || ch == '-' || ch == '_' || ch == '.'); };
-  std::replace_if(file.begin(), file.end(), unsafe, '_');
-  const fs::path base = fs::path(dir) / file;
-  writePly(base.string() + ".ply", r.c);
-  if (grid)
-  {
-    std::ofstream occ(base.string() + ".occ", std::ios::binary);
-    writeBinary(occ, grid->cells().data(), grid->cells().size());
-  }
-  JsonObject object;
-  object.add("id", r.c.id)
-      .add("model", r.c.model)
-      .add("ply", file + ".ply")
-      .add("occupancy", grid ? file + ".occ" : "")
-      .add("triangles", std::uint64_t(r.c.mesh->size()))
-      .add("cell_size", r.c.cell_m)
-      .raw("spec", jsonSpec(r.c.spec, 2))
-      .raw("min_bound", jsonVector(mb::gridMin(r.c.spec)))
-      .raw("max_bound", jsonVector(mb::gridMax(r.c.spec)))
-      .add("cells", r.cells)
-      .add("occupied_3d", r.occupied_3d)
-      .add("fast_seconds", r.fast.median())
-      .add("fast_1thread_seconds", r.fast_1thread.median());
-  std::ofstream json(base.string() + ".json");
-  json << object.str() << "\n";
-  return jsonString(file + ".json");
-}
-
-std::string exportManifest(const std::vector<std::string>& manifest, int threads)
-{
-  return JsonObject().add("threads", threads).raw("cases", jsonArray(manifest, 2)).str() + "\n";
+  Json json = Json::object();
+  json["tool"] = "map_builder_bench";
+  json["threads"] = threads;
+  json["runs"] = runs;
+  json["hardware_threads"] = int(std::thread::hardware_concurrency());
+  json["fast_only"] = fast_only;
+  json["cases"] = cases;
+  json["targets"] = target_objects;
+  return jsonText(json);
 }
 
 }  // namespace map_builder::bench

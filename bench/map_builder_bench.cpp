@@ -3,8 +3,9 @@
 // voxeliser against the reference, and compares every figure with the performance targets
 // (doc/benchmark.md). No roscore needed. The cases live in cases.cpp; the measurement in
 // measurement.cpp (timing.h, reference_check.cpp, memory_peaks.cpp in child processes, build_paths.cpp);
-// the report in text_report.cpp, targets.cpp and json_report.cpp.
+// the report in text_report.cpp, targets.cpp, json_report.cpp and case_export.cpp.
 
+#include "case_export.h"
 #include "cases.h"
 #include "json_report.h"
 #include "measurement.h"
