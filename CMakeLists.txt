@@ -87,8 +87,9 @@ target_link_libraries(map_builder_loaders PUBLIC map_builder_maps
   urdfdom::urdfdom_model GDAL::GDAL ${FREEIMAGE_LIBRARY} tinyxml2::tinyxml2)
 target_include_directories(map_builder_loaders SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
 
-# The FCL reference voxeliser: linked by the tests and the benchmark only, never installed.
-mb_core_library(map_builder_reference src/reference/fcl_voxelizer.cpp)
+# The FCL reference voxeliser: linked by the tests and the benchmark only, never installed. Static, so
+# the installed benchmark carries it rather than needing a library the install space lacks.
+mb_core_library(map_builder_reference STATIC src/reference/fcl_voxelizer.cpp)
 target_link_libraries(map_builder_reference PUBLIC map_builder_maps PRIVATE fcl)
 
 # Tools that need no roscore.
