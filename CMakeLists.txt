@@ -87,8 +87,9 @@ target_link_libraries(map_builder_loaders PUBLIC map_builder_maps
   urdfdom::urdfdom_model GDAL::GDAL ${FREEIMAGE_LIBRARY} tinyxml2::tinyxml2)
 target_include_directories(map_builder_loaders SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
 
-# The FCL reference voxeliser: linked by the tests and the benchmark only, never installed.
-mb_core_library(map_builder_reference src/reference/fcl_voxelizer.cpp)
+# The FCL reference voxeliser: linked by the tests and the benchmark only, never installed. Static, so
+# the installed benchmark carries it rather than needing a library the install space lacks.
+mb_core_library(map_builder_reference STATIC src/reference/fcl_voxelizer.cpp)
 target_link_libraries(map_builder_reference PUBLIC map_builder_maps PRIVATE fcl)
 
 # The Python module (python/): off under the sanitizers, whose runtime an interpreter does not load.
@@ -132,10 +133,13 @@ if(NOT MAP_BUILDER_CORE_ONLY)
   add_executable(map_builder_saver src/nodes/map_builder_saver.cpp)
   target_link_libraries(map_builder_saver map_builder_ros ${catkin_LIBRARIES})
 
-  # The benchmark times the node's own message serialisation (no roscore needed).
+  # The benchmark times the node's own message serialisation (no roscore needed); its JSON report is
+  # written with nlohmann-json (header-only).
+  find_package(nlohmann_json 3 REQUIRED)
   file(GLOB MB_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
   add_executable(map_builder_bench ${MB_BENCH_SOURCES})
-  target_link_libraries(map_builder_bench map_builder_ros map_builder_reference ${catkin_LIBRARIES})
+  target_link_libraries(map_builder_bench map_builder_ros map_builder_reference nlohmann_json::nlohmann_json
+    ${catkin_LIBRARIES})
 
   install(TARGETS map_builder_maps map_builder_loaders map_builder_ros map_builder_nodelet
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
