@@ -1,6 +1,7 @@
 #pragma once
 // Small builders shared by the tests: a grid from its eight values, a box as triangles, a temporary
-// folder, a file's bytes, an OcTree's serialised bytes and the OcTrees doc/contract.md section 4 defines.
+// folder, a file's bytes, an OcTree's serialised bytes and the OcTrees doc/contract.md section 4 defines;
+// where the optional OpenHRP3 sample models are.
 
 #include "map_builder/geometry/dense_grid.h"
 #include "map_builder/geometry/grid_spec.h"
@@ -11,6 +12,7 @@
 #include <stdlib.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -23,6 +25,18 @@
 
 namespace map_builder::core::test
 {
+/**
+ * The folder of OpenHRP3's sample models, `<dir>/models/openhrp3`, which a checkout does not hold: `<dir>` is the
+ * environment's MAP_BUILDER_SHARED_DIR when set, else the folder the build's MAP_BUILDER_SHARED_DIR names (beside
+ * the checkout). The tests that read it skip when it is absent; test/data/openhrp/ checks the same behaviour.
+ */
+inline std::string openHrpModelsDir()
+{
+  const char* from_environment = std::getenv("MAP_BUILDER_SHARED_DIR");
+  const std::string dir = from_environment && *from_environment ? from_environment : MAP_BUILDER_SHARED_DIR;
+  return dir + "/models/openhrp3";
+}
+
 /// The eight SetGrid values in their order (no validation).
 inline GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny, int hi, int lo)
 {

@@ -593,7 +593,7 @@ TEST(ModelLoaderSampleWorld, InlinedTableFileAlone)
 
 std::string openhrpDir()
 {
-  return std::string(MAP_BUILDER_SHARED_DIR) + "/models/openhrp3/";
+  return test::openHrpModelsDir() + "/";
 }
 
 TEST(ModelLoaderOpenHrp, EveryModelLoadsWithPlausibleBounds)

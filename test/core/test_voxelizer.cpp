@@ -648,7 +648,7 @@ TEST(VoxelizerFast, FixturesMatchReference)
 
 TEST(VoxelizerFast, OpenHrpModelsMatchReference)
 {
-  const std::string dir = std::string(MAP_BUILDER_SHARED_DIR) + "/models/openhrp3";
+  const std::string dir = test::openHrpModelsDir();
   if (!std::filesystem::is_directory(dir))
     GTEST_SKIP() << dir << " is absent";
   int loaded = 0;
