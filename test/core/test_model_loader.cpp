@@ -19,6 +19,7 @@
 #include <limits>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -587,6 +588,236 @@ TEST(ModelLoaderSampleWorld, InlinedTableFileAlone)
   const LoadedModel model = loadModel(modelFile("EnvSampleTable.wrl"));
   EXPECT_EQ(model.mesh.size(), 60u);
   expectBox(model.mesh.bounds(), {-0.6, -0.4, 0}, {0.6, 0.4, 0.72});
+}
+
+// -------------------------------------------------------------------- OpenHRP-style fixtures
+// test/data/openhrp/ holds models written the way OpenHRP3's own are: the Humanoid/Joint/Segment
+// PROTOs each model declares, floors of PROTO'd segments, the quads OpenHRP's scripts generate,
+// a modeller's Y-up export Inline'd by a room. Each test works out by hand what the OpenHRP3
+// models' tests (below) check, so a checkout without those models loses no coverage.
+
+std::string openhrpFixture(const std::string& name)
+{
+  return dataFile("openhrp/" + name);
+}
+
+/// Twice the area of triangle t.
+double doubleArea(const Triangle& t)
+{
+  return (t[1] - t[0]).cross(t[2] - t[0]).norm();
+}
+
+/// Whether the point (x, y) lies inside or on triangle t seen from above.
+bool coversXy(const Triangle& t, double x, double y)
+{
+  auto side = [x, y](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return (b.x() - a.x()) * (y - a.y()) - (b.y() - a.y()) * (x - a.x());
+  };
+  const double s0 = side(t[0], t[1]), s1 = side(t[1], t[2]), s2 = side(t[2], t[0]);
+  return (s0 >= 0 && s1 >= 0 && s2 >= 0) || (s0 <= 0 && s1 <= 0 && s2 <= 0);
+}
+
+TEST(ModelLoaderOpenHrpStyle, FloorOfProtoSegments)
+{
+  // floor_segments.wrl: Joint WAIST at (0.5, 0, -0.1) holds an IndexedFaceSet slab (12), an
+  // Extrusion (ccw FALSE) of a closed 3-corner section (3 side quads + 2 caps = 8) and a Box (12);
+  // joints and segments USE WAIST and BODY again, which must not draw them a second time. The
+  // viewer's nodes and the PROTOs declared but never instanced (sensors with a ROUTE, a
+  // geometry PROTO) add nothing.
+  const LoadedModel model = loadModel(openhrpFixture("floor_segments.wrl"));
+  EXPECT_EQ(model.mesh.size(), 32u);
+  EXPECT_EQ(model.degenerate_triangles, 0u);
+  expectBox(model.mesh.bounds(), {-1.5, -1.5, -0.2}, {4.5, 1.5, 0.1});
+  EXPECT_EQ(inside(model.mesh, {-1.5, -1.5, -0.2}, {4.5, 1.5, 0}).size(), 12u + 2u + 2u)
+      << "the slab, and the bottom faces of the ridge and the strip on its top z = 0";
+  const TriangleMesh ridge = inside(model.mesh, {2.25, -1.5, 0}, {2.75, 1.5, 0.1});
+  EXPECT_EQ(ridge.size(), 8u);
+  expectBox(ridge.bounds(), {2.25, -1.5, 0}, {2.75, 1.5, 0.1});
+  const TriangleMesh strip = inside(model.mesh, {1.4, -1.5, 0}, {1.6, 1.5, 0.02});
+  EXPECT_EQ(strip.size(), 12u);
+  expectBox(strip.bounds(), {1.4, -1.5, 0}, {1.6, 1.5, 0.02});
+}
+
+TEST(ModelLoaderOpenHrpStyle, GeneratedQuadsAndDefUseCrates)
+{
+  // boxes_on_floor.wrl: a floor quad at z = 0 (2), two boxes of 6 quads each (12 each), and a
+  // DEF'd crate with its USE 1 m further along y (12 each).
+  const LoadedModel model = loadModel(openhrpFixture("boxes_on_floor.wrl"));
+  EXPECT_EQ(model.mesh.size(), 50u);
+  EXPECT_EQ(model.degenerate_triangles, 0u);
+  expectBox(model.mesh.bounds(), {-1, -1, 0}, {3, 1, 0.4});
+  EXPECT_EQ(inside(model.mesh, {-1, -1, 0}, {3, 1, 0}).size(), 2u + 4u * 2u)
+      << "the floor, and the bottom faces of the four boxes standing on it";
+  const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes = {
+    { { 0.3, -0.6, 0 }, { 0.5, -0.2, 0.2 } },     // BOX_A
+    { { 1.0, 0.1, 0 }, { 1.3, 0.5, 0.4 } },       // BOX_B
+    { { 2.05, -0.65, 0 }, { 2.35, -0.35, 0.3 } },  // CRATE
+    { { 2.05, 0.35, 0 }, { 2.35, 0.65, 0.3 } },    // USE CRATE
+  };
+  for (const auto& [lo, hi] : boxes)
+  {
+    const TriangleMesh box = inside(model.mesh, lo, hi);
+    EXPECT_EQ(box.size(), 12u) << lo.transpose();
+    expectBox(box.bounds(), lo, hi);
+  }
+}
+
+TEST(ModelLoaderOpenHrpStyle, BoxesOnFloorCellsByHand)
+{
+  // boxes_on_floor.wrl on a 0.1 m grid whose cell planes, at 0.025 + 0.1 n in x, y and z, meet
+  // none of its faces (all on multiples of 0.05): origin (-1.175, -1.175), 43 x 23 cells, layers
+  // k = 0..6 of z [-0.175 + 0.1 k, -0.075 + 0.1 k]. Coordinate c lies in cell floor((c + 1.175) / 0.1)
+  // along x and y, and in layer floor((c + 0.175) / 0.1) along z. A closed box's surface occupies
+  // the cells overlapping the box except those strictly inside it:
+  //   FLOOR   z = 0 in layer 1; x [-1, 3] -> i 1..41, y [-1, 1] -> j 1..21:       41 * 21 = 861
+  //   BOX_A   i 14..16 (15 inside), j 5..9 (6..8), k 1..3 (2):           3*5*3 - 1*3*1 =  42
+  //   BOX_B   i 21..24 (22..23), j 12..16 (13..15), k 1..5 (2..4):       4*5*5 - 2*3*3 =  82
+  //   CRATE   i 32..35 (33..34), j 5..8 (6..7), k 1..4 (2..3):           4*4*4 - 2*2*2 =  56
+  //   USE     i 32..35 (33..34), j 15..18 (16..17), k 1..4 (2..3):                       56
+  // Each box's layer 1 (3*5, 4*5, 4*4 and 4*4 cells) is also the floor's: 861 + 27 + 62 + 40 + 40 = 1030.
+  const LoadedModel model = loadModel(openhrpFixture("boxes_on_floor.wrl"));
+  const GridSpec spec = test::makeSpec(-1.175, -1.175, 0.025, 0.1, 43, 23, 5, 2);
+  auto shell = [](int i, int j, int k, int i0, int i1, int j0, int j1, int k0, int k1) {
+    const bool overlaps = i >= i0 && i <= i1 && j >= j0 && j <= j1 && k >= k0 && k <= k1;
+    const bool within = i > i0 && i < i1 && j > j0 && j < j1 && k > k0 && k < k1;
+    return overlaps && !within;
+  };
+  const DenseGrid grid = FastVoxelizer().voxelize(model.mesh, spec);
+  std::size_t occupied = 0, wrong = 0;
+  for (int k = 0; k < spec.nz(); ++k)
+    for (int j = 0; j < spec.ny(); ++j)
+      for (int i = 0; i < spec.nx(); ++i)
+      {
+        const bool floor = k == 1 && i >= 1 && i <= 41 && j >= 1 && j <= 21;
+        const bool expected = floor || shell(i, j, k, 14, 16, 5, 9, 1, 3) || shell(i, j, k, 21, 24, 12, 16, 1, 5) ||
+                              shell(i, j, k, 32, 35, 5, 8, 1, 4) || shell(i, j, k, 32, 35, 15, 18, 1, 4);
+        if (grid.occupied(i, j, k) != expected && ++wrong <= 10)
+          ADD_FAILURE() << "cell " << i << " " << j << " " << k << " expected " << expected;
+        occupied += grid.occupied(i, j, k);
+      }
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_EQ(occupied, 1030u);
+}
+
+TEST(ModelLoaderOpenHrpStyle, WedgeRidgeUnevenPatchAndConcavePlate)
+{
+  // ramps_on_floor.wrl: floor quad (2), a wedge whose collapsed low end makes 4 of its 12
+  // triangles zero-area, a trapezoid ridge (12), an uneven patch of 12 triangles (ccw FALSE, a
+  // repeated point) and an L-shaped concave hexagon (convex FALSE, 4 triangles).
+  const LoadedModel model = loadModel(openhrpFixture("ramps_on_floor.wrl"));
+  EXPECT_EQ(model.mesh.size(), 2u + 12u + 12u + 12u + 4u);
+  EXPECT_EQ(model.degenerate_triangles, 4u);
+  expectBox(model.mesh.bounds(), {-1, -1, -0.02}, {3, 1, 0.25});
+
+  const TriangleMesh wedge = inside(model.mesh, {0.2, -0.25, 0}, {0.6, 0.25, 0.08});
+  EXPECT_EQ(wedge.size(), 12u);
+  EXPECT_EQ(wedge.degenerateCount(), 4u) << "one per side, two for the collapsed end";
+  expectBox(wedge.bounds(), {0.2, -0.25, 0}, {0.6, 0.25, 0.08});
+  double wedge_area = 0;
+  for (const Triangle& t : wedge.triangles)
+    wedge_area += doubleArea(t) / 2;
+  // Slope 0.4 x 0.5 tilted by 0.08 over 0.4, bottom 0.4 x 0.5, high end 0.5 x 0.08, two sides 0.4 x 0.08 / 2.
+  EXPECT_NEAR(wedge_area, 0.5 * std::hypot(0.4, 0.08) + 0.2 + 0.04 + 2 * 0.016, 1e-6);
+
+  const TriangleMesh ridge = inside(model.mesh, {1.0, -0.4, 0}, {1.8, 0.4, 0.06});
+  EXPECT_EQ(ridge.size(), 12u);
+  expectBox(ridge.bounds(), {1.0, -0.4, 0}, {1.8, 0.4, 0.06});
+
+  const TriangleMesh patch = inside(model.mesh, {2.0, -0.4, -0.02}, {2.6, 0.4, 0.03});
+  EXPECT_EQ(patch.size(), 12u);
+  EXPECT_EQ(patch.degenerateCount(), 0u);
+  expectBox(patch.bounds(), {2.0, -0.4, -0.02}, {2.6, 0.4, 0.03});
+
+  // The L: its triangles cover 0.2 m^2, points of both its arms once and the notch never (a fan from
+  // its first point would cover (-0.55, -0.45) and 0.36 m^2).
+  const TriangleMesh shelf = inside(model.mesh, {-0.8, -0.8, 0.25}, {-0.2, -0.2, 0.25});
+  ASSERT_EQ(shelf.size(), 4u);
+  double shelf_area = 0;
+  for (const Triangle& t : shelf.triangles)
+    shelf_area += doubleArea(t) / 2;
+  EXPECT_NEAR(shelf_area, 0.2, 1e-6);
+  for (const auto& [x, y, times] : std::vector<std::tuple<double, double, int>>{
+           { -0.73, -0.66, 1 }, { -0.31, -0.71, 1 }, { -0.67, -0.29, 1 }, { -0.55, -0.45, 0 }, { -0.29, -0.27, 0 } })
+  {
+    int covered = 0;
+    for (const Triangle& t : shelf.triangles)
+      covered += coversXy(t, x, y);
+    EXPECT_EQ(covered, times) << "(" << x << ", " << y << ")";
+  }
+}
+
+TEST(ModelLoaderOpenHrpStyle, ModellerExportTurnedZUpAndScaled)
+{
+  // cabinet.wrl: authored Y up in modeller units; translation (1.5, -0.5, 0), +90 deg about x and
+  // scale 0.02 put the modeller's (x, y, z) at (1.5 + 0.02 x, -0.5 - 0.02 z, 0.02 y). Six boards of
+  // 12 triangles and an octagonal knob of 28.
+  const LoadedModel model = loadModel(openhrpFixture("cabinet.wrl"));
+  EXPECT_EQ(model.mesh.size(), 6u * 12u + 28u);
+  EXPECT_EQ(model.degenerate_triangles, 0u);
+  expectBox(model.mesh.bounds(), {1.5, -0.9, 0}, {2.3, -0.44, 0.72});
+  // A part's box also holds the faces of its neighbours that lie in its planes.
+  const std::vector<std::tuple<const char*, Eigen::Vector3d, Eigen::Vector3d, std::size_t>> parts = {
+    { "board-top and the tops of left, right and back (z = 0.68)", { 1.5, -0.9, 0.68 }, { 2.3, -0.5, 0.72 },
+      12 + 3 * 2 },
+    { "board-shelf", { 1.54, -0.88, 0.32 }, { 2.26, -0.5, 0.34 }, 12 },
+    { "board-door, the knob's octagon and the shelf's front (y = -0.5) on it", { 1.54, -0.5, 0 }, { 2.26, -0.48, 0.68 },
+      12 + 6 + 2 },
+    { "knob-1", { 2.15, -0.48, 0.31 }, { 2.21, -0.44, 0.37 }, 16 + 2 * 6 },
+  };
+  for (const auto& [name, lo, hi, triangles] : parts)
+  {
+    const TriangleMesh part = inside(model.mesh, lo, hi);
+    EXPECT_EQ(part.size(), triangles) << name;
+    expectBox(part.bounds(), lo, hi);
+  }
+}
+
+TEST(ModelLoaderOpenHrpStyle, InlineInsideAPrototypedSegment)
+{
+  // room_with_cabinet.wrl: Joint root at (-1, 0.5, 0) holds a Segment whose first child Inlines
+  // cabinet.wrl (relative to the room's folder) and whose second is a 4 x 3 x 0.02 plate drawn
+  // through a geometry PROTO, 0.01 below the Joint's origin.
+  const LoadedModel cabinet = loadModel(openhrpFixture("cabinet.wrl"));
+  const LoadedModel room = loadModel(openhrpFixture("room_with_cabinet.wrl"));
+  ASSERT_EQ(room.mesh.size(), cabinet.mesh.size() + 12u);
+  EXPECT_EQ(room.degenerate_triangles, 0u);
+  const Eigen::Vector3d offset(-1, 0.5, 0);
+  for (std::size_t t = 0; t < cabinet.mesh.size(); ++t)
+    for (int v = 0; v < 3; ++v)
+      EXPECT_LT((room.mesh.triangles[t][v] - (cabinet.mesh.triangles[t][v] + offset)).norm(), 1e-6)
+          << "triangle " << t << " vertex " << v;
+  TriangleMesh plate;
+  plate.triangles.assign(room.mesh.triangles.begin() + std::ptrdiff_t(cabinet.mesh.size()), room.mesh.triangles.end());
+  expectBox(plate.bounds(), {-3, -1, -0.02}, {1, 2, 0});
+  expectBox(room.mesh.bounds(), {-3, -1, -0.02}, {1.3, 2, 0.72});
+}
+
+TEST(ModelLoaderOpenHrpStyle, JointTransformFieldsThroughTheProto)
+{
+  // joint_pose.wrl: Joint ARM with center (1, 0, 0), scaleOrientation +90 deg about z, scale
+  // (1, 3, 1), rotation +90 deg about y and translation (0, 0, 2), a Joint nested in it, and the
+  // Humanoid turned +90 deg about z and moved by (10, 0, 0). The header works the bounds out; with
+  // scaleOrientation ignored LINK would span x [8.5, 11.5] and z [2, 4], with center ignored
+  // y [-0.5, 0.5] and z [-1, 5].
+  const LoadedModel model = loadModel(openhrpFixture("joint_pose.wrl"));
+  ASSERT_EQ(model.mesh.size(), 24u);
+  expectBox(model.mesh.bounds(), {9.5, 0.5, 2}, {10.5, 1.6, 8});
+  TriangleMesh link, tool;
+  link.triangles.assign(model.mesh.triangles.begin(), model.mesh.triangles.begin() + 12);
+  tool.triangles.assign(model.mesh.triangles.begin() + 12, model.mesh.triangles.end());
+  expectBox(link.bounds(), {9.5, 0.5, 2}, {10.5, 1.5, 8});
+  expectBox(tool.bounds(), {9.9, 1.4, 4.7}, {10.1, 1.6, 5.3});
+}
+
+TEST(ModelLoaderOpenHrpStyle, ExternProtoFromARelativeUrl)
+{
+  // extern_protos.wrl declares Joint, Segment and Humanoid by EXTERNPROTO from
+  // protos/hrp_protos.wrl: Humanoid at z = 1, Joint at x = 2, a unit Box.
+  const LoadedModel model = loadModel(openhrpFixture("extern_protos.wrl"));
+  EXPECT_EQ(model.mesh.size(), 12u);
+  expectBox(model.mesh.bounds(), {1.5, -0.5, 0.5}, {2.5, 0.5, 1.5});
+  // The PROTO file alone declares, and so draws, nothing.
+  expectLoadError(openhrpFixture("protos/hrp_protos.wrl"), {"no geometry"});
 }
 
 // --------------------------------------------------------------------------- OpenHRP3 models

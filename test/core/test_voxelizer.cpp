@@ -646,6 +646,19 @@ TEST(VoxelizerFast, FixturesMatchReference)
   EXPECT_GE(loaded, 8);
 }
 
+// The models of test/data/openhrp/, written as OpenHRP3's are: zero-thickness floors, quads, wedges with zero-area
+// triangles, an uneven patch, thin boards turned Z up and scaled, Joints with every Transform field. Named one by one,
+// so that one failing to load fails here rather than being passed over as a rejection fixture.
+TEST(VoxelizerFast, OpenHrpStyleFixturesMatchReference)
+{
+  const std::string dir = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/openhrp/";
+  for (const char* name : { "floor_segments.wrl", "boxes_on_floor.wrl", "ramps_on_floor.wrl", "room_with_cabinet.wrl",
+                            "joint_pose.wrl", "extern_protos.wrl" })
+    checkAgainstReference(name, loadModel(dir + name).mesh, {0.1, 0.05});
+  // Boards 0.02 to 0.04 m thick, at cells of their thickness.
+  checkAgainstReference("cabinet.wrl", loadModel(dir + "cabinet.wrl").mesh, {0.1, 0.05, 0.02});
+}
+
 TEST(VoxelizerFast, OpenHrpModelsMatchReference)
 {
   const std::string dir = test::openHrpModelsDir();
