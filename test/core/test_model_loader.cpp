@@ -822,16 +822,25 @@ TEST(ModelLoaderOpenHrpStyle, ExternProtoFromARelativeUrl)
 
 // --------------------------------------------------------------------------- OpenHRP3 models
 
+// OpenHRP3's own sample models, where present (see test::openHrpModelsDir()); each test below is an
+// extra on real files of a behaviour that a ModelLoaderOpenHrpStyle test checks on test/data/openhrp/.
+
 std::string openhrpDir()
 {
   return test::openHrpModelsDir() + "/";
+}
+
+/// Why an OpenHRP3 models test skips, naming the test that checks the same on the repository's fixtures.
+std::string absentBut(const std::string& covered_by)
+{
+  return openhrpDir() + " is absent; " + covered_by + " checks the same on the repository's fixtures";
 }
 
 TEST(ModelLoaderOpenHrp, EveryModelLoadsWithPlausibleBounds)
 {
   if (!std::filesystem::is_directory(openhrpDir()))
   {
-    GTEST_SKIP() << openhrpDir() << " is absent";
+    GTEST_SKIP() << absentBut("ModelLoaderOpenHrpStyle.* (every model in test/data/openhrp/)");
   }
   std::size_t files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(openhrpDir()))
@@ -861,7 +870,7 @@ TEST(ModelLoaderOpenHrp, KnownFloors)
 {
   if (!std::filesystem::is_directory(openhrpDir()))
   {
-    GTEST_SKIP() << openhrpDir() << " is absent";
+    GTEST_SKIP() << absentBut("ModelLoaderOpenHrpStyle.FloorOfProtoSegments (test/data/openhrp/floor_segments.wrl)");
   }
   // longfloor.wrl: one 12-triangle IndexedFaceSet box x [-2, 5], y [-2, 2], z [-0.1, 0.1] under a
   // Joint at z = -0.1.
@@ -880,7 +889,8 @@ TEST(ModelLoaderOpenHrp, FurnitureInlinesDesk)
 {
   if (!std::filesystem::is_directory(openhrpDir()))
   {
-    GTEST_SKIP() << openhrpDir() << " is absent";
+    GTEST_SKIP() << absentBut("ModelLoaderOpenHrpStyle.InlineInsideAPrototypedSegment "
+                              "(test/data/openhrp/room_with_cabinet.wrl)");
   }
   // furniture.wrl holds nothing but an identity Transform around Inline "desk.wrl".
   const LoadedModel desk = loadModel(openhrpDir() + "desk.wrl");

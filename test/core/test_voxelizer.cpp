@@ -659,11 +659,13 @@ TEST(VoxelizerFast, OpenHrpStyleFixturesMatchReference)
   checkAgainstReference("cabinet.wrl", loadModel(dir + "cabinet.wrl").mesh, {0.1, 0.05, 0.02});
 }
 
+// An extra on OpenHRP3's own sample models, where present (see test::openHrpModelsDir()).
 TEST(VoxelizerFast, OpenHrpModelsMatchReference)
 {
   const std::string dir = test::openHrpModelsDir();
   if (!std::filesystem::is_directory(dir))
-    GTEST_SKIP() << dir << " is absent";
+    GTEST_SKIP() << dir << " is absent; VoxelizerFast.OpenHrpStyleFixturesMatchReference checks the same on the "
+                           "repository's fixtures (test/data/openhrp/)";
   int loaded = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir))
   {
