@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Launch smoke test from the install space: a private roscore, map_builder.launch with an
-# initial grid, then the latched map, a set_grid and a fit_grid call. Exits non-zero on any failure.
+# initial grid, then the latched map, a set_grid and a fit_grid call; and no installed executable
+# links FCL. Exits non-zero on any failure.
 set -euo pipefail
 install_space="$1"
 set +u
@@ -15,6 +16,13 @@ pids=()
 trap 'for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done; wait 2>/dev/null || true' EXIT
 share=$(rospack find map_builder)
 case "$share" in "$install_space"/*) ;; *) echo "map_builder found at $share, not in $install_space"; exit 1 ;; esac
+# FCL is the reference of the tests and the benchmark only: the installed node, nodelet and CLI
+# must not load it (doc/layout.md).
+for binary in "$install_space"/lib/map_builder/map_builder_node "$install_space"/lib/map_builder/map_builder_cli \
+  "$install_space"/lib/libmap_builder_nodelet.so; do
+  [ -e "$binary" ] || { echo "not installed: $binary"; exit 1; }
+  if ldd "$binary" | grep -q 'libfcl'; then echo "$binary links FCL:"; ldd "$binary" | grep fcl; exit 1; fi
+done
 roscore -p "$port" >"$ROS_LOG_DIR/roscore.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do rostopic list >/dev/null 2>&1 && break; sleep 0.2; done
