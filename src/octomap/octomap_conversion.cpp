@@ -17,13 +17,12 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <istream>
 #include <memory>
 #include <new>
-#include <sstream>
 #include <streambuf>
 #include <string>
 #include <vector>
@@ -1123,53 +1122,6 @@ std::int8_t* advanced(std::int8_t* stream, std::uint64_t count, std::size_t size
 }
 }  // namespace
 
-KeyAxis::KeyAxis(const octomap::OcTree& lattice, const GridSpec& spec, int axis, const char* caller)
-{
-  const int count = axis == 0 ? spec.nx() : axis == 1 ? spec.ny() : spec.nz();
-  keys_.resize(std::size_t(std::max(count, 0)));
-  for (int c = 0; c < count; ++c)
-  {
-    const double value = cellCenter(spec, axis == 0 ? c : 0, axis == 1 ? c : 0, axis == 2 ? c : 0)[axis];
-    octomap::key_type key;
-    if (!lattice.coordToKeyChecked(value, key))
-    {
-      std::ostringstream msg;
-      msg.precision(17);
-      msg << caller << ": cell centre " << "xyz"[axis] << " = " << value << " m (cell " << c
-          << ") lies outside OctoMap's key range for resolution " << lattice.getResolution() << " m";
-      throw GridSpecError(msg.str());
-    }
-    keys_[std::size_t(c)] = key;
-  }
-  if (keys_.empty())
-    return;
-  // Centres grow with the cell index, and so (floor of a product) do their keys.
-  first_key_ = keys_.front();
-  const int last_key = keys_.back();
-  cell_begin_.resize(std::size_t(last_key - first_key_ + 2));
-  int cell = 0;
-  for (int key = first_key_; key <= last_key + 1; ++key)
-  {
-    while (cell < count && keys_[std::size_t(cell)] < key)
-      ++cell;
-    cell_begin_[std::size_t(key - first_key_)] = cell;
-  }
-  // A shared key and a skipped one can balance out, so every key is checked.
-  contiguous_ = true;
-  for (int c = 0; c < count; ++c)
-    contiguous_ = contiguous_ && keys_[std::size_t(c)] == first_key_ + c;
-}
-
-KeyLattice::KeyLattice(const GridSpec& spec, const char* caller)
-{
-  const octomap::OcTree lattice(spec.grid_size);
-  for (int a = 0; a < 3; ++a)
-    axis[a] = KeyAxis(lattice, spec, a, caller);
-  resolution = lattice.getResolution();
-  occupied_log = lattice.getClampingThresMaxLog();
-  free_log = lattice.getClampingThresMinLog();
-}
-
 SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level,
                             const std::array<int, 3>& cube, const SubtreeAllocator& allocate, int threads)
 {
@@ -1395,24 +1347,6 @@ OctomapPayload serializeOctomap(const DenseGrid& grid, bool binary, bool full, i
                                 const OctomapHeadroom& headroom)
 {
   return serializeGrid(grid, binary, full, threads, "serializeOctomap", headroom);
-}
-
-bool isLatticeAligned(const GridSpec& spec)
-{
-  const double g = spec.grid_size;
-  if (!(g > 0.0) || !std::isfinite(g))
-  {
-    return false;
-  }
-  for (const double origin : { spec.origin_x, spec.origin_y, spec.origin_z })
-  {
-    const double cells = origin / g;
-    if (!std::isfinite(cells) || std::abs(cells - std::round(cells)) > 1e-9)
-    {
-      return false;
-    }
-  }
-  return true;
 }
 
 }  // namespace map_builder::core
