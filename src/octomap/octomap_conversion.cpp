@@ -3,6 +3,7 @@
 #include "map_builder/util/errors.h"
 
 #include "octomap/internal/octomap_blocks.h"
+#include "octomap/internal/payload_memory.h"
 #include "voxel/internal/voxelizer_internal.h"
 
 #if defined(__SSE2__)
@@ -13,8 +14,6 @@
 #define MAP_BUILDER_SSSE3_GATHER 1
 #endif
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
@@ -22,7 +21,6 @@
 #include <functional>
 #include <istream>
 #include <memory>
-#include <new>
 #include <streambuf>
 #include <string>
 #include <vector>
@@ -1088,33 +1086,6 @@ private:
   std::vector<SubtreeCounts> children_;
 };
 
-/// Asks for transparent huge pages for a large buffer about to be written whole: a fault per 2 MiB
-/// instead of per 4 KiB saves a third of the time the writing takes.
-void adviseHugePages(void* data, std::size_t bytes)
-{
-#if defined(MADV_HUGEPAGE)
-  constexpr std::size_t HUGE_PAGE = std::size_t(2) << 20;
-  if (bytes >= 4 * HUGE_PAGE)
-  {
-    const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(data) + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
-    const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(HUGE_PAGE - 1);
-    if (end > begin)
-      madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // advice only: failure changes nothing
-  }
-#else
-  (void)data;
-  (void)bytes;
-#endif
-}
-
-/// Sizes a stream exactly; its bytes are then written, never read first.
-void allocateStream(PayloadBytes& stream, std::size_t bytes, std::size_t headroom)
-{
-  stream = PayloadBytes(bytes, headroom, UNINITIALIZED);
-  adviseHugePages(stream.data(), bytes);
-}
-
-
 /// Where a stream ends up after `count` units of `size` bytes (nullptr stays nullptr).
 std::int8_t* advanced(std::int8_t* stream, std::uint64_t count, std::size_t size)
 {
@@ -1249,34 +1220,6 @@ OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::v
     subtree.full.reset();
   });
   return payload;
-}
-
-ReleasedBytes::ReleasedBytes(std::size_t size) : size_(size)
-{
-  // Below this the heap serves better: a mapping costs a system call and whole pages.
-  constexpr std::size_t MAPPED_MIN_BYTES = std::size_t(256) << 10;
-  if (size < MAPPED_MIN_BYTES)
-  {
-    data_ = size ? new std::int8_t[size] : nullptr;
-    return;
-  }
-  void* pages = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-  if (pages == MAP_FAILED)
-    throw std::bad_alloc();
-  data_ = static_cast<std::int8_t*>(pages);
-  mapped_ = true;
-  adviseHugePages(data_, size);
-}
-
-void ReleasedBytes::reset()
-{
-  if (mapped_)
-    munmap(data_, size_);
-  else
-    delete[] data_;
-  data_ = nullptr;
-  size_ = 0;
-  mapped_ = false;
 }
 
 }  // namespace detail

@@ -7,6 +7,7 @@
 #include "map_builder/octomap/octomap_conversion.h"
 
 #include "octomap/internal/key_lattice.h"
+#include "octomap/internal/payload_memory.h"
 
 #include <array>
 #include <cstdint>
@@ -78,44 +79,6 @@ using SubtreeAllocator = std::function<std::pair<std::int8_t*, std::int8_t*>(con
  */
 SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level,
                             const std::array<int, 3>& cube, const SubtreeAllocator& allocate, int threads);
-
-/**
- * Bytes whose memory goes back to the system as soon as they are freed (mapped pages, not the
- * heap, above a few pages): the tiled build holds every tile's subtree until they are joined, and
- * each one freed as it is copied keeps the peak near one copy of the payloads.
- */
-class ReleasedBytes
-{
-public:
-  ReleasedBytes() = default;
-  /// `size` bytes, contents unspecified. @throws std::bad_alloc.
-  explicit ReleasedBytes(std::size_t size);
-  ~ReleasedBytes() { reset(); }
-  ReleasedBytes(ReleasedBytes&& other) noexcept { swap(other); }
-  ReleasedBytes& operator=(ReleasedBytes&& other) noexcept
-  {
-    ReleasedBytes(std::move(other)).swap(*this);
-    return *this;
-  }
-  ReleasedBytes(const ReleasedBytes&) = delete;
-  ReleasedBytes& operator=(const ReleasedBytes&) = delete;
-
-  std::int8_t* data() { return data_; }
-  const std::int8_t* data() const { return data_; }
-  std::size_t size() const { return size_; }
-  void reset();
-
-private:
-  void swap(ReleasedBytes& other) noexcept
-  {
-    std::swap(data_, other.data_);
-    std::swap(size_, other.size_);
-    std::swap(mapped_, other.mapped_);
-  }
-  std::int8_t* data_ = nullptr;
-  std::size_t size_ = 0;
-  bool mapped_ = false;
-};
 
 /// A cube of one level, and its serialised subtree, as the tiled build collects them.
 struct CubeSubtree
