@@ -2,6 +2,7 @@
 
 #include "map_builder/util/errors.h"
 
+#include "octomap/internal/node_states.h"
 #include "octomap/internal/octomap_blocks.h"
 #include "octomap/internal/payload_memory.h"
 #include "voxel/internal/voxelizer_internal.h"
@@ -38,8 +39,6 @@
 // Keys need not be consecutive: half a cell off the lattice two cells can share a key and the
 // next key stays empty; the cells of each key are ORed, an empty key is absent (unknown).
 
-static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the child-state arithmetic reads 8 states as one word");
-
 namespace map_builder::core
 {
 namespace detail
@@ -51,59 +50,10 @@ constexpr unsigned TILE_LEVEL = 6;
 /// Grids of fewer cells are serialised on one thread: starting one costs more than it saves.
 constexpr std::uint64_t PARALLEL_MIN_CELLS = std::uint64_t(1) << 18;
 
-constexpr std::uint64_t BYTE_ONES = 0x0101010101010101ULL;
-
 /// Bit 0 of each byte of `bits` (the others zero), gathered into bits 0..7 (byte i to bit i).
 inline unsigned gatherByteBits(std::uint64_t bits)
 {
   return unsigned((bits * 0x0102040810204080ULL) >> 56);
-}
-
-inline std::uint64_t loadStates(const std::uint8_t* states)
-{
-  std::uint64_t v;
-  std::memcpy(&v, states, sizeof(v));
-  return v;
-}
-
-/// The state of a parent from its eight children's states `v` (one per byte, child order):
-/// absent if all are, a leaf if all are that leaf, else inner, occupied if any child is.
-inline std::uint8_t parentState(std::uint64_t v)
-{
-  if (v == ABSENT * BYTE_ONES)
-    return ABSENT;
-  if (v == 0)
-    return 0;
-  if (v == BYTE_ONES)
-    return OCCUPIED;
-  return std::uint8_t(MIXED | ((v & BYTE_ONES) != 0 ? OCCUPIED : 0));
-}
-
-/// How many of the eight children `v` are present (not ABSENT, the only state with bit 2).
-inline unsigned presentChildren(std::uint64_t v)
-{
-  return 8u - unsigned((((v >> 2) & BYTE_ONES) * BYTE_ONES) >> 56);  // the sum of the 0/1 bytes
-}
-
-/// Bit c set for each OctoMap child c (bit 0 from x, bit 1 from y, bit 2 from z) of a block whose
-/// children lie inside the grid on the given sides: per axis bit 0 for the low child, bit 1 for the
-/// high one.
-inline std::uint8_t childPresence(unsigned x_sides, unsigned y_sides, unsigned z_sides)
-{
-  static constexpr std::uint8_t X[4] = { 0x00, 0x55, 0xAA, 0xFF }, Y[4] = { 0x00, 0x33, 0xCC, 0xFF },
-                                Z[4] = { 0x00, 0x0F, 0xF0, 0xFF };
-  return std::uint8_t(X[x_sides] & Y[y_sides] & Z[z_sides]);
-}
-
-/// How many of a block's two keys along an axis are present, by its sides.
-constexpr std::uint8_t SIDE_COUNT[4] = { 0, 1, 1, 2 };
-
-/// A level-1 block's state from its present cells and the occupied ones: only eight alike cells make a leaf.
-inline std::uint8_t cellsState(std::uint8_t present, std::uint8_t mask)
-{
-  if (present == 0)
-    return ABSENT;
-  return present == 0xFF && (mask == 0 || mask == 0xFF) ? std::uint8_t(mask & 1) : std::uint8_t(MIXED | (mask != 0));
 }
 
 /// Bits 0-3 of `bits` moved to bits 0, 2, 4 and 6.

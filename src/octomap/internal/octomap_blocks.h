@@ -2,14 +2,17 @@
 
 // The OctoMap of doc/contract.md section 4 serialised cube by cube (not installed): shared by
 // serializeOctomap() (the whole grid at once) and the tiled build (one key-aligned block of the
-// grid at a time, then the blocks' subtrees joined under the root).
+// grid at a time, then the blocks' subtrees joined under the root). What it is built on has headers
+// of its own: the key lattice, the node states and the memory the streams are written into.
 
 #include "map_builder/octomap/octomap_conversion.h"
 
 #include "octomap/internal/key_lattice.h"
+#include "octomap/internal/node_states.h"
 #include "octomap/internal/payload_memory.h"
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <utility>
@@ -21,12 +24,6 @@ namespace detail
 {
 /// Depth of every OcTree: the root is the cube of level 16, a leaf of resolution g is level 0.
 constexpr unsigned TREE_DEPTH = 16;
-
-/// The state of a key-aligned cube. Without MIXED or ABSENT it is a cube fully covered by cells of
-/// one value (0 free, 1 occupied), i.e. a pruned leaf. ABSENT never combines with another bit.
-constexpr std::uint8_t OCCUPIED = 1;  // some cell below is occupied (inner nodes hold the max)
-constexpr std::uint8_t MIXED = 2;     // mixed values or partly outside the grid: an inner node
-constexpr std::uint8_t ABSENT = 4;    // no cell below: no node
 
 /// Bytes of one node in writeData()'s stream: the float log-odds, then the child bit mask.
 constexpr std::size_t FULL_NODE_BYTES = sizeof(float) + 1;
