@@ -1,5 +1,8 @@
 #include "map_builder/octomap/octree_stream.h"
 
+#include "octomap/internal/node_writer.h"
+#include "octomap/internal/octomap_blocks.h"
+
 #include <octomap/OcTree.h>
 
 #include <algorithm>
@@ -10,8 +13,6 @@ namespace map_builder::core
 {
 namespace
 {
-constexpr std::size_t FULL_RECORD_BYTES = sizeof(float) + 1;
-
 /// First pass: whether each inner node (numbered in stream order) has an occupied leaf below it.
 /// The full stream gives an inner node's value before its children, the binary stream after them.
 class InnerOccupancy
@@ -46,7 +47,7 @@ public:
   {
     std::memcpy(occupied_, &occupied_log, sizeof(float));
     std::memcpy(free_, &free_log, sizeof(float));
-    buffer_.resize(std::max(FULL_RECORD_BYTES, chunk_bytes - chunk_bytes % FULL_RECORD_BYTES));
+    buffer_.resize(std::max(detail::FULL_NODE_BYTES, chunk_bytes - chunk_bytes % detail::FULL_NODE_BYTES));
   }
 
   void inner(unsigned, int, int, int, std::uint16_t codes)
@@ -72,10 +73,8 @@ private:
   {
     if (used_ == buffer_.size())
       flush();
-    std::int8_t* out = buffer_.data() + used_;
-    std::memcpy(out, occupied ? occupied_ : free_, sizeof(float));
-    out[sizeof(float)] = std::int8_t(mask);
-    used_ += FULL_RECORD_BYTES;
+    detail::writeFullRecord(buffer_.data() + used_, occupied ? occupied_ : free_, mask);
+    used_ += detail::FULL_NODE_BYTES;
   }
   void flush()
   {

@@ -31,6 +31,15 @@ constexpr std::uint8_t spreadNibble(unsigned bits)
   return std::uint8_t((bits & 1) | (bits & 2) << 1 | (bits & 4) << 2 | (bits & 8) << 3);
 }
 
+/// One node of writeData()'s stream at `out`: the float log-odds at `log_odds` (native byte order, as OctoMap
+/// writes it), then the child bit mask (bit c set when child c exists). Returns the byte after the record.
+inline std::int8_t* writeFullRecord(std::int8_t* out, const void* log_odds, std::uint8_t child_mask)
+{
+  std::memcpy(out, log_odds, sizeof(float));
+  out[sizeof(float)] = std::int8_t(child_mask);
+  return out + FULL_NODE_BYTES;
+}
+
 /// Writes nodes into the two streams (either may be absent) as OccupancyOcTreeBase::writeBinaryNode()
 /// (two bytes of 2-bit child codes per inner node, children 0-3 then 4-7: 01 free leaf, 10 occupied
 /// leaf, 11 inner, 00 none) and OcTreeBaseImpl::writeNodesRecurs() (float log-odds and child mask
@@ -52,11 +61,8 @@ public:
     std::vector<std::int8_t> table(256 * 8 * FULL_NODE_BYTES);
     std::int8_t* leaf = table.data();
     for (unsigned mask = 0; mask < 256; ++mask)
-      for (unsigned c = 0; c < 8; ++c, leaf += FULL_NODE_BYTES)
-      {
-        std::memcpy(leaf, ((mask >> c) & 1) ? &lattice.occupied_log : &lattice.free_log, sizeof(float));
-        leaf[sizeof(float)] = 0;
-      }
+      for (unsigned c = 0; c < 8; ++c)
+        leaf = writeFullRecord(leaf, ((mask >> c) & 1) ? &lattice.occupied_log : &lattice.free_log, 0);
     return table;
   }
 
@@ -122,9 +128,7 @@ public:
 private:
   std::int8_t* record(std::int8_t* full, std::uint8_t state, std::uint8_t child_mask) const
   {
-    std::memcpy(full, (state & OCCUPIED) ? occupied_value_ : free_value_, sizeof(float));
-    full[sizeof(float)] = std::int8_t(child_mask);
-    return full + FULL_NODE_BYTES;
+    return writeFullRecord(full, (state & OCCUPIED) ? occupied_value_ : free_value_, child_mask);
   }
 
   std::int8_t* binary_;  // nullptr: not written
