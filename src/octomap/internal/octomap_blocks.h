@@ -2,14 +2,17 @@
 
 // The OctoMap of doc/contract.md section 4 serialised cube by cube (not installed): shared by
 // serializeOctomap() (the whole grid at once) and the tiled build (one key-aligned block of the
-// grid at a time, then the blocks' subtrees joined under the root).
+// grid at a time, then the blocks' subtrees joined under the root). What it is built on has headers
+// of its own: the key lattice, the node states and the memory the streams are written into.
 
-#include "map_builder/geometry/grid_spec.h"
 #include "map_builder/octomap/octomap_conversion.h"
 
-#include <octomap/OcTree.h>
+#include "octomap/internal/key_lattice.h"
+#include "octomap/internal/node_states.h"
+#include "octomap/internal/payload_memory.h"
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <utility>
@@ -22,65 +25,8 @@ namespace detail
 /// Depth of every OcTree: the root is the cube of level 16, a leaf of resolution g is level 0.
 constexpr unsigned TREE_DEPTH = 16;
 
-/// The state of a key-aligned cube. Without MIXED or ABSENT it is a cube fully covered by cells of
-/// one value (0 free, 1 occupied), i.e. a pruned leaf. ABSENT never combines with another bit.
-constexpr std::uint8_t OCCUPIED = 1;  // some cell below is occupied (inner nodes hold the max)
-constexpr std::uint8_t MIXED = 2;     // mixed values or partly outside the grid: an inner node
-constexpr std::uint8_t ABSENT = 4;    // no cell below: no node
-
 /// Bytes of one node in writeData()'s stream: the float log-odds, then the child bit mask.
 constexpr std::size_t FULL_NODE_BYTES = sizeof(float) + 1;
-
-/**
- * One axis of a grid in OctoMap's key space: the key coordToKey() gives each cell centre, which
- * never decreases with the cell index. Off the half-cell shift the keys are consecutive; at it,
- * floor rounding can give two neighbours one key and skip the next key, so a key holds 0, 1 or
- * 2 cells. The cells of any key range are consecutive.
- */
-class KeyAxis
-{
-public:
-  KeyAxis() = default;
-  /// @throws GridSpecError naming `caller` when a cell centre has no key.
-  KeyAxis(const octomap::OcTree& lattice, const GridSpec& spec, int axis, const char* caller);
-
-  /// The smallest and the largest key of a cell centre.
-  int firstKey() const { return first_key_; }
-  int lastKey() const { return first_key_ + int(cell_begin_.size()) - 2; }
-  int cellCount() const { return int(keys_.size()); }
-  int keyOf(int cell) const { return keys_[std::size_t(cell)]; }
-  /// True when cell c has key firstKey() + c for every cell.
-  bool contiguous() const { return contiguous_; }
-  /// The first cell whose key is at least `key` (cellCount() when none is).
-  int firstCellFrom(int key) const
-  {
-    if (key <= first_key_)
-      return 0;
-    if (key > lastKey())
-      return cellCount();
-    return cell_begin_[std::size_t(key - first_key_)];
-  }
-  /// The cells of `key`: [firstCellFrom(key), firstCellFrom(key + 1)).
-  int cellsOf(int key) const { return firstCellFrom(key + 1) - firstCellFrom(key); }
-
-private:
-  int first_key_ = 0;
-  bool contiguous_ = true;
-  std::vector<int> keys_;        // per cell
-  std::vector<int> cell_begin_;  // per key of [firstKey, lastKey + 1]: firstCellFrom(key)
-};
-
-/// The three key axes of a grid and the values OctoMap gives its leaves.
-struct KeyLattice
-{
-  /// Validates nothing but the key range. @throws GridSpecError naming `caller` for a centre without a key.
-  KeyLattice(const GridSpec& spec, const char* caller);
-
-  KeyAxis axis[3];
-  double resolution = 0.0;  ///< OcTree::getResolution() for g
-  float occupied_log = 0.0f;
-  float free_log = 0.0f;
-};
 
 /**
  * A box of a grid's cells: cells [begin[a], end[a]) along each axis a, stored x fastest from
@@ -130,44 +76,6 @@ using SubtreeAllocator = std::function<std::pair<std::int8_t*, std::int8_t*>(con
  */
 SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, unsigned level,
                             const std::array<int, 3>& cube, const SubtreeAllocator& allocate, int threads);
-
-/**
- * Bytes whose memory goes back to the system as soon as they are freed (mapped pages, not the
- * heap, above a few pages): the tiled build holds every tile's subtree until they are joined, and
- * each one freed as it is copied keeps the peak near one copy of the payloads.
- */
-class ReleasedBytes
-{
-public:
-  ReleasedBytes() = default;
-  /// `size` bytes, contents unspecified. @throws std::bad_alloc.
-  explicit ReleasedBytes(std::size_t size);
-  ~ReleasedBytes() { reset(); }
-  ReleasedBytes(ReleasedBytes&& other) noexcept { swap(other); }
-  ReleasedBytes& operator=(ReleasedBytes&& other) noexcept
-  {
-    ReleasedBytes(std::move(other)).swap(*this);
-    return *this;
-  }
-  ReleasedBytes(const ReleasedBytes&) = delete;
-  ReleasedBytes& operator=(const ReleasedBytes&) = delete;
-
-  std::int8_t* data() { return data_; }
-  const std::int8_t* data() const { return data_; }
-  std::size_t size() const { return size_; }
-  void reset();
-
-private:
-  void swap(ReleasedBytes& other) noexcept
-  {
-    std::swap(data_, other.data_);
-    std::swap(size_, other.size_);
-    std::swap(mapped_, other.mapped_);
-  }
-  std::int8_t* data_ = nullptr;
-  std::size_t size_ = 0;
-  bool mapped_ = false;
-};
 
 /// A cube of one level, and its serialised subtree, as the tiled build collects them.
 struct CubeSubtree
