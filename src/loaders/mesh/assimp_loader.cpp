@@ -2,8 +2,11 @@
 // the one place for it), the whole file, and its parts as Gazebo names them (SDF <submesh>).
 
 #include "loaders/internal/loaders_internal.h"
+#include "loaders/mesh/internal/collada_leniency.h"
 
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/Importer.hpp>
+#include <assimp/MemoryIOWrapper.h>
 #include <assimp/commonMetaData.h>
 #include <assimp/config.h>
 #include <assimp/importerdesc.h>
@@ -12,7 +15,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <fstream>
 #include <iterator>
@@ -53,22 +58,26 @@ Eigen::Affine3d toEigen(const aiMatrix4x4& m)
   return Eigen::Affine3d(matrix);
 }
 
+/// The text of `path` when it is COLLADA (a .dae, or a file that says <COLLADA early on), else "".
+std::string colladaText(const std::string& path, const std::string& ext)
+{
+  std::ifstream file(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  std::string head = text.substr(0, 4096);
+  std::transform(head.begin(), head.end(), head.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext != "dae" && head.find("<collada") == std::string::npos)
+    return "";
+  return text;
+}
+
 /**
  * assimp 5.2's COLLADA reader never finishes a <p> index list that holds a character its integer
  * parser does not consume: it appends zeros until memory runs out (a 1.5 kB file took 5 GB within
  * a minute). Such a file is refused before assimp sees it. The check is conservative: between
  * <p> and </p> only digits, signs, blanks and line ends pass (no entity, comment or CDATA).
  */
-void checkColladaIndexLists(const std::string& path, const std::string& ext)
+void checkColladaIndexLists(const std::string& path, const std::string& text)
 {
-  std::ifstream file(path, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  std::string head = text.substr(0, 4096);
-  std::transform(head.begin(), head.end(), head.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext != "dae" && head.find("<collada") == std::string::npos)
-  {
-    return;
-  }
   for (std::size_t tag = text.find("<p"); tag != std::string::npos; tag = text.find("<p", tag + 2))
   {
     const std::size_t after = tag + 2;
@@ -97,6 +106,27 @@ void checkColladaIndexLists(const std::string& path, const std::string& ext)
   }
 }
 
+/**
+ * Serves one file from memory (a COLLADA file relaxed by relaxColladaForAssimp()) and every other
+ * through the default file system, so assimp still sees the real path: its extension picks the
+ * importer, and relative references resolve from the real folder.
+ */
+class OneFileInMemory : public Assimp::DefaultIOSystem
+{
+public:
+  OneFileInMemory(std::string path, std::string bytes) : path_(std::move(path)), bytes_(std::move(bytes)) {}
+  bool Exists(const char* file) const override { return path_ == file || DefaultIOSystem::Exists(file); }
+  Assimp::IOStream* Open(const char* file, const char* mode = "rb") override
+  {
+    if (path_ == file && std::strchr(mode, 'w') == nullptr && std::strchr(mode, 'a') == nullptr)
+      return new Assimp::MemoryIOStream(reinterpret_cast<const std::uint8_t*>(bytes_.data()), bytes_.size(), false);
+    return DefaultIOSystem::Open(file, mode);
+  }
+  void Close(Assimp::IOStream* stream) override { delete stream; }
+
+private:
+  std::string path_, bytes_;
+};
 
 /// The importer that read the scene as it names itself, else the one registered for the extension.
 std::string importerName(const Assimp::Importer& importer, const aiScene& scene, const std::string& ext)
@@ -144,7 +174,17 @@ struct MeshScene
 void readMeshScene(const std::string& path, MeshScene& mesh)
 {
   const std::string ext = lowerExtension(path);
-  checkColladaIndexLists(path, ext);
+  const std::string collada = colladaText(path, ext);
+  if (!collada.empty())
+  {
+    checkColladaIndexLists(path, collada);
+    // Text Gazebo 11's ColladaLoader reads and assimp refuses, none of it geometry
+    // (collada_leniency.h); a file that needs no rewrite is read by assimp itself, untouched.
+    std::string relaxed;
+    std::vector<ColladaRelaxation> applied;
+    if (relaxColladaForAssimp(collada, relaxed, applied))
+      mesh.importer.SetIOHandler(new OneFileInMemory(path, std::move(relaxed)));  // the importer owns it
+  }
   mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);
   try
