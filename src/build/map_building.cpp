@@ -3,8 +3,7 @@
 #include "map_builder/util/errors.h"
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/build/tiled_build.h"
-
-#include "voxel/internal/voxelizer_internal.h"
+#include "map_builder/util/parallel_for.h"
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -77,7 +76,7 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   // stage and gets every thread (one fewer beside grid consumers). The 2D map then runs beside the
   // OctoMap consumer (the markers: a walk of the finished payload on one thread), where it hides in
   // that walk's time instead of taking a core and memory bandwidth from the OctoMap.
-  const int threads = detail::resolveThreads(options.voxelize.threads);
+  const int threads = resolveThreads(options.voxelize.threads);
   const std::size_t consumers = options.grid_consumers.size();
   const int octomap_threads = consumers ? std::max(1, threads - 1) : threads;
   // The default 2D rule is one pass over the grid, quick on one thread; the exact prism rule
@@ -85,7 +84,7 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   const bool exact_2d = options.projection.ground_clearance_m != 0.0 || options.projection.max_height_m != 0.0;
   const int project_threads = exact_2d ? threads : 1;
   // Tasks: the OctoMap, then the consumers.
-  detail::parallelFor(int(consumers) + 1, threads, [&](int task) {
+  parallelFor(int(consumers) + 1, threads, [&](int task) {
     if (task > 0)
     {
       options.grid_consumers[task - 1](maps.grid);
@@ -97,7 +96,7 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
     maps.occupied_3d = maps.octomap.occupied_cells;
   });
   // Tasks: the 2D map, then the OctoMap consumer.
-  detail::parallelFor(options.octomap_consumer ? 2 : 1, threads, [&](int task) {
+  parallelFor(options.octomap_consumer ? 2 : 1, threads, [&](int task) {
     if (task > 0)
     {
       options.octomap_consumer(maps.octomap);

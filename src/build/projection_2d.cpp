@@ -2,6 +2,7 @@
 
 #include "map_builder/util/errors.h"
 #include "map_builder/voxel/voxelizer.h"
+#include "map_builder/util/parallel_for.h"
 #include "voxel/internal/voxelizer_internal.h"
 
 #include <algorithm>
@@ -54,7 +55,7 @@ std::vector<std::uint8_t> project2d(const TriangleMesh& mesh, const DenseGrid& g
     // is too small to be worth a thread.
     const int blocks = std::min(ny, 64);
     const bool small = layer * std::size_t(nz - lo) < (std::size_t(1) << 22);
-    detail::parallelFor(blocks, small ? 1 : threads, [&](int block) {
+    parallelFor(blocks, small ? 1 : threads, [&](int block) {
       const std::size_t begin = std::size_t(nx) * std::size_t(std::int64_t(ny) * block / blocks);
       const std::size_t end = std::size_t(nx) * std::size_t(std::int64_t(ny) * (block + 1) / blocks);
       std::uint8_t* __restrict out = map.data();

@@ -2,6 +2,7 @@
 
 #include "map_builder/util/errors.h"
 #include "map_builder/build/projection_2d.h"
+#include "map_builder/util/parallel_for.h"
 
 #include "octomap/internal/octomap_blocks.h"
 #include "voxel/internal/voxelizer_internal.h"
@@ -169,7 +170,7 @@ std::uint64_t tileCellBudget(std::uint64_t max_dense_cells, int threads)
 BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const BuildOptions& options)
 {
   checkBuild(spec, options);
-  const int threads = detail::resolveThreads(options.voxelize.threads);
+  const int threads = resolveThreads(options.voxelize.threads);
   const detail::KeyLattice lattice(spec, "buildMapsInTiles");
   const TilePlan plan = planFor(lattice, tileCellBudget(options.max_dense_cells, threads));
   const ColumnBins bins = binTriangles(mesh, spec, plan);
@@ -192,7 +193,7 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
   std::vector<StageTimes> times(static_cast<std::size_t>(workers));
   std::atomic<int> next_column(0), done_columns(0);
   const std::thread::id caller = std::this_thread::get_id();
-  detail::parallelFor(workers, workers, [&](int worker) {
+  parallelFor(workers, workers, [&](int worker) {
     StageTimes& time = times[std::size_t(worker)];
     TriangleMesh column_mesh;
     std::vector<std::uint8_t> cells, prism_cells;

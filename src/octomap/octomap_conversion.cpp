@@ -1,9 +1,9 @@
 #include "map_builder/octomap/octomap_conversion.h"
 
 #include "map_builder/util/errors.h"
+#include "map_builder/util/parallel_for.h"
 
 #include "octomap/internal/octomap_blocks.h"
-#include "voxel/internal/voxelizer_internal.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -584,7 +584,6 @@ private:
   std::int8_t free_value_[sizeof(float)];
 };
 
-
 /// Inverse of the Morton interleave for the level-2 blocks of a tile: x, y and z of index m in
 /// bits 0-3, 4-7 and 8-11.
 struct MortonDecodeTable
@@ -1114,7 +1113,6 @@ void allocateStream(PayloadBytes& stream, std::size_t bytes, std::size_t headroo
   stream = PayloadBytes(bytes, headroom, UNINITIALIZED);
   adviseHugePages(stream.data(), bytes);
 }
-
 
 /// Where a stream ends up after `count` units of `size` bytes (nullptr stays nullptr).
 std::int8_t* advanced(std::int8_t* stream, std::uint64_t count, std::size_t size)

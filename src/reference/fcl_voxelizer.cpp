@@ -1,7 +1,6 @@
 #include "map_builder/util/errors.h"
 #include "map_builder/reference/fcl_voxelizer.h"
-
-#include "voxel/internal/voxelizer_internal.h"
+#include "map_builder/util/parallel_for.h"
 
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
@@ -107,7 +106,7 @@ DenseGrid ReferenceVoxelizer::voxelize(const TriangleMesh& mesh, const GridSpec&
     const Eigen::Vector3d reach_min = fcl_mesh.bounds.min().array() - margin;
     const Eigen::Vector3d reach_max = fcl_mesh.bounds.max().array() + margin;
     const int nx = spec.nx(), ny = spec.ny();
-    detail::parallelFor(
+    parallelFor(
         ny * spec.nz(), options.threads,
         [&](int row) {
           const int j = row % ny, k = row / ny;

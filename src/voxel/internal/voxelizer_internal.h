@@ -1,6 +1,6 @@
 #pragma once
 
-// Private helpers shared by the voxelisers and the 2D projection (not installed).
+// Private helpers of the voxelisers (not installed): the cell layout and the exact triangle rasteriser.
 
 #include "map_builder/geometry/grid_spec.h"
 #include "map_builder/geometry/triangle_mesh.h"
@@ -13,18 +13,6 @@ namespace map_builder::core
 {
 namespace detail
 {
-/// The `threads` option resolved: 0 means std::thread::hardware_concurrency() (at least 1).
-int resolveThreads(int threads);
-
-/**
- * Runs body(item) for every item in [0, count) on up to `threads` threads, the calling thread being one of them.
- * Items are handed out dynamically, so `body` must make each item's writes disjoint from the others'. `progress`,
- * if set, is called from the calling thread with the fraction of items finished. The first exception thrown by a
- * body is rethrown here after all threads stopped.
- */
-void parallelFor(int count, int threads, const std::function<void(int)>& body,
-                 const std::function<void(double)>& progress = nullptr);
-
 /// A rectilinear cell layout: along axis a, cell c is the closed interval [axis[a][c], axis[a][c + 1]]. Every
 /// axis has at least two non-decreasing bounds; cells are stored at i + nx * (j + ny * k).
 struct CellBounds
