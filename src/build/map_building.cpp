@@ -4,6 +4,7 @@
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/build/tiled_build.h"
 #include "map_builder/util/parallel_for.h"
+#include "map_builder/util/timing.h"
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -18,11 +19,6 @@ namespace map_builder::core
 {
 namespace
 {
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 /// DenseGrid::occupiedCount() in 32-bit partial sums, which the compiler vectorises (std::count's
 /// 64-bit count it does not: a cell per cycle, 5 ms on a 10M-cell grid).
 template <typename Cells>

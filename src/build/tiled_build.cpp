@@ -3,6 +3,7 @@
 #include "map_builder/util/errors.h"
 #include "map_builder/build/projection_2d.h"
 #include "map_builder/util/parallel_for.h"
+#include "map_builder/util/timing.h"
 
 #include "octomap/internal/octomap_blocks.h"
 #include "voxel/internal/voxelizer_internal.h"
@@ -18,11 +19,6 @@ namespace map_builder::core
 {
 namespace
 {
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 constexpr unsigned MIN_TILE_LEVEL = 2;  // the OctoMap of a cube needs its level-1 blocks and their parents
 constexpr unsigned MAX_TILE_LEVEL = detail::TREE_DEPTH - 1;
 

@@ -1,5 +1,7 @@
 #include "map_builder/loaders/model_loader.h"
 
+#include "map_builder/util/timing.h"
+
 #include "loaders/gazebo/internal/gazebo_paths.h"
 #include "loaders/internal/loaders_internal.h"
 #include "loaders/gazebo/internal/sdf_loader.h"
@@ -166,7 +168,6 @@ void tolerateFault(const std::string& path, const std::string& what, const Model
 LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
 {
   using Clock = std::chrono::steady_clock;
-  auto since = [](Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); };
   const Clock::time_point start = Clock::now();
   checkPlacement(path, placement);
   const std::string head = checkFileAndReadHead(path);
@@ -181,12 +182,12 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
   else if (isUrdfFile(path))
   {
     detail::loadUrdf(path, options, model);
-    model.stages.push_back({ "parse", since(start), model.format });
+    model.stages.push_back({ "parse", secondsSince(start), model.format });
   }
   else
   {
     model.mesh = isVrml(path, head) ? detail::loadVrml(path, model.format) : detail::loadWithAssimp(path, model.format);
-    model.stages.push_back({ "parse", since(start), model.format });
+    model.stages.push_back({ "parse", secondsSince(start), model.format });
   }
   const Clock::time_point placed = Clock::now();
   if (model.mesh.empty() && model.planes.empty())
@@ -211,14 +212,14 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
   checkCoordinates(path, model.mesh, model.planes);
   model.degenerate_triangles = model.mesh.degenerateCount();
   // Placing and checking the triangles belongs to the triangles stage.
-  const double placing = since(placed);
+  const double placing = secondsSince(placed);
   auto triangles = std::find_if(model.stages.begin(), model.stages.end(),
                                 [](const LoadStage& stage) { return stage.name == "triangles"; });
   if (triangles == model.stages.end())
     model.stages.push_back({ "triangles", placing, std::to_string(model.mesh.size()) + " triangles" });
   else
     triangles->seconds += placing;
-  model.load_seconds = since(start);
+  model.load_seconds = secondsSince(start);
   return model;
 }
 

@@ -8,6 +8,7 @@
 #include "map_builder/ros/msg_conversions.h"
 #include "map_builder/ros/ros_params.h"
 #include "map_builder/ros/set_grid_messages.h"
+#include "map_builder/util/timing.h"
 
 #include <geometry_msgs/PointStamped.h>
 #include <map_builder/Grid3D.h>
@@ -304,7 +305,7 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     response.occupied_cells_3d = maps.occupied_3d;
     response.occupied_cells_2d = maps.occupied_2d;
     response.probability_reused = reused;
-    response.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    response.build_seconds = core::secondsSince(start);
     std::ostringstream message;
     message << "built " << spec.toString() << ": " << maps.occupied_3d << " of " << spec.cellCount()
             << " cells occupied, " << maps.occupied_2d << " of " << spec.layerCellCount() << " in 2D; voxelise "

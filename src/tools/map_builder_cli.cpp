@@ -9,6 +9,7 @@
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/loaders/scene.h"
+#include "map_builder/util/timing.h"
 
 #include <unistd.h>
 
@@ -34,6 +35,7 @@ namespace
 {
 using map_builder::core::GridSpec;
 using map_builder::core::MapBuilderError;
+using map_builder::core::secondsSince;
 
 constexpr int EXIT_OK = 0;
 constexpr int EXIT_FAILED = 1;
@@ -293,11 +295,6 @@ Options parseArguments(const std::vector<std::string>& args)
                            options.config.scene_name :
                            map_builder::core::modelNameFromPath(options.config.sceneEntries().front().file);
   return options;
-}
-
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 /// A one-line status on stderr (a terminal only): the voxeliser's progress bar, then the later

@@ -26,6 +26,7 @@
 #include "loaders/gazebo/internal/heightmap.h"
 #include "loaders/internal/loaders_internal.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/timing.h"
 #include "loaders/gazebo/internal/sdf_diagnostics.h"
 #include "loaders/gazebo/internal/sdf_parsing.h"
 #include "loaders/gazebo/internal/sdf_tolerance.h"
@@ -132,11 +133,6 @@ std::vector<std::pair<const T*, bool>> everyChild(const sdf::ElementPtr& parent,
 }
 
 using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point start)
-{
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 /// Everything one SDF load shares.
 class SdfReader
