@@ -1,5 +1,6 @@
 #include "map_builder/loaders/model_loader.h"
 
+#include "map_builder/util/text.h"
 #include "map_builder/util/timing.h"
 
 #include "loaders/gazebo/internal/gazebo_paths.h"
@@ -8,7 +9,6 @@
 #include "loaders/urdf/internal/urdf_loader.h"
 
 #include <algorithm>
-#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -24,17 +24,6 @@ namespace
 {
 /// Beyond this a coordinate is a unit or data error, not a building [m].
 constexpr double MAX_ABS_COORDINATE_M = 1e9;
-
-std::string lower(std::string text)
-{
-  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
-  return text;
-}
-
-bool endsWith(const std::string& text, const std::string& suffix)
-{
-  return text.size() >= suffix.size() && text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 std::string formatNumber(double value)
 {
@@ -79,7 +68,7 @@ std::string checkFileAndReadHead(const std::string& path)
 
 bool isVrml(const std::string& path, const std::string& head)
 {
-  const std::string name = lower(path);
+  const std::string name = toLower(path);
   for (const char* ext : {".wrl", ".vrml", ".wrz", ".wrl.gz", ".vrml.gz"})
   {
     if (endsWith(name, ext))
@@ -235,13 +224,13 @@ std::string resolveModelFileName(const std::string& name)
 
 bool isSdfFile(const std::string& path)
 {
-  const std::string name = lower(path);
+  const std::string name = toLower(path);
   return endsWith(name, ".world") || endsWith(name, ".sdf");
 }
 
 bool isUrdfFile(const std::string& path)
 {
-  const std::string name = lower(path);
+  const std::string name = toLower(path);
   return endsWith(name, ".urdf") || endsWith(name, ".xacro");
 }
 
@@ -262,11 +251,11 @@ GeometrySource parseGeometrySource(const std::string& text)
 std::string modelNameFromPath(const std::string& path)
 {
   std::string file = std::filesystem::path(path).filename().string();
-  if (endsWith(lower(file), ".gz"))
+  if (endsWith(toLower(file), ".gz"))
   {
     file.resize(file.size() - 3);
   }
-  if (endsWith(lower(file), ".urdf.xacro"))
+  if (endsWith(toLower(file), ".urdf.xacro"))
   {
     file.resize(file.size() - 6);  // "cell.urdf.xacro" -> "cell"
   }

@@ -8,6 +8,7 @@
 #include "map_builder/ros/msg_conversions.h"
 #include "map_builder/ros/ros_params.h"
 #include "map_builder/ros/set_grid_messages.h"
+#include "map_builder/util/text.h"
 #include "map_builder/util/timing.h"
 
 #include <geometry_msgs/PointStamped.h>
@@ -24,17 +25,6 @@ namespace map_builder
 {
 namespace
 {
-bool endsWith(const std::string& text, const std::string& suffix)
-{
-  return text.size() >= suffix.size() && text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-std::string parentDirectory(const std::string& path)
-{
-  const std::size_t slash = path.find_last_of('/');
-  return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-}
-
 std::string archivePathFrom(const core::MapBuilderConfig& config)
 {
   return absolutePath(config.probability_data_file);
@@ -48,8 +38,8 @@ MapBuilderServer::MapBuilderServer(ros::NodeHandle nh, ros::NodeHandle pnh)
   , config_(loadConfig(pnh))
   , scene_(resolveSceneEntries(config_))
   , archive_path_(archivePathFrom(config_))
-  , archive_dir_(endsWith(archive_path_, ".map") ? parentDirectory(archive_path_) : archive_path_)
-  , archive_is_file_(endsWith(archive_path_, ".map"))
+  , archive_dir_(core::endsWith(archive_path_, ".map") ? core::directoryOf(archive_path_) : archive_path_)
+  , archive_is_file_(core::endsWith(archive_path_, ".map"))
 {
   for (const core::SceneEntry& entry : scene_)
     ROS_INFO_STREAM("map_builder: model " << entry.file);

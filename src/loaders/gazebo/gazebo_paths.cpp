@@ -1,12 +1,13 @@
 #include "loaders/gazebo/internal/gazebo_paths.h"
 
+#include "map_builder/util/text.h"
+
 #include "loaders/gazebo/internal/sdf_loader.h"
 
 #include <sys/stat.h>
 #include <tinyxml2.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -55,12 +56,6 @@ void addUnique(std::vector<std::string>& list, const std::string& item)
 {
   if (!item.empty() && std::find(list.begin(), list.end(), item) == list.end())
     list.push_back(item);
-}
-
-std::string lower(std::string text)
-{
-  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
-  return text;
 }
 
 /// Gazebo's own install folders, /usr/share/gazebo-11 and the like (its setup.sh puts them first).
@@ -161,11 +156,11 @@ constexpr int MAX_CRAWL_DEPTH = 12;
 std::string caseVariant(const fs::path& dir, const std::string& name)
 {
   std::error_code error;
-  const std::string wanted = lower(name);
+  const std::string wanted = toLower(name);
   for (fs::directory_iterator it(dir, error), end; !error && it != end; it.increment(error))
   {
     const std::string candidate = it->path().filename().string();
-    if (candidate != name && lower(candidate) == wanted)
+    if (candidate != name && toLower(candidate) == wanted)
       return it->path().string();
   }
   return "";
@@ -359,7 +354,7 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
   };
 
   const std::size_t colon = uri.find("://");
-  const std::string scheme = colon == std::string::npos ? "" : lower(uri.substr(0, colon));
+  const std::string scheme = colon == std::string::npos ? "" : toLower(uri.substr(0, colon));
   std::string rest = colon == std::string::npos ? uri : uri.substr(colon + 3);
   std::string found;
   if (scheme == "model" || scheme == "package")

@@ -6,11 +6,11 @@
 #include "loaders/gazebo/internal/sdf_tolerance.h"
 
 #include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/text.h"
 
 #include <filesystem>
 #include <iterator>
 #include <set>
-#include <sstream>
 #include <vector>
 
 namespace map_builder::core
@@ -95,16 +95,6 @@ const std::set<std::string>& placedElements()
   return placed;
 }
 
-std::vector<std::string> splitPath(const std::string& path)
-{
-  std::vector<std::string> names;
-  std::istringstream in(path);
-  for (std::string name; std::getline(in, name, '/');)
-    if (!name.empty())
-      names.push_back(name);
-  return names;
-}
-
 }  // namespace
 
 const ToleranceRule& toleranceRule(SdfFault fault)
@@ -166,7 +156,7 @@ SdfFault domFault(sdf::ErrorCode code, bool in_geometry)
 
 bool shapesGeometry(const std::string& path)
 {
-  const std::vector<std::string> names = splitPath(path);
+  const std::vector<std::string> names = splitNonEmpty(path, '/');
   for (std::size_t n = 0; n < names.size(); ++n)
   {
     if (names[n] == "geometry" || names[n] == "include")

@@ -2,6 +2,7 @@
 // the one place for it), the whole file, and its parts as Gazebo names them (SDF <submesh>).
 
 #include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/text.h"
 
 #include <assimp/Importer.hpp>
 #include <assimp/commonMetaData.h>
@@ -37,9 +38,7 @@ std::string lowerExtension(const std::string& path)
   {
     return "";
   }
-  std::string ext = path.substr(dot + 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext;
+  return toLower(path.substr(dot + 1));
 }
 
 bool isCollada(const std::string& ext) { return ext == "dae" || ext == "zae"; }
@@ -63,8 +62,7 @@ void checkColladaIndexLists(const std::string& path, const std::string& ext)
 {
   std::ifstream file(path, std::ios::binary);
   const std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  std::string head = text.substr(0, 4096);
-  std::transform(head.begin(), head.end(), head.begin(), [](unsigned char c) { return std::tolower(c); });
+  const std::string head = toLower(text.substr(0, 4096));
   if (ext != "dae" && head.find("<collada") == std::string::npos)
   {
     return;

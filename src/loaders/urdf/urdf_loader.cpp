@@ -20,6 +20,7 @@
 
 #include "loaders/internal/loaders_internal.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/text.h"
 #include "loaders/gazebo/internal/sdf_loader.h"
 #include "loaders/gazebo/internal/sdf_parsing.h"
 
@@ -124,17 +125,6 @@ Eigen::Affine3d toEigen(const urdf::Pose& pose)
   return transform;
 }
 
-bool endsWith(const std::string& text, const std::string& suffix)
-{
-  return text.size() >= suffix.size() && text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-std::string lower(std::string text)
-{
-  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
-  return text;
-}
-
 /// The first executable `command` in PATH's folders, or "". `path` receives PATH.
 std::string findOnPath(const std::string& command, std::string& path)
 {
@@ -182,7 +172,7 @@ public:
 
   void read()
   {
-    const bool xacro = endsWith(lower(path_), ".xacro");
+    const bool xacro = endsWith(toLower(path_), ".xacro");
     const std::string text = xacro ? expandXacro(path_) : readFile();
     urdf::ModelInterfaceSharedPtr robot;
     std::string errors, warnings;
@@ -405,7 +395,7 @@ std::string expandXacro(const std::string& path)
   {
     std::string urdf = fs::path(file).filename().string();
     urdf = urdf.substr(0, urdf.size() - std::string(".xacro").size());
-    if (!endsWith(lower(urdf), ".urdf"))
+    if (!endsWith(toLower(urdf), ".urdf"))
       urdf += ".urdf";
     throw modelLoadError(path, "it is a xacro file and the xacro command is not on PATH (" +
                                    (search_path.empty() ? std::string("PATH is empty") : "PATH=" + search_path) +
