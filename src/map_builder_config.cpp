@@ -1,9 +1,9 @@
 #include "map_builder/map_builder_config.h"
 
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 #include <cmath>
-#include <sstream>
 
 namespace map_builder::core
 {
@@ -14,12 +14,8 @@ namespace
   throw ParameterError("invalid parameter " + name + " = " + value + ": " + reason);
 }
 
-std::string str(double value)
-{
-  std::ostringstream out;
-  out << value;
-  return out.str();
-}
+/// A parameter's value as a stream prints a double by default (6 significant digits).
+std::string str(double value) { return formatSignificant(value, 6); }
 }  // namespace
 
 void MapBuilderConfig::validate() const

@@ -1,11 +1,11 @@
 #include "map_builder/build/grid_fitting.h"
 
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <iomanip>
 #include <limits>
 #include <sstream>
 #include <utility>
@@ -20,33 +20,11 @@ constexpr double MAX_COUNT = 32767.0;
 /// OctoMap's key range, 32768 cells), so the fit stops counting.
 constexpr double MAX_LATTICE_INDEX = 4.0e15;
 
-std::string number(double value, int digits = 9)
-{
-  std::ostringstream out;
-  out << std::setprecision(digits) << value;
-  return out.str();
-}
+/// Numbers in the fit's messages: 9 significant digits, as the loaders print them.
+std::string number(double value, int digits = 9) { return formatSignificant(value, digits); }
 
-std::string fullPrecision(double value) { return number(value, std::numeric_limits<double>::max_digits10); }
-
-/// The shortest decimal that reads back as `value` (0.1 as "0.1", 1/3 with all 16 digits).
-std::string shortest(double value)
-{
-  for (int digits = 1; digits < std::numeric_limits<double>::max_digits10; ++digits)
-    if (std::strtod(number(value, digits).c_str(), nullptr) == value)
-      return number(value, digits);
-  return fullPrecision(value);
-}
-
-std::string count(double cells)
-{
-  std::ostringstream out;
-  if (cells < 1e15)
-    out << std::fixed << std::setprecision(0) << cells;
-  else
-    out << std::setprecision(3) << cells;
-  return out.str();
-}
+/// A cell count: every digit while a double holds it exactly, else 3 significant ones.
+std::string count(double cells) { return cells < 1e15 ? formatFixed(cells, 0) : formatSignificant(cells, 3); }
 
 /// The largest integer k with k * g <= value, in the arithmetic the grid uses (double(k) * g).
 double latticeFloor(double value, double g)
@@ -286,7 +264,7 @@ std::optional<Attempt> finestFit(const FitInputs& in, double g)
 void GridFitRequest::validate() const
 {
   auto refuse = [](const std::string& field, double value, const std::string& reason) {
-    throw GridSpecError("cannot fit a grid: " + field + " = " + fullPrecision(value) + ": " + reason);
+    throw GridSpecError("cannot fit a grid: " + field + " = " + formatFullPrecision(value) + ": " + reason);
   };
   if (!std::isfinite(grid_size) || !(grid_size > 0.0))
     refuse("grid_size", grid_size, "must be a finite number greater than 0");
@@ -297,7 +275,7 @@ void GridFitRequest::validate() const
   if (z_max && !std::isfinite(*z_max))
     refuse("z_max", *z_max, "must be a finite number");
   if (z_min && z_max && !(*z_min <= *z_max))
-    refuse("z_max", *z_max, "must not be below z_min = " + fullPrecision(*z_min));
+    refuse("z_max", *z_max, "must not be below z_min = " + formatFullPrecision(*z_min));
   if (origin_z && !std::isfinite(*origin_z))
     refuse("origin_z", *origin_z, "must be a finite number");
 }
@@ -307,7 +285,7 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
 {
   request.validate();
   if (!std::isfinite(ground_clearance_m) || ground_clearance_m < 0.0)
-    throw GridSpecError("cannot fit a grid: ground_clearance = " + fullPrecision(ground_clearance_m) +
+    throw GridSpecError("cannot fit a grid: ground_clearance = " + formatFullPrecision(ground_clearance_m) +
                         ": must be a finite number >= 0");
   if (model.mesh.empty())
     throw GridSpecError("cannot fit a grid: the model has no finite geometry (" +
@@ -320,7 +298,7 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
     if (!(std::abs(cells - std::round(cells)) <= 1e-9))
     {
       const double below = std::floor(cells) * g, above = std::ceil(cells) * g;
-      throw GridSpecError("cannot fit a grid: origin_z = " + fullPrecision(*request.origin_z) +
+      throw GridSpecError("cannot fit a grid: origin_z = " + formatFullPrecision(*request.origin_z) +
                           " is not a multiple of grid_size " + number(g) + " (the nearest are " + number(below) +
                           " and " + number(above) + "), so the OctoMap's leaves would not be the grid's cells; "
                           "use set_grid for an origin off the lattice");
@@ -339,8 +317,8 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
   {
     const std::string field = request.z_min ? "z_min" : "z_max";
     const double value = request.z_min ? *request.z_min : *request.z_max;
-    throw GridSpecError("cannot fit a grid: " + field + " = " + fullPrecision(value) + " leaves no z range: the " +
-                        (request.z_min ? "top" : "bottom") + " is " +
+    throw GridSpecError("cannot fit a grid: " + field + " = " + formatFullPrecision(value) +
+                        " leaves no z range: the " + (request.z_min ? "top" : "bottom") + " is " +
                         number(request.z_min ? in.covered.max().z() : in.covered.min().z()) +
                         " (the geometry's " + (request.z_min ? "highest point plus" : "lowest point minus") +
                         " the margin)");
@@ -362,7 +340,7 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
                           number(request.margin_m) + ": it needs " + dimensions(attempt) + ", " + attempt.why;
     const std::optional<Attempt> finest = finestFit(in, g);
     if (finest)
-      message += "; the finest grid_size that fits is " + shortest(finest->spec.grid_size) + " (" +
+      message += "; the finest grid_size that fits is " + formatRoundTrip(finest->spec.grid_size) + " (" +
                  dimensions(*finest) + ")";
     else
       message += "; no grid_size gives a grid that fits";

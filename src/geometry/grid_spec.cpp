@@ -1,9 +1,9 @@
 #include "map_builder/geometry/grid_spec.h"
 
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 #include <cmath>
-#include <iomanip>
 #include <limits>
 #include <sstream>
 
@@ -14,13 +14,6 @@ namespace
 // OctoMap keys are 16-bit with the origin at key 32768: a coordinate maps to a key only when
 // |coordinate| < 32768 * resolution.
 constexpr double OCTOMAP_KEY_HALF_RANGE = 32768.0;
-
-std::string fullPrecision(double value)
-{
-  std::ostringstream out;
-  out << std::setprecision(std::numeric_limits<double>::max_digits10) << value;
-  return out.str();
-}
 
 [[noreturn]] void refuse(const std::string& field, const std::string& value, const std::string& reason)
 {
@@ -72,9 +65,9 @@ std::string GridSpec::firstDifference(const GridSpec& other) const
 std::string GridSpec::toString() const
 {
   std::ostringstream out;
-  out << "origin (" << fullPrecision(origin_x) << ", " << fullPrecision(origin_y) << ", " << fullPrecision(origin_z)
-      << ") size " << fullPrecision(grid_size) << " cells " << grid_number_x << " x " << grid_number_y << " x ("
-      << grid_number_z_hi << " above + " << grid_number_z_lo << " below)";
+  out << "origin (" << formatFullPrecision(origin_x) << ", " << formatFullPrecision(origin_y) << ", "
+      << formatFullPrecision(origin_z) << ") size " << formatFullPrecision(grid_size) << " cells " << grid_number_x
+      << " x " << grid_number_y << " x (" << grid_number_z_hi << " above + " << grid_number_z_lo << " below)";
   return out.str();
 }
 
@@ -85,9 +78,9 @@ void GridSpec::validate(std::uint64_t max_cells) const
   };
   for (const auto& field : doubles)
     if (!std::isfinite(field.second))
-      refuse(field.first, fullPrecision(field.second), "must be a finite number");
+      refuse(field.first, formatFullPrecision(field.second), "must be a finite number");
   if (!(grid_size > 0.0))
-    refuse("grid_size", fullPrecision(grid_size), "must be greater than 0");
+    refuse("grid_size", formatFullPrecision(grid_size), "must be greater than 0");
   if (grid_number_x < 1)
     refuse("grid_number_x", std::to_string(grid_number_x), "must be at least 1");
   if (grid_number_y < 1)
@@ -112,9 +105,9 @@ void GridSpec::validate(std::uint64_t max_cells) const
   {
     const double worst = std::max(std::abs(lowest[axis]), std::abs(highest[axis]));
     if (!(worst < limit))
-      refuse(origin_names[axis], fullPrecision(origins[axis]),
-             "the grid reaches a cell centre at " + fullPrecision(worst) + " m from 0 along that axis, outside "
-             "OctoMap's key range (|coordinate| < 32768 * grid_size = " + fullPrecision(limit) + " m)");
+      refuse(origin_names[axis], formatFullPrecision(origins[axis]),
+             "the grid reaches a cell centre at " + formatFullPrecision(worst) + " m from 0 along that axis, outside "
+             "OctoMap's key range (|coordinate| < 32768 * grid_size = " + formatFullPrecision(limit) + " m)");
   }
 }
 

@@ -1,6 +1,7 @@
 #include "map_builder/io/map_files.h"
 
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 #include "map_builder/build/map_building.h"
 #include "map_builder/octomap/octree_stream.h"
 
@@ -15,7 +16,6 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <functional>
-#include <locale>
 #include <sstream>
 #include <sys/stat.h>
 #include <system_error>
@@ -40,26 +40,6 @@ std::string directoryOf(const std::string& path)
 [[noreturn]] void fail(const std::string& path, const std::string& what, int error)
 {
   throw MapBuilderError("cannot write " + path + ": " + what + ": " + std::strerror(error));
-}
-
-/// The shortest decimal text that reads back as exactly `value` ("0.05", not 0.050000000000000003).
-std::string shortestText(double value)
-{
-  std::string text;
-  for (int precision = 15; precision <= 17; ++precision)
-  {
-    std::ostringstream out;
-    out.imbue(std::locale::classic());
-    out.precision(precision);
-    out << value;
-    text = out.str();
-    std::istringstream in(text);
-    in.imbue(std::locale::classic());
-    double back = 0.0;
-    if (in >> back && back == value)
-      break;
-  }
-  return text;
 }
 
 /// A YAML scalar for a file name: plain when that is unambiguous, else double-quoted.
@@ -267,8 +247,8 @@ std::vector<std::string> writeMapServerFiles(const std::string& base, const Grid
                                  std::to_string(width) + " " + std::to_string(height) + "\n255\n";
 
   const std::string yaml = "image: " + yamlScalar(fileName(base) + ".pgm") +
-                           "\nresolution: " + shortestText(spec.grid_size) + "\norigin: [" +
-                           shortestText(spec.origin_x) + ", " + shortestText(spec.origin_y) +
+                           "\nresolution: " + formatRoundTrip(spec.grid_size) + "\norigin: [" +
+                           formatRoundTrip(spec.origin_x) + ", " + formatRoundTrip(spec.origin_y) +
                            ", 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n\n";
 
   writeFileAtomically(base + ".pgm", [&](FileSink& file) {
@@ -295,7 +275,7 @@ std::string octomapHeader(bool binary, const std::string& id, std::uint64_t size
 {
   return std::string(binary ? "# Octomap OcTree binary file" : "# Octomap OcTree file") +
          "\n# (feel free to add / change comments, but leave the first line as it is!)\n#\nid " + id + "\nsize " +
-         std::to_string(size) + "\nres " + shortestText(resolution) + "\ndata\n";
+         std::to_string(size) + "\nres " + formatRoundTrip(resolution) + "\ndata\n";
 }
 }  // namespace
 
@@ -362,9 +342,9 @@ void writeBinvox(const std::string& path, const DenseGrid& grid)
                           std::to_string(MAX_BINVOX_DIM) + "^3");
   const Eigen::Vector3d min = gridMin(spec);
   const std::string header = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " +
-                             std::to_string(dim) + "\ntranslate " + shortestText(min.x()) + " " +
-                             shortestText(min.y()) + " " + shortestText(min.z()) + "\nscale " +
-                             shortestText(double(dim) * spec.grid_size) + "\ndata\n";
+                             std::to_string(dim) + "\ntranslate " + formatRoundTrip(min.x()) + " " +
+                             formatRoundTrip(min.y()) + " " + formatRoundTrip(min.z()) + "\nscale " +
+                             formatRoundTrip(double(dim) * spec.grid_size) + "\ndata\n";
   writeFileAtomically(path, [&](FileSink& file) {
     file.write(header);
     BufferedSink out(file);
@@ -502,8 +482,8 @@ std::vector<std::string> writeMapFiles(const std::string& directory, const std::
   checkOctomapPayload(basename + ".ot", maps.octomap, false);
   if (maps.octomap.resolution != spec.grid_size)
     throw MapBuilderError("cannot write " + basename + ".bt: the OctoMap's resolution " +
-                          shortestText(maps.octomap.resolution) + " differs from the grid's " +
-                          shortestText(spec.grid_size));
+                          formatRoundTrip(maps.octomap.resolution) + " differs from the grid's " +
+                          formatRoundTrip(spec.grid_size));
 
   std::error_code error;
   std::filesystem::create_directories(directory, error);

@@ -1,6 +1,7 @@
 #include "map_builder/io/probability_archive.h"
 
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -14,7 +15,6 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
-#include <iomanip>
 #include <limits>
 #include <new>
 #include <random>
@@ -36,13 +36,6 @@ constexpr std::size_t MAX_FILE_STEM = 200;
 constexpr int MAX_NAME_SUFFIX = 9999;
 // Probabilities are converted through a buffer of this many values when writing and reading.
 constexpr std::size_t CHUNK_VALUES = 1 << 16;
-
-std::string fullPrecision(double value)
-{
-  std::ostringstream out;
-  out << std::setprecision(std::numeric_limits<double>::max_digits10) << value;
-  return out.str();
-}
 
 std::string inQuotes(const std::string& path) { return "'" + path + "'"; }
 
@@ -122,7 +115,7 @@ std::string probabilityFault(const GridSpec& spec, std::uint64_t index, double v
   const std::uint64_t layer = spec.layerCellCount();
   std::ostringstream out;
   out << "probability[" << index << "] (cell " << index % spec.nx() << ", " << (index % layer) / spec.nx() << ", "
-      << index / layer << ") = " << fullPrecision(value)
+      << index / layer << ") = " << formatFullPrecision(value)
       << (std::isfinite(value) ? " is outside [0, 1]" : " is not a finite number");
   return out.str();
 }

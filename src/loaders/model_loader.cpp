@@ -1,5 +1,6 @@
 #include "map_builder/loaders/model_loader.h"
 
+#include "map_builder/util/number_format.h"
 #include "map_builder/util/text.h"
 #include "map_builder/util/timing.h"
 
@@ -14,7 +15,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -24,14 +24,6 @@ namespace
 {
 /// Beyond this a coordinate is a unit or data error, not a building [m].
 constexpr double MAX_ABS_COORDINATE_M = 1e9;
-
-std::string formatNumber(double value)
-{
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
 
 /// Checks what can be checked before a parser sees the file and returns its first bytes.
 std::string checkFileAndReadHead(const std::string& path)
@@ -84,7 +76,7 @@ void checkPlacement(const std::string& path, const ModelPlacement& placement)
 {
   if (!std::isfinite(placement.scale) || placement.scale <= 0.0)
   {
-    throw detail::modelLoadError(path, "model_scale " + formatNumber(placement.scale) +
+    throw detail::modelLoadError(path, "model_scale " + detail::number(placement.scale) +
                                            " is not a finite number > 0");
   }
   static const char* const POSE_NAMES[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
@@ -93,7 +85,7 @@ void checkPlacement(const std::string& path, const ModelPlacement& placement)
     if (!std::isfinite(placement.pose[i]))
     {
       throw detail::modelLoadError(path, std::string("model_pose ") + POSE_NAMES[i] + " = " +
-                                             formatNumber(placement.pose[i]) + " is not finite");
+                                             detail::number(placement.pose[i]) + " is not finite");
     }
   }
 }
@@ -105,8 +97,8 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
     const bool finite = plane.point.allFinite() && plane.normal.allFinite();
     if (!finite || plane.point.cwiseAbs().maxCoeff() > MAX_ABS_COORDINATE_M)
       throw detail::modelLoadError(path, "the plane of " + plane.source + " passes through (" +
-                                             formatNumber(plane.point.x()) + ", " + formatNumber(plane.point.y()) +
-                                             ", " + formatNumber(plane.point.z()) +
+                                             detail::number(plane.point.x()) + ", " + detail::number(plane.point.y()) +
+                                             ", " + detail::number(plane.point.z()) +
                                              ") m after placement: not finite or beyond +-1e9 m");
   }
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
@@ -118,8 +110,8 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
       if (!finite || p.cwiseAbs().maxCoeff() > MAX_ABS_COORDINATE_M)
       {
         throw detail::modelLoadError(
-            path, "triangle " + std::to_string(t) + " has the vertex (" + formatNumber(p.x()) + ", " +
-                      formatNumber(p.y()) + ", " + formatNumber(p.z()) + ") m after placement: " +
+            path, "triangle " + std::to_string(t) + " has the vertex (" + detail::number(p.x()) + ", " +
+                      detail::number(p.y()) + ", " + detail::number(p.z()) + ") m after placement: " +
                       (finite ? "a coordinate beyond +-1e9 m" : "a non-finite coordinate"));
       }
     }
@@ -130,13 +122,7 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
 
 namespace detail
 {
-std::string number(double value)
-{
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
+std::string number(double value) { return formatSignificant(value, 9); }
 
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason)
 {

@@ -3,6 +3,7 @@
 
 #include "map_builder/util/errors.h"
 #include "map_builder/io/probability_archive.h"
+#include "map_builder/util/number_format.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -11,13 +12,13 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
-#include <sstream>
 #include <string>
 #include <vector>
 
 namespace
 {
 using map_builder::core::ArchiveError;
+using map_builder::core::formatFullPrecision;
 using map_builder::core::ProbabilityArchive;
 
 constexpr int EXIT_OK = 0;
@@ -64,13 +65,6 @@ Summary summarize(const std::vector<double>& probability)
   }
   summary.mean = double(sum / (long double)probability.size());
   return summary;
-}
-
-std::string fullPrecision(double value)
-{
-  std::ostringstream out;
-  out << std::setprecision(std::numeric_limits<double>::max_digits10) << value;
-  return out.str();
 }
 
 std::string gridShape(const ProbabilityArchive& archive)
@@ -152,10 +146,10 @@ int showCommand(const std::string& path)
   field("bytes") << bytes << "\n";
   field("model name") << archive.model_name << "\n";
   field("time") << archive.time.toString() << "\n";
-  field("origin_x") << fullPrecision(spec.origin_x) << "\n";
-  field("origin_y") << fullPrecision(spec.origin_y) << "\n";
-  field("origin_z") << fullPrecision(spec.origin_z) << "\n";
-  field("grid_size") << fullPrecision(spec.grid_size) << "\n";
+  field("origin_x") << formatFullPrecision(spec.origin_x) << "\n";
+  field("origin_y") << formatFullPrecision(spec.origin_y) << "\n";
+  field("origin_z") << formatFullPrecision(spec.origin_z) << "\n";
+  field("grid_size") << formatFullPrecision(spec.grid_size) << "\n";
   field("grid_number_x") << spec.grid_number_x << "\n";
   field("grid_number_y") << spec.grid_number_y << "\n";
   field("grid_number_z_hi") << spec.grid_number_z_hi << "\n";

@@ -9,6 +9,7 @@
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/loaders/scene.h"
+#include "map_builder/util/number_format.h"
 #include "map_builder/util/timing.h"
 
 #include <unistd.h>
@@ -21,7 +22,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <iomanip>
 #include <iostream>
 #include <limits>
 #include <new>
@@ -33,6 +33,8 @@
 
 namespace
 {
+using map_builder::core::formatFixed;
+using map_builder::core::formatRoundTrip;
 using map_builder::core::GridSpec;
 using map_builder::core::MapBuilderError;
 using map_builder::core::secondsSince;
@@ -355,29 +357,12 @@ private:
   bool shown_ = false;
 };
 
-std::string seconds(double value)
-{
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(3) << value << " s";
-  return out.str();
-}
+std::string seconds(double value) { return formatFixed(value, 3) + " s"; }
 
 int fail(const std::string& message)
 {
   std::cerr << "map_builder_cli: " << message << "\n";
   return EXIT_FAILED;
-}
-
-/// The shortest decimal that reads back as `value`, so a printed --grid rebuilds the same grid.
-std::string exact(double value)
-{
-  for (int digits = 1;; ++digits)
-  {
-    std::ostringstream out;
-    out << std::setprecision(digits) << value;
-    if (digits >= std::numeric_limits<double>::max_digits10 || std::strtod(out.str().c_str(), nullptr) == value)
-      return out.str();
-  }
 }
 
 /// The load warnings on stderr: every one with --verbose, else their count (none with --quiet).
@@ -529,9 +514,10 @@ int run(const Options& options)
             << "load      " << model.timingSummary() << "\n";
   if (options.has_fit)
     std::cout << "fit       " << fit_summary << "\n"
-              << "          (--grid " << exact(spec.origin_x) << " " << exact(spec.origin_y) << " "
-              << exact(spec.origin_z) << " " << exact(spec.grid_size) << " " << spec.grid_number_x << " "
-              << spec.grid_number_y << " " << spec.grid_number_z_hi << " " << spec.grid_number_z_lo << ")\n";
+              << "          (--grid " << formatRoundTrip(spec.origin_x) << " " << formatRoundTrip(spec.origin_y)
+              << " " << formatRoundTrip(spec.origin_z) << " " << formatRoundTrip(spec.grid_size) << " "
+              << spec.grid_number_x << " " << spec.grid_number_y << " " << spec.grid_number_z_hi << " "
+              << spec.grid_number_z_lo << ")\n";
   if (!model.warnings.empty())
     std::cout << "warnings  " << model.warnings.size() << (options.verbose ? "" : " (--verbose lists them)") << "\n";
   std::cout << "grid      " << spec.toString() << ", " << spec.cellCount() << " cells\n"
