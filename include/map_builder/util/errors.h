@@ -41,4 +41,11 @@ public:
   using MapBuilderError::MapBuilderError;
 };
 
+/// A program that cannot be started (runSubprocess()); the message names the program and the reason.
+class SubprocessError : public MapBuilderError
+{
+public:
+  using MapBuilderError::MapBuilderError;
+};
+
 }  // namespace map_builder::core

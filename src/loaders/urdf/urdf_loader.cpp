@@ -20,27 +20,18 @@
 
 #include "loaders/internal/loaders_internal.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/subprocess.h"
 #include "map_builder/util/text.h"
 #include "loaders/gazebo/internal/sdf_loader.h"
 #include "loaders/gazebo/internal/sdf_parsing.h"
 
 #include <console_bridge/console.h>
-#include <fcntl.h>
 #include <fnmatch.h>
-#include <poll.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
-#include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -123,22 +114,6 @@ Eigen::Affine3d toEigen(const urdf::Pose& pose)
   transform.linear() = Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized().toRotationMatrix();
   transform.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
   return transform;
-}
-
-/// The first executable `command` in PATH's folders, or "". `path` receives PATH.
-std::string findOnPath(const std::string& command, std::string& path)
-{
-  const char* value = std::getenv("PATH");
-  path = value == nullptr ? "" : value;
-  std::istringstream dirs(path);
-  for (std::string dir; std::getline(dirs, dir, ':');)
-  {
-    const fs::path candidate = fs::path(dir.empty() ? "." : dir) / command;
-    std::error_code error;
-    if (fs::is_regular_file(candidate, error) && access(candidate.c_str(), X_OK) == 0)
-      return candidate.string();
-  }
-  return "";
 }
 
 /// The last `count` non-empty lines of `text`, joined by " | ".
@@ -404,92 +379,27 @@ std::string expandXacro(const std::string& path)
                                    "first: xacro " + file + " > " + urdf);
   }
 
-  int out[2], err[2];
-  if (pipe2(out, O_CLOEXEC) != 0)
-    throw modelLoadError(path, std::string("cannot run xacro: ") + std::strerror(errno));
-  if (pipe2(err, O_CLOEXEC) != 0)
-  {
-    const int saved = errno;
-    close(out[0]);
-    close(out[1]);
-    throw modelLoadError(path, std::string("cannot run xacro: ") + std::strerror(saved));
-  }
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, err[1], STDERR_FILENO);
+  SubprocessOptions run;
   // Includes relative to the file then resolve the same whichever rule the xacro version follows.
-  const std::string dir = fs::path(file).parent_path().string();
-  posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
-  std::vector<std::string> args = { xacro, file };
-  std::vector<char*> argv;
-  for (std::string& arg : args)
-    argv.push_back(arg.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, xacro.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  close(out[1]);
-  close(err[1]);
-  if (spawned != 0)
+  run.working_directory = fs::path(file).parent_path().string();
+  run.timeout_s = XACRO_TIMEOUT_SECONDS;
+  SubprocessResult expanded;
+  try
   {
-    close(out[0]);
-    close(err[0]);
-    throw modelLoadError(path, "cannot run " + xacro + ": " + std::strerror(spawned));
+    expanded = runSubprocess(xacro, { xacro, file }, run);
   }
-
-  std::string output, errors;
-  pollfd fds[2] = { { out[0], POLLIN, 0 }, { err[0], POLLIN, 0 } };
-  std::string* sinks[2] = { &output, &errors };
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(XACRO_TIMEOUT_SECONDS);
-  bool timed_out = false;
-  int open_fds = 2;
-  while (open_fds > 0)
+  catch (const SubprocessError& e)
   {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0)
-    {
-      timed_out = true;
-      break;
-    }
-    const int ready = poll(fds, 2, int(std::min<long long>(left.count(), 1000)));
-    if (ready < 0 && errno != EINTR)
-      break;
-    for (int f = 0; f < 2 && ready > 0; ++f)
-    {
-      if (fds[f].fd < 0 || !(fds[f].revents & (POLLIN | POLLHUP | POLLERR)))
-        continue;
-      char buffer[65536];
-      const ssize_t n = read(fds[f].fd, buffer, sizeof(buffer));
-      if (n > 0)
-        sinks[f]->append(buffer, std::size_t(n));
-      else if (n == 0 || errno != EINTR)
-      {
-        close(fds[f].fd);
-        fds[f].fd = -1;
-        --open_fds;
-      }
-    }
+    throw modelLoadError(path, e.what());
   }
-  for (pollfd& fd : fds)
-    if (fd.fd >= 0)
-      close(fd.fd);
-  if (timed_out)
-    kill(pid, SIGKILL);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR)
-  {
-  }
-  if (timed_out)
+  if (expanded.timed_out)
     throw modelLoadError(path, "xacro did not finish within " + std::to_string(XACRO_TIMEOUT_SECONDS) + " s");
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+  if (!expanded.succeeded())
   {
-    const std::string how = WIFEXITED(status) ? "exit status " + std::to_string(WEXITSTATUS(status)) :
-                                                "signal " + std::to_string(WTERMSIG(status));
-    const std::string said = lastLines(errors, 3);
-    throw modelLoadError(path, xacro + " failed (" + how + ")" + (said.empty() ? "" : ": " + said));
+    const std::string said = lastLines(expanded.err, 3);
+    throw modelLoadError(path, xacro + " failed (" + expanded.describeEnd() + ")" + (said.empty() ? "" : ": " + said));
   }
+  const std::string& output = expanded.out;
   if (plainText(output).empty())
     throw modelLoadError(path, xacro + " wrote no URDF");
   return output;
