@@ -1,6 +1,5 @@
 #include "map_builder/loaders/model_loader.h"
 
-#include "map_builder/util/number_format.h"
 #include "map_builder/util/text.h"
 #include "map_builder/util/timing.h"
 
@@ -119,26 +118,6 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
 }
 
 }  // namespace
-
-namespace detail
-{
-std::string number(double value) { return formatSignificant(value, 9); }
-
-ModelLoadError modelLoadError(const std::string& path, const std::string& reason)
-{
-  return ModelLoadError("Cannot load model \"" + path + "\": " + reason);
-}
-
-void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
-                   LoadedModel& model, const std::string& why)
-{
-  if (options.strict_world)
-    throw modelLoadError(path, what + " (refused: strict_world is set; Gazebo 11 tolerates it" +
-                                   (why.empty() ? std::string() : ": " + why) + ")");
-  model.warnings.push_back(path + ": " + what + (why.empty() ? std::string() : " (tolerated: " + why + ")"));
-}
-
-}  // namespace detail
 
 LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
 {

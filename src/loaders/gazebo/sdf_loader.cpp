@@ -31,7 +31,6 @@
 #include "loaders/gazebo/internal/sdf_parsing.h"
 #include "loaders/gazebo/internal/sdf_tolerance.h"
 
-#include <fnmatch.h>
 #include <sdf/sdf.hh>
 
 #include <algorithm>
@@ -143,7 +142,7 @@ public:
     , world_dir_(fs::absolute(fs::path(path)).parent_path().string())
     , options_(options)
     , model_(model)
-    , pattern_used_(options.exclude_models.size(), false)
+    , exclude_(options.exclude_models)
     , paths_(world_dir_)
   {
   }
@@ -188,10 +187,7 @@ public:
       throw modelLoadError(path_, "it contains no <world> and no <model> (nothing to map)");
     }
 
-    for (std::size_t p = 0; p < options_.exclude_models.size(); ++p)
-      if (!pattern_used_[p])
-        model_.warnings.push_back(path_ + ": exclude_models pattern '" + options_.exclude_models[p] +
-                                  "' matches no model");
+    exclude_.warnUnused(path_, "matches no model", model_);
     if (model_.mesh.empty() && model_.planes.empty())
     {
       std::string reason = "the world has no geometry to map: " + std::to_string(models) + " model(s) with no " +
@@ -235,27 +231,10 @@ private:
                                   standalone_models_);
   }
 
-  bool excluded(const std::string& name, const std::string& scoped)
-  {
-    bool any = false;
-    for (std::size_t p = 0; p < options_.exclude_models.size(); ++p)
-    {
-      const char* pattern = options_.exclude_models[p].c_str();
-      if (fnmatch(pattern, name.c_str(), 0) == 0 || fnmatch(pattern, scoped.c_str(), 0) == 0)
-        pattern_used_[p] = any = true;
-    }
-    return any;
-  }
-
   /// The folder of the SDF file an element comes from (`file_path`, maybe a repaired copy), for relative URIs.
   std::string sourceDir(const std::string& file_path) const
   {
     return file_path.empty() ? world_dir_ : fs::absolute(fs::path(parsed_.original(file_path))).parent_path().string();
-  }
-
-  [[noreturn]] void fail(const std::string& where, const std::string& reason) const
-  {
-    throw modelLoadError(path_, where + ": " + reason);
   }
 
   /**
@@ -287,7 +266,7 @@ private:
                 const std::map<std::string, StatePoses>& states, std::size_t& count, bool is_root = false)
   {
     const std::string scoped = scope.empty() ? model.Name() : scope + "::" + model.Name();
-    if (excluded(model.Name(), scoped))
+    if (exclude_.matches(model.Name(), scoped))
     {
       model_.excluded_models.push_back(scoped);
       return;
@@ -298,8 +277,9 @@ private:
     const StatePoses* state = state_it == states.end() ? nullptr : &state_it->second;
     const Eigen::Vector3d shape_scale = state != nullptr ? state->scale : Eigen::Vector3d::Ones();
     if (!shape_scale.allFinite() || (shape_scale.array() <= 0.0).any())
-      fail(where, "its <state> scale (" + number(shape_scale.x()) + ", " + number(shape_scale.y()) + ", " +
-                      number(shape_scale.z()) + ") must be finite and > 0");
+      failAt(path_, where,
+             "its <state> scale (" + number(shape_scale.x()) + ", " + number(shape_scale.y()) + ", " +
+                 number(shape_scale.z()) + ") must be finite and > 0");
 
     const Eigen::Affine3d model_pose =
         state != nullptr && state->has_pose ?
@@ -364,7 +344,7 @@ private:
   void checkSize(const std::string& what, double value, const std::string& where) const
   {
     if (!std::isfinite(value) || value < 0.0)
-      fail(where, what + " " + number(value) + " is not a finite number >= 0");
+      failAt(path_, where, what + " " + number(value) + " is not a finite number >= 0");
   }
 
   /**
@@ -440,10 +420,11 @@ private:
     if (shape->GetName() == "polyline")
       return addPolylines(geometry->Element(), pose * Eigen::Scaling(scale), where);
     if (shape->GetName() == "image")
-      fail(where, "<image> geometry is not supported; add the model to exclude_models to map the rest");
-    fail(where, "unknown geometry <" + shape->GetName() + "> in SDF " + (element ? element->OriginalVersion() : "") +
-                    " (SDF geometries: box, cylinder, sphere, plane, polyline, mesh, heightmap, empty; capsule and "
-                    "ellipsoid from SDF 1.8)");
+      failAt(path_, where, "<image> geometry is not supported; add the model to exclude_models to map the rest");
+    failAt(path_, where,
+           "unknown geometry <" + shape->GetName() + "> in SDF " + (element ? element->OriginalVersion() : "") +
+               " (SDF geometries: box, cylinder, sphere, plane, polyline, mesh, heightmap, empty; capsule and "
+               "ellipsoid from SDF 1.8)");
   }
 
   /// A <heightmap>: the closed terrain solid placed as Gazebo 11 places it (heightmap.h); <state> scale does not apply.
@@ -456,7 +437,7 @@ private:
     HeightmapParams params;
     params.file = paths_.resolve(uri, file_dir, searched);
     if (params.file.empty())
-      fail(where, "heightmap uri '" + uri + "' cannot be resolved (" + searched + ")");
+      failAt(path_, where, "heightmap uri '" + uri + "' cannot be resolved (" + searched + ")");
     // Optional elements are in the DOM only when the file has them; sdformat 12 reports SDF 1.9's
     // <sampling> default (1) otherwise, Gazebo 11 (SDF 1.7) samples 2.
     const sdf::ElementPtr element = heightmap.Element();
@@ -480,7 +461,7 @@ private:
     }
     catch (const HeightmapError& e)
     {
-      fail(where, "heightmap uri '" + uri + "': " + e.what());
+      failAt(path_, where, "heightmap uri '" + uri + "': " + e.what());
     }
     for (const std::string& note : notes)
       model_.warnings.push_back(path_ + ": " + where + ": heightmap: " + note);
@@ -492,8 +473,9 @@ private:
   {
     const Eigen::Vector3d normal = toEigen(plane.Normal());
     if (!normal.allFinite() || normal.isZero(0.0))
-      fail(where, "plane normal (" + number(normal.x()) + ", " + number(normal.y()) + ", " + number(normal.z()) +
-                      ") is not a finite non-zero vector");
+      failAt(path_, where,
+             "plane normal (" + number(normal.x()) + ", " + number(normal.y()) + ", " + number(normal.z()) +
+                 ") is not a finite non-zero vector");
     const Eigen::Vector3d unit = normal.normalized();
     if (collision)
     {
@@ -539,10 +521,10 @@ private:
       if (points.size() > 1 && points.front() == points.back())
         points.pop_back();
       if (points.size() < 3)
-        fail(where, "a <polyline> needs at least 3 distinct points, it has " + std::to_string(points.size()));
+        failAt(path_, where, "a <polyline> needs at least 3 distinct points, it has " + std::to_string(points.size()));
       for (const Eigen::Vector2d& p : points)
         if (!p.allFinite())
-          fail(where, "a <polyline> point is not finite");
+          failAt(path_, where, "a <polyline> point is not finite");
       polygons.push_back(points);
     }
     checkSize("polyline height", height, where);
@@ -560,11 +542,12 @@ private:
                               where + ": mesh uri '" + uri + "' cannot be resolved (" + searched + ")", options_,
                               model_);
     if (isSdfFile(file))
-      fail(where, "mesh uri '" + uri + "' names an SDF file, not a mesh");
+      failAt(path_, where, "mesh uri '" + uri + "' names an SDF file, not a mesh");
     const Eigen::Vector3d scale = toEigen(mesh.Scale());
     if (!scale.allFinite() || (scale.array() <= 0.0).any())
-      fail(where, "mesh scale (" + number(scale.x()) + ", " + number(scale.y()) + ", " + number(scale.z()) +
-                      ") must be finite and > 0");
+      failAt(path_, where,
+             "mesh scale (" + number(scale.x()) + ", " + number(scale.y()) + ", " + number(scale.z()) +
+                 ") must be finite and > 0");
 
     const std::string key = file + "\n" + mesh.Submesh() + "\n" + (mesh.CenterSubmesh() ? "1" : "0");
     auto cached = meshes_.find(key);
@@ -600,8 +583,8 @@ private:
         }
         catch (const ModelLoadError& e)
         {
-          fail(where,
-               "mesh uri '" + uri + "': " + e.what() + " (" + toleranceRule(SdfFault::SUBMESH_MISSING).why + ")");
+          failAt(path_, where,
+                 "mesh uri '" + uri + "': " + e.what() + " (" + toleranceRule(SdfFault::SUBMESH_MISSING).why + ")");
         }
       }
       cached = meshes_.emplace(key, CachedMesh{ std::move(triangles), unreadable }).first;
@@ -630,7 +613,7 @@ private:
   const std::string world_dir_;
   const ModelLoadOptions& options_;
   LoadedModel& model_;
-  std::vector<bool> pattern_used_;
+  ExcludePatterns exclude_;
   StatePoses state_;
   const GazeboPaths paths_;
   struct CachedMesh

@@ -1,8 +1,9 @@
 #pragma once
 
-// Private to src/loaders: the two format back ends behind loadModel(). Each returns the model's
-// triangles in file coordinates (metres, Z up) before the user's placement is applied, and throws
-// ModelLoadError through modelLoadError() for anything it cannot read.
+// Private to src/loaders: what every loader shares (loaders_internal.cpp), and the two format back
+// ends behind loadModel(). Each returns the model's triangles in file coordinates (metres, Z up)
+// before the user's placement is applied, and throws ModelLoadError through modelLoadError() for
+// anything it cannot read.
 
 #include "map_builder/util/errors.h"
 #include "map_builder/loaders/model_loader.h"
@@ -23,6 +24,30 @@ std::string number(double value);
 
 /// The error every loader throws: `Cannot load model "<path>": <reason>`.
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason);
+
+/// A fault at one element of a file: throws modelLoadError(path, "<where>: <reason>").
+[[noreturn]] void failAt(const std::string& path, const std::string& where, const std::string& reason);
+
+/**
+ * ModelLoadOptions::exclude_models as every loader applies it: a model (or link) is left out when a
+ * pattern matches its own name or its scoped name (fnmatch, shell wildcards). Remembers which patterns
+ * matched, so that the ones that never did are reported.
+ */
+class ExcludePatterns
+{
+public:
+  explicit ExcludePatterns(const std::vector<std::string>& patterns);
+
+  /// Whether a pattern matches `name` or `scoped`; every pattern that does is marked used.
+  bool matches(const std::string& name, const std::string& scoped);
+
+  /// Appends "<path>: exclude_models pattern '<pattern>' <tail>" to `model.warnings` for each pattern never matched.
+  void warnUnused(const std::string& path, const std::string& tail, LoadedModel& model) const;
+
+private:
+  std::vector<std::string> patterns_;
+  std::vector<bool> used_;
+};
 
 /**
  * A fault Gazebo 11 tolerates in a world (it logs an error and simulates the rest: a mesh it

@@ -26,7 +26,6 @@
 #include "loaders/gazebo/internal/sdf_parsing.h"
 
 #include <console_bridge/console.h>
-#include <fnmatch.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
@@ -141,7 +140,7 @@ public:
     , dir_(fs::absolute(fs::path(path)).parent_path().string())
     , options_(options)
     , model_(model)
-    , pattern_used_(options.exclude_models.size(), false)
+    , exclude_(options.exclude_models)
   {
   }
 
@@ -171,15 +170,12 @@ public:
 
     const std::string& name = robot->getName();
     std::size_t links = 0;
-    if (excluded(name, name))
+    if (exclude_.matches(name, name))
       model_.excluded_models.push_back(name);
     else
       addLink(*robot->getRoot(), Eigen::Affine3d::Identity(), name, links);
 
-    for (std::size_t p = 0; p < options_.exclude_models.size(); ++p)
-      if (!pattern_used_[p])
-        model_.warnings.push_back(path_ + ": exclude_models pattern '" + options_.exclude_models[p] +
-                                  "' matches neither the robot '" + name + "' nor any of its links");
+    exclude_.warnUnused(path_, "matches neither the robot '" + name + "' nor any of its links", model_);
     if (model_.mesh.empty())
     {
       std::string reason = "the URDF has no geometry to map: " + std::to_string(links) + " link(s) with no " +
@@ -209,27 +205,10 @@ private:
     return text.str();
   }
 
-  bool excluded(const std::string& name, const std::string& scoped)
-  {
-    bool any = false;
-    for (std::size_t p = 0; p < options_.exclude_models.size(); ++p)
-    {
-      const char* pattern = options_.exclude_models[p].c_str();
-      if (fnmatch(pattern, name.c_str(), 0) == 0 || fnmatch(pattern, scoped.c_str(), 0) == 0)
-        pattern_used_[p] = any = true;
-    }
-    return any;
-  }
-
-  [[noreturn]] void fail(const std::string& where, const std::string& reason) const
-  {
-    throw modelLoadError(path_, where + ": " + reason);
-  }
-
   void addLink(const urdf::Link& link, const Eigen::Affine3d& pose, const std::string& robot, std::size_t& links)
   {
     const std::string scoped = robot + "::" + link.name;
-    if (excluded(link.name, scoped))
+    if (exclude_.matches(link.name, scoped))
     {
       model_.excluded_models.push_back(scoped);
       return;
@@ -261,7 +240,7 @@ private:
   void checkSize(const std::string& what, double value, const std::string& where) const
   {
     if (!std::isfinite(value) || value < 0.0)
-      fail(where, what + " " + number(value) + " is not a finite number >= 0");
+      failAt(path_, where, what + " " + number(value) + " is not a finite number >= 0");
   }
 
   void addTriangles(TriangleMesh shape, const Eigen::Affine3d& pose)
@@ -306,8 +285,9 @@ private:
   {
     const Eigen::Vector3d scale(mesh.scale.x, mesh.scale.y, mesh.scale.z);
     if (!scale.allFinite() || (scale.array() == 0.0).any())
-      fail(where, "mesh scale (" + number(scale.x()) + ", " + number(scale.y()) + ", " + number(scale.z()) +
-                      ") must be finite and non-zero");
+      failAt(path_, where,
+             "mesh scale (" + number(scale.x()) + ", " + number(scale.y()) + ", " + number(scale.z()) +
+                 ") must be finite and non-zero");
     auto cached = meshes_.find(mesh.filename);
     if (cached == meshes_.end())
     {
@@ -319,7 +299,7 @@ private:
       if (file.empty())
         unreadable = "cannot be resolved (" + searched + ")";
       else if (isSdfFile(file) || isUrdfFile(file))
-        fail(where, "mesh " + quoted(mesh.filename) + " names a world or robot description, not a mesh");
+        failAt(path_, where, "mesh " + quoted(mesh.filename) + " names a world or robot description, not a mesh");
       else
       {
         try
@@ -349,7 +329,7 @@ private:
   const std::string dir_;
   const ModelLoadOptions& options_;
   LoadedModel& model_;
-  std::vector<bool> pattern_used_;
+  ExcludePatterns exclude_;
   struct CachedMesh
   {
     TriangleMesh triangles;

@@ -1,0 +1,60 @@
+// The helpers every loader shares (loaders_internal.h): how messages print, how faults are thrown
+// or tolerated, how exclude_models matches.
+
+#include "loaders/internal/loaders_internal.h"
+
+#include "map_builder/util/number_format.h"
+
+#include <fnmatch.h>
+
+namespace map_builder::core
+{
+namespace detail
+{
+std::string number(double value) { return formatSignificant(value, 9); }
+
+ModelLoadError modelLoadError(const std::string& path, const std::string& reason)
+{
+  return ModelLoadError("Cannot load model \"" + path + "\": " + reason);
+}
+
+void failAt(const std::string& path, const std::string& where, const std::string& reason)
+{
+  throw modelLoadError(path, where + ": " + reason);
+}
+
+ExcludePatterns::ExcludePatterns(const std::vector<std::string>& patterns)
+  : patterns_(patterns), used_(patterns.size(), false)
+{
+}
+
+bool ExcludePatterns::matches(const std::string& name, const std::string& scoped)
+{
+  bool any = false;
+  for (std::size_t p = 0; p < patterns_.size(); ++p)
+  {
+    const char* pattern = patterns_[p].c_str();
+    if (fnmatch(pattern, name.c_str(), 0) == 0 || fnmatch(pattern, scoped.c_str(), 0) == 0)
+      used_[p] = any = true;
+  }
+  return any;
+}
+
+void ExcludePatterns::warnUnused(const std::string& path, const std::string& tail, LoadedModel& model) const
+{
+  for (std::size_t p = 0; p < patterns_.size(); ++p)
+    if (!used_[p])
+      model.warnings.push_back(path + ": exclude_models pattern '" + patterns_[p] + "' " + tail);
+}
+
+void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
+                   LoadedModel& model, const std::string& why)
+{
+  if (options.strict_world)
+    throw modelLoadError(path, what + " (refused: strict_world is set; Gazebo 11 tolerates it" +
+                                   (why.empty() ? std::string() : ": " + why) + ")");
+  model.warnings.push_back(path + ": " + what + (why.empty() ? std::string() : " (tolerated: " + why + ")"));
+}
+
+}  // namespace detail
+}  // namespace map_builder::core
