@@ -1,11 +1,14 @@
 // The helpers every loader shares (loaders_internal.h): how messages print, how faults are thrown
-// or tolerated, how exclude_models matches.
+// or tolerated, how exclude_models matches, and the path lists of the environment.
 
 #include "loaders/internal/loaders_internal.h"
 
 #include "map_builder/util/number_format.h"
 
 #include <fnmatch.h>
+
+#include <algorithm>
+#include <cstdlib>
 
 namespace map_builder::core
 {
@@ -54,6 +57,18 @@ void tolerateFault(const std::string& path, const std::string& what, const Model
     throw modelLoadError(path, what + " (refused: strict_world is set; Gazebo 11 tolerates it" +
                                    (why.empty() ? std::string() : ": " + why) + ")");
   model.warnings.push_back(path + ": " + what + (why.empty() ? std::string() : " (tolerated: " + why + ")"));
+}
+
+std::string environmentVariable(const char* name)
+{
+  const char* value = std::getenv(name);
+  return value == nullptr ? "" : value;
+}
+
+void addUnique(std::vector<std::string>& list, const std::string& item)
+{
+  if (!item.empty() && std::find(list.begin(), list.end(), item) == list.end())
+    list.push_back(item);
 }
 
 }  // namespace detail

@@ -2,8 +2,8 @@
 
 #include "map_builder/util/errors.h"
 #include "map_builder/loaders/model_loader.h"
+#include "map_builder/loaders/ros_packages.h"
 
-#include <ros/package.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include <climits>
@@ -318,14 +318,16 @@ std::string absolutePath(const std::string& path)
 std::string resolveModelPath(const std::string& map_model)
 {
   if (map_model.empty())
-    return ros::package::getPath("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE;
+    return core::findRosPackage("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE;
   const std::string scheme = "package://";
   if (map_model.compare(0, scheme.size(), scheme) == 0)
   {
     const std::string rest = map_model.substr(scheme.size());
     const std::size_t slash = rest.find('/');
     const std::string package = rest.substr(0, slash);
-    const std::string package_path = ros::package::getPath(package);
+    // The core's resolver, not rospack's: package:// then means the same here as inside the worlds and
+    // robots the core loads, and in the ROS 2 node and the Python module, which have no rospack.
+    const std::string package_path = core::findRosPackage(package);
     if (package_path.empty())
       throw core::ParameterError("invalid parameter ~map_model = " + map_model + ": ROS package '" + package +
                            "' not found on ROS_PACKAGE_PATH");

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -80,6 +81,31 @@ public:
 
 private:
   std::string path_;
+};
+
+/// Sets an environment variable for one scope and restores it.
+class ScopedEnv
+{
+public:
+  ScopedEnv(const char* name, const std::string& value) : name_(name)
+  {
+    if (const char* old = std::getenv(name))
+      old_ = std::string(old);
+    setenv(name, value.c_str(), 1);
+  }
+  ~ScopedEnv()
+  {
+    if (old_)
+      setenv(name_, old_->c_str(), 1);
+    else
+      unsetenv(name_);
+  }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+private:
+  const char* name_;
+  std::optional<std::string> old_;
 };
 
 /// The whole content of the file at `path` (a failed expectation if it cannot be opened).

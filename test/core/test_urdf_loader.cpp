@@ -31,36 +31,11 @@ std::string urdfFile(const std::string& name)
   return std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/urdf/" + name;
 }
 
-/// Sets an environment variable for one scope and restores it.
-class ScopedEnv
-{
-public:
-  ScopedEnv(const char* name, const std::string& value) : name_(name)
-  {
-    if (const char* old = std::getenv(name))
-      old_ = std::string(old);
-    setenv(name, value.c_str(), 1);
-  }
-  ~ScopedEnv()
-  {
-    if (old_)
-      setenv(name_, old_->c_str(), 1);
-    else
-      unsetenv(name_);
-  }
-  ScopedEnv(const ScopedEnv&) = delete;
-  ScopedEnv& operator=(const ScopedEnv&) = delete;
-
-private:
-  const char* name_;
-  std::optional<std::string> old_;
-};
-
 /// Every URDF test resolves package://workcell_meshes through the fixture package folder.
 class Urdf : public ::testing::Test
 {
 protected:
-  ScopedEnv package_path_{ "ROS_PACKAGE_PATH", urdfFile("packages") };
+  test::ScopedEnv package_path_{ "ROS_PACKAGE_PATH", urdfFile("packages") };
   const test::TempDir temp_{ "map_builder_urdf_test" };
 
   std::string write(const std::string& name, const std::string& text) const
@@ -311,7 +286,7 @@ TEST_F(Urdf, XacroIsExpandedByTheXacroCommand)
 
 TEST_F(Urdf, MissingXacroIsNamed)
 {
-  const ScopedEnv no_xacro("PATH", temp_.path());  // a folder without xacro
+  const test::ScopedEnv no_xacro("PATH", temp_.path());  // a folder without xacro
   const std::string message = loadError(urdfFile("workcell.urdf.xacro"));
   EXPECT_NE(message.find("Cannot load model \"" + urdfFile("workcell.urdf.xacro") + "\": it is a xacro file and the "
                          "xacro command is not on PATH (PATH=" + temp_.path() + ")"),

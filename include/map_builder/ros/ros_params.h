@@ -17,8 +17,9 @@ namespace map_builder
 core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh);
 
 /**
- * Resolves a model path: "package://pkg/rel" through the ROS package path, a relative path
- * against the working directory, an empty one to this package's default sample world.
+ * Resolves a model path: "package://pkg/rel" through core::findRosPackage() (rospack's rules on
+ * ROS_PACKAGE_PATH), a relative path against the working directory, an empty one to this
+ * package's default sample world.
  * @throws core::ParameterError when a package:// package is unknown.
  */
 std::string resolveModelPath(const std::string& map_model);

@@ -3,17 +3,12 @@
 #include "map_builder/util/text.h"
 
 #include "loaders/gazebo/internal/sdf_loader.h"
-
-#include <sys/stat.h>
-#include <tinyxml2.h>
+#include "loaders/internal/loaders_internal.h"
 
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
-#include <set>
-#include <sstream>
 #include <utility>
 
 namespace map_builder::core
@@ -23,22 +18,6 @@ namespace detail
 namespace
 {
 namespace fs = std::filesystem;
-
-std::vector<std::string> splitList(const std::string& value)
-{
-  std::vector<std::string> items;
-  std::istringstream in(value);
-  for (std::string item; std::getline(in, item, ':');)
-    if (!item.empty())
-      items.push_back(item);
-  return items;
-}
-
-std::string environment(const char* name)
-{
-  const char* value = std::getenv(name);
-  return value == nullptr ? "" : value;
-}
 
 bool pathExists(const fs::path& path)
 {
@@ -50,12 +29,6 @@ bool isDirectory(const fs::path& path)
 {
   std::error_code error;
   return fs::is_directory(path, error);
-}
-
-void addUnique(std::vector<std::string>& list, const std::string& item)
-{
-  if (!item.empty() && std::find(list.begin(), list.end(), item) == list.end())
-    list.push_back(item);
 }
 
 /// Gazebo's own install folders, /usr/share/gazebo-11 and the like (its setup.sh puts them first).
@@ -72,85 +45,6 @@ std::vector<std::string> gazeboShareDirs()
   std::sort(dirs.begin(), dirs.end());
   return dirs;
 }
-
-/// `${prefix}` replaced by the package folder, then split at ':' (as rospack plugins expands it).
-std::vector<std::string> expandExport(std::string value, const std::string& prefix)
-{
-  for (std::size_t at = value.find("${prefix}"); at != std::string::npos; at = value.find("${prefix}", at))
-  {
-    value.replace(at, 9, prefix);
-    at += prefix.size();
-  }
-  return splitList(value);
-}
-
-/// Reads one package.xml: its name (the folder's name if it has none) and its gazebo_ros exports.
-RosPackage readPackage(const fs::path& dir)
-{
-  RosPackage package;
-  package.dir = dir.string();
-  package.name = dir.filename().string();
-  tinyxml2::XMLDocument document;
-  if (document.LoadFile((dir / "package.xml").c_str()) != tinyxml2::XML_SUCCESS)
-    return package;
-  const tinyxml2::XMLElement* root = document.FirstChildElement("package");
-  if (root == nullptr)
-    return package;
-  if (const tinyxml2::XMLElement* name = root->FirstChildElement("name"); name != nullptr && name->GetText())
-  {
-    std::string text = name->GetText();
-    text.erase(0, text.find_first_not_of(" \t\r\n"));
-    text.erase(text.find_last_not_of(" \t\r\n") + 1);
-    if (!text.empty())
-      package.name = text;
-  }
-  for (const tinyxml2::XMLElement* exports = root->FirstChildElement("export"); exports != nullptr;
-       exports = exports->NextSiblingElement("export"))
-  {
-    for (const tinyxml2::XMLElement* entry = exports->FirstChildElement("gazebo_ros"); entry != nullptr;
-         entry = entry->NextSiblingElement("gazebo_ros"))
-    {
-      if (const char* models = entry->Attribute("gazebo_model_path"))
-        for (const std::string& path : expandExport(models, package.dir))
-          addUnique(package.gazebo_model_paths, path);
-      if (const char* media = entry->Attribute("gazebo_media_path"))
-        for (const std::string& path : expandExport(media, package.dir))
-          addUnique(package.gazebo_media_paths, path);
-    }
-  }
-  return package;
-}
-
-/// rospack's crawl: depth first, a package folder ends the descent; each real folder once.
-void crawl(const fs::path& dir, int depth, std::set<std::pair<dev_t, ino_t>>& seen, std::vector<RosPackage>& found)
-{
-  struct stat info;
-  if (stat(dir.c_str(), &info) != 0 || !S_ISDIR(info.st_mode) || !seen.insert({ info.st_dev, info.st_ino }).second)
-    return;
-  if (pathExists(dir / "CATKIN_IGNORE"))
-    return;
-  if (pathExists(dir / "package.xml"))
-  {
-    found.push_back(readPackage(dir));
-    return;
-  }
-  if (depth == 0 || pathExists(dir / "rospack_nosubdirs"))
-    return;
-  std::vector<fs::path> children;
-  std::error_code error;
-  for (fs::directory_iterator it(dir, error), end; !error && it != end; it.increment(error))
-  {
-    const std::string name = it->path().filename().string();
-    if (!name.empty() && name[0] != '.')
-      children.push_back(it->path());
-  }
-  std::sort(children.begin(), children.end());
-  for (const fs::path& child : children)
-    crawl(child, depth - 1, seen, found);
-}
-
-/// Deep enough for any source workspace; rospack's limit is larger, but nothing is that deep.
-constexpr int MAX_CRAWL_DEPTH = 12;
 
 /// A file in `dir` whose name equals `name` but for letter case, or "".
 std::string caseVariant(const fs::path& dir, const std::string& name)
@@ -187,30 +81,6 @@ std::string caseInsensitiveMatch(const fs::path& path)
 }
 
 }  // namespace
-
-std::shared_ptr<const RosPackages> rosPackages(const std::string& ros_package_path)
-{
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const RosPackages>> cache;
-  std::lock_guard<std::mutex> lock(mutex);
-  auto cached = cache.find(ros_package_path);
-  if (cached != cache.end())
-    return cached->second;
-
-  std::vector<RosPackage> found;
-  std::set<std::pair<dev_t, ino_t>> seen;
-  for (const std::string& root : splitList(ros_package_path))
-    crawl(root, MAX_CRAWL_DEPTH, seen, found);
-  auto packages = std::make_shared<RosPackages>();
-  for (RosPackage& package : found)
-  {
-    auto inserted = packages->by_name.emplace(package.name, std::move(package));
-    if (inserted.second)
-      packages->in_order.push_back(&inserted.first->second);
-  }
-  cache.emplace(ros_package_path, packages);
-  return packages;
-}
 
 const std::string& standInModelDir()
 {
@@ -278,28 +148,28 @@ const std::string& standInModelDir()
 }
 
 GazeboPaths::GazeboPaths(const std::string& world_dir)
-  : world_dir_(world_dir), packages_(rosPackages(environment("ROS_PACKAGE_PATH")))
+  : world_dir_(world_dir), packages_(rosPackages(environmentVariable("ROS_PACKAGE_PATH")))
 {
   const std::vector<std::string> share = gazeboShareDirs();
-  const std::string home = environment("HOME");
+  const std::string home = environmentVariable("HOME");
   if (!home.empty())
     addUnique(model_dirs_, home + "/.gazebo/models");
   for (const std::string& dir : share)
     if (isDirectory(fs::path(dir) / "models"))
       addUnique(model_dirs_, dir + "/models");
-  for (const std::string& dir : splitList(environment("GAZEBO_MODEL_PATH")))
+  for (const std::string& dir : splitNonEmpty(environmentVariable("GAZEBO_MODEL_PATH"), ':'))
     addUnique(model_dirs_, dir);
   for (const RosPackage* package : packages_->in_order)
     for (const std::string& dir : package->gazebo_model_paths)
       addUnique(model_dirs_, dir);
-  for (const std::string& dir : splitList(environment("SDF_PATH")))
+  for (const std::string& dir : splitNonEmpty(environmentVariable("SDF_PATH"), ':'))
     addUnique(model_dirs_, dir);
   addUnique(model_dirs_, world_dir_);
   addUnique(model_dirs_, standInModelDir());
 
   for (const std::string& dir : share)
     addUnique(resource_dirs_, dir);
-  for (const std::string& dir : splitList(environment("GAZEBO_RESOURCE_PATH")))
+  for (const std::string& dir : splitNonEmpty(environmentVariable("GAZEBO_RESOURCE_PATH"), ':'))
     addUnique(resource_dirs_, dir);
   for (const RosPackage* package : packages_->in_order)
     for (const std::string& dir : package->gazebo_media_paths)

@@ -60,6 +60,12 @@ private:
 void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
                    LoadedModel& model, const std::string& why = "");
 
+/// The value of the environment variable `name`, "" when it is not set.
+std::string environmentVariable(const char* name);
+
+/// Appends `item` to `list` unless it is empty or already there.
+void addUnique(std::vector<std::string>& list, const std::string& item);
+
 /// VRML97 through Coin3D. `format` receives a description such as "VRML97 (Coin3D)".
 TriangleMesh loadVrml(const std::string& path, std::string& format);
 

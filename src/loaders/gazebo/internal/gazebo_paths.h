@@ -10,7 +10,8 @@
 // that is ~/.ros), so what it finds would depend on where it was started; map_builder never does,
 // and relative URIs are looked up next to the SDF file that names them instead (as sdformat does).
 
-#include <map>
+#include "loaders/internal/ros_packages.h"
+
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,33 +20,6 @@ namespace map_builder::core
 {
 namespace detail
 {
-/// One package on ROS_PACKAGE_PATH, with the paths its package.xml exports to gazebo_ros.
-struct RosPackage
-{
-  std::string name;
-  std::string dir;
-  /// `<export><gazebo_ros gazebo_model_path="..."/>`, `${prefix}` replaced by `dir`, split at ':'.
-  std::vector<std::string> gazebo_model_paths;
-  /// `<export><gazebo_ros gazebo_media_path="..."/>`, likewise (they extend GAZEBO_RESOURCE_PATH).
-  std::vector<std::string> gazebo_media_paths;
-};
-
-/// The packages below the folders of a ROS_PACKAGE_PATH value, by name.
-struct RosPackages
-{
-  std::map<std::string, RosPackage> by_name;
-  std::vector<const RosPackage*> in_order;  ///< crawl order: folders of the path in order, then depth first
-};
-
-/**
- * The packages on `ros_package_path` (':'-separated folders), crawled as rospack crawls: a folder
- * holding package.xml is a package and is not entered; folders holding CATKIN_IGNORE are skipped,
- * rospack_nosubdirs stops the descent, hidden folders are skipped, symlinked folders are followed
- * once. The first package of a name wins. Each value of the path is crawled once per process and
- * cached (a world load never crawls twice).
- */
-std::shared_ptr<const RosPackages> rosPackages(const std::string& ros_package_path);
-
 /**
  * The folder holding Gazebo's two most-included models, written by map_builder for machines
  * without Gazebo's model database: `sun` (a directional light: no geometry) and `ground_plane`
