@@ -3,8 +3,8 @@
 #include "map_builder/util/errors.h"
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/build/tiled_build.h"
-
-#include "voxel/internal/voxelizer_internal.h"
+#include "map_builder/util/parallel_for.h"
+#include "map_builder/util/timing.h"
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -19,11 +19,6 @@ namespace map_builder::core
 {
 namespace
 {
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 /// DenseGrid::occupiedCount() in 32-bit partial sums, which the compiler vectorises (std::count's
 /// 64-bit count it does not: a cell per cycle, 5 ms on a 10M-cell grid).
 template <typename Cells>
@@ -77,7 +72,7 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   // stage and gets every thread (one fewer beside grid consumers). The 2D map then runs beside the
   // OctoMap consumer (the markers: a walk of the finished payload on one thread), where it hides in
   // that walk's time instead of taking a core and memory bandwidth from the OctoMap.
-  const int threads = detail::resolveThreads(options.voxelize.threads);
+  const int threads = resolveThreads(options.voxelize.threads);
   const std::size_t consumers = options.grid_consumers.size();
   const int octomap_threads = consumers ? std::max(1, threads - 1) : threads;
   // The default 2D rule is one pass over the grid, quick on one thread; the exact prism rule
@@ -85,7 +80,7 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   const bool exact_2d = options.projection.ground_clearance_m != 0.0 || options.projection.max_height_m != 0.0;
   const int project_threads = exact_2d ? threads : 1;
   // Tasks: the OctoMap, then the consumers.
-  detail::parallelFor(int(consumers) + 1, threads, [&](int task) {
+  parallelFor(int(consumers) + 1, threads, [&](int task) {
     if (task > 0)
     {
       options.grid_consumers[task - 1](maps.grid);
@@ -97,7 +92,7 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
     maps.occupied_3d = maps.octomap.occupied_cells;
   });
   // Tasks: the 2D map, then the OctoMap consumer.
-  detail::parallelFor(options.octomap_consumer ? 2 : 1, threads, [&](int task) {
+  parallelFor(options.octomap_consumer ? 2 : 1, threads, [&](int task) {
     if (task > 0)
     {
       options.octomap_consumer(maps.octomap);

@@ -2,6 +2,8 @@
 
 #include "map_builder/util/errors.h"
 #include "map_builder/build/projection_2d.h"
+#include "map_builder/util/parallel_for.h"
+#include "map_builder/util/timing.h"
 
 #include "octomap/internal/octomap_blocks.h"
 #include "voxel/internal/voxelizer_internal.h"
@@ -17,11 +19,6 @@ namespace map_builder::core
 {
 namespace
 {
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 constexpr unsigned MIN_TILE_LEVEL = 2;  // the OctoMap of a cube needs its level-1 blocks and their parents
 constexpr unsigned MAX_TILE_LEVEL = detail::TREE_DEPTH - 1;
 
@@ -169,7 +166,7 @@ std::uint64_t tileCellBudget(std::uint64_t max_dense_cells, int threads)
 BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const BuildOptions& options)
 {
   checkBuild(spec, options);
-  const int threads = detail::resolveThreads(options.voxelize.threads);
+  const int threads = resolveThreads(options.voxelize.threads);
   const detail::KeyLattice lattice(spec, "buildMapsInTiles");
   const TilePlan plan = planFor(lattice, tileCellBudget(options.max_dense_cells, threads));
   const ColumnBins bins = binTriangles(mesh, spec, plan);
@@ -192,7 +189,7 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
   std::vector<StageTimes> times(static_cast<std::size_t>(workers));
   std::atomic<int> next_column(0), done_columns(0);
   const std::thread::id caller = std::this_thread::get_id();
-  detail::parallelFor(workers, workers, [&](int worker) {
+  parallelFor(workers, workers, [&](int worker) {
     StageTimes& time = times[std::size_t(worker)];
     TriangleMesh column_mesh;
     std::vector<std::uint8_t> cells, prism_cells;

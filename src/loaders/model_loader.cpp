@@ -1,18 +1,19 @@
 #include "map_builder/loaders/model_loader.h"
 
+#include "map_builder/util/text.h"
+#include "map_builder/util/timing.h"
+
 #include "loaders/gazebo/internal/gazebo_paths.h"
 #include "loaders/internal/loaders_internal.h"
 #include "loaders/gazebo/internal/sdf_loader.h"
 #include "loaders/urdf/internal/urdf_loader.h"
 
 #include <algorithm>
-#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,25 +23,6 @@ namespace
 {
 /// Beyond this a coordinate is a unit or data error, not a building [m].
 constexpr double MAX_ABS_COORDINATE_M = 1e9;
-
-std::string lower(std::string text)
-{
-  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
-  return text;
-}
-
-bool endsWith(const std::string& text, const std::string& suffix)
-{
-  return text.size() >= suffix.size() && text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-std::string formatNumber(double value)
-{
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
 
 /// Checks what can be checked before a parser sees the file and returns its first bytes.
 std::string checkFileAndReadHead(const std::string& path)
@@ -77,7 +59,7 @@ std::string checkFileAndReadHead(const std::string& path)
 
 bool isVrml(const std::string& path, const std::string& head)
 {
-  const std::string name = lower(path);
+  const std::string name = toLower(path);
   for (const char* ext : {".wrl", ".vrml", ".wrz", ".wrl.gz", ".vrml.gz"})
   {
     if (endsWith(name, ext))
@@ -93,7 +75,7 @@ void checkPlacement(const std::string& path, const ModelPlacement& placement)
 {
   if (!std::isfinite(placement.scale) || placement.scale <= 0.0)
   {
-    throw detail::modelLoadError(path, "model_scale " + formatNumber(placement.scale) +
+    throw detail::modelLoadError(path, "model_scale " + detail::number(placement.scale) +
                                            " is not a finite number > 0");
   }
   static const char* const POSE_NAMES[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
@@ -102,7 +84,7 @@ void checkPlacement(const std::string& path, const ModelPlacement& placement)
     if (!std::isfinite(placement.pose[i]))
     {
       throw detail::modelLoadError(path, std::string("model_pose ") + POSE_NAMES[i] + " = " +
-                                             formatNumber(placement.pose[i]) + " is not finite");
+                                             detail::number(placement.pose[i]) + " is not finite");
     }
   }
 }
@@ -114,8 +96,8 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
     const bool finite = plane.point.allFinite() && plane.normal.allFinite();
     if (!finite || plane.point.cwiseAbs().maxCoeff() > MAX_ABS_COORDINATE_M)
       throw detail::modelLoadError(path, "the plane of " + plane.source + " passes through (" +
-                                             formatNumber(plane.point.x()) + ", " + formatNumber(plane.point.y()) +
-                                             ", " + formatNumber(plane.point.z()) +
+                                             detail::number(plane.point.x()) + ", " + detail::number(plane.point.y()) +
+                                             ", " + detail::number(plane.point.z()) +
                                              ") m after placement: not finite or beyond +-1e9 m");
   }
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
@@ -127,8 +109,8 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
       if (!finite || p.cwiseAbs().maxCoeff() > MAX_ABS_COORDINATE_M)
       {
         throw detail::modelLoadError(
-            path, "triangle " + std::to_string(t) + " has the vertex (" + formatNumber(p.x()) + ", " +
-                      formatNumber(p.y()) + ", " + formatNumber(p.z()) + ") m after placement: " +
+            path, "triangle " + std::to_string(t) + " has the vertex (" + detail::number(p.x()) + ", " +
+                      detail::number(p.y()) + ", " + detail::number(p.z()) + ") m after placement: " +
                       (finite ? "a coordinate beyond +-1e9 m" : "a non-finite coordinate"));
       }
     }
@@ -137,36 +119,9 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
 
 }  // namespace
 
-namespace detail
-{
-std::string number(double value)
-{
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
-
-ModelLoadError modelLoadError(const std::string& path, const std::string& reason)
-{
-  return ModelLoadError("Cannot load model \"" + path + "\": " + reason);
-}
-
-void tolerateFault(const std::string& path, const std::string& what, const ModelLoadOptions& options,
-                   LoadedModel& model, const std::string& why)
-{
-  if (options.strict_world)
-    throw modelLoadError(path, what + " (refused: strict_world is set; Gazebo 11 tolerates it" +
-                                   (why.empty() ? std::string() : ": " + why) + ")");
-  model.warnings.push_back(path + ": " + what + (why.empty() ? std::string() : " (tolerated: " + why + ")"));
-}
-
-}  // namespace detail
-
 LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
 {
   using Clock = std::chrono::steady_clock;
-  auto since = [](Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); };
   const Clock::time_point start = Clock::now();
   checkPlacement(path, placement);
   const std::string head = checkFileAndReadHead(path);
@@ -181,12 +136,12 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
   else if (isUrdfFile(path))
   {
     detail::loadUrdf(path, options, model);
-    model.stages.push_back({ "parse", since(start), model.format });
+    model.stages.push_back({ "parse", secondsSince(start), model.format });
   }
   else
   {
     model.mesh = isVrml(path, head) ? detail::loadVrml(path, model.format) : detail::loadWithAssimp(path, model.format);
-    model.stages.push_back({ "parse", since(start), model.format });
+    model.stages.push_back({ "parse", secondsSince(start), model.format });
   }
   const Clock::time_point placed = Clock::now();
   if (model.mesh.empty() && model.planes.empty())
@@ -211,14 +166,14 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
   checkCoordinates(path, model.mesh, model.planes);
   model.degenerate_triangles = model.mesh.degenerateCount();
   // Placing and checking the triangles belongs to the triangles stage.
-  const double placing = since(placed);
+  const double placing = secondsSince(placed);
   auto triangles = std::find_if(model.stages.begin(), model.stages.end(),
                                 [](const LoadStage& stage) { return stage.name == "triangles"; });
   if (triangles == model.stages.end())
     model.stages.push_back({ "triangles", placing, std::to_string(model.mesh.size()) + " triangles" });
   else
     triangles->seconds += placing;
-  model.load_seconds = since(start);
+  model.load_seconds = secondsSince(start);
   return model;
 }
 
@@ -234,13 +189,13 @@ std::string resolveModelFileName(const std::string& name)
 
 bool isSdfFile(const std::string& path)
 {
-  const std::string name = lower(path);
+  const std::string name = toLower(path);
   return endsWith(name, ".world") || endsWith(name, ".sdf");
 }
 
 bool isUrdfFile(const std::string& path)
 {
-  const std::string name = lower(path);
+  const std::string name = toLower(path);
   return endsWith(name, ".urdf") || endsWith(name, ".xacro");
 }
 
@@ -261,11 +216,11 @@ GeometrySource parseGeometrySource(const std::string& text)
 std::string modelNameFromPath(const std::string& path)
 {
   std::string file = std::filesystem::path(path).filename().string();
-  if (endsWith(lower(file), ".gz"))
+  if (endsWith(toLower(file), ".gz"))
   {
     file.resize(file.size() - 3);
   }
-  if (endsWith(lower(file), ".urdf.xacro"))
+  if (endsWith(toLower(file), ".urdf.xacro"))
   {
     file.resize(file.size() - 6);  // "cell.urdf.xacro" -> "cell"
   }

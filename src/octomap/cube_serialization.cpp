@@ -11,7 +11,7 @@
 #include "octomap/internal/node_states.h"
 #include "octomap/internal/node_writer.h"
 #include "octomap/internal/octomap_blocks.h"
-#include "voxel/internal/voxelizer_internal.h"
+#include "map_builder/util/parallel_for.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>

@@ -3,6 +3,7 @@
 
 #include "loaders/internal/loaders_internal.h"
 #include "loaders/mesh/internal/collada_leniency.h"
+#include "map_builder/util/text.h"
 
 #include <assimp/DefaultIOSystem.h>
 #include <assimp/Importer.hpp>
@@ -42,9 +43,7 @@ std::string lowerExtension(const std::string& path)
   {
     return "";
   }
-  std::string ext = path.substr(dot + 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext;
+  return toLower(path.substr(dot + 1));
 }
 
 bool isCollada(const std::string& ext) { return ext == "dae" || ext == "zae"; }
@@ -63,9 +62,7 @@ std::string colladaText(const std::string& path, const std::string& ext)
 {
   std::ifstream file(path, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  std::string head = text.substr(0, 4096);
-  std::transform(head.begin(), head.end(), head.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext != "dae" && head.find("<collada") == std::string::npos)
+  if (ext != "dae" && toLower(text.substr(0, 4096)).find("<collada") == std::string::npos)
     return "";
   return text;
 }

@@ -20,26 +20,17 @@
 
 #include "loaders/internal/loaders_internal.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/subprocess.h"
+#include "map_builder/util/text.h"
 #include "loaders/gazebo/internal/sdf_loader.h"
 #include "loaders/gazebo/internal/sdf_parsing.h"
 
 #include <console_bridge/console.h>
-#include <fcntl.h>
-#include <fnmatch.h>
-#include <poll.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
-#include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -124,33 +115,6 @@ Eigen::Affine3d toEigen(const urdf::Pose& pose)
   return transform;
 }
 
-bool endsWith(const std::string& text, const std::string& suffix)
-{
-  return text.size() >= suffix.size() && text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-std::string lower(std::string text)
-{
-  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
-  return text;
-}
-
-/// The first executable `command` in PATH's folders, or "". `path` receives PATH.
-std::string findOnPath(const std::string& command, std::string& path)
-{
-  const char* value = std::getenv("PATH");
-  path = value == nullptr ? "" : value;
-  std::istringstream dirs(path);
-  for (std::string dir; std::getline(dirs, dir, ':');)
-  {
-    const fs::path candidate = fs::path(dir.empty() ? "." : dir) / command;
-    std::error_code error;
-    if (fs::is_regular_file(candidate, error) && access(candidate.c_str(), X_OK) == 0)
-      return candidate.string();
-  }
-  return "";
-}
-
 /// The last `count` non-empty lines of `text`, joined by " | ".
 std::string lastLines(const std::string& text, std::size_t count)
 {
@@ -176,13 +140,13 @@ public:
     , dir_(fs::absolute(fs::path(path)).parent_path().string())
     , options_(options)
     , model_(model)
-    , pattern_used_(options.exclude_models.size(), false)
+    , exclude_(options.exclude_models)
   {
   }
 
   void read()
   {
-    const bool xacro = endsWith(lower(path_), ".xacro");
+    const bool xacro = endsWith(toLower(path_), ".xacro");
     const std::string text = xacro ? expandXacro(path_) : readFile();
     urdf::ModelInterfaceSharedPtr robot;
     std::string errors, warnings;
@@ -206,15 +170,12 @@ public:
 
     const std::string& name = robot->getName();
     std::size_t links = 0;
-    if (excluded(name, name))
+    if (exclude_.matches(name, name))
       model_.excluded_models.push_back(name);
     else
       addLink(*robot->getRoot(), Eigen::Affine3d::Identity(), name, links);
 
-    for (std::size_t p = 0; p < options_.exclude_models.size(); ++p)
-      if (!pattern_used_[p])
-        model_.warnings.push_back(path_ + ": exclude_models pattern '" + options_.exclude_models[p] +
-                                  "' matches neither the robot '" + name + "' nor any of its links");
+    exclude_.warnUnused(path_, "matches neither the robot '" + name + "' nor any of its links", model_);
     if (model_.mesh.empty())
     {
       std::string reason = "the URDF has no geometry to map: " + std::to_string(links) + " link(s) with no " +
@@ -244,27 +205,10 @@ private:
     return text.str();
   }
 
-  bool excluded(const std::string& name, const std::string& scoped)
-  {
-    bool any = false;
-    for (std::size_t p = 0; p < options_.exclude_models.size(); ++p)
-    {
-      const char* pattern = options_.exclude_models[p].c_str();
-      if (fnmatch(pattern, name.c_str(), 0) == 0 || fnmatch(pattern, scoped.c_str(), 0) == 0)
-        pattern_used_[p] = any = true;
-    }
-    return any;
-  }
-
-  [[noreturn]] void fail(const std::string& where, const std::string& reason) const
-  {
-    throw modelLoadError(path_, where + ": " + reason);
-  }
-
   void addLink(const urdf::Link& link, const Eigen::Affine3d& pose, const std::string& robot, std::size_t& links)
   {
     const std::string scoped = robot + "::" + link.name;
-    if (excluded(link.name, scoped))
+    if (exclude_.matches(link.name, scoped))
     {
       model_.excluded_models.push_back(scoped);
       return;
@@ -296,7 +240,7 @@ private:
   void checkSize(const std::string& what, double value, const std::string& where) const
   {
     if (!std::isfinite(value) || value < 0.0)
-      fail(where, what + " " + number(value) + " is not a finite number >= 0");
+      failAt(path_, where, what + " " + number(value) + " is not a finite number >= 0");
   }
 
   void addTriangles(TriangleMesh shape, const Eigen::Affine3d& pose)
@@ -341,8 +285,9 @@ private:
   {
     const Eigen::Vector3d scale(mesh.scale.x, mesh.scale.y, mesh.scale.z);
     if (!scale.allFinite() || (scale.array() == 0.0).any())
-      fail(where, "mesh scale (" + number(scale.x()) + ", " + number(scale.y()) + ", " + number(scale.z()) +
-                      ") must be finite and non-zero");
+      failAt(path_, where,
+             "mesh scale (" + number(scale.x()) + ", " + number(scale.y()) + ", " + number(scale.z()) +
+                 ") must be finite and non-zero");
     auto cached = meshes_.find(mesh.filename);
     if (cached == meshes_.end())
     {
@@ -354,7 +299,7 @@ private:
       if (file.empty())
         unreadable = "cannot be resolved (" + searched + ")";
       else if (isSdfFile(file) || isUrdfFile(file))
-        fail(where, "mesh " + quoted(mesh.filename) + " names a world or robot description, not a mesh");
+        failAt(path_, where, "mesh " + quoted(mesh.filename) + " names a world or robot description, not a mesh");
       else
       {
         try
@@ -384,7 +329,7 @@ private:
   const std::string dir_;
   const ModelLoadOptions& options_;
   LoadedModel& model_;
-  std::vector<bool> pattern_used_;
+  ExcludePatterns exclude_;
   struct CachedMesh
   {
     TriangleMesh triangles;
@@ -405,7 +350,7 @@ std::string expandXacro(const std::string& path)
   {
     std::string urdf = fs::path(file).filename().string();
     urdf = urdf.substr(0, urdf.size() - std::string(".xacro").size());
-    if (!endsWith(lower(urdf), ".urdf"))
+    if (!endsWith(toLower(urdf), ".urdf"))
       urdf += ".urdf";
     throw modelLoadError(path, "it is a xacro file and the xacro command is not on PATH (" +
                                    (search_path.empty() ? std::string("PATH is empty") : "PATH=" + search_path) +
@@ -414,92 +359,27 @@ std::string expandXacro(const std::string& path)
                                    "first: xacro " + file + " > " + urdf);
   }
 
-  int out[2], err[2];
-  if (pipe2(out, O_CLOEXEC) != 0)
-    throw modelLoadError(path, std::string("cannot run xacro: ") + std::strerror(errno));
-  if (pipe2(err, O_CLOEXEC) != 0)
-  {
-    const int saved = errno;
-    close(out[0]);
-    close(out[1]);
-    throw modelLoadError(path, std::string("cannot run xacro: ") + std::strerror(saved));
-  }
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, err[1], STDERR_FILENO);
+  SubprocessOptions run;
   // Includes relative to the file then resolve the same whichever rule the xacro version follows.
-  const std::string dir = fs::path(file).parent_path().string();
-  posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
-  std::vector<std::string> args = { xacro, file };
-  std::vector<char*> argv;
-  for (std::string& arg : args)
-    argv.push_back(arg.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, xacro.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  close(out[1]);
-  close(err[1]);
-  if (spawned != 0)
+  run.working_directory = fs::path(file).parent_path().string();
+  run.timeout_s = XACRO_TIMEOUT_SECONDS;
+  SubprocessResult expanded;
+  try
   {
-    close(out[0]);
-    close(err[0]);
-    throw modelLoadError(path, "cannot run " + xacro + ": " + std::strerror(spawned));
+    expanded = runSubprocess(xacro, { xacro, file }, run);
   }
-
-  std::string output, errors;
-  pollfd fds[2] = { { out[0], POLLIN, 0 }, { err[0], POLLIN, 0 } };
-  std::string* sinks[2] = { &output, &errors };
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(XACRO_TIMEOUT_SECONDS);
-  bool timed_out = false;
-  int open_fds = 2;
-  while (open_fds > 0)
+  catch (const SubprocessError& e)
   {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0)
-    {
-      timed_out = true;
-      break;
-    }
-    const int ready = poll(fds, 2, int(std::min<long long>(left.count(), 1000)));
-    if (ready < 0 && errno != EINTR)
-      break;
-    for (int f = 0; f < 2 && ready > 0; ++f)
-    {
-      if (fds[f].fd < 0 || !(fds[f].revents & (POLLIN | POLLHUP | POLLERR)))
-        continue;
-      char buffer[65536];
-      const ssize_t n = read(fds[f].fd, buffer, sizeof(buffer));
-      if (n > 0)
-        sinks[f]->append(buffer, std::size_t(n));
-      else if (n == 0 || errno != EINTR)
-      {
-        close(fds[f].fd);
-        fds[f].fd = -1;
-        --open_fds;
-      }
-    }
+    throw modelLoadError(path, e.what());
   }
-  for (pollfd& fd : fds)
-    if (fd.fd >= 0)
-      close(fd.fd);
-  if (timed_out)
-    kill(pid, SIGKILL);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR)
-  {
-  }
-  if (timed_out)
+  if (expanded.timed_out)
     throw modelLoadError(path, "xacro did not finish within " + std::to_string(XACRO_TIMEOUT_SECONDS) + " s");
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+  if (!expanded.succeeded())
   {
-    const std::string how = WIFEXITED(status) ? "exit status " + std::to_string(WEXITSTATUS(status)) :
-                                                "signal " + std::to_string(WTERMSIG(status));
-    const std::string said = lastLines(errors, 3);
-    throw modelLoadError(path, xacro + " failed (" + how + ")" + (said.empty() ? "" : ": " + said));
+    const std::string said = lastLines(expanded.err, 3);
+    throw modelLoadError(path, xacro + " failed (" + expanded.describeEnd() + ")" + (said.empty() ? "" : ": " + said));
   }
+  const std::string& output = expanded.out;
   if (plainText(output).empty())
     throw modelLoadError(path, xacro + " wrote no URDF");
   return output;
