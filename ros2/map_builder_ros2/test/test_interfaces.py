@@ -3,9 +3,11 @@
 The field lists of ros2/map_builder_ros2/{msg,srv} must equal those of the ROS 1 package's
 {msg,srv} (same names, same order, same types once the ROS 2 spelling of Header and time is
 applied); the generated Python classes must have exactly those fields; octomap_msgs must have the
-official ROS 2 package's fields; both package.xml files must be valid for catkin_pkg.
+official ROS 2 package's fields and type hashes; both package.xml files must be valid for
+catkin_pkg.
 """
 
+import json
 import os
 import re
 
@@ -31,6 +33,12 @@ OCTOMAP_MSGS = {
                                   ("octomap_msgs/Octomap", "octomap")]],
     ("srv", "GetOctomap"): [[], [("octomap_msgs/Octomap", "map")]],
     ("srv", "BoundingBoxQuery"): [[("geometry_msgs/Point", "min"), ("geometry_msgs/Point", "max")], []],
+}
+# Type hashes (REP 2011) of the official ROS 2 octomap_msgs on Jazzy: equal hashes are what lets
+# a ROS 2 node of the official package talk to one built against this copy.
+OCTOMAP_MSGS_TYPE_HASHES = {
+    "msg/Octomap": "RIHS01_9891a19a05b70ec20aa8f45db3f8300b9ab80afff32c61c549d25087da9625b0",
+    "msg/OctomapWithPose": "RIHS01_e65f8760aa96a2acef86b6d206175cfc78420082b6159dd3fa6ebf93f5f81979",
 }
 FIELD = re.compile(r"^([A-Za-z][A-Za-z0-9_/]*(?:\[\d*\])?)\s+([A-Za-z][A-Za-z0-9_]*)\s*$")
 
@@ -83,6 +91,19 @@ def test_field_names_follow_ros2_rules(kind, name):
 @pytest.mark.parametrize("kind,name", sorted(OCTOMAP_MSGS))
 def test_octomap_msgs_fields_equal_the_official_package(kind, name):
     assert fields(os.path.join(ROS2, "octomap_msgs", kind, name + "." + kind)) == OCTOMAP_MSGS[(kind, name)]
+
+
+@pytest.mark.parametrize("interface", sorted(OCTOMAP_MSGS_TYPE_HASHES))
+def test_octomap_msgs_type_hashes_equal_the_official_package(interface):
+    ament_index = pytest.importorskip("ament_index_python.packages")
+    try:
+        share = ament_index.get_package_share_directory("octomap_msgs")
+    except ament_index.PackageNotFoundError:
+        pytest.skip("octomap_msgs is not installed")
+    with open(os.path.join(share, interface + ".json")) as f:
+        description = json.load(f)
+    assert description["type_hashes"][0]["type_name"] == "octomap_msgs/" + interface
+    assert description["type_hashes"][0]["hash_string"] == OCTOMAP_MSGS_TYPE_HASHES[interface]
 
 
 # What rosidl's Python classes report for a .msg type (get_fields_and_field_types()).
