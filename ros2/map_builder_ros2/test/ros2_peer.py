@@ -2,7 +2,8 @@
 
   python ros2_peer.py serve      answers map_builder_ros2/srv/SetGrid on /set_grid
   python ros2_peer.py publish    publishes one OccupancyGrid on /map and one Octomap on
-                                 /octomap_binary, latched (reliable, transient local, depth 1)
+                                 /octomap_binary and on /octomap_full (the latter as serialised
+                                 bytes), latched (reliable, transient local, depth 1)
 
 Prints "ready" once serving or published, then runs until its standard input closes.
 """
@@ -40,12 +41,12 @@ def occupancy_grid():
     return grid
 
 
-def octomap():
+def octomap(binary=True):
     from octomap_msgs.msg import Octomap
 
     tree = Octomap()
     tree.header.frame_id = "map"
-    tree.binary = True
+    tree.binary = binary
     tree.id = "OcTree"
     tree.resolution = 0.05
     tree.data = list(range(-128, 128))
@@ -65,8 +66,13 @@ def main(mode):
 
         from map_builder_ros2_node.qos import latched_qos
 
+        from rclpy.serialization import serialize_message
+
         node.create_publisher(OccupancyGrid, "map", latched_qos()).publish(occupancy_grid())
         node.create_publisher(Octomap, "octomap_binary", latched_qos()).publish(octomap())
+        # Already serialised (CDR) bytes, as a C++ core can hand them over without a Python copy
+        # of every cell: rclpy publishes them as they are.
+        node.create_publisher(Octomap, "octomap_full", latched_qos()).publish(serialize_message(octomap(False)))
     else:
         raise SystemExit("usage: ros2_peer.py serve|publish")
     executor = SingleThreadedExecutor()

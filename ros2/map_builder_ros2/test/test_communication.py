@@ -2,7 +2,8 @@
 
 - an rclpy SetGrid server answers an rclpy client, every request and response field intact;
 - a latched (reliable, transient local, depth 1) OccupancyGrid and Octomap reach a subscriber
-  created after they were published, as Nav2's map_server's /map reaches a late rviz.
+  created after they were published, as Nav2's map_server's /map reaches a late rviz, also when
+  published as serialised bytes.
 """
 
 import os
@@ -94,12 +95,15 @@ def test_latched_maps_reach_a_late_subscriber(node, peer):
     node.create_subscription(OccupancyGrid, "map", lambda msg: received.setdefault("map", msg), latched_qos())
     node.create_subscription(Octomap, "octomap_binary", lambda msg: received.setdefault("octomap", msg),
                              latched_qos())
-    spin_until(node, lambda: len(received) == 2, "the latched map and octomap")
+    node.create_subscription(Octomap, "octomap_full", lambda msg: received.setdefault("octomap_full", msg),
+                             latched_qos())
+    spin_until(node, lambda: len(received) == 3, "the latched map and octomaps")
     # Compared as sent: the float32 resolution of a received OccupancyGrid is rounded, that of the
     # Python message built here not yet.
     assert serialize_message(received["map"]) == serialize_message(ros2_peer.occupancy_grid())
     assert list(received["map"].data) == list(ros2_peer.occupancy_grid().data)
     assert received["octomap"] == ros2_peer.octomap()
+    assert received["octomap_full"] == ros2_peer.octomap(binary=False)
 
 
 def test_octomap_serialisation_round_trips():
