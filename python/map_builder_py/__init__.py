@@ -28,13 +28,16 @@ from ._core import (  # noqa: F401  (the module's public names)
     Model,
     ModelLoadError,
     ParameterError,
+    check_fit_request,
     read_archive,
+    sanitize_model_name,
     write_archive,
 )
 from . import _core
 
 __all__ = [
     "load", "build", "GridSpec", "Model", "Maps", "Archive", "read_archive", "write_archive",
+    "check_fit_request", "sanitize_model_name",
     "Error", "ModelLoadError", "GridSpecError", "ParameterError", "ArchiveError",
     "DEFAULT_MAX_CELLS", "DEFAULT_MAX_DENSE_CELLS",
 ]

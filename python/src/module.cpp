@@ -10,6 +10,7 @@
 #include "map_builder/io/probability_archive.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/loaders/scene.h"
+#include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/util/errors.h"
 
 #include <pybind11/numpy.h>
@@ -128,6 +129,27 @@ mb::GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny,
   return spec;
 }
 
+/// A fit request from fit's arguments, validated (GridSpecError naming the field).
+mb::GridFitRequest fitRequest(double grid_size, double margin, std::optional<double> z_min, std::optional<double> z_max,
+                              std::optional<double> origin_z)
+{
+  mb::GridFitRequest request;
+  request.grid_size = grid_size;
+  request.margin_m = margin;
+  request.z_min = z_min;
+  request.z_max = z_max;
+  request.origin_z = origin_z;
+  request.validate();
+  return request;
+}
+
+mb::FittedGrid fitModel(const mb::LoadedModel& model, const mb::GridFitRequest& request, double ground_clearance,
+                        std::uint64_t max_cells)
+{
+  py::gil_scoped_release release;  // the finest-cell search fits many times over large models
+  return mb::fitGrid(model, request, ground_clearance, max_cells);
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m)
@@ -160,6 +182,9 @@ PYBIND11_MODULE(_core, m)
            py::arg("max_cells") = mb::DEFAULT_MAX_CELLS)
       .def("__eq__", [](const mb::GridSpec& a, const mb::GridSpec& b) { return a == b; })
       .def("__repr__", [](const mb::GridSpec& s) { return "GridSpec(" + s.toString() + ")"; })
+      .def("__str__", &mb::GridSpec::toString, "The eight values as the core's messages print them.")
+      .def_property_readonly("lattice_aligned", &mb::isLatticeAligned,
+                             "Every cell centre is an OctoMap leaf centre (the origin is a multiple of grid_size).")
       .def("__iter__", [](const mb::GridSpec& s) {
         return py::iter(py::make_tuple(s.origin_x, s.origin_y, s.origin_z, s.grid_size, s.grid_number_x,
                                        s.grid_number_y, s.grid_number_z_hi, s.grid_number_z_lo));
@@ -188,19 +213,36 @@ PYBIND11_MODULE(_core, m)
           [](const mb::LoadedModel& model, double grid_size, double margin, std::optional<double> z_min,
              std::optional<double> z_max, std::optional<double> origin_z, double ground_clearance,
              std::uint64_t max_cells) {
-            mb::GridFitRequest request;
-            request.grid_size = grid_size;
-            request.margin_m = margin;
-            request.z_min = z_min;
-            request.z_max = z_max;
-            request.origin_z = origin_z;
-            request.validate();
-            return mb::fitGrid(model, request, ground_clearance, max_cells).spec;
+            return fitModel(model, fitRequest(grid_size, margin, z_min, z_max, origin_z), ground_clearance, max_cells)
+                .spec;
           },
           py::arg("grid_size"), py::arg("margin") = 0.0, py::arg("z_min") = py::none(), py::arg("z_max") = py::none(),
           py::arg("origin_z") = py::none(), py::arg("ground_clearance") = 0.0,
           py::arg("max_cells") = mb::DEFAULT_MAX_CELLS,
-          "The grid fit_grid would build: origin on the grid_size lattice, covering the geometry plus margin.");
+          "The grid fit_grid would build: origin on the grid_size lattice, covering the geometry plus margin.")
+      .def(
+          "fit_with_summary",
+          [](const mb::LoadedModel& model, double grid_size, double margin, std::optional<double> z_min,
+             std::optional<double> z_max, std::optional<double> origin_z, double ground_clearance,
+             std::uint64_t max_cells) {
+            const mb::FittedGrid fit =
+                fitModel(model, fitRequest(grid_size, margin, z_min, z_max, origin_z), ground_clearance, max_cells);
+            return py::make_tuple(fit.spec, fit.summary());
+          },
+          py::arg("grid_size"), py::arg("margin") = 0.0, py::arg("z_min") = py::none(), py::arg("z_max") = py::none(),
+          py::arg("origin_z") = py::none(), py::arg("ground_clearance") = 0.0,
+          py::arg("max_cells") = mb::DEFAULT_MAX_CELLS,
+          "As fit, with the line the fit_grid service answers (spec, cells, covered box, origin_z rule).");
+
+  m.def(
+      "check_fit_request",
+      [](double grid_size, double margin, std::optional<double> z_min, std::optional<double> z_max,
+         std::optional<double> origin_z) { fitRequest(grid_size, margin, z_min, z_max, origin_z); },
+      py::arg("grid_size"), py::arg("margin") = 0.0, py::arg("z_min") = py::none(), py::arg("z_max") = py::none(),
+      py::arg("origin_z") = py::none(),
+      "Checks fit's arguments before any model is at hand; raises GridSpecError as fit would.");
+  m.def("sanitize_model_name", &mb::sanitizeModelName, py::arg("name"),
+        "The archive's model name: every byte outside A-Z a-z 0-9 - _ . replaced by '_' (contract section 5).");
 
   m.def(
       "_load",

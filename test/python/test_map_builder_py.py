@@ -166,6 +166,17 @@ def test_fit_matches_the_cli(sample, tmp_path):
         sample.fit(0.0)
 
 
+def test_fit_with_summary_and_its_checks(sample):
+    spec, summary = sample.fit_with_summary(0.05, margin=0.2)
+    assert spec == sample.fit(0.05, margin=0.2)
+    assert summary.startswith("fitted " + str(spec) + " (%d cells) to x [" % spec.cell_count)
+    assert spec.lattice_aligned and not mb.GridSpec(*SAMPLE_GRID).lattice_aligned
+    mb.check_fit_request(0.05, margin=0.2, z_min=0.0, z_max=1.0)
+    with pytest.raises(mb.GridSpecError, match="cannot fit a grid: z_max = 0: must not be below z_min = 1"):
+        mb.check_fit_request(0.05, z_min=1.0, z_max=0.0)
+    assert mb.sanitize_model_name("my world/ü.1") == "my_world___.1"
+
+
 def test_errors_carry_the_core_messages(sample, tmp_path):
     missing = tmp_path / "nowhere.wrl"
     with pytest.raises(mb.ModelLoadError, match="nowhere.wrl") as error:
