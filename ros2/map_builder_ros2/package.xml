@@ -25,6 +25,12 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>octomap_msgs</exec_depend>
+  <!-- the node (map_builder_ros2_node) also imports map_builder_py, the Python module of the ROS 1
+       package's core: python/ of the checkout (pip install ./python, or a build's python/ folder on
+       PYTHONPATH); it has no rosdep key -->
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
 
   <test_depend>ament_cmake_pytest</test_depend>
   <test_depend>python3-pytest</test_depend>
