@@ -1,0 +1,128 @@
+"""conversions.py without DDS: each message filled as src/ros/msg_conversions.cpp fills the ROS 1 one.
+
+Messages are plain objects: built from map_builder_py's maps of the sample grid, serialised and read
+back with rclpy's CDR, every field checked.
+"""
+
+import array
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+mb = pytest.importorskip("map_builder_py")
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from nav_msgs.msg import OccupancyGrid  # noqa: E402
+from octomap_msgs.msg import Octomap  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
+from std_msgs.msg import Header  # noqa: E402
+
+from map_builder_ros2.msg import Grid3D, ProbabilityGrid  # noqa: E402
+from map_builder_ros2_node import conversions  # noqa: E402
+
+from node_support import SAMPLE, SAMPLE_GRID  # noqa: E402
+
+HEADER = Header(frame_id="map", stamp=Time(sec=1700000000, nanosec=250))
+
+
+@pytest.fixture(scope="module")
+def maps():
+    return mb.build(mb.load(str(SAMPLE)), mb.GridSpec(*SAMPLE_GRID))
+
+
+def round_trip(msg):
+    return deserialize_message(serialize_message(msg), type(msg))
+
+
+def test_occupancy_grid(maps):
+    grid = round_trip(conversions.to_occupancy_grid(maps, HEADER))
+    assert grid.header == HEADER
+    assert grid.info.map_load_time == HEADER.stamp
+    assert grid.info.resolution == float(np.float32(0.05))
+    assert (grid.info.width, grid.info.height) == (164, 124)
+    pose = grid.info.origin
+    assert (pose.position.x, pose.position.y, pose.position.z) == (-0.1, -0.1, 0.02)
+    assert (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w) == (0.0, 0.0, 0.0, 1.0)
+    assert grid.data.tobytes() == maps.map_2d.tobytes()
+    assert len(grid.data) == 164 * 124
+    assert set(grid.data) == {0, 100}
+    # OccupancyGrid order: row j (y) after row j-1, x fastest; map_2d is (NY, NX).
+    assert grid.data[5 * 164 + 7] == maps.map_2d[5, 7]
+
+
+def test_the_data_goes_in_as_an_array_of_the_fields_type(maps):
+    grid = conversions.to_occupancy_grid(maps, HEADER)
+    assert isinstance(grid.data, array.array) and grid.data.typecode == "b"
+    assert conversions.to_grid_3d(maps, HEADER).data.typecode == "B"
+    assert conversions.to_octomap(maps, True, HEADER).data.typecode == "b"
+    empty = conversions.typed_array("b", np.zeros((0, 3), dtype=np.int8))
+    assert len(empty) == 0
+
+
+@pytest.mark.parametrize("binary", [True, False])
+def test_octomap(maps, binary):
+    msg = round_trip(conversions.to_octomap(maps, binary, HEADER))
+    assert isinstance(msg, Octomap)
+    assert msg.header == HEADER
+    assert msg.binary is binary
+    assert msg.id == "OcTree"
+    assert msg.resolution == maps.octomap_resolution == 0.05
+    payload = maps.octomap_binary if binary else maps.octomap_full
+    assert msg.data.tobytes() == payload.tobytes()
+
+
+def test_grid_3d_and_map_offset(maps):
+    msg = round_trip(conversions.to_grid_3d(maps, HEADER))
+    assert isinstance(msg, Grid3D)
+    assert msg.header == HEADER
+    assert tuple(conversions.grid_values(msg.spec)) == SAMPLE_GRID
+    assert msg.data.tobytes() == maps.grid_3d.tobytes()
+    assert len(msg.data) == 164 * 124 * 27
+    offset = round_trip(conversions.to_map_offset(maps.spec, HEADER))
+    assert offset.header == HEADER
+    assert (offset.point.x, offset.point.y, offset.point.z) == (-0.1, -0.1, 0.02)
+
+
+def test_probability_grid(tmp_path):
+    spec = mb.GridSpec(*SAMPLE_GRID)
+    values = np.random.default_rng(3).random(spec.shape)
+    path = mb.write_archive(str(tmp_path), "EnvSample", spec, values)
+    archive = mb.read_archive(path)
+    msg = round_trip(conversions.to_probability_grid(archive, path, HEADER))
+    assert isinstance(msg, ProbabilityGrid)
+    assert msg.header == HEADER
+    assert msg.model_name == "EnvSample"
+    assert msg.source_file == path
+    assert tuple(conversions.grid_values(msg.spec)) == SAMPLE_GRID
+    assert np.array_equal(np.frombuffer(msg.probability, dtype=np.float32), values.ravel().astype(np.float32))
+    import time
+
+    assert msg.archived.sec == int(time.mktime(tuple(archive.time) + (0, 0, -1)))
+    assert msg.archived.nanosec == 0
+
+
+def test_first_difference():
+    a = mb.GridSpec(*SAMPLE_GRID)
+    assert conversions.first_difference(a, mb.GridSpec(*SAMPLE_GRID)) == ""
+    assert conversions.first_difference(a, mb.GridSpec(-0.1, -0.1, 0.02, 0.05, 164, 124, 24, 4)) == "grid_number_z_lo"
+    assert conversions.first_difference(a, mb.GridSpec(-0.1, -0.2, 0.02, 0.05, 1, 124, 24, 3)) == "origin_y"
+    zero = mb.GridSpec(0.0, 0.0, 0.0, 1.0, 1, 1, 1, 0)
+    assert conversions.first_difference(zero, mb.GridSpec(-0.0, 0.0, 0.0, 1.0, 1, 1, 1, 0)) == ""
+
+
+def test_a_large_map_converts_quickly():
+    """10M cells: the array.array path copies memory once (rclpy would check each element of a list)."""
+    import time
+
+    class Big:
+        spec = mb.GridSpec(0.0, 0.0, 0.0, 0.01, 4000, 2500, 1, 0)
+        map_2d = np.zeros((2500, 4000), dtype=np.int8)
+
+    start = time.perf_counter()
+    grid = conversions.to_occupancy_grid(Big, HEADER)
+    data = serialize_message(grid)
+    elapsed = time.perf_counter() - start
+    assert len(data) > 10_000_000
+    assert elapsed < 2.0, "%.2f s for 10M cells" % elapsed
+    assert isinstance(grid, OccupancyGrid)
