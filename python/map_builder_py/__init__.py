@@ -27,6 +27,7 @@ from ._core import (  # noqa: F401  (the module's public names)
     Maps,
     Model,
     ModelLoadError,
+    OccupiedCubes,
     ParameterError,
     check_fit_request,
     read_archive,
@@ -36,7 +37,7 @@ from ._core import (  # noqa: F401  (the module's public names)
 from . import _core
 
 __all__ = [
-    "load", "build", "GridSpec", "Model", "Maps", "Archive", "read_archive", "write_archive",
+    "load", "build", "GridSpec", "Model", "Maps", "OccupiedCubes", "Archive", "read_archive", "write_archive",
     "check_fit_request", "sanitize_model_name",
     "Error", "ModelLoadError", "GridSpecError", "ParameterError", "ArchiveError",
     "DEFAULT_MAX_CELLS", "DEFAULT_MAX_DENSE_CELLS",

@@ -82,7 +82,16 @@ class Maps:
     def octomap_full(self) -> npt.NDArray[np.int8]: ...
     @property
     def octomap_resolution(self) -> float: ...
+    def occupied_cubes(self, max_cubes: int = 500000) -> "OccupiedCubes": ...
     def write(self, directory: str, basename: str) -> List[str]: ...
+
+class OccupiedCubes:
+    count: int
+    leaf_count: int
+    min_level: int
+    slabs: List[Tuple[int, int, int, float, Tuple[float, float, float]]]
+    @property
+    def centres(self) -> npt.NDArray[np.float64]: ...
 
 class Archive:
     model_name: str

@@ -10,6 +10,7 @@
 #include "map_builder/io/probability_archive.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/loaders/scene.h"
+#include "map_builder/octomap/occupied_cubes.h"
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/util/errors.h"
 
@@ -127,6 +128,60 @@ mb::GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny,
   spec.grid_number_z_hi = int16("grid_number_z_hi", hi);
   spec.grid_number_z_lo = int16("grid_number_z_lo", lo);
   return spec;
+}
+
+/// The cubes of occupied_cells_vis_array (doc/contract.md section 4, Markers): per slab (one cube
+/// size at one height) its level, z block coordinate, cube count, cube edge and colour, and every
+/// cube centre, slab after slab, in the order the ROS 1 node writes them.
+struct PyCubes
+{
+  std::uint64_t count = 0;
+  std::uint64_t leaf_count = 0;
+  unsigned min_level = 0;
+  py::list slabs;
+  std::vector<double> centres;  ///< count x 3
+};
+
+std::shared_ptr<PyCubes> occupiedCubes(const PyMaps& p, std::uint64_t max_cubes)
+{
+  auto out = std::make_shared<PyCubes>();
+  std::vector<mb::OccupiedCubes::Slab> slabs;
+  std::vector<std::array<float, 3>> colours;
+  std::vector<double> sizes;
+  {
+    py::gil_scoped_release release;
+    const std::pair<int, int> z_keys = mb::gridZKeys(p.maps.gridSpec());
+    const mb::OccupiedCubes cubes(p.maps.octomap, max_cubes, z_keys);
+    out->count = cubes.count();
+    out->leaf_count = cubes.leafCount();
+    out->min_level = cubes.minLevel();
+    slabs = cubes.slabs();
+    // Each slab's centres go to its own stretch of the array, in the payload's order within it.
+    std::vector<std::size_t> cursors[mb::OCTREE_ROOT_LEVEL + 1];  // per level, z from cubes.firstZ(level)
+    std::size_t offset = 0;
+    for (const mb::OccupiedCubes::Slab& slab : slabs)
+    {
+      std::vector<std::size_t>& level_cursors = cursors[slab.level];
+      if (level_cursors.empty())
+        level_cursors.assign(std::size_t(cubes.zCount(slab.level)), 0);
+      level_cursors[std::size_t(slab.z - cubes.firstZ(slab.level))] = offset;
+      offset += 3 * slab.count;
+      colours.push_back(mb::heightColor(mb::slabHeightFraction(slab, z_keys)));
+      sizes.push_back(cubes.cubeSize(slab.level));
+    }
+    out->centres.resize(offset);
+    const double resolution = cubes.resolution();
+    cubes.forEach([&](unsigned level, int x, int y, int z) {
+      std::size_t& at = cursors[level][std::size_t(z - cubes.firstZ(level))];
+      out->centres[at++] = mb::octreeBlockCentre(resolution, level, x);
+      out->centres[at++] = mb::octreeBlockCentre(resolution, level, y);
+      out->centres[at++] = mb::octreeBlockCentre(resolution, level, z);
+    });
+  }
+  for (std::size_t i = 0; i < slabs.size(); ++i)
+    out->slabs.append(py::make_tuple(slabs[i].level, slabs[i].z, slabs[i].count, sizes[i],
+                                     py::make_tuple(colours[i][0], colours[i][1], colours[i][2])));
+  return out;
 }
 
 /// A fit request from fit's arguments, validated (GridSpecError naming the field).
@@ -298,6 +353,8 @@ PYBIND11_MODULE(_core, m)
           },
           "int8: octomap_msgs/Octomap.data of octomap_full (OcTree::writeData), a read-only view")
       .def_property_readonly("octomap_resolution", [](const PyMaps& p) { return p.maps.octomap.resolution; })
+      .def("occupied_cubes", &occupiedCubes, py::arg("max_cubes") = 500000,
+           "The cubes of occupied_cells_vis_array: the occupied OctoMap leaves, merged to at most max_cubes.")
       .def(
           "write",
           [](const PyMaps& p, const std::string& directory, const std::string& basename) {
@@ -307,6 +364,21 @@ PYBIND11_MODULE(_core, m)
           },
           py::arg("directory"), py::arg("basename"),
           "Writes the files map_builder_cli writes (.pgm .yaml .bt .ot .binvox .png); returns their paths.");
+
+  py::class_<PyCubes, std::shared_ptr<PyCubes>>(
+      m, "OccupiedCubes", "The cubes of occupied_cells_vis_array (doc/contract.md section 4, Markers).")
+      .def_readonly("count", &PyCubes::count)
+      .def_readonly("leaf_count", &PyCubes::leaf_count, "occupied leaves (the cube count before merging)")
+      .def_readonly("min_level", &PyCubes::min_level, "> 0 when leaves were merged into 2^min_level-cell cubes")
+      .def_readonly("slabs", &PyCubes::slabs,
+                    "(level, z, count, cube_size, (r, g, b)) per CUBE_LIST marker, by level then z")
+      .def_property_readonly(
+          "centres",
+          [](py::object self) {
+            const PyCubes& c = self.cast<const PyCubes&>();
+            return view(c.centres.data(), { py::ssize_t(c.centres.size() / 3), 3 }, self);
+          },
+          "float64 (count, 3): the cube centres, slab after slab, a read-only view");
 
   m.def("_build", &build, py::arg("model"), py::arg("spec"), py::arg("fill_interior"), py::arg("ground_clearance"),
         py::arg("projection_max_height"), py::arg("threads"), py::arg("max_cells"), py::arg("max_dense_cells"));

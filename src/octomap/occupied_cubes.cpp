@@ -2,6 +2,8 @@
 
 #include "map_builder/util/errors.h"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 namespace map_builder::core
@@ -94,6 +96,27 @@ OccupiedCubes::OccupiedCubes(const OctomapPayload& payload, std::uint64_t max_cu
         slabs_.push_back({ level, counts.first[level] + int(z), n });
     }
   }
+}
+
+std::pair<int, int> gridZKeys(const GridSpec& spec)
+{
+  return { octreeKey(spec.grid_size, cellCenter(spec, 0, 0, 0).z()),
+           octreeKey(spec.grid_size, cellCenter(spec, 0, 0, spec.nz() - 1).z()) };
+}
+
+double slabHeightFraction(const OccupiedCubes::Slab& slab, std::pair<int, int> z_keys)
+{
+  // The z of a level-n block's centre in leaf key units (a leaf key k is k).
+  const double centre =
+      slab.level == 0 ? double(slab.z) : (double(slab.z) + 0.5) * double(1u << slab.level) - 0.5;
+  const double low = z_keys.first, high = z_keys.second;
+  return high > low ? std::clamp((centre - low) / (high - low), 0.0, 1.0) : 0.0;
+}
+
+std::array<float, 3> heightColor(double t)
+{
+  return { float(std::clamp(2.0 * t - 1.0, 0.0, 1.0)), float(1.0 - std::abs(2.0 * t - 1.0)),
+           float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0)) };
 }
 
 }  // namespace map_builder::core

@@ -6,6 +6,7 @@
 #include <boost/shared_array.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -110,13 +111,14 @@ void writeMarkerAfterPoints(ser::OStream& stream, const visualization_msgs::Mark
   stream.next(marker.mesh_use_embedded_materials);
 }
 
-/// Blue at t = 0, green at 0.5, red at 1.
+/// core::heightColor() as a message colour.
 std_msgs::ColorRGBA heightColor(double t)
 {
+  const std::array<float, 3> rgb = core::heightColor(t);
   std_msgs::ColorRGBA color;
-  color.r = float(std::clamp(2.0 * t - 1.0, 0.0, 1.0));
-  color.g = float(1.0 - std::abs(2.0 * t - 1.0));
-  color.b = float(std::clamp(1.0 - 2.0 * t, 0.0, 1.0));
+  color.r = rgb[0];
+  color.g = rgb[1];
+  color.b = rgb[2];
   color.a = 1.0f;
   return color;
 }
@@ -130,18 +132,7 @@ void writeOctomapPrefix(ser::OStream& stream, const std_msgs::Header& header, bo
   stream.next(resolution);
 }
 
-/// The z of the centre of a level-`level` block z, in key units of the leaf level (a leaf key k is k).
-double keyCentre(unsigned level, int z)
-{
-  return level == 0 ? double(z) : (double(z) + 0.5) * double(1u << level) - 0.5;
-}
 }  // namespace
-
-std::pair<int, int> gridZKeys(const core::GridSpec& spec)
-{
-  return { core::octreeKey(spec.grid_size, core::cellCenter(spec, 0, 0, 0).z()),
-           core::octreeKey(spec.grid_size, core::cellCenter(spec, 0, 0, spec.nz() - 1).z()) };
-}
 
 std::size_t grid3DHeadroom(const std_msgs::Header& header)
 {
@@ -189,12 +180,8 @@ Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const 
   slab.pose.orientation.w = 1.0;
 
   // Colours run over the OctoMap keys of the grid's lowest and highest layer.
-  const std::pair<int, int> z_keys = gridZKeys(spec);
-  const double key_low = z_keys.first, key_high = z_keys.second;
-  const auto color = [&](const core::OccupiedCubes::Slab& s) {
-    return heightColor(key_high > key_low ? std::clamp((keyCentre(s.level, s.z) - key_low) / (key_high - key_low), 0.0, 1.0)
-                                          : 0.0);
-  };
+  const std::pair<int, int> z_keys = core::gridZKeys(spec);
+  const auto color = [&](const core::OccupiedCubes::Slab& s) { return heightColor(core::slabHeightFraction(s, z_keys)); };
 
   constexpr std::uint64_t POINT_BYTES = 3 * sizeof(double);  // geometry_msgs/Point
   const std::uint64_t slab_marker_bytes = ser::serializationLength(slab);  // with empty point and colour arrays

@@ -33,7 +33,7 @@ SetGridMessages buildSetGridMessages(const core::TriangleMesh& mesh, const core:
       out.octomap_full = serializeOctomap(payload, false, header);
       if (markers)
       {
-        const core::OccupiedCubes cubes(payload, max_marker_cubes, gridZKeys(spec));
+        const core::OccupiedCubes cubes(payload, max_marker_cubes, core::gridZKeys(spec));
         out.markers = serializeOccupiedCellsMarkers(cubes, spec, header);
         out.marker_cubes = cubes.count();
         out.marker_leaves = cubes.leafCount();

@@ -177,6 +177,20 @@ def test_fit_with_summary_and_its_checks(sample):
     assert mb.sanitize_model_name("my world/ü.1") == "my_world___.1"
 
 
+def test_occupied_cubes_cover_the_occupied_cells(sample):
+    maps = mb.build(sample, mb.GridSpec(0.0, 0.0, 0.0, 0.25, 8, 8, 8, 0))  # on the OctoMap lattice
+    cubes = maps.occupied_cubes()
+    assert cubes.min_level == 0 and cubes.count == cubes.leaf_count > 0
+    assert sum(count for _, _, count, _, _ in cubes.slabs) == cubes.count == cubes.centres.shape[0]
+    assert cubes.centres.shape[1] == 3 and not cubes.centres.flags.writeable
+    sizes = {level: size for level, _, _, size, _ in cubes.slabs}
+    assert all(size == 0.25 * 2 ** level for level, size in sizes.items())
+    merged = maps.occupied_cubes(3)
+    assert merged.count <= 3 and merged.min_level > 0
+    with pytest.raises(mb.Error):
+        maps.occupied_cubes(0)
+
+
 def test_errors_carry_the_core_messages(sample, tmp_path):
     missing = tmp_path / "nowhere.wrl"
     with pytest.raises(mb.ModelLoadError, match="nowhere.wrl") as error:

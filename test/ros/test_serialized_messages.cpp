@@ -164,7 +164,7 @@ Serialized<visualization_msgs::MarkerArray> markersOf(const core::DenseGrid& gri
                                                       std::uint64_t max_cubes = 1000000)
 {
   const core::OctomapPayload payload = core::serializeOctomap(grid, true, false, 1);
-  return serializeOccupiedCellsMarkers(core::OccupiedCubes(payload, max_cubes, gridZKeys(grid.spec())), grid.spec(),
+  return serializeOccupiedCellsMarkers(core::OccupiedCubes(payload, max_cubes, core::gridZKeys(grid.spec())), grid.spec(),
                                        header);
 }
 }  // namespace

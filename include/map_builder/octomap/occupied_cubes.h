@@ -3,6 +3,9 @@
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/octomap/octree_stream.h"
 
+#include "map_builder/geometry/grid_spec.h"
+
+#include <array>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -94,5 +97,17 @@ private:
   unsigned min_level_ = 0;
   std::vector<Slab> slabs_;
 };
+
+/// The OctoMap z keys of the grid's lowest and highest cell layer (OccupiedCubes' z_keys for `spec`).
+std::pair<int, int> gridZKeys(const GridSpec& spec);
+
+/**
+ * Where the centres of `slab`'s cubes lie between the lowest (0) and the highest (1) z key of
+ * `z_keys`, clamped to [0, 1]; 0 when the range is one key. The parameter of the marker colours.
+ */
+double slabHeightFraction(const OccupiedCubes::Slab& slab, std::pair<int, int> z_keys);
+
+/// The marker colour at height fraction t: blue at 0, green at 0.5, red at 1, as {r, g, b}.
+std::array<float, 3> heightColor(double t);
 
 }  // namespace map_builder::core

@@ -65,9 +65,6 @@ Serialized<Grid3D> serializeGrid3D(const core::DenseGrid& grid, const std_msgs::
 Serialized<octomap_msgs::Octomap> serializeOctomap(const core::OctomapPayload& payload, bool binary,
                                                    const std_msgs::Header& header);
 
-/// The OctoMap z keys of the grid's lowest and highest layer (OccupiedCubes' z_keys).
-std::pair<int, int> gridZKeys(const core::GridSpec& spec);
-
 /**
  * visualization_msgs/MarkerArray for rviz: a DELETEALL marker, then per slab of `cubes` (one cube
  * size at one height) one CUBE_LIST: namespace "occupied_cells", id 65536 * level + z (the slab's
