@@ -12,14 +12,19 @@ with memcpy.
 """
 
 import array
+import struct
 import time
 
 import numpy as np
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import Point, PointStamped
 from nav_msgs.msg import MapMetaData, OccupancyGrid
 from octomap_msgs.msg import Octomap
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from rclpy.serialization import serialize_message
 
 from map_builder_ros2.msg import Grid3D, GridSpec, ProbabilityGrid
 
@@ -130,3 +135,62 @@ def first_difference(a, b) -> str:
         if not x == y:  # as numbers: -0.0 equals 0.0, NaN differs from everything
             return name
     return ""
+
+
+def to_occupied_cells_markers(cubes, header, points_per_slab=None) -> MarkerArray:
+    """occupied_cells_vis_array as serializeOccupiedCellsMarkers() writes it: a DELETEALL marker, then
+    one CUBE_LIST per slab of map_builder_py's OccupiedCubes (namespace "occupied_cells", id
+    65536 * level + z, cubes of the slab's size at OctoMap node centres, one colour by height).
+
+    A message of Point objects costs about 4 us a cube in rclpy; serialize_occupied_cells_markers()
+    publishes the same bytes in a fraction of that. `points_per_slab` keeps only that many points
+    per marker (its helper's template)."""
+    markers = MarkerArray()
+    markers.markers.append(Marker(header=header, action=Marker.DELETEALL))
+    centres = cubes.centres
+    start = 0
+    for level, z, count, size, (r, g, b) in cubes.slabs:
+        marker = Marker(header=header, ns="occupied_cells", id=65536 * level + z, type=Marker.CUBE_LIST,
+                        action=Marker.ADD)
+        marker.pose.orientation.w = 1.0
+        marker.scale.x = marker.scale.y = marker.scale.z = size
+        marker.color = ColorRGBA(r=r, g=g, b=b, a=1.0)
+        kept = count if points_per_slab is None else min(count, points_per_slab)
+        marker.points = [Point(x=x, y=y, z=z_) for x, y, z_ in centres[start:start + kept].tolist()]
+        start += count
+        markers.markers.append(marker)
+    return markers
+
+
+CDR_LITTLE_ENDIAN = b"\x00\x01"
+ONE = struct.pack("<I", 1)
+
+
+def serialize_occupied_cells_markers(cubes, header) -> bytes:
+    """The serialised (CDR) occupied_cells_vis_array of to_occupied_cells_markers(), built fast.
+
+    rclpy serialises the array with one point per marker (its first cube); then each marker's point
+    sequence gets its other points spliced in after that one and its length set. A Marker's fields
+    from `pose` (8-aligned) to `points` have fixed sizes, so its points' uint32 length always sits
+    right before the first point, and inserting 24 bytes a point keeps every later field's 8-byte
+    alignment: the bytes are those rclpy would write for the whole message (up to padding bytes).
+    """
+    data = serialize_message(to_occupied_cells_markers(cubes, header, points_per_slab=1))
+    if data[:2] != CDR_LITTLE_ENDIAN:
+        return serialize_message(to_occupied_cells_markers(cubes, header))
+    centres = np.ascontiguousarray(cubes.centres, dtype="<f8")
+    pieces = []
+    position = 0
+    start = 0
+    for _, _, count, _, _ in cubes.slabs:
+        at = data.find(ONE + centres[start].tobytes(), position)
+        point = at + 4
+        # A point starts 8-aligned in the payload, which follows the 4-byte encapsulation header.
+        if at < 0 or (point - 4) % 8:
+            return serialize_message(to_occupied_cells_markers(cubes, header))
+        pieces += [data[position:at], struct.pack("<I", count), data[point:point + 24],
+                   centres[start + 1:start + count].tobytes()]
+        position = point + 24
+        start += count
+    pieces.append(data[position:])
+    return b"".join(pieces)

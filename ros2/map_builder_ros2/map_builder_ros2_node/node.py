@@ -35,6 +35,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Header
+from visualization_msgs.msg import MarkerArray
 
 from map_builder_ros2.msg import Grid3D, ProbabilityGrid
 from map_builder_ros2.srv import FitGrid, MapOutput, SaveMap, SetGrid
@@ -73,8 +74,8 @@ class BuildResult:
         return response
 
 
-def seconds_text(value: float) -> str:
-    """A time as the ROS 1 node's messages print it (C++ ostream: 6 significant digits)."""
+def number_text(value: float) -> str:
+    """A number as the ROS 1 node's messages print it (C++ ostream: 6 significant digits)."""
     return "%g" % value
 
 
@@ -116,6 +117,8 @@ class MapBuilderNode(Node):
         self._grid_3d_pub = self.create_publisher(Grid3D, "grid_3d", qos)
         self._map_offset_pub = self.create_publisher(PointStamped, "map_offset", qos)
         self._probability_pub = self.create_publisher(ProbabilityGrid, "probability_map", qos)
+        self._markers_pub = (self.create_publisher(MarkerArray, "occupied_cells_vis_array", qos)
+                             if self.config.publish_markers else None)
 
         build_group = MutuallyExclusiveCallbackGroup()
         read_group = ReentrantCallbackGroup()
@@ -204,7 +207,7 @@ class MapBuilderNode(Node):
             model = self.wait_for_model()
             if not spec.lattice_aligned:
                 log.warn("origin is not a multiple of grid_size %s: the OctoMap lattice is shifted from the grid "
-                         "by less than half a cell; grid_3d is exact" % seconds_text(spec.grid_size))
+                         "by less than half a cell; grid_3d is exact" % number_text(spec.grid_size))
             tiled = spec.cell_count > config.max_dense_cells
             if tiled:
                 log.info("%d cells, more than max_dense_cells = %d: building tile by tile" %
@@ -219,6 +222,7 @@ class MapBuilderNode(Node):
             octomap_full = conversions.to_octomap(maps, False, header)
             grid_3d = None if maps.tiled else conversions.to_grid_3d(maps, header)
             offset = conversions.to_map_offset(spec, header)
+            markers = self._markers(maps, header) if self._markers_pub is not None else None
             # No archive holds a tiled grid (map_output refuses them).
             probability = None if maps.tiled else self._find_reusable_archive(
                 spec, mb.sanitize_model_name(model.name), header)
@@ -231,6 +235,8 @@ class MapBuilderNode(Node):
             if grid_3d is not None:
                 self._grid_3d_pub.publish(grid_3d)
             self._map_offset_pub.publish(offset)
+            if markers is not None:
+                self._markers_pub.publish(markers)  # already serialised
             if probability is not None:
                 self._probability_pub.publish(probability)
             self._published = Published(maps=maps, header=header, map=grid_msg, octomap_binary=octomap_binary)
@@ -243,9 +249,9 @@ class MapBuilderNode(Node):
             result.build_seconds = time.monotonic() - start
             message = ("built %s: %d of %d cells occupied, %d of %d in 2D; voxelise %s s, 2D %s s, octomap %s s, "
                        "total %s s" % (spec, maps.occupied_3d, spec.cell_count, maps.occupied_2d,
-                                       spec.grid_number_x * spec.grid_number_y, seconds_text(maps.voxelize_seconds),
-                                       seconds_text(maps.project_seconds), seconds_text(maps.octomap_seconds),
-                                       seconds_text(result.build_seconds)))
+                                       spec.grid_number_x * spec.grid_number_y, number_text(maps.voxelize_seconds),
+                                       number_text(maps.project_seconds), number_text(maps.octomap_seconds),
+                                       number_text(result.build_seconds)))
             if reused:
                 message += "; archived probabilities reused"
             if maps.tiled:
@@ -263,6 +269,17 @@ class MapBuilderNode(Node):
         except Exception as error:  # noqa: BLE001 (the core's message is the answer)
             result.message = str(error)
         return result
+
+    def _markers(self, maps, header) -> bytes:
+        """occupied_cells_vis_array, serialised, from the OctoMap's occupied leaves."""
+        cubes = maps.occupied_cubes(self.config.max_marker_cubes)
+        if cubes.min_level > 0:
+            self.get_logger().info(
+                "occupied_cells_vis_array: %d occupied OctoMap leaves merged into %d cubes of at least %s m to fit "
+                "max_marker_cubes = %d" % (cubes.leaf_count, cubes.count, number_text(maps.spec.grid_size *
+                                                                                       2 ** cubes.min_level),
+                                           self.config.max_marker_cubes))
+        return conversions.serialize_occupied_cells_markers(cubes, header)
 
     def _find_reusable_archive(self, spec, model_name: str, header: Header) -> Optional[ProbabilityGrid]:
         """doc/contract.md section 6: the archive to publish on probability_map, or None."""

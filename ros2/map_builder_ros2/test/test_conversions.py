@@ -126,3 +126,27 @@ def test_a_large_map_converts_quickly():
     assert len(data) > 10_000_000
     assert elapsed < 2.0, "%.2f s for 10M cells" % elapsed
     assert isinstance(grid, OccupancyGrid)
+
+
+@pytest.mark.parametrize("max_cubes", [500000, 50])
+def test_markers_fast_bytes_equal_the_message(maps, max_cubes):
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    cubes = maps.occupied_cubes(max_cubes)
+    slow = conversions.to_occupied_cells_markers(cubes, HEADER)
+    fast = deserialize_message(conversions.serialize_occupied_cells_markers(cubes, HEADER), MarkerArray)
+    assert fast == slow
+    assert fast.markers[0].action == Marker.DELETEALL and fast.markers[0].header == HEADER
+    lists = fast.markers[1:]
+    assert len(lists) == len(cubes.slabs)
+    assert sum(len(m.points) for m in lists) == cubes.count
+    for marker, (level, z, count, size, _) in zip(lists, cubes.slabs):
+        assert (marker.ns, marker.id, marker.type, marker.action) == ("occupied_cells", 65536 * level + z,
+                                                                      Marker.CUBE_LIST, Marker.ADD)
+        assert marker.scale.x == marker.scale.y == marker.scale.z == size == 0.05 * 2 ** level
+        assert marker.color.a == 1.0 and marker.pose.orientation.w == 1.0 and marker.header == HEADER
+    # Blue at the lowest layer, towards red at the highest (the sample's top is a layer below the grid's).
+    assert (lists[0].color.r, lists[0].color.b) == (0.0, 1.0)
+    assert lists[-1].color.r > 0.9 and lists[-1].color.b == 0.0
+    if max_cubes == 50:
+        assert cubes.min_level > 0 and cubes.count <= 50 < cubes.leaf_count

@@ -299,3 +299,15 @@ def test_archive_reuse_initial_grid_and_sim_time(client, tmp_path):
         client.node.destroy_timer(timer)
         client.node.destroy_publisher(clock_pub)
         assert process.stop() == 0, process.log()
+
+
+def test_markers_reach_a_late_subscriber(node, client, built, sample_maps):
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    markers = client.latest(MarkerArray, node.name("occupied_cells_vis_array"))
+    cubes = sample_maps.occupied_cubes(500000)
+    assert markers.markers[0].action == Marker.DELETEALL
+    assert [m.id for m in markers.markers[1:]] == [65536 * level + z for level, z, _, _, _ in cubes.slabs]
+    points = np.array([(p.x, p.y, p.z) for m in markers.markers[1:] for p in m.points])
+    assert np.array_equal(points, cubes.centres)
+    assert markers.markers[1].header == client.latest(OccupancyGrid, node.name("map")).header
