@@ -29,6 +29,7 @@ from rclpy.serialization import serialize_message
 from map_builder_ros2.msg import Grid3D, GridSpec, ProbabilityGrid
 
 OCTOMAP_TREE_ID = "OcTree"  # core::OCTOMAP_TREE_ID: what octomap_msgs' conversions expect for an OcTree
+CDR_LITTLE_ENDIAN = b"\x00\x01"  # the encapsulation header of little-endian CDR
 GRID_FIELDS = ("origin_x", "origin_y", "origin_z", "grid_size",
                "grid_number_x", "grid_number_y", "grid_number_z_hi", "grid_number_z_lo")
 
@@ -78,17 +79,44 @@ def to_occupancy_grid(maps, header) -> OccupancyGrid:
     return grid
 
 
-def to_octomap(maps, binary: bool, header) -> Octomap:
+def serialized_ending_with(msg, field: str, values) -> bytes:
+    """The CDR bytes of `msg` whose last field, the byte array `field` (empty in `msg`), holds the
+    contiguous NumPy array `values`: rclpy serialises the rest, the array's bytes are appended once.
+
+    The message ends with the array's uint32 length, and a byte array needs no alignment: this is
+    what rclpy would write for the whole message (up to padding bytes), without the two copies and
+    the C conversion of tens of MB that publishing a message object costs.
+    """
+    assert list(msg.get_fields_and_field_types())[-1] == field and len(getattr(msg, field)) == 0
+    data = serialize_message(msg)
+    values = np.ascontiguousarray(values)
+    if data[:2] != CDR_LITTLE_ENDIAN or data[-4:] != b"\0\0\0\0":
+        setattr(msg, field, typed_array("b" if values.dtype == np.int8 else "B", values))
+        return serialize_message(msg)
+    return b"".join((data[:-4], struct.pack("<I", values.size), memoryview(values).cast("B")))
+
+
+def octomap_payload(maps, binary: bool):
     payload = maps.octomap_binary if binary else maps.octomap_full
     if payload.size == 0:
         raise RuntimeError("the %s OctoMap payload was not built" % ("binary" if binary else "full"))
-    msg = Octomap()
-    msg.header = header
-    msg.binary = binary
-    msg.id = OCTOMAP_TREE_ID
-    msg.resolution = float(maps.octomap_resolution)
+    return payload
+
+
+def octomap_without_data(maps, binary: bool, header) -> Octomap:
+    return Octomap(header=header, binary=binary, id=OCTOMAP_TREE_ID, resolution=float(maps.octomap_resolution))
+
+
+def to_octomap(maps, binary: bool, header) -> Octomap:
+    payload = octomap_payload(maps, binary)
+    msg = octomap_without_data(maps, binary, header)
     msg.data = typed_array("b", payload)
     return msg
+
+
+def serialize_octomap(maps, binary: bool, header) -> bytes:
+    """to_octomap(), serialised."""
+    return serialized_ending_with(octomap_without_data(maps, binary, header), "data", octomap_payload(maps, binary))
 
 
 def to_grid_3d(maps, header) -> Grid3D:
@@ -96,11 +124,17 @@ def to_grid_3d(maps, header) -> Grid3D:
     cells = maps.grid_3d
     if cells is None:
         return None
-    msg = Grid3D()
-    msg.header = header
-    msg.spec = to_grid_spec_msg(maps.spec)
+    msg = Grid3D(header=header, spec=to_grid_spec_msg(maps.spec))
     msg.data = typed_array("B", cells)
     return msg
+
+
+def serialize_grid_3d(maps, header) -> bytes:
+    """to_grid_3d(), serialised; None for a grid built tile by tile."""
+    cells = maps.grid_3d
+    if cells is None:
+        return None
+    return serialized_ending_with(Grid3D(header=header, spec=to_grid_spec_msg(maps.spec)), "data", cells)
 
 
 def to_map_offset(spec, header) -> PointStamped:
@@ -162,7 +196,6 @@ def to_occupied_cells_markers(cubes, header, points_per_slab=None) -> MarkerArra
     return markers
 
 
-CDR_LITTLE_ENDIAN = b"\x00\x01"
 ONE = struct.pack("<I", 1)
 
 

@@ -53,7 +53,6 @@ class Published:
     maps: "mb.Maps"
     header: Header
     map: OccupancyGrid
-    octomap_binary: Octomap
 
 
 @dataclass
@@ -218,9 +217,10 @@ class MapBuilderNode(Node):
                             projection_max_height=config.projection_max_height, threads=config.threads,
                             max_cells=config.max_cells, max_dense_cells=config.max_dense_cells)
             grid_msg = conversions.to_occupancy_grid(maps, header)
-            octomap_binary = conversions.to_octomap(maps, True, header)
-            octomap_full = conversions.to_octomap(maps, False, header)
-            grid_3d = None if maps.tiled else conversions.to_grid_3d(maps, header)
+            # The large messages go out serialised: their arrays are copied once.
+            octomap_binary = conversions.serialize_octomap(maps, True, header)
+            octomap_full = conversions.serialize_octomap(maps, False, header)
+            grid_3d = None if maps.tiled else conversions.serialize_grid_3d(maps, header)
             offset = conversions.to_map_offset(spec, header)
             markers = self._markers(maps, header) if self._markers_pub is not None else None
             # No archive holds a tiled grid (map_output refuses them).
@@ -239,7 +239,7 @@ class MapBuilderNode(Node):
                 self._markers_pub.publish(markers)  # already serialised
             if probability is not None:
                 self._probability_pub.publish(probability)
-            self._published = Published(maps=maps, header=header, map=grid_msg, octomap_binary=octomap_binary)
+            self._published = Published(maps=maps, header=header, map=grid_msg)
 
             reused = probability is not None
             result.success = True
@@ -446,7 +446,7 @@ class MapBuilderNode(Node):
             response.map.binary = True
             response.map.id = conversions.OCTOMAP_TREE_ID
             return response
-        response.map = current.octomap_binary
+        response.map = conversions.to_octomap(current.maps, True, current.header)
         return response
 
 

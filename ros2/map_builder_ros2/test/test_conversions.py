@@ -150,3 +150,20 @@ def test_markers_fast_bytes_equal_the_message(maps, max_cubes):
     assert lists[-1].color.r > 0.9 and lists[-1].color.b == 0.0
     if max_cubes == 50:
         assert cubes.min_level > 0 and cubes.count <= 50 < cubes.leaf_count
+
+
+@pytest.mark.parametrize("binary", [True, False])
+def test_serialised_octomaps_and_grid_3d_equal_the_messages(maps, binary):
+    assert deserialize_message(conversions.serialize_octomap(maps, binary, HEADER), Octomap) == \
+        conversions.to_octomap(maps, binary, HEADER)
+    assert deserialize_message(conversions.serialize_grid_3d(maps, HEADER), Grid3D) == \
+        conversions.to_grid_3d(maps, HEADER)
+
+
+@pytest.mark.parametrize("size", range(0, 10))
+def test_a_byte_array_appended_to_the_serialised_message(size):
+    values = np.arange(size, dtype=np.int8)
+    msg = Octomap(header=HEADER, id="OcTree", binary=True, resolution=0.05)
+    spliced = deserialize_message(conversions.serialized_ending_with(msg, "data", values), Octomap)
+    msg.data = conversions.typed_array("b", values)
+    assert spliced == msg
