@@ -311,3 +311,41 @@ def test_markers_reach_a_late_subscriber(node, client, built, sample_maps):
     points = np.array([(p.x, p.y, p.z) for m in markers.markers[1:] for p in m.points])
     assert np.array_equal(points, cubes.centres)
     assert markers.markers[1].header == client.latest(OccupancyGrid, node.name("map")).header
+
+
+def test_latest_archive_reuse_and_a_tiled_grid(client, tmp_path):
+    """reuse_latest_archive in a directory: the newest matching archive (equal times: the later name)
+    is reused; a grid over max_dense_cells is built tile by tile, without grid_3d, with the same map."""
+    small = (-0.1, -0.1, 0.02, 0.05, 164, 124, 2, 1)
+    spec = mb.GridSpec(*small)
+    archives = tmp_path / "archives"
+    mb.write_archive(str(archives), "OtherWorld", spec, np.full(spec.shape, 0.5))
+    older = mb.write_archive(str(archives), "EnvSampleWithBumpAndObstacle", spec, np.full(spec.shape, 0.25))
+    newer = mb.write_archive(str(archives), "EnvSampleWithBumpAndObstacle", spec, np.full(spec.shape, 0.75))
+    if mb.read_archive(older).time != mb.read_archive(newer).time:
+        newer = max(older, newer, key=lambda p: mb.read_archive(p).time)
+    process = NodeProcess(tmp_path / "node", "latest", {
+        "map_model": str(SAMPLE), "probability_data_file": str(archives), "reuse_latest_archive": True,
+        "max_dense_cells": 549072 - 1})
+    try:
+        response = client.call(SetGrid, process.name("set_grid"), set_grid_request(small))
+        assert response.success and response.probability_reused, response.message
+        reused = client.latest(ProbabilityGrid, process.name("probability_map"))
+        assert reused.source_file == newer
+        assert np.all(np.frombuffer(reused.probability, dtype=np.float32) == np.float32(0.75))
+        grid_3d = client.latest(Grid3D, process.name("grid_3d"))
+
+        tiled = client.call(SetGrid, process.name("set_grid"), set_grid_request())
+        assert tiled.success, tiled.message
+        assert not tiled.probability_reused
+        assert "built tile by tile (549072 cells, more than max_dense_cells = 549071)" in tiled.message
+        dense = mb.build(mb.load(str(SAMPLE)), mb.GridSpec(*SAMPLE_GRID))
+        grid = client.latest(OccupancyGrid, process.name("map"), accept=lambda m: len(m.data) == 164 * 124 and
+                             m.header.stamp != grid_3d.header.stamp)
+        assert data_bytes(grid.data) == dense.map_2d.tobytes()
+        # grid_3d keeps the last dense grid's message; map_output refuses the tiled grid.
+        assert client.latest(Grid3D, process.name("grid_3d")) == grid_3d
+        refused = client.call(MapOutput, process.name("map_output"), MapOutput.Request(value=[0.5], num=1))
+        assert not refused.success and "built tile by tile" in refused.message
+    finally:
+        assert process.stop() == 0, process.log()
