@@ -465,8 +465,11 @@ def main(args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        executor.shutdown()
-        node.destroy_node()
+        executor.shutdown(timeout_sec=10)
+        # After a Ctrl-C (SIGINT shuts the context down) destroying the node's services could crash
+        # rclpy now and then (a segmentation fault in Service.destroy): the process ends instead.
+        if rclpy.ok():
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0
 

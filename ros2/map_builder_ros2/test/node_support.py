@@ -50,6 +50,7 @@ class NodeProcess:
         paths = [module_path("map_builder_ros2_node"), module_path("map_builder_py")]
         env["PYTHONPATH"] = os.pathsep.join(paths + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
         env["PYTHONUNBUFFERED"] = "1"
+        env["PYTHONFAULTHANDLER"] = "1"  # a crash prints every thread's stack into the log
         env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
         with open(self.log_path, "w") as log:
             self.process = subprocess.Popen(
@@ -115,14 +116,24 @@ class Client:
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.02)
 
-    def call(self, srv_type, name, request, timeout=TIMEOUT):
+    def call(self, srv_type, name, request, timeout=TIMEOUT, attempts=4):
+        """The answer of service `name`. A request sent just after the client discovered the server
+        can lose its answer (Fast DDS: the server's response writer has not matched the client's
+        reader yet, and the answer is dropped), so an unanswered request is sent again; the
+        requests of these tests may be repeated."""
         client = self.clients.get(name)
         if client is None:
             client = self.clients[name] = self.node.create_client(srv_type, name)
         assert client.wait_for_service(timeout_sec=timeout), "no service " + name
-        future = client.call_async(request)
-        self.spin_until(future.done, "the answer of " + name, timeout)
-        return future.result()
+        for attempt in range(attempts):
+            future = client.call_async(request)
+            try:
+                self.spin_until(future.done, "the answer of " + name, timeout / attempts)
+                return future.result()
+            except AssertionError:
+                client.remove_pending_request(future)
+                if attempt == attempts - 1:
+                    raise
 
     def latest(self, msg_type, topic, timeout=TIMEOUT, accept=lambda msg: True):
         """The latched message on `topic`, from a subscription created now (a late subscriber)."""
