@@ -82,8 +82,9 @@ def nodes(tmp_path):
 def test_the_shipped_file_starts_the_node_on_the_sample_world(nodes):
     node = nodes.make(ros2_config())
     assert node.config == params.Config()
-    assert node.scene == [(str(SAMPLE), (0.0,) * 6, 1.0)] or node.scene[0][0].endswith(
-        "models/EnvSampleWithBumpAndObstacle.wrl")
+    # The installed sample (share/map_builder_ros2/models), or the checkout's when run from source.
+    assert len(node.scene) == 1 and node.scene[0][0].endswith("/models/EnvSampleWithBumpAndObstacle.wrl")
+    assert node.scene[0][1:] == ((0.0,) * 6, 1.0)
     assert node.wait_for_model(60).name == "EnvSampleWithBumpAndObstacle"
 
 
@@ -158,3 +159,21 @@ def test_an_invalid_parameter_stops_the_process(tmp_path):
     assert result.returncode == 1, result.stdout + result.stderr
     assert ("map_builder not started: invalid parameter model_scale = 0: must be a finite number greater than 0"
             in result.stdout + result.stderr)
+
+
+def test_the_installed_executable_runs_the_node(tmp_path):
+    """lib/map_builder_ros2/map_builder_ros2, where `ros2 run map_builder_ros2 map_builder_ros2` looks."""
+    packages = pytest.importorskip("ament_index_python.packages")
+    try:
+        prefix = packages.get_package_prefix("map_builder_ros2")
+    except packages.PackageNotFoundError:
+        pytest.skip("map_builder_ros2 is not installed")
+    executable = os.path.join(prefix, "lib", "map_builder_ros2", "map_builder_ros2")
+    assert os.access(executable, os.X_OK), executable
+    path = write_params(tmp_path / "params.yaml", {"threads": -1})
+    python_path = [module_path("map_builder_py"), os.environ.get("PYTHONPATH", "")]
+    result = subprocess.run([executable, "--ros-args", "--params-file", path, "-r", "__ns:=/installed"],
+                            capture_output=True, text=True, timeout=60,
+                            env=dict(os.environ, PYTHONPATH=os.pathsep.join(python_path)))
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert "map_builder not started: invalid parameter threads = -1" in result.stdout + result.stderr
