@@ -1,11 +1,11 @@
 #include "build_paths.h"
 
-#include "map_builder/io/map_files.h"
-
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+
+#include "map_builder/io/map_files.h"
 
 namespace map_builder::bench
 {
@@ -13,7 +13,8 @@ namespace fs = std::filesystem;
 namespace mb = map_builder::core;
 namespace mr = map_builder;
 
-const mb::MapBuilderConfig NODE_CONFIG = []() {
+const mb::MapBuilderConfig NODE_CONFIG = []()
+{
   mb::MapBuilderConfig config;
   config.max_cells = 3000000000ULL;
   return config;
@@ -58,15 +59,16 @@ PublishedBytes runSetGrid(const mb::TriangleMesh& mesh, const mb::GridSpec& spec
 {
   spec.validate(NODE_CONFIG.max_cells);
   (void)mb::isLatticeAligned(spec);  // the node warns on it
-  PublishedBytes out{ mr::buildSetGridMessages(mesh, spec, nodeOptions(threads), benchHeader(), true,
-                                               NODE_CONFIG.max_marker_cubes),
-                      {} };
+  PublishedBytes out{
+    mr::buildSetGridMessages(mesh, spec, nodeOptions(threads), benchHeader(), true, NODE_CONFIG.max_marker_cubes), {}
+  };
   const mr::SetGridMessages& m = out.messages;
   namespace ser = ros::serialization;
-  out.sent = { ser::serializeMessage(m.map),           ser::serializeMessage(m.map.info),
-               ser::serializeMessage(m.octomap_binary), ser::serializeMessage(m.octomap_full),
-               ser::serializeMessage(m.grid_3d),        ser::serializeMessage(m.map_offset),
-               ser::serializeMessage(m.markers) };
+  out.sent = {
+    ser::serializeMessage(m.map),          ser::serializeMessage(m.map.info), ser::serializeMessage(m.octomap_binary),
+    ser::serializeMessage(m.octomap_full), ser::serializeMessage(m.grid_3d),  ser::serializeMessage(m.map_offset),
+    ser::serializeMessage(m.markers)
+  };
   return out;
 }
 

@@ -2,6 +2,12 @@
 // map_builder_bench's two measured paths, as the programs run them after loading a model: the node's
 // set_grid up to the network, and map_builder_cli's build and files.
 
+#include <ros/serialization.h>
+#include <std_msgs/Header.h>
+
+#include <string>
+#include <vector>
+
 #include "map_builder/build/map_building.h"
 #include "map_builder/geometry/grid_spec.h"
 #include "map_builder/geometry/triangle_mesh.h"
@@ -9,12 +15,6 @@
 #include "map_builder/ros/serialized_messages.h"
 #include "map_builder/ros/set_grid_messages.h"
 #include "map_builder/voxel/voxelizer.h"
-
-#include <ros/serialization.h>
-#include <std_msgs/Header.h>
-
-#include <string>
-#include <vector>
 
 namespace map_builder::bench
 {

@@ -1,15 +1,14 @@
 #include "case_export.h"
 
-#include "json_report.h"
-
-#include "map_builder/util/errors.h"
-#include "map_builder/geometry/grid_spec.h"
-
 #include <algorithm>
 #include <cctype>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+
+#include "json_report.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder::bench
 {

@@ -2,12 +2,11 @@
 // map_builder_bench's cases exported for scripts/bench_peers (--export-mesh DIR), which runs Open3D
 // on the same triangles and grids.
 
-#include "measurement.h"
-
-#include "map_builder/geometry/dense_grid.h"
-
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/dense_grid.h"
+#include "measurement.h"
 
 namespace map_builder::bench
 {

@@ -1,8 +1,5 @@
 #include "cases.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -12,6 +9,9 @@
 #include <iostream>
 #include <limits>
 #include <sstream>
+
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder::bench
 {
@@ -38,7 +38,8 @@ void addBox(mb::TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vect
     const int nv = std::max(1, int(std::ceil((hi[v] - lo[v]) / max_edge - 1e-9)));
     for (int side = 0; side < 2; ++side)
     {
-      auto point = [&](int iu, int iv) {
+      auto point = [&](int iu, int iv)
+      {
         Eigen::Vector3d p;
         p[a] = side ? hi[a] : lo[a];
         p[u] = lo[u] + (hi[u] - lo[u]) * double(iu) / double(nu);
@@ -75,13 +76,14 @@ mb::TriangleMesh makeHouse()
   constexpr double SIZE = 20.0, HEIGHT = 3.0, SLAB = 0.1, OUTER = 0.2, INNER = 0.1, INNER_TOP = 2.7;
   constexpr double DOOR_HALF_WIDTH = 0.45, DOOR_TOP = SLAB + 2.1, MAX_EDGE = 0.6;
   mb::TriangleMesh mesh;
-  auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1) {
-    addBox(mesh, Eigen::Vector3d(x0, y0, z0), Eigen::Vector3d(x1, y1, z1), MAX_EDGE);
-  };
+  auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1)
+  { addBox(mesh, Eigen::Vector3d(x0, y0, z0), Eigen::Vector3d(x1, y1, z1), MAX_EDGE); };
   // A wall along x (axis 0) or y (axis 1) from `from` to `to`, `across` its centre line, with a door
   // centred at `door` unless door is NaN.
-  auto wall = [&](int axis, double across, double thickness, double from, double to, double top, double door) {
-    auto piece = [&](double a0, double a1, double z0, double z1) {
+  auto wall = [&](int axis, double across, double thickness, double from, double to, double top, double door)
+  {
+    auto piece = [&](double a0, double a1, double z0, double z1)
+    {
       if (axis == 0)
       {
         box(a0, across - thickness / 2, z0, a1, across + thickness / 2, z1);
@@ -126,7 +128,8 @@ mb::TriangleMesh makeHouse()
   }
 
   std::uint32_t lcg = 12345u;
-  auto jitter = [&](double amplitude) {
+  auto jitter = [&](double amplitude)
+  {
     lcg = lcg * 1664525u + 1013904223u;
     return amplitude * (double(lcg >> 8) / double(1u << 24) - 0.5);
   };
@@ -172,7 +175,6 @@ mb::TriangleMesh makeHouse()
 
 // ------------------------------------------------------------------------------------------ cases
 
-
 mb::GridSpec genericGrid(const Eigen::AlignedBox3d& bounds, double g)
 {
   int count[3];
@@ -184,8 +186,8 @@ mb::GridSpec genericGrid(const Eigen::AlignedBox3d& bounds, double g)
     if (!(cells <= 32767.0))
     {
       std::ostringstream msg;
-      msg << "the model spans " << bounds.max()[a] - bounds.min()[a] << " m along " << "xyz"[a] << ": " << cells
-          << " cells of " << g << " m, more than a grid side holds (32767)";
+      msg << "the model spans " << bounds.max()[a] - bounds.min()[a] << " m along "
+          << "xyz"[a] << ": " << cells << " cells of " << g << " m, more than a grid side holds (32767)";
       throw mb::GridSpecError(msg.str());
     }
     count[a] = int(cells);
@@ -227,8 +229,10 @@ double groundHeight(double x, double y)
 void addPyramid(mb::TriangleMesh& mesh, double cx, double cy, double z0, double half, double height)
 {
   const Eigen::Vector3d apex(cx, cy, z0 + height);
-  const Eigen::Vector3d c[4] = { { cx - half, cy - half, z0 }, { cx + half, cy - half, z0 },
-                                 { cx + half, cy + half, z0 }, { cx - half, cy + half, z0 } };
+  const Eigen::Vector3d c[4] = { { cx - half, cy - half, z0 },
+                                 { cx + half, cy - half, z0 },
+                                 { cx + half, cy + half, z0 },
+                                 { cx - half, cy + half, z0 } };
   for (int s = 0; s < 4; ++s)
     mesh.triangles.push_back({ c[s], c[(s + 1) % 4], apex });
   mesh.triangles.push_back({ c[0], c[2], c[1] });
@@ -241,7 +245,8 @@ mb::TriangleMesh makeTerrain()
   constexpr double STEP = 2.0;
   mb::TriangleMesh mesh;
   const int n = int(TERRAIN_SIZE_M / STEP);
-  auto ground = [&](int a, int b) {
+  auto ground = [&](int a, int b)
+  {
     const double x = a * STEP, y = b * STEP;
     return Eigen::Vector3d(x, y, groundHeight(x, y));
   };
@@ -253,12 +258,14 @@ mb::TriangleMesh makeTerrain()
     }
 
   std::uint32_t lcg = 2718281u;
-  auto uniform = [&](double lo, double hi) {
+  auto uniform = [&](double lo, double hi)
+  {
     lcg = lcg * 1664525u + 1013904223u;
     return lo + (hi - lo) * double(lcg >> 8) / double(1u << 24);
   };
   // The lowest ground under a footprint (sampled at the 2 m lattice and the corners).
-  auto lowest = [&](double x0, double y0, double x1, double y1) {
+  auto lowest = [&](double x0, double y0, double x1, double y1)
+  {
     double low = groundHeight(x0, y0);
     for (double x = x0; x <= x1 + 1e-9; x += std::min(STEP, x1 - x0))
       for (double y = y0; y <= y1 + 1e-9; y += std::min(STEP, y1 - y0))
@@ -289,8 +296,8 @@ mb::GridSpec terrainGrid(const mb::TriangleMesh& terrain, double g)
 {
   // The square and the lowest ground; genericGrid() adds two cells below and at least one above.
   const Eigen::AlignedBox3d bounds = terrain.bounds();
-  Eigen::AlignedBox3d box(bounds.min(), Eigen::Vector3d(bounds.max().x(), bounds.max().y(),
-                                                        bounds.min().z() + TERRAIN_AIR_M - 3.0 * g));
+  Eigen::AlignedBox3d box(
+      bounds.min(), Eigen::Vector3d(bounds.max().x(), bounds.max().y(), bounds.min().z() + TERRAIN_AIR_M - 3.0 * g));
   return genericGrid(box, g);
 }
 
@@ -419,9 +426,9 @@ void addCases(std::vector<Case>& cases, const std::string& source, const std::st
 std::vector<Case> selectCases(const CaseSelection& settings)
 {
   std::vector<Case> cases;
-  const std::vector<double> cells =
-      !settings.cell_sizes.empty() ? settings.cell_sizes
-                                   : settings.quick ? std::vector<double>{ 0.10, 0.05 } : DEFAULT_CELL_SIZES;
+  const std::vector<double> cells = !settings.cell_sizes.empty() ? settings.cell_sizes
+                                    : settings.quick             ? std::vector<double>{ 0.10, 0.05 }
+                                                                 : DEFAULT_CELL_SIZES;
   if (!settings.models.empty())
   {
     for (const std::string& model : settings.models)
@@ -433,7 +440,8 @@ std::vector<Case> selectCases(const CaseSelection& settings)
   else
   {
     const fs::path repo(settings.repo);
-    addCases(cases, (repo / SAMPLE_WORLD).string(), mb::modelNameFromPath(SAMPLE_WORLD), true, true, cells, settings.max_cells);
+    addCases(cases, (repo / SAMPLE_WORLD).string(), mb::modelNameFromPath(SAMPLE_WORLD), true, true, cells,
+             settings.max_cells);
     std::vector<fs::path> fixtures;
     std::error_code error;
     for (const fs::directory_entry& entry : fs::directory_iterator(repo / FIXTURE_DIR, error))
@@ -472,6 +480,5 @@ std::vector<Case> selectCases(const CaseSelection& settings)
   }
   return cases;
 }
-
 
 }  // namespace map_builder::bench

@@ -2,15 +2,14 @@
 // map_builder_bench's cases: the models (files, the synthetic house) and the generic grids they are
 // measured on.
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 namespace map_builder::bench
 {

@@ -2,16 +2,14 @@
 // map_builder_bench's JSON: every figure of a run (--json FILE), and the pieces the cases exported for
 // scripts/bench_peers share with it (case_export.h).
 
-#include "measurement.h"
-#include "targets.h"
-
-#include "map_builder/geometry/grid_spec.h"
-
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
-
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
+#include "measurement.h"
+#include "targets.h"
 
 namespace map_builder::bench
 {

@@ -5,16 +5,6 @@
 // measurement.cpp (timing.h, reference_check.cpp, memory_peaks.cpp in child processes, build_paths.cpp);
 // the report in text_report.cpp, targets.cpp, json_report.cpp and case_export.cpp.
 
-#include "case_export.h"
-#include "cases.h"
-#include "json_report.h"
-#include "measurement.h"
-#include "targets.h"
-#include "text_report.h"
-
-#include "map_builder/build/map_building.h"
-#include "map_builder/voxel/voxelizer.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -24,6 +14,15 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "case_export.h"
+#include "cases.h"
+#include "json_report.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "measurement.h"
+#include "targets.h"
+#include "text_report.h"
 
 namespace
 {
@@ -99,7 +98,8 @@ int main(int argc, char** argv)
   for (std::size_t n = 0; n < args.size(); ++n)
   {
     const std::string& arg = args[n];
-    auto value = [&](std::string& out) {
+    auto value = [&](std::string& out)
+    {
       if (n + 1 >= args.size())
       {
         return false;

@@ -1,27 +1,26 @@
 #include "measurement.h"
 
-#include "build_paths.h"
-#include "reference_check.h"
-
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/octomap/occupied_cubes.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/build/projection_2d.h"
-#include "map_builder/geometry/triangle_mesh.h"
-#include "map_builder/reference/fcl_voxelizer.h"
-#include "map_builder/voxel/voxelizer.h"
-#include "map_builder/ros/msg_conversions.h"
-#include "map_builder/ros/serialized_messages.h"
-
 #include <octomap/OcTree.h>
 
 #include <algorithm>
 #include <memory>
 #include <optional>
 #include <sstream>
+
+#include "build_paths.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/build/projection_2d.h"
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/reference/fcl_voxelizer.h"
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/ros/serialized_messages.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "reference_check.h"
 
 namespace map_builder::bench
 {
@@ -139,8 +138,8 @@ void measureDenseStages(const MeasureSettings& settings, const Case& c, CaseResu
   {
     progress(c.id + ": OctoMap by updateNode per cell");
     std::unique_ptr<octomap::OcTree> baseline;
-    result.octomap_update_node =
-        timeRuns(runs, [&]() { baseline = octreeByUpdateNode(grid); }, [&]() { baseline.reset(); });
+    result.octomap_update_node = timeRuns(
+        runs, [&]() { baseline = octreeByUpdateNode(grid); }, [&]() { baseline.reset(); });
     result.octomap_equal = baseline->size() == payload.node_count && payload.binary == treeBytes(*baseline, true) &&
                            payload.full == treeBytes(*baseline, false);
   }
@@ -149,21 +148,26 @@ void measureDenseStages(const MeasureSettings& settings, const Case& c, CaseResu
   // the grid_3d and OctoMap messages are written in place around the maps, a header each.
   const std_msgs::Header header = benchHeader();
   ros::SerializedMessage message;
-  const auto timeMessage = [&](auto make) {
+  const auto timeMessage = [&](auto make)
+  {
     return timeRuns(
         runs, [&]() { message = make(); }, [&]() { message = ros::SerializedMessage(); });
   };
-  result.msg_occupancy = timeMessage([&]() {
-    const nav_msgs::OccupancyGrid map = mr::toOccupancyGrid(spec, map2d, header);
-    ros::serialization::serializeMessage(map.info);
-    ros::serialization::serializeMessage(mr::toMapOffset(spec, header));
-    return ros::serialization::serializeMessage(map);
-  });
-  result.msg_markers = timeMessage([&]() {
-    return mr::serializeOccupiedCellsMarkers(
-               mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mr::gridZKeys(spec)), spec, header)
-        .bytes;
-  });
+  result.msg_occupancy = timeMessage(
+      [&]()
+      {
+        const nav_msgs::OccupancyGrid map = mr::toOccupancyGrid(spec, map2d, header);
+        ros::serialization::serializeMessage(map.info);
+        ros::serialization::serializeMessage(mr::toMapOffset(spec, header));
+        return ros::serialization::serializeMessage(map);
+      });
+  result.msg_markers = timeMessage(
+      [&]()
+      {
+        return mr::serializeOccupiedCellsMarkers(
+                   mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mr::gridZKeys(spec)), spec, header)
+            .bytes;
+      });
 }
 }  // namespace
 
@@ -201,7 +205,8 @@ CaseResult measureCase(const MeasureSettings& settings, const Case& c)
   {
     result.setgrid = timeRuns(
         settings.runs,
-        [&]() {
+        [&]()
+        {
           last = runSetGrid(mesh, spec, settings.threads);
           voxelize_s.push_back(last->messages.maps->voxelize_seconds);
           project_s.push_back(last->messages.maps->project_seconds);

@@ -3,14 +3,14 @@
 // voxeliser against the FCL reference (reference_check.h), and measures the set_grid path's peak
 // memory in a child process (memory_peaks.h).
 
-#include "cases.h"
-#include "memory_peaks.h"
-#include "timing.h"
-
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "cases.h"
+#include "memory_peaks.h"
+#include "timing.h"
 
 namespace map_builder::bench
 {
@@ -37,14 +37,14 @@ struct CaseResult
 
   // Reference.
   bool reference_sampled = false;
-  Timing reference;            // full voxelise, or the sample's probes
+  Timing reference;                // full voxelise, or the sample's probes
   double reference_build_s = 0.0;  // sampled: one CellProbe construction (BVH build)
-  double reference_s = 0.0;    // full median, or build + per-cell time x cells
+  double reference_s = 0.0;        // full median, or build + per-cell time x cells
   std::uint64_t compared = 0;
-  std::uint64_t fast_only = 0;       // fast 1, reference 0
-  std::uint64_t reference_only = 0;  // fast 0, reference 1
+  std::uint64_t fast_only = 0;                // fast 1, reference 0
+  std::uint64_t reference_only = 0;           // fast 0, reference 1
   std::vector<std::uint64_t> mismatch_cells;  // the first MAX_LISTED_MISMATCHES cell indices
-  std::uint64_t near_touching = 0;  // mismatches decided differently by moving the box faces <= 1e-6 m
+  std::uint64_t near_touching = 0;            // mismatches decided differently by moving the box faces <= 1e-6 m
   /// The set_grid path's OctoMap at the sampled cells' centres against the reference.
   std::uint64_t octomap_compared = 0;
   std::uint64_t octomap_mismatches = 0;  // occupancy differs, or the centre is unknown
@@ -55,7 +55,7 @@ struct CaseResult
   std::uint64_t thread_differences = 0;  // cells differing between the N-thread and 1-thread grids
 
   Timing project;
-  Timing octomap;  // serializeOctomap(), both payloads, as buildMaps() calls it
+  Timing octomap;              // serializeOctomap(), both payloads, as buildMaps() calls it
   Timing octomap_update_node;  // not run above UPDATE_NODE_MAX_CELLS
   bool octomap_equal = false;  // payloads byte for byte the updateNode tree's, node counts equal
   std::size_t octree_nodes = 0;
@@ -78,7 +78,7 @@ struct CaseResult
   double octomapSpeedup() const
   {
     return octomap.median() > 0.0 && octomap_update_node.measured() ? octomap_update_node.median() / octomap.median()
-                                                                   : 0.0;
+                                                                    : 0.0;
   }
   /// The fast voxelisation, or for a large case the set_grid path's own voxelise stage.
   double voxelizeSeconds() const { return fast.measured() ? fast.median() : stage_voxelize; }

@@ -1,19 +1,5 @@
 #include "memory_peaks.h"
 
-#include "build_paths.h"
-#include "peak_rss.h"
-#include "subprocess.h"
-
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/triangle_mesh.h"
-#include "map_builder/build/projection_2d.h"
-#include "map_builder/octomap/occupied_cubes.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/voxel/voxelizer.h"
-#include "map_builder/ros/msg_conversions.h"
-#include "map_builder/ros/serialized_messages.h"
-
 #include <malloc.h>
 #include <stdlib.h>
 
@@ -26,6 +12,19 @@
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
+
+#include "build_paths.h"
+#include "map_builder/build/projection_2d.h"
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/ros/serialized_messages.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "peak_rss.h"
+#include "subprocess.h"
 
 namespace map_builder::bench
 {
@@ -50,9 +49,9 @@ namespace
 std::string specArgument(const mb::GridSpec& spec)
 {
   std::ostringstream out;
-  out << std::setprecision(17) << spec.origin_x << ',' << spec.origin_y << ',' << spec.origin_z << ','
-      << spec.grid_size << ',' << spec.grid_number_x << ',' << spec.grid_number_y << ',' << spec.grid_number_z_hi
-      << ',' << spec.grid_number_z_lo;
+  out << std::setprecision(17) << spec.origin_x << ',' << spec.origin_y << ',' << spec.origin_z << ',' << spec.grid_size
+      << ',' << spec.grid_number_x << ',' << spec.grid_number_y << ',' << spec.grid_number_z_hi << ','
+      << spec.grid_number_z_lo;
   return out.str();
 }
 
@@ -119,8 +118,8 @@ std::string stagesReport(const mb::TriangleMesh& mesh, const mb::GridSpec& spec,
   const ros::SerializedMessage full = mr::serializeOctomap(payload, false, header).bytes;
   report += stageLine("msg_octomap", baseline);
   const ros::SerializedMessage markers =
-      mr::serializeOccupiedCellsMarkers(
-          mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mr::gridZKeys(spec)), spec, header)
+      mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mr::gridZKeys(spec)),
+                                        spec, header)
           .bytes;
   report += stageLine("msg_markers", baseline);
   std::ostringstream line;
@@ -139,8 +138,7 @@ std::string runChild(const Case& c, int threads, const std::string& mode)
       { "map_builder_bench", "--memory-child", c.source, specArgument(c.spec), std::to_string(threads), mode });
   if (!child.succeeded())
   {
-    throw std::runtime_error("the memory child process failed (wait status " + std::to_string(child.wait_status) +
-                             ")");
+    throw std::runtime_error("the memory child process failed (wait status " + std::to_string(child.wait_status) + ")");
   }
   return child.output;
 }
@@ -207,8 +205,7 @@ MemoryResult measureMemoryInChild(const Case& c, int threads, bool stages)
       }
       else if (tag == "SIZES")
       {
-        fields >> result.grid_bytes >> result.octomap_binary_bytes >> result.octomap_full_bytes >>
-            result.marker_bytes;
+        fields >> result.grid_bytes >> result.octomap_binary_bytes >> result.octomap_full_bytes >> result.marker_bytes;
       }
     }
   }

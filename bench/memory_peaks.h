@@ -3,11 +3,11 @@
 // child process (this executable with --memory-child), which reports its peak RSS above the loaded
 // model; their budgets (doc/costs.md).
 
-#include "cases.h"
-
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "cases.h"
 
 namespace map_builder::bench
 {

@@ -1,8 +1,5 @@
 #include "reference_check.h"
 
-#include "map_builder/octomap/octree_stream.h"
-#include "map_builder/reference/fcl_voxelizer.h"
-
 #include <octomap/OcTree.h>
 
 #include <algorithm>
@@ -11,6 +8,9 @@
 #include <sstream>
 #include <thread>
 #include <utility>
+
+#include "map_builder/octomap/octree_stream.h"
+#include "map_builder/reference/fcl_voxelizer.h"
 
 namespace map_builder::bench
 {
@@ -33,8 +33,7 @@ CellIndex splitIndex(const mb::GridSpec& spec, std::uint64_t index)
 bool boxMeetsMesh(const mb::TriangleMesh& mesh, const mb::GridSpec& spec, const CellIndex& c, double margin)
 {
   const Eigen::Vector3d lo(mb::cellLowerX(spec, c.i), mb::cellLowerY(spec, c.j), mb::cellLowerZ(spec, c.k));
-  const Eigen::Vector3d hi(mb::cellLowerX(spec, c.i + 1), mb::cellLowerY(spec, c.j + 1),
-                           mb::cellLowerZ(spec, c.k + 1));
+  const Eigen::Vector3d hi(mb::cellLowerX(spec, c.i + 1), mb::cellLowerY(spec, c.j + 1), mb::cellLowerZ(spec, c.k + 1));
   const Eigen::Vector3d pad = Eigen::Vector3d::Constant(margin);
   for (const mb::Triangle& triangle : mesh.triangles)
   {
@@ -170,25 +169,28 @@ std::vector<std::uint8_t> probeReference(const MeasureSettings& settings, const 
   }
 
   std::vector<std::uint8_t> decided(sample.size(), 0);
-  auto probeRange = [&](int t) {
+  auto probeRange = [&](int t)
+  {
     for (std::size_t n = std::size_t(t); n < sample.size(); n += std::size_t(threads))
     {
       const CellIndex c = splitIndex(spec, sample[n]);
       decided[n] = probes[t]->occupied(spec, c.i, c.j, c.k) ? 1 : 0;
     }
   };
-  result.reference = timeRuns(settings.runs, [&]() {
-    std::vector<std::thread> workers;
-    for (int t = 1; t < threads; ++t)
-    {
-      workers.emplace_back(probeRange, t);
-    }
-    probeRange(0);
-    for (std::thread& worker : workers)
-    {
-      worker.join();
-    }
-  });
+  result.reference = timeRuns(settings.runs,
+                              [&]()
+                              {
+                                std::vector<std::thread> workers;
+                                for (int t = 1; t < threads; ++t)
+                                {
+                                  workers.emplace_back(probeRange, t);
+                                }
+                                probeRange(0);
+                                for (std::thread& worker : workers)
+                                {
+                                  worker.join();
+                                }
+                              });
   result.reference_sampled = true;
   result.reference_s =
       result.reference_build_s + result.reference.median() * double(spec.cellCount()) / double(sample.size());

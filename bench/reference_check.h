@@ -3,16 +3,15 @@
 // a sample), the mismatches classified by FCL's tolerance, and the published OctoMap at the sampled
 // cells' centres.
 
-#include "measurement.h"
+#include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "map_builder/geometry/dense_grid.h"
 #include "map_builder/geometry/grid_spec.h"
 #include "map_builder/geometry/triangle_mesh.h"
 #include "map_builder/octomap/octomap_conversion.h"
-
-#include <cstddef>
-#include <cstdint>
-#include <vector>
+#include "measurement.h"
 
 namespace map_builder::bench
 {

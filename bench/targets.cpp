@@ -1,10 +1,9 @@
 #include "targets.h"
 
-#include "text_format.h"
+#include <cmath>
 
 #include "map_builder/map_builder_config.h"
-
-#include <cmath>
+#include "text_format.h"
 
 namespace map_builder::bench
 {
@@ -120,8 +119,8 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     lines.push_back(agree);
     lines.push_back(octomap);
   }
-  lines.push_back({ "fast >= 3x Open3D VoxelGrid.create_from_triangle_mesh_within_bounds", "n/a",
-                    "run scripts/bench_peers" });
+  lines.push_back(
+      { "fast >= 3x Open3D VoxelGrid.create_from_triangle_mesh_within_bounds", "n/a", "run scripts/bench_peers" });
   {
     TargetLine line{ "set_grid path <= 3x fast voxelisation on grids >= 10M cells of 0.05 m and coarser", "n/a",
                      "no such case (add --house)" };
@@ -145,14 +144,13 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     lines.push_back(line);
   }
   {
-    TargetLine line{ "house at 0.02 m: OctoMap stage <= 2x fast voxelisation, set_grid <= 4x", "n/a",
-                     "needs --house" };
+    TargetLine line{ "house at 0.02 m: OctoMap stage <= 2x fast voxelisation, set_grid <= 4x", "n/a", "needs --house" };
     if (const CaseResult* fine = findSource(results, HOUSE_SOURCE, LINEARITY_FINE_M))
     {
       const double vox = fine->voxelizeSeconds();
       const double octo = fine->stage_octomap / vox, total = fine->setgrid.median() / vox;
-      line.status = octo <= TARGET_FINE_OCTOMAP_OVER_VOXELIZE && total <= TARGET_FINE_SETGRID_OVER_VOXELIZE ? "PASS"
-                                                                                                           : "FAIL";
+      line.status =
+          octo <= TARGET_FINE_OCTOMAP_OVER_VOXELIZE && total <= TARGET_FINE_SETGRID_OVER_VOXELIZE ? "PASS" : "FAIL";
       line.detail = "OctoMap " + formatRatio(octo) + ", set_grid " + formatRatio(total) + " (voxelise " +
                     formatSeconds(vox) + ")";
     }
@@ -186,7 +184,8 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     }
     lines.push_back(line);
   }
-  const auto budgetLine = [&](const char* name, bool node) {
+  const auto budgetLine = [&](const char* name, bool node)
+  {
     TargetLine line{ name, "n/a", "no case measured" };
     bool any = false, ok = true;
     double worst_fraction = 0.0;
@@ -232,25 +231,25 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
   lines.push_back(budgetLine("node peak memory <= its latched messages + 1 B/cell + 64 MiB", true));
   lines.push_back(budgetLine("CLI peak memory <= 1 B/cell + its largest file + 64 MiB", false));
   {
-    TargetLine line{ "cost per cell at 0.02 m <= at 0.05 m (sample world: fast, set_grid; house: every stage on its "
-                     "own and set_grid)",
-                     "n/a",
-                     "needs the sample world or the house at 0.05 and 0.02 m" };
+    TargetLine line{
+      "cost per cell at 0.02 m <= at 0.05 m (sample world: fast, set_grid; house: every stage on its "
+      "own and set_grid)",
+      "n/a", "needs the sample world or the house at 0.05 and 0.02 m"
+    };
     std::string detail;
     bool ok = true, any = false;
     const CaseResult* coarse = findCase(results, true, LINEARITY_COARSE_M);
     const CaseResult* fine = findCase(results, true, LINEARITY_FINE_M);
-    auto growth = [](const CaseResult& fine_case, double fine_s, const CaseResult& coarse_case, double coarse_s) {
-      return (fine_s / double(fine_case.cells)) / (coarse_s / double(coarse_case.cells));
-    };
+    auto growth = [](const CaseResult& fine_case, double fine_s, const CaseResult& coarse_case, double coarse_s)
+    { return (fine_s / double(fine_case.cells)) / (coarse_s / double(coarse_case.cells)); };
     if (coarse && fine)
     {
       const double fast_growth = growth(*fine, fine->fast.median(), *coarse, coarse->fast.median());
       const double setgrid_growth = growth(*fine, fine->setgrid.median(), *coarse, coarse->setgrid.median());
       any = true;
       ok = fast_growth <= TARGET_PER_CELL_GROWTH && setgrid_growth <= TARGET_PER_CELL_GROWTH;
-      detail = "sample world 0.02/0.05: fast " + fixedText(fast_growth, 2) + ", set_grid " +
-               fixedText(setgrid_growth, 2);
+      detail =
+          "sample world 0.02/0.05: fast " + fixedText(fast_growth, 2) + ", set_grid " + fixedText(setgrid_growth, 2);
     }
     const CaseResult* house_coarse = findSource(results, HOUSE_SOURCE, LINEARITY_COARSE_M);
     const CaseResult* house_fine = findSource(results, HOUSE_SOURCE, LINEARITY_FINE_M);

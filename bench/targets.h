@@ -1,11 +1,11 @@
 #pragma once
 // map_builder_bench's targets (doc/benchmark.md): each rule, the figures that decide it, PASS or FAIL.
 
-#include "measurement.h"
-
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "measurement.h"
 
 namespace map_builder::bench
 {

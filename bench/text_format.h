@@ -1,10 +1,10 @@
 #pragma once
 // map_builder_bench's numbers as its text report writes them, in the tables and the target lines.
 
-#include "timing.h"
-
 #include <cstdint>
 #include <string>
+
+#include "timing.h"
 
 namespace map_builder::bench
 {

@@ -1,14 +1,13 @@
 #include "text_report.h"
 
-#include "text_format.h"
-
-#include "map_builder/build/map_building.h"
-
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <string>
 #include <utility>
+
+#include "map_builder/build/map_building.h"
+#include "text_format.h"
 
 namespace map_builder::bench
 {
@@ -33,7 +32,8 @@ public:
       }
     }
     out << "\n" << title << "\n";
-    auto line = [&](const std::vector<std::string>& row) {
+    auto line = [&](const std::vector<std::string>& row)
+    {
       for (std::size_t c = 0; c < header_.size(); ++c)
       {
         const std::string cell = c < row.size() ? row[c] : "";
@@ -101,17 +101,16 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
       mode = r.reference_sampled ? "sampled " + formatCount(double(sampled_cells))
                                  : std::string("full") + (r.reference.single_long_run ? " (1 run)" : "");
     }
-    voxels.add({ r.c.id, formatCount(double(r.cells)), formatCount(double(r.c.mesh->size())),
-                 formatCount(double(r.occupied_3d)), r.reference.measured() ? formatSeconds(r.reference_s) : "-", mode,
-                 formatTiming(r.fast), formatTiming(r.fast_1thread), cellsPerSecond(r.cells, r.fast),
-                 formatRatio(r.speedup()),
-                 !r.compared ? "-"
-                             : std::to_string(r.mismatches()) + "/" + formatCount(double(r.compared)) +
-                                   (r.mismatches() ? " (" + std::to_string(r.near_touching) + " near)" : ""),
-                 !r.octomap_compared
-                     ? "-"
-                     : std::to_string(r.octomap_mismatches) + "/" + formatCount(double(r.octomap_compared)),
-                 r.fast_1thread.measured() ? std::to_string(r.thread_differences) : "-" });
+    voxels.add(
+        { r.c.id, formatCount(double(r.cells)), formatCount(double(r.c.mesh->size())),
+          formatCount(double(r.occupied_3d)), r.reference.measured() ? formatSeconds(r.reference_s) : "-", mode,
+          formatTiming(r.fast), formatTiming(r.fast_1thread), cellsPerSecond(r.cells, r.fast), formatRatio(r.speedup()),
+          !r.compared ? "-"
+                      : std::to_string(r.mismatches()) + "/" + formatCount(double(r.compared)) +
+                            (r.mismatches() ? " (" + std::to_string(r.near_touching) + " near)" : ""),
+          !r.octomap_compared ? "-"
+                              : std::to_string(r.octomap_mismatches) + "/" + formatCount(double(r.octomap_compared)),
+          r.fast_1thread.measured() ? std::to_string(r.thread_differences) : "-" });
   }
   voxels.print(out, "Voxelisation (medians; " + std::to_string(threads) +
                         " threads; fast/ref = reference time / fast time; mismatch = cells where fast and "
@@ -132,24 +131,24 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
     {
       continue;
     }
-    const double message_bytes = double(r.bytes_occupancy + r.bytes_octomap_binary + r.bytes_octomap_full +
-                                        r.bytes_grid_3d + r.bytes_markers);
-    stages.add({ r.c.id, formatTiming(r.project), formatTiming(r.octomap), formatTiming(r.octomap_update_node),
-                 formatRatio(r.octomapSpeedup()),
-                 r.octomap_update_node.measured() ? (r.octomap_equal ? "yes" : "NO") : "-",
-                 formatCount(double(r.octree_nodes)), formatTiming(r.msg_markers), formatCount(double(r.marker_cubes)),
-                 formatCount(double(r.marker_leaves)) + (r.marker_min_level ? " (merged)" : ""),
-                 formatMiB(message_bytes) });
+    const double message_bytes =
+        double(r.bytes_occupancy + r.bytes_octomap_binary + r.bytes_octomap_full + r.bytes_grid_3d + r.bytes_markers);
+    stages.add(
+        { r.c.id, formatTiming(r.project), formatTiming(r.octomap), formatTiming(r.octomap_update_node),
+          formatRatio(r.octomapSpeedup()), r.octomap_update_node.measured() ? (r.octomap_equal ? "yes" : "NO") : "-",
+          formatCount(double(r.octree_nodes)), formatTiming(r.msg_markers), formatCount(double(r.marker_cubes)),
+          formatCount(double(r.marker_leaves)) + (r.marker_min_level ? " (merged)" : ""), formatMiB(message_bytes) });
   }
-  stages.print(out, "Stages (medians; octomap = serializeOctomap, both payloads; octo speedup = updateNode-per-cell "
-                    "time / octomap time, octo equal = the payloads are byte for byte the updateNode tree's "
-                    "writeBinaryData / writeData and the node counts equal (up to " +
-                        formatCount(double(UPDATE_NODE_MAX_CELLS)) +
-                        " cells); markers = OccupiedCubes and the marker array from the binary payload; cubes of "
-                        "the occupied leaves; msg = every message publish() sends)");
+  stages.print(out,
+               "Stages (medians; octomap = serializeOctomap, both payloads; octo speedup = updateNode-per-cell "
+               "time / octomap time, octo equal = the payloads are byte for byte the updateNode tree's "
+               "writeBinaryData / writeData and the node counts equal (up to " +
+                   formatCount(double(UPDATE_NODE_MAX_CELLS)) +
+                   " cells); markers = OccupiedCubes and the marker array from the binary payload; cubes of "
+                   "the occupied leaves; msg = every message publish() sends)");
 
-  Table path({ "case", "cells", "set_grid", "setgrid/vox", "octo/vox", "ns/cell", "voxelise", "2D", "octomap",
-               "messages" });
+  Table path(
+      { "case", "cells", "set_grid", "setgrid/vox", "octo/vox", "ns/cell", "voxelise", "2D", "octomap", "messages" });
   for (const CaseResult& r : results)
   {
     if (!r.skipped.empty() || !r.setgrid.measured())
@@ -164,10 +163,11 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
                percent(r.stage_voxelize, total), percent(r.stage_project, total), percent(r.stage_octomap, total),
                percent(r.stage_messages, total) });
   }
-  path.print(out, "set_grid path (the node's buildSetGridMessages() + the bytes publish() sends for every topic; "
-                  "setgrid/vox and octo/vox = set_grid and its OctoMap stage against the fast voxelisation (a "
-                  "large case: its own voxelise stage); ns/cell = set_grid time per cell; stage shares of the "
-                  "stages' summed times (OctoMap, 2D and the messages run side by side))");
+  path.print(out,
+             "set_grid path (the node's buildSetGridMessages() + the bytes publish() sends for every topic; "
+             "setgrid/vox and octo/vox = set_grid and its OctoMap stage against the fast voxelisation (a "
+             "large case: its own voxelise stage); ns/cell = set_grid time per cell; stage shares of the "
+             "stages' summed times (OctoMap, 2D and the messages run side by side))");
 
   const CaseResult* house = findSource(results, HOUSE_SOURCE, 0.05);
   if (house)
@@ -195,10 +195,11 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
       row.push_back(ratios);
       cost.add(row);
     }
-    cost.print(out, "Cost per cell, ns (median time / cells of each stage run on its own: the fast voxeliser, the "
-                    "2D projection, serializeOctomap, the markers; then the whole set_grid; a large case has only "
-                    "its set_grid stages, which overlap; vs house@0.05 = each column's per-cell cost over the "
-                    "house's at 0.05 m)");
+    cost.print(out,
+               "Cost per cell, ns (median time / cells of each stage run on its own: the fast voxeliser, the "
+               "2D projection, serializeOctomap, the markers; then the whole set_grid; a large case has only "
+               "its set_grid stages, which overlap; vs house@0.05 = each column's per-cell cost over the "
+               "house's at 0.05 m)");
   }
 
   Table memory({ "case", "node peak", "messages", "node budget", "node", "CLI peak", "largest file", "CLI budget",
@@ -210,9 +211,8 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
     {
       continue;
     }
-    const auto verdict = [](const ChildPeak& p, bool ok) {
-      return p.measured ? std::string(ok ? "ok" : "OVER") + (p.peak_reset ? "" : " (no reset)") : "error";
-    };
+    const auto verdict = [](const ChildPeak& p, bool ok)
+    { return p.measured ? std::string(ok ? "ok" : "OVER") + (p.peak_reset ? "" : " (no reset)") : "error"; };
     memory.add({ r.c.id, m.node.measured ? formatMiB(m.node.deltaBytes()) : "-", formatMiB(m.message_bytes),
                  formatMiB(m.node_budget_bytes), verdict(m.node, m.nodeWithinBudget()),
                  m.cli.measured ? formatMiB(m.cli.deltaBytes()) : "-", formatMiB(m.largest_file_bytes),
@@ -220,10 +220,11 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
                  m.node.measured ? formatMiB(m.node.peak_bytes) : "-",
                  m.cli.measured ? formatMiB(m.cli.peak_bytes) : "-" });
   }
-  memory.print(out, "Peak memory, MiB, each path in a child process (peak = peak RSS above the loaded model; node = "
-                    "buildSetGridMessages() with every latched message alive, budget = those messages + 1 B/cell + "
-                    "64 MiB; CLI = map_builder_cli's build and files, budget = 1 B/cell + its largest file + 64 "
-                    "MiB; RSS = the whole process's peak, model and libraries included)");
+  memory.print(out,
+               "Peak memory, MiB, each path in a child process (peak = peak RSS above the loaded model; node = "
+               "buildSetGridMessages() with every latched message alive, budget = those messages + 1 B/cell + "
+               "64 MiB; CLI = map_builder_cli's build and files, budget = 1 B/cell + its largest file + 64 "
+               "MiB; RSS = the whole process's peak, model and libraries included)");
 
   Table stage_memory({ "case", "voxelise", "2D", "octomap", "+grid3d", "+octo msgs", "+markers", "grid", "octo bin",
                        "octo full", "markers" });
@@ -246,9 +247,10 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
     }
     stage_memory.add(row);
   }
-  stage_memory.print(out, "Memory by stage, MiB (peak RSS above the loaded model after each of the node's stages, run "
-                          "one by one with everything kept alive; the messages are written around the grid and the "
-                          "payloads; then the sizes of the grid and the messages)");
+  stage_memory.print(out,
+                     "Memory by stage, MiB (peak RSS above the loaded model after each of the node's stages, run "
+                     "one by one with everything kept alive; the messages are written around the grid and the "
+                     "payloads; then the sizes of the grid and the messages)");
 }
 
 void printTargets(std::ostream& out, const std::vector<TargetLine>& targets)

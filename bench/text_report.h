@@ -2,11 +2,11 @@
 // map_builder_bench's text report on stdout: the run's settings, the cases' notes, the tables and the
 // target lines. A user compares runs by this text: its layout is kept from run to run.
 
-#include "measurement.h"
-#include "targets.h"
-
 #include <ostream>
 #include <vector>
+
+#include "measurement.h"
+#include "targets.h"
 
 namespace map_builder::bench
 {

@@ -1,12 +1,12 @@
 #pragma once
 // map_builder_bench's timed runs: a stage run several times from a trimmed heap, and its median.
 
-#include "map_builder/build/map_building.h"
-
 #include <algorithm>
 #include <chrono>
 #include <cstddef>
 #include <vector>
+
+#include "map_builder/build/map_building.h"
 
 namespace map_builder::bench
 {

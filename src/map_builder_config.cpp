@@ -1,9 +1,9 @@
 #include "map_builder/map_builder_config.h"
 
+#include <cmath>
+
 #include "map_builder/util/errors.h"
 #include "map_builder/util/number_format.h"
-
-#include <cmath>
 
 namespace map_builder::core
 {
@@ -15,7 +15,10 @@ namespace
 }
 
 /// A parameter's value as a stream prints a double by default (6 significant digits).
-std::string str(double value) { return formatSignificant(value, 6); }
+std::string str(double value)
+{
+  return formatSignificant(value, 6);
+}
 }  // namespace
 
 void MapBuilderConfig::validate() const

@@ -1,13 +1,13 @@
 #pragma once
 
+#include <cstdint>
+#include <string>
+#include <vector>
+
 #include "map_builder/build/grid_fitting.h"
 #include "map_builder/geometry/grid_spec.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/loaders/scene.h"
-
-#include <cstdint>
-#include <string>
-#include <vector>
 
 namespace map_builder::core
 {

@@ -4,16 +4,6 @@
 // copied and nothing dangles. The GIL is released around every long call (load, build, write).
 // Errors are the core's typed errors with their messages (see errors_ below).
 
-#include "map_builder/build/grid_fitting.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/io/map_files.h"
-#include "map_builder/io/probability_archive.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/loaders/scene.h"
-#include "map_builder/octomap/occupied_cubes.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/util/errors.h"
-
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -26,6 +16,16 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/io/probability_archive.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/loaders/scene.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/util/errors.h"
 
 namespace py = pybind11;
 namespace mb = map_builder::core;
@@ -113,7 +113,8 @@ std::vector<py::ssize_t> gridShape(const mb::GridSpec& spec)
 
 mb::GridSpec makeSpec(double ox, double oy, double oz, double g, int nx, int ny, int hi, int lo)
 {
-  auto int16 = [](const char* name, int value) {
+  auto int16 = [](const char* name, int value)
+  {
     if (value < INT16_MIN || value > INT16_MAX)
       throw mb::GridSpecError(std::string(name) + " = " + std::to_string(value) + ": outside int16 (SetGrid's type)");
     return std::int16_t(value);
@@ -171,12 +172,14 @@ std::shared_ptr<PyCubes> occupiedCubes(const PyMaps& p, std::uint64_t max_cubes)
     }
     out->centres.resize(offset);
     const double resolution = cubes.resolution();
-    cubes.forEach([&](unsigned level, int x, int y, int z) {
-      std::size_t& at = cursors[level][std::size_t(z - cubes.firstZ(level))];
-      out->centres[at++] = mb::octreeBlockCentre(resolution, level, x);
-      out->centres[at++] = mb::octreeBlockCentre(resolution, level, y);
-      out->centres[at++] = mb::octreeBlockCentre(resolution, level, z);
-    });
+    cubes.forEach(
+        [&](unsigned level, int x, int y, int z)
+        {
+          std::size_t& at = cursors[level][std::size_t(z - cubes.firstZ(level))];
+          out->centres[at++] = mb::octreeBlockCentre(resolution, level, x);
+          out->centres[at++] = mb::octreeBlockCentre(resolution, level, y);
+          out->centres[at++] = mb::octreeBlockCentre(resolution, level, z);
+        });
   }
   for (std::size_t i = 0; i < slabs.size(); ++i)
     out->slabs.append(py::make_tuple(slabs[i].level, slabs[i].z, slabs[i].count, sizes[i],
@@ -221,8 +224,7 @@ PYBIND11_MODULE(_core, m)
 
   py::class_<mb::GridSpec>(m, "GridSpec", "The eight SetGrid values (doc/contract.md section 1).")
       .def(py::init(&makeSpec), py::arg("origin_x"), py::arg("origin_y"), py::arg("origin_z"), py::arg("grid_size"),
-           py::arg("grid_number_x"), py::arg("grid_number_y"), py::arg("grid_number_z_hi"),
-           py::arg("grid_number_z_lo"))
+           py::arg("grid_number_x"), py::arg("grid_number_y"), py::arg("grid_number_z_hi"), py::arg("grid_number_z_lo"))
       .def_readonly("origin_x", &mb::GridSpec::origin_x)
       .def_readonly("origin_y", &mb::GridSpec::origin_y)
       .def_readonly("origin_z", &mb::GridSpec::origin_z)
@@ -233,17 +235,20 @@ PYBIND11_MODULE(_core, m)
       .def_readonly("grid_number_z_lo", &mb::GridSpec::grid_number_z_lo)
       .def_property_readonly("shape", [](const mb::GridSpec& s) { return py::make_tuple(s.nz(), s.ny(), s.nx()); })
       .def_property_readonly("cell_count", &mb::GridSpec::cellCount)
-      .def("validate", [](const mb::GridSpec& s, std::uint64_t max_cells) { s.validate(max_cells); },
-           py::arg("max_cells") = mb::DEFAULT_MAX_CELLS)
+      .def(
+          "validate", [](const mb::GridSpec& s, std::uint64_t max_cells) { s.validate(max_cells); },
+          py::arg("max_cells") = mb::DEFAULT_MAX_CELLS)
       .def("__eq__", [](const mb::GridSpec& a, const mb::GridSpec& b) { return a == b; })
       .def("__repr__", [](const mb::GridSpec& s) { return "GridSpec(" + s.toString() + ")"; })
       .def("__str__", &mb::GridSpec::toString, "The eight values as the core's messages print them.")
       .def_property_readonly("lattice_aligned", &mb::isLatticeAligned,
                              "Every cell centre is an OctoMap leaf centre (the origin is a multiple of grid_size).")
-      .def("__iter__", [](const mb::GridSpec& s) {
-        return py::iter(py::make_tuple(s.origin_x, s.origin_y, s.origin_z, s.grid_size, s.grid_number_x,
-                                       s.grid_number_y, s.grid_number_z_hi, s.grid_number_z_lo));
-      });
+      .def("__iter__",
+           [](const mb::GridSpec& s)
+           {
+             return py::iter(py::make_tuple(s.origin_x, s.origin_y, s.origin_z, s.grid_size, s.grid_number_x,
+                                            s.grid_number_y, s.grid_number_z_hi, s.grid_number_z_lo));
+           });
 
   py::class_<mb::LoadedModel, ModelPtr>(m, "Model", "A loaded model: map-frame triangles and the load's report.")
       .def_readonly("name", &mb::LoadedModel::name)
@@ -256,7 +261,8 @@ PYBIND11_MODULE(_core, m)
       .def_property_readonly("triangle_count", [](const mb::LoadedModel& model) { return model.mesh.size(); })
       .def_property_readonly("plane_count", [](const mb::LoadedModel& model) { return model.planes.size(); })
       .def_property_readonly("bounds",
-                             [](const mb::LoadedModel& model) {
+                             [](const mb::LoadedModel& model)
+                             {
                                const Eigen::AlignedBox3d box = model.mesh.bounds();
                                return py::make_tuple(py::make_tuple(box.min().x(), box.min().y(), box.min().z()),
                                                      py::make_tuple(box.max().x(), box.max().y(), box.max().z()));
@@ -279,7 +285,8 @@ PYBIND11_MODULE(_core, m)
           "fit_with_summary",
           [](const mb::LoadedModel& model, double grid_size, double margin, std::optional<double> z_min,
              std::optional<double> z_max, std::optional<double> origin_z, double ground_clearance,
-             std::uint64_t max_cells) {
+             std::uint64_t max_cells)
+          {
             const mb::FittedGrid fit =
                 fitModel(model, fitRequest(grid_size, margin, z_min, z_max, origin_z), ground_clearance, max_cells);
             return py::make_tuple(fit.spec, fit.summary());
@@ -303,7 +310,8 @@ PYBIND11_MODULE(_core, m)
       "_load",
       [](const std::vector<std::tuple<std::string, std::array<double, 6>, double>>& entries,
          const std::vector<std::string>& exclude_models, const std::string& geometry_source, bool strict_world,
-         const std::string& scene_name) {
+         const std::string& scene_name)
+      {
         std::vector<mb::SceneEntry> scene;
         for (const auto& [file, pose, scale] : entries)
           scene.push_back({ file, placementOf(pose, scale) });
@@ -323,7 +331,8 @@ PYBIND11_MODULE(_core, m)
       .def_property_readonly("octomap_seconds", [](const PyMaps& p) { return p.maps.octomap_seconds; })
       .def_property_readonly(
           "grid_3d",
-          [](py::object self) -> py::object {
+          [](py::object self) -> py::object
+          {
             const PyMaps& p = self.cast<const PyMaps&>();
             if (p.maps.tiled)
               return py::none();
@@ -332,7 +341,8 @@ PYBIND11_MODULE(_core, m)
           "uint8 (NZ, NY, NX), 1 occupied, a read-only view of the grid (None for a tiled build)")
       .def_property_readonly(
           "map_2d",
-          [](py::object self) {
+          [](py::object self)
+          {
             const PyMaps& p = self.cast<const PyMaps&>();
             const mb::GridSpec& s = p.maps.gridSpec();
             return view(reinterpret_cast<const std::int8_t*>(p.maps.map2d.data()), { s.ny(), s.nx() }, self);
@@ -340,14 +350,16 @@ PYBIND11_MODULE(_core, m)
           "int8 (NY, NX) in OccupancyGrid order and values (100 occupied, 0 free), a read-only view")
       .def_property_readonly(
           "octomap_binary",
-          [](py::object self) {
+          [](py::object self)
+          {
             const PyMaps& p = self.cast<const PyMaps&>();
             return view(p.maps.octomap.binary.data(), { py::ssize_t(p.maps.octomap.binary.size()) }, self);
           },
           "int8: octomap_msgs/Octomap.data of octomap_binary (OcTree::writeBinaryData), a read-only view")
       .def_property_readonly(
           "octomap_full",
-          [](py::object self) {
+          [](py::object self)
+          {
             const PyMaps& p = self.cast<const PyMaps&>();
             return view(p.maps.octomap.full.data(), { py::ssize_t(p.maps.octomap.full.size()) }, self);
           },
@@ -357,7 +369,8 @@ PYBIND11_MODULE(_core, m)
            "The cubes of occupied_cells_vis_array: the occupied OctoMap leaves, merged to at most max_cubes.")
       .def(
           "write",
-          [](const PyMaps& p, const std::string& directory, const std::string& basename) {
+          [](const PyMaps& p, const std::string& directory, const std::string& basename)
+          {
             mb::validateMapBasename(basename);
             py::gil_scoped_release release;
             return mb::writeAllMapFiles(directory, basename, p.maps);
@@ -374,7 +387,8 @@ PYBIND11_MODULE(_core, m)
                     "(level, z, count, cube_size, (r, g, b)) per CUBE_LIST marker, by level then z")
       .def_property_readonly(
           "centres",
-          [](py::object self) {
+          [](py::object self)
+          {
             const PyCubes& c = self.cast<const PyCubes&>();
             return view(c.centres.data(), { py::ssize_t(c.centres.size() / 3), 3 }, self);
           },
@@ -390,14 +404,13 @@ PYBIND11_MODULE(_core, m)
       m, "Archive", "One .map probability archive (doc/contract.md section 5).")
       .def_readonly("model_name", &mb::ProbabilityArchive::model_name)
       .def_readonly("spec", &mb::ProbabilityArchive::spec)
-      .def_property_readonly("time",
-                             [](const mb::ProbabilityArchive& a) {
-                               return py::make_tuple(a.time.year, a.time.month, a.time.day, a.time.hour, a.time.minute,
-                                                     a.time.second);
-                             })
+      .def_property_readonly(
+          "time", [](const mb::ProbabilityArchive& a)
+          { return py::make_tuple(a.time.year, a.time.month, a.time.day, a.time.hour, a.time.minute, a.time.second); })
       .def_property_readonly(
           "probability",
-          [](py::object self) {
+          [](py::object self)
+          {
             const auto& a = self.cast<const mb::ProbabilityArchive&>();
             return view(a.probability.data(), gridShape(a.spec), self);
           },
@@ -405,7 +418,8 @@ PYBIND11_MODULE(_core, m)
 
   m.def(
       "read_archive",
-      [](const std::string& path) {
+      [](const std::string& path)
+      {
         py::gil_scoped_release release;
         return std::make_shared<mb::ProbabilityArchive>(mb::readArchive(path));
       },
@@ -413,7 +427,8 @@ PYBIND11_MODULE(_core, m)
   m.def(
       "write_archive",
       [](const std::string& directory, const std::string& model_name, const mb::GridSpec& spec,
-         py::array_t<double, py::array::c_style | py::array::forcecast> probability) {
+         py::array_t<double, py::array::c_style | py::array::forcecast> probability)
+      {
         mb::ProbabilityArchive archive;
         archive.model_name = model_name;
         archive.time = mb::archiveTimeNow();

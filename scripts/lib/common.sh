@@ -15,7 +15,7 @@ MB_APT_PACKAGES=(
   python3-yaml python3-nav-msgs python3-geometry-msgs python3-visualization-msgs python3-std-msgs
   liboctomap-dev octomap-tools libfcl-dev libassimp-dev libcoin-dev libsdformat-dev liburdfdom-dev libtinyxml2-dev libeigen3-dev libgtest-dev
   libgdal-dev libfreeimage-dev nlohmann-json3-dev
-  pybind11-dev python3-dev python3-numpy python3-pytest
+  pybind11-dev python3-dev python3-numpy python3-pytest clang-format
 )
 
 log() { printf '[map_builder] %s\n' "$*" >&2; }

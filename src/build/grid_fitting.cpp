@@ -1,14 +1,14 @@
 #include "map_builder/build/grid_fitting.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/util/number_format.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <utility>
+
+#include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 namespace map_builder::core
 {
@@ -21,10 +21,16 @@ constexpr double MAX_COUNT = 32767.0;
 constexpr double MAX_LATTICE_INDEX = 4.0e15;
 
 /// Numbers in the fit's messages: 9 significant digits, as the loaders print them.
-std::string number(double value, int digits = 9) { return formatSignificant(value, digits); }
+std::string number(double value, int digits = 9)
+{
+  return formatSignificant(value, digits);
+}
 
 /// A cell count: every digit while a double holds it exactly, else 3 significant ones.
-std::string count(double cells) { return cells < 1e15 ? formatFixed(cells, 0) : formatSignificant(cells, 3); }
+std::string count(double cells)
+{
+  return cells < 1e15 ? formatFixed(cells, 0) : formatSignificant(cells, 3);
+}
 
 /// The largest integer k with k * g <= value, in the arithmetic the grid uses (double(k) * g).
 double latticeFloor(double value, double g)
@@ -138,20 +144,22 @@ Attempt attemptFit(const FitInputs& in, double g)
       if (!(h < oz + in.ground_clearance_m))
         oz = (k + 1.0) * g;
       a.origin_z_rule = "origin_z " + number(oz) + ": the lowest multiple of grid_size at which the " +
-                        (in.floor_z ? "ground plane" : "floor (no ground plane; 0 is inside the z range)") + " at z = " +
-                        number(h) + " leaves the 2D map (ground_clearance " + number(in.ground_clearance_m) + ")";
+                        (in.floor_z ? "ground plane" : "floor (no ground plane; 0 is inside the z range)") +
+                        " at z = " + number(h) + " leaves the 2D map (ground_clearance " +
+                        number(in.ground_clearance_m) + ")";
       const double top = bottom + cellsUpTo(bottom, zhi, g) * g;
       if (oz < bottom || oz > top)
       {
         oz = oz < bottom ? bottom : top;
-        a.origin_z_rule += ", moved to the " + std::string(oz == bottom ? "bottom" : "top") + " of the z range, " +
-                           number(oz);
+        a.origin_z_rule +=
+            ", moved to the " + std::string(oz == bottom ? "bottom" : "top") + " of the z range, " + number(oz);
       }
     }
     else
     {
       oz = bottom;
-      a.origin_z_rule = "origin_z " + number(oz) + ": the grid's bottom (no ground plane and 0 not inside the z range: "
+      a.origin_z_rule = "origin_z " + number(oz) +
+                        ": the grid's bottom (no ground plane and 0 not inside the z range: "
                         "all of it is in the 2D map)";
     }
   }
@@ -169,7 +177,8 @@ Attempt attemptFit(const FitInputs& in, double g)
   {
     if (field.second > MAX_COUNT)
     {
-      a.why = std::string(field.first) + " would be " + count(field.second) + ", more than SetGrid's int16 allows (32767)";
+      a.why =
+          std::string(field.first) + " would be " + count(field.second) + ", more than SetGrid's int16 allows (32767)";
       return a;
     }
   }
@@ -263,9 +272,8 @@ std::optional<Attempt> finestFit(const FitInputs& in, double g)
 
 void GridFitRequest::validate() const
 {
-  auto refuse = [](const std::string& field, double value, const std::string& reason) {
-    throw GridSpecError("cannot fit a grid: " + field + " = " + formatFullPrecision(value) + ": " + reason);
-  };
+  auto refuse = [](const std::string& field, double value, const std::string& reason)
+  { throw GridSpecError("cannot fit a grid: " + field + " = " + formatFullPrecision(value) + ": " + reason); };
   if (!std::isfinite(grid_size) || !(grid_size > 0.0))
     refuse("grid_size", grid_size, "must be a finite number greater than 0");
   if (!std::isfinite(margin_m) || margin_m < 0.0)
@@ -288,8 +296,7 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
     throw GridSpecError("cannot fit a grid: ground_clearance = " + formatFullPrecision(ground_clearance_m) +
                         ": must be a finite number >= 0");
   if (model.mesh.empty())
-    throw GridSpecError("cannot fit a grid: the model has no finite geometry (" +
-                        std::to_string(model.planes.size()) +
+    throw GridSpecError("cannot fit a grid: the model has no finite geometry (" + std::to_string(model.planes.size()) +
                         " infinite plane(s) and no triangles); give the grid with set_grid");
   const double g = request.grid_size;
   if (request.origin_z)
@@ -300,7 +307,8 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
       const double below = std::floor(cells) * g, above = std::ceil(cells) * g;
       throw GridSpecError("cannot fit a grid: origin_z = " + formatFullPrecision(*request.origin_z) +
                           " is not a multiple of grid_size " + number(g) + " (the nearest are " + number(below) +
-                          " and " + number(above) + "), so the OctoMap's leaves would not be the grid's cells; "
+                          " and " + number(above) +
+                          "), so the OctoMap's leaves would not be the grid's cells; "
                           "use set_grid for an origin off the lattice");
     }
   }
@@ -319,9 +327,8 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
     const double value = request.z_min ? *request.z_min : *request.z_max;
     throw GridSpecError("cannot fit a grid: " + field + " = " + formatFullPrecision(value) +
                         " leaves no z range: the " + (request.z_min ? "top" : "bottom") + " is " +
-                        number(request.z_min ? in.covered.max().z() : in.covered.min().z()) +
-                        " (the geometry's " + (request.z_min ? "highest point plus" : "lowest point minus") +
-                        " the margin)");
+                        number(request.z_min ? in.covered.max().z() : in.covered.min().z()) + " (the geometry's " +
+                        (request.z_min ? "highest point plus" : "lowest point minus") + " the margin)");
   }
   for (const InfinitePlane& plane : model.planes)
   {
@@ -368,9 +375,8 @@ FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, doub
 std::string FittedGrid::summary() const
 {
   std::ostringstream out;
-  auto range = [&out](const char* axis, double lo, double hi) {
-    out << axis << " [" << number(lo, 6) << ", " << number(hi, 6) << "]";
-  };
+  auto range = [&out](const char* axis, double lo, double hi)
+  { out << axis << " [" << number(lo, 6) << ", " << number(hi, 6) << "]"; };
   out << "fitted " << spec.toString() << " (" << spec.cellCount() << " cells) to ";
   range("x", covered.min().x(), covered.max().x());
   out << " ";

@@ -1,8 +1,8 @@
 #include "map_builder/build/map_building.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/build/tiled_build.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/util/errors.h"
 #include "map_builder/util/parallel_for.h"
 #include "map_builder/util/timing.h"
 
@@ -49,8 +49,8 @@ void checkBuild(const GridSpec& spec, const BuildOptions& options)
   spec.validate(options.max_cells);
   if (options.voxelize.fill_interior && buildsInTiles(spec, options.max_dense_cells))
     throw GridSpecError("invalid grid: grid_number_x * grid_number_y * (grid_number_z_hi + grid_number_z_lo) = " +
-                        std::to_string(spec.cellCount()) + ": more cells than max_dense_cells = " +
-                        std::to_string(options.max_dense_cells) +
+                        std::to_string(spec.cellCount()) +
+                        ": more cells than max_dense_cells = " + std::to_string(options.max_dense_cells) +
                         ", so the grid is built tile by tile, and fill_interior needs the whole grid at once (whether "
                         "a cell is enclosed depends on every other cell); use at most max_dense_cells cells, raise "
                         "max_dense_cells or turn fill_interior off");
@@ -80,29 +80,35 @@ BuiltMaps buildMaps(const TriangleMesh& mesh, const GridSpec& spec, const BuildO
   const bool exact_2d = options.projection.ground_clearance_m != 0.0 || options.projection.max_height_m != 0.0;
   const int project_threads = exact_2d ? threads : 1;
   // Tasks: the OctoMap, then the consumers.
-  parallelFor(int(consumers) + 1, threads, [&](int task) {
-    if (task > 0)
-    {
-      options.grid_consumers[task - 1](maps.grid);
-      return;
-    }
-    const auto begin = std::chrono::steady_clock::now();
-    maps.octomap = serializeOctomap(maps.grid, true, options.octomap_full, octomap_threads, options.octomap_headroom);
-    maps.octomap_seconds = secondsSince(begin);
-    maps.occupied_3d = maps.octomap.occupied_cells;
-  });
+  parallelFor(int(consumers) + 1, threads,
+              [&](int task)
+              {
+                if (task > 0)
+                {
+                  options.grid_consumers[task - 1](maps.grid);
+                  return;
+                }
+                const auto begin = std::chrono::steady_clock::now();
+                maps.octomap =
+                    serializeOctomap(maps.grid, true, options.octomap_full, octomap_threads, options.octomap_headroom);
+                maps.octomap_seconds = secondsSince(begin);
+                maps.occupied_3d = maps.octomap.occupied_cells;
+              });
   // Tasks: the 2D map, then the OctoMap consumer.
-  parallelFor(options.octomap_consumer ? 2 : 1, threads, [&](int task) {
-    if (task > 0)
-    {
-      options.octomap_consumer(maps.octomap);
-      return;
-    }
-    const auto begin = std::chrono::steady_clock::now();
-    maps.map2d = project2d(mesh, maps.grid, options.projection, options.voxelize.fill_interior, project_threads);
-    maps.occupied_2d = countOccupied(maps.map2d);
-    maps.project_seconds = secondsSince(begin);
-  });
+  parallelFor(options.octomap_consumer ? 2 : 1, threads,
+              [&](int task)
+              {
+                if (task > 0)
+                {
+                  options.octomap_consumer(maps.octomap);
+                  return;
+                }
+                const auto begin = std::chrono::steady_clock::now();
+                maps.map2d =
+                    project2d(mesh, maps.grid, options.projection, options.voxelize.fill_interior, project_threads);
+                maps.occupied_2d = countOccupied(maps.map2d);
+                maps.project_seconds = secondsSince(begin);
+              });
   return maps;
 }
 

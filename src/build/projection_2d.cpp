@@ -1,13 +1,13 @@
 #include "map_builder/build/projection_2d.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/voxel/voxelizer.h"
-#include "map_builder/util/parallel_for.h"
-#include "voxel/internal/voxelizer_internal.h"
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+
+#include "map_builder/util/errors.h"
+#include "map_builder/util/parallel_for.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "voxel/internal/voxelizer_internal.h"
 
 namespace map_builder::core
 {
@@ -28,7 +28,8 @@ bool exactProjectionRange(const GridSpec& spec, const ProjectionOptions& options
 {
   checkHeight("ground_clearance", options.ground_clearance_m);
   checkHeight("projection_max_height", options.max_height_m);
-  const bool use_max = options.max_height_m > 0.0 && options.max_height_m < double(spec.grid_number_z_hi) * spec.grid_size;
+  const bool use_max =
+      options.max_height_m > 0.0 && options.max_height_m < double(spec.grid_number_z_hi) * spec.grid_size;
   if (options.ground_clearance_m == 0.0 && !use_max)
     return false;
   z_low = spec.origin_z + options.ground_clearance_m;
@@ -55,19 +56,21 @@ std::vector<std::uint8_t> project2d(const TriangleMesh& mesh, const DenseGrid& g
     // is too small to be worth a thread.
     const int blocks = std::min(ny, 64);
     const bool small = layer * std::size_t(nz - lo) < (std::size_t(1) << 22);
-    parallelFor(blocks, small ? 1 : threads, [&](int block) {
-      const std::size_t begin = std::size_t(nx) * std::size_t(std::int64_t(ny) * block / blocks);
-      const std::size_t end = std::size_t(nx) * std::size_t(std::int64_t(ny) * (block + 1) / blocks);
-      std::uint8_t* __restrict out = map.data();
-      for (int k = lo; k < nz; ++k)
-      {
-        const std::uint8_t* __restrict src = cells.data() + layer * std::size_t(k);
-        for (std::size_t c = begin; c < end; ++c)
-          out[c] |= src[c];
-      }
-      for (std::size_t c = begin; c < end; ++c)
-        out[c] = out[c] != 0;
-    });
+    parallelFor(blocks, small ? 1 : threads,
+                [&](int block)
+                {
+                  const std::size_t begin = std::size_t(nx) * std::size_t(std::int64_t(ny) * block / blocks);
+                  const std::size_t end = std::size_t(nx) * std::size_t(std::int64_t(ny) * (block + 1) / blocks);
+                  std::uint8_t* __restrict out = map.data();
+                  for (int k = lo; k < nz; ++k)
+                  {
+                    const std::uint8_t* __restrict src = cells.data() + layer * std::size_t(k);
+                    for (std::size_t c = begin; c < end; ++c)
+                      out[c] |= src[c];
+                  }
+                  for (std::size_t c = begin; c < end; ++c)
+                    out[c] = out[c] != 0;
+                });
     return map;
   }
 
@@ -75,7 +78,7 @@ std::vector<std::uint8_t> project2d(const TriangleMesh& mesh, const DenseGrid& g
   if (!(z_low <= z_high))
     return map;  // an empty prism (clearance above the top)
   detail::CellBounds prism = detail::gridCellBounds(spec);
-  prism.axis[2] = {z_low, z_high};
+  prism.axis[2] = { z_low, z_high };
   detail::rasterizeTriangles(mesh, prism, map.data(), threads);
 
   if (interior_filled && z_low < z_high)

@@ -1,19 +1,18 @@
 #include "map_builder/build/tiled_build.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/build/projection_2d.h"
-#include "map_builder/util/parallel_for.h"
-#include "map_builder/util/timing.h"
-
-#include "octomap/internal/octomap_blocks.h"
-#include "voxel/internal/voxelizer_internal.h"
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <thread>
 #include <vector>
+
+#include "map_builder/build/projection_2d.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/parallel_for.h"
+#include "map_builder/util/timing.h"
+#include "octomap/internal/octomap_blocks.h"
+#include "voxel/internal/voxelizer_internal.h"
 
 namespace map_builder::core
 {
@@ -72,7 +71,7 @@ std::vector<double> boundsSlice(const std::vector<double>& bounds, int begin, in
  */
 struct ColumnBins
 {
-  std::vector<std::size_t> begin;   // per column, into members; one more at the end
+  std::vector<std::size_t> begin;  // per column, into members; one more at the end
   std::vector<std::uint32_t> members;
 };
 
@@ -90,7 +89,8 @@ ColumnBins binTriangles(const TriangleMesh& mesh, const GridSpec& spec, const Ti
   const Eigen::Vector3d lower = gridMin(spec);
   const int counts[3] = { spec.nx(), spec.ny(), spec.nz() };
   // The column range of a triangle, or false when it cannot meet the grid.
-  auto range = [&](const Triangle& triangle, int (&lo)[2], int (&hi)[2]) {
+  auto range = [&](const Triangle& triangle, int(&lo)[2], int(&hi)[2])
+  {
     for (int a = 0; a < 3; ++a)
     {
       const double x0 = triangle[0][a], x1 = triangle[1][a], x2 = triangle[2][a];
@@ -189,90 +189,98 @@ BuiltMaps buildMapsInTiles(const TriangleMesh& mesh, const GridSpec& spec, const
   std::vector<StageTimes> times(static_cast<std::size_t>(workers));
   std::atomic<int> next_column(0), done_columns(0);
   const std::thread::id caller = std::this_thread::get_id();
-  parallelFor(workers, workers, [&](int worker) {
-    StageTimes& time = times[std::size_t(worker)];
-    TriangleMesh column_mesh;
-    std::vector<std::uint8_t> cells, prism_cells;
-    for (int column; (column = next_column++) < columns;)
-    {
-      const int tx = column % tiles_x, ty = column / tiles_x;
-      const int i0 = plan.cell_begin[0][std::size_t(tx)], i1 = plan.cell_begin[0][std::size_t(tx) + 1];
-      const int j0 = plan.cell_begin[1][std::size_t(ty)], j1 = plan.cell_begin[1][std::size_t(ty) + 1];
-      const std::size_t width = std::size_t(i1 - i0), depth = std::size_t(j1 - j0);
-      column_mesh.triangles.clear();
-      for (std::size_t m = bins.begin[std::size_t(column)]; m < bins.begin[std::size_t(column) + 1]; ++m)
-        column_mesh.triangles.push_back(mesh.triangles[bins.members[m]]);
+  parallelFor(workers, workers,
+              [&](int worker)
+              {
+                StageTimes& time = times[std::size_t(worker)];
+                TriangleMesh column_mesh;
+                std::vector<std::uint8_t> cells, prism_cells;
+                for (int column; (column = next_column++) < columns;)
+                {
+                  const int tx = column % tiles_x, ty = column / tiles_x;
+                  const int i0 = plan.cell_begin[0][std::size_t(tx)], i1 = plan.cell_begin[0][std::size_t(tx) + 1];
+                  const int j0 = plan.cell_begin[1][std::size_t(ty)], j1 = plan.cell_begin[1][std::size_t(ty) + 1];
+                  const std::size_t width = std::size_t(i1 - i0), depth = std::size_t(j1 - j0);
+                  column_mesh.triangles.clear();
+                  for (std::size_t m = bins.begin[std::size_t(column)]; m < bins.begin[std::size_t(column) + 1]; ++m)
+                    column_mesh.triangles.push_back(mesh.triangles[bins.members[m]]);
 
-      detail::CellBounds tile_bounds;
-      tile_bounds.axis[0] = boundsSlice(bounds.axis[0], i0, i1);
-      tile_bounds.axis[1] = boundsSlice(bounds.axis[1], j0, j1);
-      if (exact_2d && z_low <= z_high)
-      {
-        // The exact 2D rule: the column's prisms against its triangles, as project2d() tests the grid's.
-        auto begin = std::chrono::steady_clock::now();
-        detail::CellBounds prism = tile_bounds;
-        prism.axis[2] = { z_low, z_high };
-        prism_cells.assign(width * depth, 0);
-        detail::rasterizeTriangles(column_mesh, prism, prism_cells.data(), 1);
-        for (std::size_t j = 0; j < depth; ++j)
-          std::copy_n(prism_cells.data() + j * width, width,
-                      maps.map2d.data() + std::size_t(i0) + std::size_t(spec.nx()) * (std::size_t(j0) + j));
-        time.project += secondsSince(begin);
-      }
-      for (int tz = 0; tz < tiles_z; ++tz)
-      {
-        const int k0 = plan.cell_begin[2][std::size_t(tz)], k1 = plan.cell_begin[2][std::size_t(tz) + 1];
-        auto begin = std::chrono::steady_clock::now();
-        tile_bounds.axis[2] = boundsSlice(bounds.axis[2], k0, k1);
-        const std::size_t layer = width * depth;
-        cells.assign(layer * std::size_t(k1 - k0), 0);
-        detail::rasterizeTriangles(column_mesh, tile_bounds, cells.data(), 1);
-        time.voxelize += secondsSince(begin);
+                  detail::CellBounds tile_bounds;
+                  tile_bounds.axis[0] = boundsSlice(bounds.axis[0], i0, i1);
+                  tile_bounds.axis[1] = boundsSlice(bounds.axis[1], j0, j1);
+                  if (exact_2d && z_low <= z_high)
+                  {
+                    // The exact 2D rule: the column's prisms against its triangles, as project2d() tests the grid's.
+                    auto begin = std::chrono::steady_clock::now();
+                    detail::CellBounds prism = tile_bounds;
+                    prism.axis[2] = { z_low, z_high };
+                    prism_cells.assign(width * depth, 0);
+                    detail::rasterizeTriangles(column_mesh, prism, prism_cells.data(), 1);
+                    for (std::size_t j = 0; j < depth; ++j)
+                      std::copy_n(prism_cells.data() + j * width, width,
+                                  maps.map2d.data() + std::size_t(i0) + std::size_t(spec.nx()) * (std::size_t(j0) + j));
+                    time.project += secondsSince(begin);
+                  }
+                  for (int tz = 0; tz < tiles_z; ++tz)
+                  {
+                    const int k0 = plan.cell_begin[2][std::size_t(tz)], k1 = plan.cell_begin[2][std::size_t(tz) + 1];
+                    auto begin = std::chrono::steady_clock::now();
+                    tile_bounds.axis[2] = boundsSlice(bounds.axis[2], k0, k1);
+                    const std::size_t layer = width * depth;
+                    cells.assign(layer * std::size_t(k1 - k0), 0);
+                    detail::rasterizeTriangles(column_mesh, tile_bounds, cells.data(), 1);
+                    time.voxelize += secondsSince(begin);
 
-        if (!exact_2d)
-        {
-          // The original rule: any occupied cell at or above origin_z.
-          begin = std::chrono::steady_clock::now();
-          for (int k = std::max(k0, int(spec.grid_number_z_lo)); k < k1; ++k)
-            for (std::size_t j = 0; j < depth; ++j)
-            {
-              const std::uint8_t* src = cells.data() + layer * std::size_t(k - k0) + width * j;
-              std::uint8_t* dst = maps.map2d.data() + std::size_t(i0) + std::size_t(spec.nx()) * (std::size_t(j0) + j);
-              for (std::size_t i = 0; i < width; ++i)
-                dst[i] |= std::uint8_t(src[i] != 0);
-            }
-          time.project += secondsSince(begin);
-        }
+                    if (!exact_2d)
+                    {
+                      // The original rule: any occupied cell at or above origin_z.
+                      begin = std::chrono::steady_clock::now();
+                      for (int k = std::max(k0, int(spec.grid_number_z_lo)); k < k1; ++k)
+                        for (std::size_t j = 0; j < depth; ++j)
+                        {
+                          const std::uint8_t* src = cells.data() + layer * std::size_t(k - k0) + width * j;
+                          std::uint8_t* dst =
+                              maps.map2d.data() + std::size_t(i0) + std::size_t(spec.nx()) * (std::size_t(j0) + j);
+                          for (std::size_t i = 0; i < width; ++i)
+                            dst[i] |= std::uint8_t(src[i] != 0);
+                        }
+                      time.project += secondsSince(begin);
+                    }
 
-        begin = std::chrono::steady_clock::now();
-        detail::CellBlock block;
-        block.cells = cells.data();
-        block.begin = { i0, j0, k0 };
-        block.end = { i1, j1, k1 };
-        const std::size_t t = std::size_t(tx) + std::size_t(tiles_x) * (std::size_t(ty) + std::size_t(tiles_y) * std::size_t(tz));
-        detail::CubeSubtree& out = subtrees[t];
-        out.cube = { plan.first_cube[0] + tx, plan.first_cube[1] + ty, plan.first_cube[2] + tz };
-        out.counts = detail::serializeCube(
-            lattice, block, plan.level, out.cube,
-            [&out, full = options.octomap_full](const detail::SubtreeCounts& counts) {
-              out.binary = detail::ReleasedBytes(2 * counts.inner);
-              if (full)
-                out.full = detail::ReleasedBytes(detail::FULL_NODE_BYTES * counts.nodes);
-              return std::make_pair(out.binary.data(), full ? out.full.data() : nullptr);
-            },
-            1);
-        // The tile holds exactly the cells of its cube's keys, all of which the OctoMap counted as it read them.
-        occupied[std::size_t(column)] += out.counts.occupied_cells;
-        time.octomap += secondsSince(begin);
-      }
-      ++done_columns;
-      if (options.voxelize.progress && std::this_thread::get_id() == caller)
-        options.voxelize.progress(double(done_columns) / double(columns));
-    }
-  });
+                    begin = std::chrono::steady_clock::now();
+                    detail::CellBlock block;
+                    block.cells = cells.data();
+                    block.begin = { i0, j0, k0 };
+                    block.end = { i1, j1, k1 };
+                    const std::size_t t =
+                        std::size_t(tx) +
+                        std::size_t(tiles_x) * (std::size_t(ty) + std::size_t(tiles_y) * std::size_t(tz));
+                    detail::CubeSubtree& out = subtrees[t];
+                    out.cube = { plan.first_cube[0] + tx, plan.first_cube[1] + ty, plan.first_cube[2] + tz };
+                    out.counts = detail::serializeCube(
+                        lattice, block, plan.level, out.cube,
+                        [&out, full = options.octomap_full](const detail::SubtreeCounts& counts)
+                        {
+                          out.binary = detail::ReleasedBytes(2 * counts.inner);
+                          if (full)
+                            out.full = detail::ReleasedBytes(detail::FULL_NODE_BYTES * counts.nodes);
+                          return std::make_pair(out.binary.data(), full ? out.full.data() : nullptr);
+                        },
+                        1);
+                    // The tile holds exactly the cells of its cube's keys, all of which the OctoMap counted as it read
+                    // them.
+                    occupied[std::size_t(column)] += out.counts.occupied_cells;
+                    time.octomap += secondsSince(begin);
+                  }
+                  ++done_columns;
+                  if (options.voxelize.progress && std::this_thread::get_id() == caller)
+                    options.voxelize.progress(double(done_columns) / double(columns));
+                }
+              });
 
   auto begin = std::chrono::steady_clock::now();
-  maps.octomap = detail::assembleOctomap(lattice, plan.level, subtrees, true, options.octomap_full, options.octomap_headroom);
+  maps.octomap =
+      detail::assembleOctomap(lattice, plan.level, subtrees, true, options.octomap_full, options.octomap_headroom);
   const double assembly_seconds = secondsSince(begin);
   for (const std::uint64_t count : occupied)
     maps.occupied_3d += count;

@@ -266,7 +266,7 @@ int orient3dBig(const double* a, const double* b, const double* c, const double*
 
 int orient2dExact(double pu, double pw, double qu, double qw, double xu, double xw)
 {
-  const double values[6] = {pu, pw, qu, qw, xu, xw};
+  const double values[6] = { pu, pw, qu, qw, xu, xw };
   if (!allSafe(values, 6))
     return orient2dBig(pu, pw, qu, qw, xu, xw);
   double a[2], b[2], c[2], d[2];
@@ -284,7 +284,7 @@ int orient2dExact(double pu, double pw, double qu, double qw, double xu, double 
 
 int orient2d(double pu, double pw, double qu, double qw, double xu, double xw)
 {
-  const double values[6] = {pu, pw, qu, qw, xu, xw};
+  const double values[6] = { pu, pw, qu, qw, xu, xw };
   if (allSafe(values, 6))
   {
     const double p = (qu - pu) * (xw - pw);

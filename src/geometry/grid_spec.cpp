@@ -1,11 +1,11 @@
 #include "map_builder/geometry/grid_spec.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/util/number_format.h"
-
 #include <cmath>
 #include <limits>
 #include <sstream>
+
+#include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 namespace map_builder::core
 {
@@ -106,8 +106,10 @@ void GridSpec::validate(std::uint64_t max_cells) const
     const double worst = std::max(std::abs(lowest[axis]), std::abs(highest[axis]));
     if (!(worst < limit))
       refuse(origin_names[axis], formatFullPrecision(origins[axis]),
-             "the grid reaches a cell centre at " + formatFullPrecision(worst) + " m from 0 along that axis, outside "
-             "OctoMap's key range (|coordinate| < 32768 * grid_size = " + formatFullPrecision(limit) + " m)");
+             "the grid reaches a cell centre at " + formatFullPrecision(worst) +
+                 " m from 0 along that axis, outside "
+                 "OctoMap's key range (|coordinate| < 32768 * grid_size = " +
+                 formatFullPrecision(limit) + " m)");
   }
 }
 

@@ -17,14 +17,15 @@ TriangleMesh clipPlane(const InfinitePlane& plane, const Eigen::AlignedBox3d& bo
   const double d = n.dot(plane.point);
   // The plane as a height field w(u, v) over the box's (u, v) rectangle; exact where n_u = n_v = 0.
   auto height = [&](const Eigen::Vector2d& p) { return (d - n[u] * p.x() - n[v] * p.y()) / n[w]; };
-  std::vector<Eigen::Vector2d> polygon = { { box.min()[u], box.min()[v] }, { box.max()[u], box.min()[v] },
-                                           { box.max()[u], box.max()[v] }, { box.min()[u], box.max()[v] } };
+  std::vector<Eigen::Vector2d> polygon = { { box.min()[u], box.min()[v] },
+                                           { box.max()[u], box.min()[v] },
+                                           { box.max()[u], box.max()[v] },
+                                           { box.min()[u], box.max()[v] } };
   // Keep the part where the height lies in [min_w, max_w] (Sutherland-Hodgman, one bound at a time).
   for (int side = 0; side < 2 && !polygon.empty(); ++side)
   {
-    auto inside = [&](const Eigen::Vector2d& p) {
-      return side == 0 ? height(p) - box.min()[w] : box.max()[w] - height(p);
-    };
+    auto inside = [&](const Eigen::Vector2d& p)
+    { return side == 0 ? height(p) - box.min()[w] : box.max()[w] - height(p); };
     std::vector<Eigen::Vector2d> clipped;
     for (std::size_t i = 0; i < polygon.size(); ++i)
     {
@@ -40,7 +41,8 @@ TriangleMesh clipPlane(const InfinitePlane& plane, const Eigen::AlignedBox3d& bo
   }
   if (polygon.size() < 3)
     return mesh;
-  auto lift = [&](const Eigen::Vector2d& p) {
+  auto lift = [&](const Eigen::Vector2d& p)
+  {
     Eigen::Vector3d q;
     q[u] = p.x();
     q[v] = p.y();
@@ -94,8 +96,8 @@ std::string LoadedModel::summary() const
   {
     const Eigen::AlignedBox3d box = mesh.bounds();
     out.precision(6);
-    out << ", bounds x [" << box.min().x() << ", " << box.max().x() << "] y [" << box.min().y() << ", "
-        << box.max().y() << "] z [" << box.min().z() << ", " << box.max().z() << "] m";
+    out << ", bounds x [" << box.min().x() << ", " << box.max().x() << "] y [" << box.min().y() << ", " << box.max().y()
+        << "] z [" << box.min().z() << ", " << box.max().z() << "] m";
   }
   return out.str();
 }

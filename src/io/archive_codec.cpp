@@ -3,9 +3,6 @@
 
 #include "io/internal/archive_codec.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/util/number_format.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +12,9 @@
 #include <new>
 #include <sstream>
 
+#include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
+
 namespace map_builder::core
 {
 namespace
@@ -22,7 +22,10 @@ namespace
 // The GridSpec counts are int16; the archive stores them as uint16.
 constexpr unsigned MAX_GRID_COUNT = std::numeric_limits<std::int16_t>::max();
 
-std::string byteCount(std::uint64_t count) { return std::to_string(count) + (count == 1 ? " byte" : " bytes"); }
+std::string byteCount(std::uint64_t count)
+{
+  return std::to_string(count) + (count == 1 ? " byte" : " bytes");
+}
 
 void putU16(std::string& out, std::uint16_t value)
 {
@@ -38,7 +41,10 @@ void appendF64(std::string& out, double value)
   out.append(reinterpret_cast<const char*>(bytes), 8);
 }
 
-std::uint16_t getU16(const unsigned char* in) { return std::uint16_t(in[0] | (unsigned(in[1]) << 8)); }
+std::uint16_t getU16(const unsigned char* in)
+{
+  return std::uint16_t(in[0] | (unsigned(in[1]) << 8));
+}
 
 double getF64(const unsigned char* in)
 {
@@ -50,7 +56,10 @@ double getF64(const unsigned char* in)
   return value;
 }
 
-bool isLeapYear(unsigned year) { return (year % 4 == 0 && year % 100 != 0) || year % 400 == 0; }
+bool isLeapYear(unsigned year)
+{
+  return (year % 4 == 0 && year % 100 != 0) || year % 400 == 0;
+}
 
 unsigned daysInMonth(unsigned year, unsigned month)
 {
@@ -61,7 +70,8 @@ unsigned daysInMonth(unsigned year, unsigned month)
 /// The first date field out of range, described, or "" when the date is valid.
 std::string timeFault(const ArchiveTime& time)
 {
-  auto fault = [](const char* field, unsigned value, unsigned low, unsigned high) {
+  auto fault = [](const char* field, unsigned value, unsigned low, unsigned high)
+  {
     return std::string(field) + " = " + std::to_string(value) + " is out of range " + std::to_string(low) + ".." +
            std::to_string(high);
   };
@@ -186,10 +196,10 @@ ArchiveHeader decodeHeader(const unsigned char* data, std::uint64_t file_bytes, 
   const std::size_t name_bytes = std::size_t(static_cast<const unsigned char*>(nul) - data);
   header.header_bytes = name_bytes + 1 + ARCHIVE_FIXED_HEADER_BYTES;
   if (file_bytes < header.header_bytes)
-    throw ArchiveError(context + ": incomplete header: the file has " + byteCount(file_bytes) +
-                       ", its header needs " + std::to_string(header.header_bytes) + " (a " +
-                       std::to_string(name_bytes) + "-byte model name, its 0x00 and " +
-                       std::to_string(ARCHIVE_FIXED_HEADER_BYTES) + " bytes of date and grid)");
+    throw ArchiveError(context + ": incomplete header: the file has " + byteCount(file_bytes) + ", its header needs " +
+                       std::to_string(header.header_bytes) + " (a " + std::to_string(name_bytes) +
+                       "-byte model name, its 0x00 and " + std::to_string(ARCHIVE_FIXED_HEADER_BYTES) +
+                       " bytes of date and grid)");
 
   ProbabilityArchive& archive = header.archive;
   archive.model_name.assign(reinterpret_cast<const char*>(data), name_bytes);
@@ -234,8 +244,7 @@ ArchiveHeader decodeHeader(const unsigned char* data, std::uint64_t file_bytes, 
     throw ArchiveError(context + ": wrong file length: " + byteCount(file_bytes) + ", expected " +
                        std::to_string(expected) + " (" + std::to_string(header.header_bytes) + " header bytes + 8 x " +
                        std::to_string(header.cells) + " cells of a " + std::to_string(spec.nx()) + " x " +
-                       std::to_string(spec.ny()) + " x " + std::to_string(spec.nz()) + " grid): " +
-                       byteCount(diff) +
+                       std::to_string(spec.ny()) + " x " + std::to_string(spec.nz()) + " grid): " + byteCount(diff) +
                        (file_bytes < expected ? " missing" : " too many"));
   }
   return header;

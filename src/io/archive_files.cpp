@@ -1,14 +1,6 @@
 // The probability archive's files (doc/contract.md section 5): their names, the atomic write that
 // never replaces an archive, the chunked read, the listing. The byte layout is archive_codec.cpp.
 
-#include "map_builder/io/probability_archive.h"
-
-#include "map_builder/util/errors.h"
-#include "map_builder/util/text.h"
-
-#include "io/internal/archive_codec.h"
-#include "io/internal/atomic_file.h"
-
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -18,6 +10,12 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+
+#include "io/internal/archive_codec.h"
+#include "io/internal/atomic_file.h"
+#include "map_builder/io/probability_archive.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -31,13 +29,16 @@ constexpr std::size_t CHUNK_VALUES = 1 << 16;
 
 using detail::inQuotes;
 
-std::string errnoText(int error) { return std::strerror(error); }
+std::string errnoText(int error)
+{
+  return std::strerror(error);
+}
 
 std::string dateStamp(const ArchiveTime& t)
 {
   char stamp[48];
-  std::snprintf(stamp, sizeof(stamp), "%04u%02u%02u_%02u%02u%02u", unsigned(t.year), unsigned(t.month),
-                unsigned(t.day), unsigned(t.hour), unsigned(t.minute), unsigned(t.second));
+  std::snprintf(stamp, sizeof(stamp), "%04u%02u%02u_%02u%02u%02u", unsigned(t.year), unsigned(t.month), unsigned(t.day),
+                unsigned(t.hour), unsigned(t.minute), unsigned(t.second));
   return stamp;
 }
 
@@ -76,12 +77,12 @@ ArchiveError archiveWriteError(const detail::AtomicFileError& e, const std::stri
 {
   using Step = detail::AtomicFileError::Step;
   const std::string file = e.file().empty() ? unnamed : e.file();
-  const char* what = e.step() == Step::CREATE_TEMPORARY ? "cannot create a temporary file" :
-                     e.step() == Step::WRITE            ? "write failed" :
-                     e.step() == Step::SYNC             ? "fsync failed" :
-                     e.step() == Step::CLOSE            ? "close failed" :
-                     e.step() == Step::SYNC_DIRECTORY   ? "cannot sync the archive directory" :
-                                                          "cannot create the archive file";
+  const char* what = e.step() == Step::CREATE_TEMPORARY ? "cannot create a temporary file"
+                     : e.step() == Step::WRITE          ? "write failed"
+                     : e.step() == Step::SYNC           ? "fsync failed"
+                     : e.step() == Step::CLOSE          ? "close failed"
+                     : e.step() == Step::SYNC_DIRECTORY ? "cannot sync the archive directory"
+                                                        : "cannot create the archive file";
   return ArchiveError(inQuotes(file) + ": " + what + ": " + errnoText(e.error()));
 }
 
@@ -92,8 +93,8 @@ std::string sanitizeModelName(const std::string& name)
   std::string out = name;
   for (char& c : out)
   {
-    const bool keep = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' ||
-                      c == '_' || c == '.';
+    const bool keep =
+        (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_' || c == '.';
     if (!keep)
       c = '_';
   }
@@ -113,8 +114,8 @@ std::string writeArchive(const std::string& directory, const ProbabilityArchive&
   if (ec)
     throw ArchiveError(inQuotes(dir) + ": cannot create the archive directory: " + ec.message());
 
-  const std::string stem_name = sanitizeModelName(archive.model_name).substr(0, MAX_FILE_STEM) + "_" +
-                                dateStamp(archive.time);
+  const std::string stem_name =
+      sanitizeModelName(archive.model_name).substr(0, MAX_FILE_STEM) + "_" + dateStamp(archive.time);
   const std::string stem = (fs::path(dir) / stem_name).string();
   // What error messages call the file being written while it has no name.
   const std::string unnamed = stem + ".map (unnamed until complete)";

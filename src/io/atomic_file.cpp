@@ -1,7 +1,5 @@
 #include "io/internal/atomic_file.h"
 
-#include "map_builder/util/text.h"
-
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -14,6 +12,8 @@
 #include <filesystem>
 #include <random>
 #include <utility>
+
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -214,11 +214,11 @@ void writeFileAtomically(const std::string& path, const std::function<void(Atomi
   catch (const AtomicFileError& e)
   {
     using Step = AtomicFileError::Step;
-    const std::string what = e.step() == Step::CREATE_TEMPORARY ? "cannot create a temporary file in " + e.file() :
-                             e.step() == Step::WRITE            ? "write failed" :
-                             e.step() == Step::CLOSE            ? "close failed" :
-                             e.step() == Step::RENAME           ? "rename failed" :
-                                                                  "fsync failed";
+    const std::string what = e.step() == Step::CREATE_TEMPORARY ? "cannot create a temporary file in " + e.file()
+                             : e.step() == Step::WRITE          ? "write failed"
+                             : e.step() == Step::CLOSE          ? "close failed"
+                             : e.step() == Step::RENAME         ? "rename failed"
+                                                                : "fsync failed";
     throw MapBuilderError("cannot write " + path + ": " + what + ": " + std::strerror(e.error()));
   }
 }

@@ -1,14 +1,12 @@
 // The dense grid as a binvox 1 file (Patrick Min's format), read by octomap's binvox2bt.
 
-#include "map_builder/io/map_files.h"
-
-#include "map_builder/util/errors.h"
-#include "map_builder/util/number_format.h"
-
-#include "io/internal/atomic_file.h"
-
 #include <algorithm>
 #include <cstdint>
+
+#include "io/internal/atomic_file.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 namespace map_builder::core
 {
@@ -73,7 +71,10 @@ private:
 };
 }  // namespace
 
-int binvoxDimension(const GridSpec& spec) { return std::max({ spec.nx(), spec.ny(), spec.nz() }); }
+int binvoxDimension(const GridSpec& spec)
+{
+  return std::max({ spec.nx(), spec.ny(), spec.nz() });
+}
 
 void writeBinvox(const std::string& path, const DenseGrid& grid)
 {
@@ -85,52 +86,54 @@ void writeBinvox(const std::string& path, const DenseGrid& grid)
                           std::to_string(grid.cells().size()) + " cells");
   if (dim > MAX_BINVOX_DIM)
     throw MapBuilderError("cannot write " + path + ": binvox grids are cubic and the " + std::to_string(nx) + " x " +
-                          std::to_string(ny) + " x " + std::to_string(nz) + " grid would need " +
-                          std::to_string(dim) + "^3 voxels, more than the limit of " +
-                          std::to_string(MAX_BINVOX_DIM) + "^3");
+                          std::to_string(ny) + " x " + std::to_string(nz) + " grid would need " + std::to_string(dim) +
+                          "^3 voxels, more than the limit of " + std::to_string(MAX_BINVOX_DIM) + "^3");
   const Eigen::Vector3d min = gridMin(spec);
   const std::string header = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " +
                              std::to_string(dim) + "\ntranslate " + formatRoundTrip(min.x()) + " " +
                              formatRoundTrip(min.y()) + " " + formatRoundTrip(min.z()) + "\nscale " +
                              formatRoundTrip(double(dim) * spec.grid_size) + "\ndata\n";
-  detail::writeFileAtomically(path, [&](detail::AtomicFile& file) {
-    file.write(header);
-    BufferedSink out(file);
-    RunLengthEncoder<BufferedSink> encoder(out);
-    const std::uint64_t d = std::uint64_t(dim);
-    // binvox runs y fastest, then z, then x, across the grid's x-fastest rows: gather a block of
-    // x columns in binvox order first so the grid is read sequentially, not with stride NX.
-    constexpr int BLOCK = 64;
-    std::vector<std::uint8_t> block;
-    const std::uint8_t* cells = grid.cells().data();
-    for (int x0 = 0; x0 < nx; x0 += BLOCK)
-    {
-      const int width = std::min(BLOCK, nx - x0);
-      block.resize(std::size_t(width) * std::size_t(ny) * std::size_t(nz));
-      for (int k = 0; k < nz; ++k)
-        for (int j = 0; j < ny; ++j)
-        {
-          const std::uint8_t* row = cells + cellIndex(spec, x0, j, k);
-          for (int b = 0; b < width; ++b)
-            block[(std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny) + std::size_t(j)] = row[b];
-        }
-      for (int b = 0; b < width; ++b)
+  detail::writeFileAtomically(
+      path,
+      [&](detail::AtomicFile& file)
       {
-        for (int k = 0; k < nz; ++k)
+        file.write(header);
+        BufferedSink out(file);
+        RunLengthEncoder<BufferedSink> encoder(out);
+        const std::uint64_t d = std::uint64_t(dim);
+        // binvox runs y fastest, then z, then x, across the grid's x-fastest rows: gather a block of
+        // x columns in binvox order first so the grid is read sequentially, not with stride NX.
+        constexpr int BLOCK = 64;
+        std::vector<std::uint8_t> block;
+        const std::uint8_t* cells = grid.cells().data();
+        for (int x0 = 0; x0 < nx; x0 += BLOCK)
         {
-          const std::uint8_t* column =
-              block.data() + (std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny);
-          for (int j = 0; j < ny; ++j)
-            encoder.add(column[j] ? 1 : 0, 1);
-          encoder.add(0, d - std::uint64_t(ny));
+          const int width = std::min(BLOCK, nx - x0);
+          block.resize(std::size_t(width) * std::size_t(ny) * std::size_t(nz));
+          for (int k = 0; k < nz; ++k)
+            for (int j = 0; j < ny; ++j)
+            {
+              const std::uint8_t* row = cells + cellIndex(spec, x0, j, k);
+              for (int b = 0; b < width; ++b)
+                block[(std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny) + std::size_t(j)] = row[b];
+            }
+          for (int b = 0; b < width; ++b)
+          {
+            for (int k = 0; k < nz; ++k)
+            {
+              const std::uint8_t* column =
+                  block.data() + (std::size_t(b) * std::size_t(nz) + std::size_t(k)) * std::size_t(ny);
+              for (int j = 0; j < ny; ++j)
+                encoder.add(column[j] ? 1 : 0, 1);
+              encoder.add(0, d - std::uint64_t(ny));
+            }
+            encoder.add(0, (d - std::uint64_t(nz)) * d);
+          }
         }
-        encoder.add(0, (d - std::uint64_t(nz)) * d);
-      }
-    }
-    encoder.add(0, (d - std::uint64_t(nx)) * d * d);
-    encoder.flush();
-    out.flush();
-  });
+        encoder.add(0, (d - std::uint64_t(nx)) * d * d);
+        encoder.flush();
+        out.flush();
+      });
 }
 
 }  // namespace map_builder::core

@@ -4,12 +4,6 @@
 
 #include "map_builder/io/map_files.h"
 
-#include "map_builder/build/map_building.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/util/number_format.h"
-
-#include "io/internal/map_files_internal.h"
-
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
@@ -17,6 +11,11 @@
 #include <cstring>
 #include <filesystem>
 #include <system_error>
+
+#include "io/internal/map_files_internal.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 namespace map_builder::core
 {
@@ -76,8 +75,7 @@ std::vector<std::string> writeMapFiles(const std::string& directory, const std::
   const std::string folder = directory.back() == '/' ? directory : directory + "/";
   std::string staging = folder + "." + basename + ".XXXXXX";
   if (!mkdtemp(&staging[0]))
-    throw MapBuilderError("cannot write the " + basename + " map files in " + directory + ": " +
-                          std::strerror(errno));
+    throw MapBuilderError("cannot write the " + basename + " map files in " + directory + ": " + std::strerror(errno));
   const std::string base = staging + "/" + basename;
   // Listed in this order; written so that the largest map, the grid, can go first.
   std::vector<std::string> names = { basename + ".pgm", basename + ".yaml", basename + ".bt", basename + ".ot" };

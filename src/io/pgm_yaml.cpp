@@ -1,17 +1,15 @@
 // The map_server pair: `<base>.pgm` and `<base>.yaml`, as map_server's map_saver writes them.
 
-#include "map_builder/io/map_files.h"
-
-#include "map_builder/util/errors.h"
-#include "map_builder/util/number_format.h"
-#include "map_builder/util/text.h"
-
-#include "io/internal/atomic_file.h"
-#include "io/internal/map_files_internal.h"
-
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+
+#include "io/internal/atomic_file.h"
+#include "io/internal/map_files_internal.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -20,9 +18,11 @@ namespace
 /// A YAML scalar for a file name: plain when that is unambiguous, else double-quoted.
 std::string yamlScalar(const std::string& text)
 {
-  const bool plain = !text.empty() && std::all_of(text.begin(), text.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-' || c == '+';
-  });
+  const bool plain = !text.empty() && std::all_of(text.begin(), text.end(),
+                                                  [](char c) {
+                                                    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' ||
+                                                           c == '_' || c == '-' || c == '+';
+                                                  });
   if (plain && text[0] != '-')
     return text;
   std::string quoted = "\"";
@@ -66,18 +66,21 @@ std::vector<std::string> writeMapServerFiles(const std::string& base, const Grid
                            formatRoundTrip(spec.origin_x) + ", " + formatRoundTrip(spec.origin_y) +
                            ", 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n\n";
 
-  detail::writeFileAtomically(base + ".pgm", [&](detail::AtomicFile& file) {
-    file.write(pgm_header);
-    // Image rows run from the top (highest y) down, as map_saver writes them.
-    std::string line(std::size_t(width), '\0');
-    for (int row = 0; row < height; ++row)
-    {
-      const std::size_t j = std::size_t(height - 1 - row);
-      for (int i = 0; i < width; ++i)
-        line[std::size_t(i)] = char(detail::mapPixel(map2d[std::size_t(i) + std::size_t(width) * j]));
-      file.write(line);
-    }
-  });
+  detail::writeFileAtomically(base + ".pgm",
+                              [&](detail::AtomicFile& file)
+                              {
+                                file.write(pgm_header);
+                                // Image rows run from the top (highest y) down, as map_saver writes them.
+                                std::string line(std::size_t(width), '\0');
+                                for (int row = 0; row < height; ++row)
+                                {
+                                  const std::size_t j = std::size_t(height - 1 - row);
+                                  for (int i = 0; i < width; ++i)
+                                    line[std::size_t(i)] =
+                                        char(detail::mapPixel(map2d[std::size_t(i) + std::size_t(width) * j]));
+                                  file.write(line);
+                                }
+                              });
   detail::writeFileAtomically(base + ".yaml", yaml);
   return { base + ".pgm", base + ".yaml" };
 }

@@ -1,17 +1,15 @@
 // The 2D map as a PNG. Written here with zlib rather than through FreeImage (which the loaders link
 // for heightmaps): map_builder_maps must need nothing beyond Eigen, OctoMap and zlib.
 
-#include "map_builder/io/map_files.h"
-
-#include "map_builder/util/errors.h"
-
-#include "io/internal/atomic_file.h"
-#include "io/internal/map_files_internal.h"
-
 #include <zlib.h>
 
 #include <algorithm>
 #include <cstring>
+
+#include "io/internal/atomic_file.h"
+#include "io/internal/map_files_internal.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {
@@ -47,7 +45,8 @@ void writePng(const std::string& path, const GridSpec& spec, const std::vector<s
   std::string compressed;
   std::vector<unsigned char> line(std::size_t(width) + 1);
   unsigned char buffer[1 << 16];
-  auto pump = [&](int flush) {
+  auto pump = [&](int flush)
+  {
     int status = Z_OK;
     do
     {

@@ -3,18 +3,21 @@
 
 #include "loaders/internal/loaders_internal.h"
 
-#include "map_builder/util/number_format.h"
-
 #include <fnmatch.h>
 
 #include <algorithm>
 #include <cstdlib>
 
+#include "map_builder/util/number_format.h"
+
 namespace map_builder::core
 {
 namespace detail
 {
-std::string number(double value) { return formatSignificant(value, 9); }
+std::string number(double value)
+{
+  return formatSignificant(value, 9);
+}
 
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason)
 {

@@ -1,13 +1,5 @@
 #include "map_builder/loaders/model_loader.h"
 
-#include "map_builder/util/text.h"
-#include "map_builder/util/timing.h"
-
-#include "loaders/gazebo/internal/gazebo_paths.h"
-#include "loaders/internal/loaders_internal.h"
-#include "loaders/gazebo/internal/sdf_loader.h"
-#include "loaders/urdf/internal/urdf_loader.h"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +8,13 @@
 #include <iomanip>
 #include <string>
 #include <vector>
+
+#include "loaders/gazebo/internal/gazebo_paths.h"
+#include "loaders/gazebo/internal/sdf_loader.h"
+#include "loaders/internal/loaders_internal.h"
+#include "loaders/urdf/internal/urdf_loader.h"
+#include "map_builder/util/text.h"
+#include "map_builder/util/timing.h"
 
 namespace map_builder::core
 {
@@ -60,7 +59,7 @@ std::string checkFileAndReadHead(const std::string& path)
 bool isVrml(const std::string& path, const std::string& head)
 {
   const std::string name = toLower(path);
-  for (const char* ext : {".wrl", ".vrml", ".wrz", ".wrl.gz", ".vrml.gz"})
+  for (const char* ext : { ".wrl", ".vrml", ".wrz", ".wrl.gz", ".vrml.gz" })
   {
     if (endsWith(name, ext))
     {
@@ -75,10 +74,10 @@ void checkPlacement(const std::string& path, const ModelPlacement& placement)
 {
   if (!std::isfinite(placement.scale) || placement.scale <= 0.0)
   {
-    throw detail::modelLoadError(path, "model_scale " + detail::number(placement.scale) +
-                                           " is not a finite number > 0");
+    throw detail::modelLoadError(path,
+                                 "model_scale " + detail::number(placement.scale) + " is not a finite number > 0");
   }
-  static const char* const POSE_NAMES[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
+  static const char* const POSE_NAMES[6] = { "x", "y", "z", "roll", "pitch", "yaw" };
   for (int i = 0; i < 6; ++i)
   {
     if (!std::isfinite(placement.pose[i]))
@@ -110,8 +109,8 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
       {
         throw detail::modelLoadError(
             path, "triangle " + std::to_string(t) + " has the vertex (" + detail::number(p.x()) + ", " +
-                      detail::number(p.y()) + ", " + detail::number(p.z()) + ") m after placement: " +
-                      (finite ? "a coordinate beyond +-1e9 m" : "a non-finite coordinate"));
+                      detail::number(p.y()) + ", " + detail::number(p.z()) +
+                      ") m after placement: " + (finite ? "a coordinate beyond +-1e9 m" : "a non-finite coordinate"));
       }
     }
   }

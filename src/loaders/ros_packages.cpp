@@ -4,11 +4,6 @@
 
 #include "map_builder/loaders/ros_packages.h"
 
-#include "map_builder/util/text.h"
-
-#include "loaders/internal/loaders_internal.h"
-#include "loaders/internal/ros_packages.h"
-
 #include <sys/stat.h>
 #include <tinyxml2.h>
 
@@ -17,6 +12,10 @@
 #include <mutex>
 #include <set>
 #include <utility>
+
+#include "loaders/internal/loaders_internal.h"
+#include "loaders/internal/ros_packages.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {

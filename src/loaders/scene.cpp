@@ -1,9 +1,9 @@
 #include "map_builder/loaders/scene.h"
 
-#include "map_builder/util/errors.h"
-
 #include <algorithm>
 #include <string>
+
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {

@@ -1,10 +1,10 @@
 // The stand-alone node: loads the same nodelet in-process, under this node's name and remappings.
-#include "map_builder/ros/ros_params.h"
-
 #include <nodelet/loader.h>
 #include <ros/ros.h>
 
 #include <csignal>
+
+#include "map_builder/ros/ros_params.h"
 
 int main(int argc, char** argv)
 {

@@ -1,11 +1,11 @@
-#include "map_builder/build/map_building.h"
-#include "map_builder/ros/map_builder_server.h"
-
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 
 #include <csignal>
 #include <memory>
+#include <pluginlib/class_list_macros.hpp>
+
+#include "map_builder/build/map_building.h"
+#include "map_builder/ros/map_builder_server.h"
 
 namespace map_builder
 {

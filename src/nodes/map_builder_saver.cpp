@@ -1,10 +1,6 @@
 // map_builder_saver DIR BASENAME [TIMEOUT_S]: waits for the latched `map` and `octomap_binary`
 // topics and writes DIR/BASENAME.pgm + .yaml (as map_saver does) and DIR/BASENAME.bt (as
 // octomap_saver does). Exits 0 when every file is written, 1 otherwise.
-#include "map_builder/util/errors.h"
-#include "map_builder/io/map_files.h"
-#include "map_builder/ros/msg_conversions.h"
-
 #include <nav_msgs/OccupancyGrid.h>
 #include <octomap_msgs/Octomap.h>
 #include <octomap_msgs/conversions.h>
@@ -12,6 +8,10 @@
 
 #include <iostream>
 #include <memory>
+
+#include "map_builder/io/map_files.h"
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/util/errors.h"
 
 int main(int argc, char** argv)
 {

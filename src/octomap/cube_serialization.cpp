@@ -6,12 +6,12 @@
 // tiles under the cube. The tiles are counted first, so the streams are allocated once at their
 // exact size, and each inner tile then writes its own part of them, on any thread.
 
+#include "map_builder/util/parallel_for.h"
 #include "octomap/internal/cube_tree.h"
 #include "octomap/internal/mask_plane.h"
 #include "octomap/internal/node_states.h"
 #include "octomap/internal/node_writer.h"
 #include "octomap/internal/octomap_blocks.h"
-#include "map_builder/util/parallel_for.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -290,8 +290,8 @@ private:
       _mm_storeu_si128(reinterpret_cast<__m128i*>(row + x), state);
       const __m128i is_inner = _mm_andnot_si128(_mm_or_si128(leaf, none), one);
       inner_sum = _mm_add_epi64(inner_sum, _mm_sad_epu8(is_inner, zero));
-      const __m128i count = _mm_and_si128(_mm_cmpeq_epi8(is_inner, one),
-                                          _mm_loadu_si128(reinterpret_cast<const __m128i*>(x_count + x)));
+      const __m128i count =
+          _mm_and_si128(_mm_cmpeq_epi8(is_inner, one), _mm_loadu_si128(reinterpret_cast<const __m128i*>(x_count + x)));
       children_sum = _mm_add_epi64(children_sum, _mm_sad_epu8(count, zero));
     }
     row_inner += unsigned(_mm_cvtsi128_si32(inner_sum) + _mm_cvtsi128_si32(_mm_unpackhi_epi64(inner_sum, inner_sum)));
@@ -379,8 +379,8 @@ private:
         const bool inside = unsigned(x) < unsigned(plane.n[0]) && unsigned(y) < unsigned(plane.n[1]) &&
                             unsigned(z) < unsigned(plane.n[2]);
         present[c] = inside ? childPresence(plane.sides[0][std::size_t(x)], plane.sides[1][std::size_t(y)],
-                                            plane.sides[2][std::size_t(z)]) :
-                              0;
+                                            plane.sides[2][std::size_t(z)])
+                            : 0;
         const std::size_t at =
             std::size_t(x) + std::size_t(plane.n[0]) * (std::size_t(y) + std::size_t(plane.n[1]) * std::size_t(z));
         mask[c] = inside ? plane.masks[at] : 0;
@@ -403,8 +403,8 @@ private:
   unsigned level_;
   int blocks1_;  // level-1 blocks per axis
   const MaskPlane* plane_ = nullptr;
-  int first1_[3] = { 0, 0, 0 };  // the tile's first level-1 block
-  std::vector<std::uint8_t> rows_[4];  // the level-1 states of the four rows below one row of level-2 blocks
+  int first1_[3] = { 0, 0, 0 };                // the tile's first level-1 block
+  std::vector<std::uint8_t> rows_[4];          // the level-1 states of the four rows below one row of level-2 blocks
   std::uint8_t* levels_[TILE_LEVEL + 1] = {};  // levels 2..level_, Morton order, in the tile's storage
 };
 
@@ -464,18 +464,23 @@ SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, u
   // Each worker keeps one TileBuilder and takes the next tile; the tiles' results do not depend on
   // which worker builds them.
   const int workers = std::min(threads, tiles);
-  const auto forEachTile = [&](const std::function<void(TileBuilder&, int)>& body) {
+  const auto forEachTile = [&](const std::function<void(TileBuilder&, int)>& body)
+  {
     std::atomic<int> next(0);
-    parallelFor(workers, workers, [&](int) {
-      TileBuilder builder(tile_level);
-      for (int t; (t = next++) < tiles;)
-        body(builder, t);
-    });
+    parallelFor(workers, workers,
+                [&](int)
+                {
+                  TileBuilder builder(tile_level);
+                  for (int t; (t = next++) < tiles;)
+                    body(builder, t);
+                });
   };
-  forEachTile([&](TileBuilder& builder, int t) {
-    top.setChild(std::size_t(t),
-                 builder.build(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t)));
-  });
+  forEachTile(
+      [&](TileBuilder& builder, int t)
+      {
+        top.setChild(std::size_t(t),
+                     builder.build(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t)));
+      });
   SubtreeCounts counts = top.build();
   counts.occupied_cells = plane.occupied_cells;
   if (!(counts.state & MIXED))
@@ -485,18 +490,22 @@ SubtreeCounts serializeCube(const KeyLattice& lattice, const CellBlock& cells, u
   // The nodes above the tiles, and where each inner tile's bytes go.
   std::vector<std::int8_t*> tile_binary(std::size_t(tiles), nullptr), tile_full(std::size_t(tiles), nullptr);
   NodeWriter out(lattice, eight_leaves, place.first, place.second);
-  top.write(out, [&](std::size_t t, NodeWriter& at) {
-    tile_binary[t] = at.binary();
-    tile_full[t] = at.full();
-    at.binary() = advanced(at.binary(), top.child(t).inner, 2);
-    at.full() = advanced(at.full(), top.child(t).nodes, FULL_NODE_BYTES);
-  });
-  forEachTile([&](TileBuilder& builder, int t) {
-    if (!(top.child(std::size_t(t)).state & MIXED))
-      return;
-    NodeWriter tile_out(lattice, eight_leaves, tile_binary[std::size_t(t)], tile_full[std::size_t(t)]);
-    builder.write(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t), tile_out);
-  });
+  top.write(out,
+            [&](std::size_t t, NodeWriter& at)
+            {
+              tile_binary[t] = at.binary();
+              tile_full[t] = at.full();
+              at.binary() = advanced(at.binary(), top.child(t).inner, 2);
+              at.full() = advanced(at.full(), top.child(t).nodes, FULL_NODE_BYTES);
+            });
+  forEachTile(
+      [&](TileBuilder& builder, int t)
+      {
+        if (!(top.child(std::size_t(t)).state & MIXED))
+          return;
+        NodeWriter tile_out(lattice, eight_leaves, tile_binary[std::size_t(t)], tile_full[std::size_t(t)]);
+        builder.write(plane, top.childCube(std::size_t(t)), storage.data() + tile_bytes * std::size_t(t), tile_out);
+      });
   return counts;
 }
 

@@ -7,13 +7,13 @@
 
 #include "octomap/internal/key_lattice.h"
 
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/util/errors.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <sstream>
+
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {
@@ -31,8 +31,9 @@ KeyAxis::KeyAxis(const octomap::OcTree& lattice, const GridSpec& spec, int axis,
     {
       std::ostringstream msg;
       msg.precision(17);
-      msg << caller << ": cell centre " << "xyz"[axis] << " = " << value << " m (cell " << c
-          << ") lies outside OctoMap's key range for resolution " << lattice.getResolution() << " m";
+      msg << caller << ": cell centre "
+          << "xyz"[axis] << " = " << value << " m (cell " << c << ") lies outside OctoMap's key range for resolution "
+          << lattice.getResolution() << " m";
       throw GridSpecError(msg.str());
     }
     keys_[std::size_t(c)] = key;

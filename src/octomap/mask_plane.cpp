@@ -10,8 +10,8 @@
 
 #include "octomap/internal/mask_plane.h"
 
-#include "octomap/internal/node_states.h"
 #include "map_builder/util/parallel_for.h"
+#include "octomap/internal/node_states.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -145,15 +145,14 @@ struct GatherGroup
 #if defined(MAP_BUILDER_SSSE3_GATHER)
 /// dst[t] (or dst[t] |=, for a further cell row of the same key row) for the groups' keys.
 __attribute__((target("ssse3"))) void gatherGroups(const GatherGroup* groups, std::size_t count,
-                                                     const std::uint8_t* src, std::uint8_t* dst, bool first_row)
+                                                   const std::uint8_t* src, std::uint8_t* dst, bool first_row)
 {
   for (std::size_t g = 0; g < count; ++g, dst += 16)
   {
     const GatherGroup& group = groups[g];
     const __m128i low = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + group.window));
     const __m128i high = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + group.window + 16));
-    const __m128i first_low =
-        _mm_shuffle_epi8(low, _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.first_low)));
+    const __m128i first_low = _mm_shuffle_epi8(low, _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.first_low)));
     const __m128i first_high =
         _mm_shuffle_epi8(high, _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.first_high)));
     const __m128i second_low =
@@ -174,7 +173,10 @@ bool canGather()
 }
 #else
 void gatherGroups(const GatherGroup*, std::size_t, const std::uint8_t*, std::uint8_t*, bool) {}
-bool canGather() { return false; }
+bool canGather()
+{
+  return false;
+}
 #endif
 
 /**
@@ -273,9 +275,9 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
 
   // Off the consecutive case, where the CPU has byte shuffles, the keys are gathered 16 at a time
   // (cheaper than short runs), the last few one by one.
-  const std::vector<GatherGroup> groups =
-      !x_axis.contiguous() && canGather() ? gatherGroupsFor(x_axis, key_lo[0], keys, first_cell, cell_count)
-                                          : std::vector<GatherGroup>();
+  const std::vector<GatherGroup> groups = !x_axis.contiguous() && canGather()
+                                              ? gatherGroupsFor(x_axis, key_lo[0], keys, first_cell, cell_count)
+                                              : std::vector<GatherGroup>();
   const int gathered = 16 * int(groups.size());
   std::vector<std::int32_t> tail_first, tail_count;
   for (int t = gathered; !groups.empty() && t < keys; ++t)
@@ -287,75 +289,77 @@ MaskPlane buildMaskPlane(const KeyLattice& lattice, const CellBlock& cells, cons
   const std::size_t row_bytes = 2 * std::size_t(plane.n[0]);
   const std::uint64_t box_cells = std::uint64_t(cell_count) * std::uint64_t(plane.n[1]) * std::uint64_t(plane.n[2]) * 4;
   std::vector<std::uint64_t> slab_occupied(std::size_t(plane.n[2]), 0);
-  parallelFor(plane.n[2], box_cells >= PARALLEL_MIN_CELLS ? threads : 1, [&](int slab) {
-    const int key_count = keys, offset = key_offset;
-    std::uint64_t occupied = 0;
-    const std::size_t bytes = row_bytes;
-    std::vector<std::uint8_t> buffers(5 * bytes, 0);
-    const std::uint8_t* const zero_row = buffers.data() + 4 * bytes;
-    const int bz = plane.lo[2] + slab;
-    for (int by = plane.lo[1]; by < plane.lo[1] + plane.n[1]; ++by)
-    {
-      const std::uint8_t* rows[4];
-      for (int r = 0; r < 4; ++r)
-      {
-        const int ky = 2 * by + (r & 1), kz = 2 * bz + (r >> 1);
-        const int nj = ky >= key_lo[1] && ky <= key_hi[1] ? lattice.axis[1].cellsOf(ky) : 0;
-        const int nk = kz >= key_lo[2] && kz <= key_hi[2] ? lattice.axis[2].cellsOf(kz) : 0;
-        if (nj == 0 || nk == 0)
-        {
-          rows[r] = zero_row;
-          continue;
-        }
-        std::uint8_t* key_row = buffers.data() + std::size_t(r) * bytes;
-        std::uint8_t* dst = key_row + offset;
-        const int j0 = lattice.axis[1].firstCellFrom(ky), k0 = lattice.axis[2].firstCellFrom(kz);
-        // The keys outside the box and the empty ones are 0; the first cell row is copied, the
-        // others (cells sharing a y or z key) ORed in.
-        std::memset(key_row, 0, std::size_t(offset));
-        std::memset(key_row + offset + key_count, 0, bytes - std::size_t(offset + key_count));
-        if (groups.empty())
-          for (const int key : empty_keys)
-            dst[key] = 0;
-        bool first_row = true;
-        for (int k = k0; k < k0 + nk; ++k)
-        {
-          for (int j = j0; j < j0 + nj; ++j, first_row = false)
-          {
-            const std::uint8_t* src = cells.row(j, k) + row_offset;
-            occupied += countNonZero(src, cell_count);
-            if (!groups.empty())
-            {
-              gatherGroups(groups.data(), groups.size(), src, dst, first_row);
-              for (std::size_t t = 0; t < tail_first.size(); ++t)
+  parallelFor(plane.n[2], box_cells >= PARALLEL_MIN_CELLS ? threads : 1,
+              [&](int slab)
               {
-                const int first = tail_first[t], count = tail_count[t];
-                const std::uint8_t value =
-                    std::uint8_t((count > 0 ? src[first] : 0) | (count > 1 ? src[first + 1] : 0));
-                dst[gathered + int(t)] = first_row ? value : std::uint8_t(dst[gathered + int(t)] | value);
-              }
-              continue;
-            }
-            for (const KeyRun& run : runs)
-            {
-              if (!first_row)
-                orBytes(dst + run.key, src + run.cell, run.length);
-              else if (run.shared)
-              {
-                dst[run.key] |= src[run.cell];
-                copyBytes(dst + run.key + 1, src + run.cell + 1, run.length - 1);
-              }
-              else
-                copyBytes(dst + run.key, src + run.cell, run.length);
-            }
-          }
-        }
-        rows[r] = key_row;
-      }
-      maskRow(rows, plane.n[0], plane.masks.get() + plane.index(plane.lo[0], by, bz));
-    }
-    slab_occupied[std::size_t(slab)] = occupied;
-  });
+                const int key_count = keys, offset = key_offset;
+                std::uint64_t occupied = 0;
+                const std::size_t bytes = row_bytes;
+                std::vector<std::uint8_t> buffers(5 * bytes, 0);
+                const std::uint8_t* const zero_row = buffers.data() + 4 * bytes;
+                const int bz = plane.lo[2] + slab;
+                for (int by = plane.lo[1]; by < plane.lo[1] + plane.n[1]; ++by)
+                {
+                  const std::uint8_t* rows[4];
+                  for (int r = 0; r < 4; ++r)
+                  {
+                    const int ky = 2 * by + (r & 1), kz = 2 * bz + (r >> 1);
+                    const int nj = ky >= key_lo[1] && ky <= key_hi[1] ? lattice.axis[1].cellsOf(ky) : 0;
+                    const int nk = kz >= key_lo[2] && kz <= key_hi[2] ? lattice.axis[2].cellsOf(kz) : 0;
+                    if (nj == 0 || nk == 0)
+                    {
+                      rows[r] = zero_row;
+                      continue;
+                    }
+                    std::uint8_t* key_row = buffers.data() + std::size_t(r) * bytes;
+                    std::uint8_t* dst = key_row + offset;
+                    const int j0 = lattice.axis[1].firstCellFrom(ky), k0 = lattice.axis[2].firstCellFrom(kz);
+                    // The keys outside the box and the empty ones are 0; the first cell row is copied, the
+                    // others (cells sharing a y or z key) ORed in.
+                    std::memset(key_row, 0, std::size_t(offset));
+                    std::memset(key_row + offset + key_count, 0, bytes - std::size_t(offset + key_count));
+                    if (groups.empty())
+                      for (const int key : empty_keys)
+                        dst[key] = 0;
+                    bool first_row = true;
+                    for (int k = k0; k < k0 + nk; ++k)
+                    {
+                      for (int j = j0; j < j0 + nj; ++j, first_row = false)
+                      {
+                        const std::uint8_t* src = cells.row(j, k) + row_offset;
+                        occupied += countNonZero(src, cell_count);
+                        if (!groups.empty())
+                        {
+                          gatherGroups(groups.data(), groups.size(), src, dst, first_row);
+                          for (std::size_t t = 0; t < tail_first.size(); ++t)
+                          {
+                            const int first = tail_first[t], count = tail_count[t];
+                            const std::uint8_t value =
+                                std::uint8_t((count > 0 ? src[first] : 0) | (count > 1 ? src[first + 1] : 0));
+                            dst[gathered + int(t)] = first_row ? value : std::uint8_t(dst[gathered + int(t)] | value);
+                          }
+                          continue;
+                        }
+                        for (const KeyRun& run : runs)
+                        {
+                          if (!first_row)
+                            orBytes(dst + run.key, src + run.cell, run.length);
+                          else if (run.shared)
+                          {
+                            dst[run.key] |= src[run.cell];
+                            copyBytes(dst + run.key + 1, src + run.cell + 1, run.length - 1);
+                          }
+                          else
+                            copyBytes(dst + run.key, src + run.cell, run.length);
+                        }
+                      }
+                    }
+                    rows[r] = key_row;
+                  }
+                  maskRow(rows, plane.n[0], plane.masks.get() + plane.index(plane.lo[0], by, bz));
+                }
+                slab_occupied[std::size_t(slab)] = occupied;
+              });
   for (const std::uint64_t occupied : slab_occupied)
     plane.occupied_cells += occupied;
   return plane;

@@ -1,10 +1,10 @@
 #include "map_builder/octomap/occupied_cubes.h"
 
-#include "map_builder/util/errors.h"
-
 #include <algorithm>
 #include <cmath>
 #include <string>
+
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {
@@ -107,8 +107,7 @@ std::pair<int, int> gridZKeys(const GridSpec& spec)
 double slabHeightFraction(const OccupiedCubes::Slab& slab, std::pair<int, int> z_keys)
 {
   // The z of a level-n block's centre in leaf key units (a leaf key k is k).
-  const double centre =
-      slab.level == 0 ? double(slab.z) : (double(slab.z) + 0.5) * double(1u << slab.level) - 0.5;
+  const double centre = slab.level == 0 ? double(slab.z) : (double(slab.z) + 0.5) * double(1u << slab.level) - 0.5;
   const double low = z_keys.first, high = z_keys.second;
   return high > low ? std::clamp((centre - low) / (high - low), 0.0, 1.0) : 0.0;
 }

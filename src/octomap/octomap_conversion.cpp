@@ -19,13 +19,6 @@
 
 #include "map_builder/octomap/octomap_conversion.h"
 
-#include "map_builder/util/errors.h"
-
-#include "octomap/internal/cube_tree.h"
-#include "octomap/internal/node_writer.h"
-#include "octomap/internal/octomap_blocks.h"
-#include "octomap/internal/payload_memory.h"
-
 #include <array>
 #include <cstdint>
 #include <cstring>
@@ -35,6 +28,12 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "map_builder/util/errors.h"
+#include "octomap/internal/cube_tree.h"
+#include "octomap/internal/node_writer.h"
+#include "octomap/internal/octomap_blocks.h"
+#include "octomap/internal/payload_memory.h"
 
 namespace map_builder::core
 {
@@ -67,21 +66,23 @@ OctomapPayload assembleOctomap(const KeyLattice& lattice, unsigned level, std::v
     allocateStream(payload.full, FULL_NODE_BYTES * counts.nodes, headroom.full);
   const std::vector<std::int8_t> eight_leaves = NodeWriter::eightLeaves(lattice);
   NodeWriter out(lattice, eight_leaves, binary ? payload.binary.data() : nullptr, full ? payload.full.data() : nullptr);
-  top.write(out, [&](std::size_t index, NodeWriter& at) {
-    CubeSubtree& subtree = *subtree_of[index];
-    if (at.binary())
-    {
-      std::memcpy(at.binary(), subtree.binary.data(), subtree.binary.size());
-      at.binary() += subtree.binary.size();
-    }
-    if (at.full())
-    {
-      std::memcpy(at.full(), subtree.full.data(), subtree.full.size());
-      at.full() += subtree.full.size();
-    }
-    subtree.binary.reset();  // given back as soon as it is in place
-    subtree.full.reset();
-  });
+  top.write(out,
+            [&](std::size_t index, NodeWriter& at)
+            {
+              CubeSubtree& subtree = *subtree_of[index];
+              if (at.binary())
+              {
+                std::memcpy(at.binary(), subtree.binary.data(), subtree.binary.size());
+                at.binary() += subtree.binary.size();
+              }
+              if (at.full())
+              {
+                std::memcpy(at.full(), subtree.full.data(), subtree.full.size());
+                at.full() += subtree.full.size();
+              }
+              subtree.binary.reset();  // given back as soon as it is in place
+              subtree.full.reset();
+            });
   return payload;
 }
 
@@ -112,7 +113,8 @@ OctomapPayload serializeGrid(const DenseGrid& grid, bool binary, bool full, int 
   payload.resolution = lattice.resolution;
   const detail::SubtreeCounts root = detail::serializeCube(
       lattice, cells, detail::TREE_DEPTH, { 0, 0, 0 },
-      [&](const detail::SubtreeCounts& counts) {
+      [&](const detail::SubtreeCounts& counts)
+      {
         if (binary)
           detail::allocateStream(payload.binary, 2 * counts.inner, headroom.binary);
         if (full)

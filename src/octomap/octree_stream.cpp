@@ -1,13 +1,13 @@
 #include "map_builder/octomap/octree_stream.h"
 
-#include "octomap/internal/node_writer.h"
-#include "octomap/internal/octomap_blocks.h"
-
 #include <octomap/OcTree.h>
 
 #include <algorithm>
 #include <cstring>
 #include <vector>
+
+#include "octomap/internal/node_writer.h"
+#include "octomap/internal/octomap_blocks.h"
 
 namespace map_builder::core
 {

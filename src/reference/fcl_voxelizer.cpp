@@ -1,6 +1,4 @@
-#include "map_builder/util/errors.h"
 #include "map_builder/reference/fcl_voxelizer.h"
-#include "map_builder/util/parallel_for.h"
 
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
@@ -13,6 +11,9 @@
 #include <limits>
 #include <memory>
 #include <vector>
+
+#include "map_builder/util/errors.h"
+#include "map_builder/util/parallel_for.h"
 
 namespace map_builder::core
 {
@@ -108,7 +109,8 @@ DenseGrid ReferenceVoxelizer::voxelize(const TriangleMesh& mesh, const GridSpec&
     const int nx = spec.nx(), ny = spec.ny();
     parallelFor(
         ny * spec.nz(), options.threads,
-        [&](int row) {
+        [&](int row)
+        {
           const int j = row % ny, k = row / ny;
           if (cellLowerY(spec, j + 1) < reach_min.y() || cellLowerY(spec, j) > reach_max.y() ||
               cellLowerZ(spec, k + 1) < reach_min.z() || cellLowerZ(spec, k) > reach_max.z())

@@ -1,25 +1,25 @@
 #include "map_builder/ros/map_builder_server.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/io/map_files.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/io/probability_archive.h"
-#include "map_builder/ros/msg_conversions.h"
-#include "map_builder/ros/ros_params.h"
-#include "map_builder/ros/set_grid_messages.h"
-#include "map_builder/util/text.h"
-#include "map_builder/util/timing.h"
-
 #include <geometry_msgs/PointStamped.h>
 #include <map_builder/Grid3D.h>
 #include <nav_msgs/MapMetaData.h>
+#include <unistd.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include <chrono>
 #include <cmath>
 #include <new>
-#include <unistd.h>
+
+#include "map_builder/build/map_building.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/io/probability_archive.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/ros/ros_params.h"
+#include "map_builder/ros/set_grid_messages.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/text.h"
+#include "map_builder/util/timing.h"
 
 namespace map_builder
 {
@@ -43,9 +43,8 @@ MapBuilderServer::MapBuilderServer(ros::NodeHandle nh, ros::NodeHandle pnh)
 {
   for (const core::SceneEntry& entry : scene_)
     ROS_INFO_STREAM("map_builder: model " << entry.file);
-  ROS_INFO_STREAM("map_builder: archive "
-                                        << (archive_is_file_ ? "file " : "directory ") << archive_path_
-                                        << ", frame " << config_.frame_id);
+  ROS_INFO_STREAM("map_builder: archive " << (archive_is_file_ ? "file " : "directory ") << archive_path_ << ", frame "
+                                          << config_.frame_id);
 
   map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
   map_metadata_pub_ = nh_.advertise<nav_msgs::MapMetaData>("map_metadata", 1, true);
@@ -61,22 +60,24 @@ MapBuilderServer::MapBuilderServer(ros::NodeHandle nh, ros::NodeHandle pnh)
   octomap_srv_ = nh_.advertiseService("octomap_binary", &MapBuilderServer::onGetOctomap, this);
 
   // Build services get their own queue and thread: see the threading contract in the header.
-  ros::AdvertiseServiceOptions set_grid_options =
-      ros::AdvertiseServiceOptions::create<SetGrid>("set_grid",
-                                                    [this](SetGrid::Request& request, SetGrid::Response& response) { return onSetGrid(request, response); },
-                                                    ros::VoidConstPtr(), &build_queue_);
+  ros::AdvertiseServiceOptions set_grid_options = ros::AdvertiseServiceOptions::create<SetGrid>(
+      "set_grid",
+      [this](SetGrid::Request& request, SetGrid::Response& response) { return onSetGrid(request, response); },
+      ros::VoidConstPtr(), &build_queue_);
   set_grid_srv_ = nh_.advertiseService(set_grid_options);
   ros::AdvertiseServiceOptions fit_grid_options = ros::AdvertiseServiceOptions::create<FitGrid>(
-      "fit_grid", [this](FitGrid::Request& request, FitGrid::Response& response) { return onFitGrid(request, response); },
+      "fit_grid",
+      [this](FitGrid::Request& request, FitGrid::Response& response) { return onFitGrid(request, response); },
       ros::VoidConstPtr(), &build_queue_);
   fit_grid_srv_ = nh_.advertiseService(fit_grid_options);
-  ros::AdvertiseServiceOptions map_output_options =
-      ros::AdvertiseServiceOptions::create<MapOutput>("map_output",
-                                                      [this](MapOutput::Request& request, MapOutput::Response& response) { return onMapOutput(request, response); },
-                                                      ros::VoidConstPtr(), &build_queue_);
+  ros::AdvertiseServiceOptions map_output_options = ros::AdvertiseServiceOptions::create<MapOutput>(
+      "map_output",
+      [this](MapOutput::Request& request, MapOutput::Response& response) { return onMapOutput(request, response); },
+      ros::VoidConstPtr(), &build_queue_);
   map_output_srv_ = nh_.advertiseService(map_output_options);
   ros::AdvertiseServiceOptions save_map_options = ros::AdvertiseServiceOptions::create<SaveMap>(
-      "save_map", [this](SaveMap::Request& request, SaveMap::Response& response) { return onSaveMap(request, response); },
+      "save_map",
+      [this](SaveMap::Request& request, SaveMap::Response& response) { return onSaveMap(request, response); },
       ros::VoidConstPtr(), &build_queue_);
   save_map_srv_ = nh_.advertiseService(save_map_options);
 
@@ -98,8 +99,8 @@ void MapBuilderServer::startUp()
   std::string error;
   try
   {
-    model = std::make_shared<const core::LoadedModel>(
-        core::loadScene(scene_, config_.model_options, config_.scene_name));
+    model =
+        std::make_shared<const core::LoadedModel>(core::loadScene(scene_, config_.model_options, config_.scene_name));
     core::releaseFreedMemory();
     ROS_INFO_STREAM("map_builder: loaded " << model->summary());
     ROS_INFO_STREAM("map_builder: " << model->timingSummary());
@@ -226,7 +227,8 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     spec.validate(config_.max_cells);
     std::shared_ptr<const core::LoadedModel> model = waitForModel();
     if (!core::isLatticeAligned(spec))
-      ROS_WARN_STREAM("map_builder: origin is not a multiple of grid_size " << spec.grid_size
+      ROS_WARN_STREAM("map_builder: origin is not a multiple of grid_size "
+                      << spec.grid_size
                       << ": the OctoMap lattice is shifted from the grid by less than half a cell; grid_3d is exact");
 
     core::BuildOptions options;
@@ -239,7 +241,8 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     core::checkBuild(spec, options);
     const bool tiled = core::buildsInTiles(spec, options.max_dense_cells);
     // Only long builds report progress, at most once a second.
-    options.voxelize.progress = [start, tiled](double fraction) {
+    options.voxelize.progress = [start, tiled](double fraction)
+    {
       if (std::chrono::steady_clock::now() - start > std::chrono::seconds(1))
         ROS_INFO_THROTTLE(1.0, "map_builder: %s, %.0f %% done", tiled ? "building tile by tile" : "voxelising",
                           100.0 * fraction);
@@ -255,10 +258,10 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
     SetGridMessages messages = buildSetGridMessages(core::meshForGrid(*model, spec, plane_storage), spec, options,
                                                     header, config_.publish_markers, config_.max_marker_cubes);
     if (messages.marker_min_level > 0)
-      ROS_INFO_STREAM("map_builder: occupied_cells_vis_array: " << messages.marker_leaves
-                      << " occupied OctoMap leaves merged into " << messages.marker_cubes << " cubes of at least "
-                      << spec.grid_size * double(1u << messages.marker_min_level) << " m to fit max_marker_cubes = "
-                      << config_.max_marker_cubes);
+      ROS_INFO_STREAM("map_builder: occupied_cells_vis_array: "
+                      << messages.marker_leaves << " occupied OctoMap leaves merged into " << messages.marker_cubes
+                      << " cubes of at least " << spec.grid_size * double(1u << messages.marker_min_level)
+                      << " m to fit max_marker_cubes = " << config_.max_marker_cubes);
     const core::BuiltMaps& maps = *messages.maps;
     auto next = std::make_shared<Published>();
     next->spec = spec;
@@ -302,8 +305,9 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
             << maps.voxelize_seconds << " s, 2D " << maps.project_seconds << " s, octomap " << maps.octomap_seconds
             << " s, total " << response.build_seconds << " s" << (reused ? "; archived probabilities reused" : "");
     if (tiled)
-      message << "; built tile by tile (" << spec.cellCount() << " cells, more than max_dense_cells = "
-              << config_.max_dense_cells << "): grid_3d not published, no probabilities reused, map_output refused for this grid";
+      message << "; built tile by tile (" << spec.cellCount()
+              << " cells, more than max_dense_cells = " << config_.max_dense_cells
+              << "): grid_3d not published, no probabilities reused, map_output refused for this grid";
     ROS_INFO_STREAM("map_builder: " << message.str());
     // The load warnings say what the map lacks (a mesh Gazebo cannot load either, ...): every
     // answer carries them, so a client sees them without the node's log.
@@ -325,7 +329,8 @@ void MapBuilderServer::buildAndPublish(const core::GridSpec& spec, SetGrid::Resp
   }
 }
 
-bool MapBuilderServer::findReusableArchive(const core::GridSpec& spec, const std::string& model_name, ProbabilityGrid& out)
+bool MapBuilderServer::findReusableArchive(const core::GridSpec& spec, const std::string& model_name,
+                                           ProbabilityGrid& out)
 {
   std::vector<std::string> candidates;
   if (archive_is_file_)
@@ -395,22 +400,22 @@ bool MapBuilderServer::onMapOutput(MapOutput::Request& request, MapOutput::Respo
     const core::GridSpec& current_spec = current_maps_->gridSpec();
     if (current_maps_->tiled)
       throw core::ArchiveError("map_output refused: the current grid " + current_spec.toString() + " has " +
-                               std::to_string(current_spec.cellCount()) + " cells, more than max_dense_cells = " +
-                               std::to_string(config_.max_dense_cells) +
+                               std::to_string(current_spec.cellCount()) +
+                               " cells, more than max_dense_cells = " + std::to_string(config_.max_dense_cells) +
                                ", so it was built tile by tile and has no dense grid to archive probabilities for");
     if (request.num < 0 || std::size_t(request.num) != request.value.size())
       throw core::ArchiveError("map_output refused: num = " + std::to_string(request.num) + " but value has " +
-                         std::to_string(request.value.size()) + " entries");
+                               std::to_string(request.value.size()) + " entries");
     if (request.value.size() != current_spec.cellCount())
       throw core::ArchiveError("map_output refused: value has " + std::to_string(request.value.size()) +
-                         " entries but the current grid " + current_spec.toString() + " has " +
-                         std::to_string(current_spec.cellCount()) + " cells");
+                               " entries but the current grid " + current_spec.toString() + " has " +
+                               std::to_string(current_spec.cellCount()) + " cells");
     for (std::size_t i = 0; i < request.value.size(); ++i)
     {
       const float value = request.value[i];
       if (!std::isfinite(value) || value < 0.0f || value > 1.0f)
         throw core::ArchiveError("map_output refused: value[" + std::to_string(i) + "] = " + std::to_string(value) +
-                           " is not a probability in [0, 1]");
+                                 " is not a probability in [0, 1]");
     }
     core::ProbabilityArchive archive;
     archive.model_name = core::sanitizeModelName(waitForModel()->name);

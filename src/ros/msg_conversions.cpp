@@ -1,8 +1,8 @@
 #include "map_builder/ros/msg_conversions.h"
 
-#include "map_builder/util/errors.h"
-
 #include <algorithm>
+
+#include "map_builder/util/errors.h"
 
 namespace map_builder
 {

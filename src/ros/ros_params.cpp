@@ -1,18 +1,18 @@
 #include "map_builder/ros/ros_params.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/loaders/ros_packages.h"
-
+#include <unistd.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <optional>
-#include <utility>
-#include <cmath>
 #include <sstream>
-#include <unistd.h>
+#include <utility>
+
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/loaders/ros_packages.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder
 {
@@ -93,7 +93,8 @@ long long readInteger(const ros::NodeHandle& nh, const std::string& name, long l
   if (!isNumber(value))
     wrongType(name, value, "an integer");
   const double number = asDouble(value);
-  if (!std::isfinite(number) || std::floor(number) != number || number < double(min_value) || number > double(max_value))
+  if (!std::isfinite(number) || std::floor(number) != number || number < double(min_value) ||
+      number > double(max_value))
     wrongType(name, value, "an integer from " + std::to_string(min_value) + " to " + std::to_string(max_value));
   return (long long)number;
 }
@@ -197,9 +198,9 @@ void readInitialFit(XmlRpc::XmlRpcValue& value, core::MapBuilderConfig& config)
       wrongType("initial_grid", value, "a number in field margin");
     fit.margin_m = asDouble(value["margin"]);
   }
-  std::pair<const char*, std::optional<double>*> optional_fields[] = {
-    { "z_min", &fit.z_min }, { "z_max", &fit.z_max }, { "origin_z", &fit.origin_z }
-  };
+  std::pair<const char*, std::optional<double>*> optional_fields[] = { { "z_min", &fit.z_min },
+                                                                       { "z_max", &fit.z_max },
+                                                                       { "origin_z", &fit.origin_z } };
   for (auto& field : optional_fields)
   {
     if (!value.hasMember(field.first))
@@ -278,8 +279,8 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
   config.max_dense_cells =
       std::uint64_t(readInteger(private_nh, "max_dense_cells", (long long)config.max_dense_cells, 1, 1LL << 40));
   read(private_nh, "publish_markers", config.publish_markers);
-  config.max_marker_cubes = std::uint64_t(
-      readInteger(private_nh, "max_marker_cubes", (long long)config.max_marker_cubes, 1, 1LL << 40));
+  config.max_marker_cubes =
+      std::uint64_t(readInteger(private_nh, "max_marker_cubes", (long long)config.max_marker_cubes, 1, 1LL << 40));
   config.threads = int(readInteger(private_nh, "threads", config.threads, 0, 1024));
   readInitialGrid(private_nh, config);
   config.validate();
@@ -330,7 +331,7 @@ std::string resolveModelPath(const std::string& map_model)
     const std::string package_path = core::findRosPackage(package);
     if (package_path.empty())
       throw core::ParameterError("invalid parameter ~map_model = " + map_model + ": ROS package '" + package +
-                           "' not found on ROS_PACKAGE_PATH");
+                                 "' not found on ROS_PACKAGE_PATH");
     return slash == std::string::npos ? package_path : package_path + rest.substr(slash);
   }
   // A relative name that does not exist here is looked up as gzserver looks up the world it is

@@ -1,17 +1,16 @@
 #include "map_builder/ros/serialized_messages.h"
 
-#include "map_builder/util/errors.h"
-#include "map_builder/ros/msg_conversions.h"
-
-#include <boost/shared_array.hpp>
-
 #include <algorithm>
 #include <array>
+#include <boost/shared_array.hpp>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
+
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder
 {
@@ -148,10 +147,12 @@ std::size_t octomapHeadroom(const std_msgs::Header& header)
 Serialized<Grid3D> serializeGrid3D(const core::DenseGrid& grid, const std_msgs::Header& header)
 {
   const map_builder::GridSpec spec = toMsg(grid.spec());
-  return { messageEndingWith(grid.cells(), grid3DHeadroom(header), "grid_3d", [&](ser::OStream& stream) {
-    stream.next(header);
-    stream.next(spec);
-  }) };
+  return { messageEndingWith(grid.cells(), grid3DHeadroom(header), "grid_3d",
+                             [&](ser::OStream& stream)
+                             {
+                               stream.next(header);
+                               stream.next(spec);
+                             }) };
 }
 
 Serialized<octomap_msgs::Octomap> serializeOctomap(const core::OctomapPayload& payload, bool binary,
@@ -161,12 +162,13 @@ Serialized<octomap_msgs::Octomap> serializeOctomap(const core::OctomapPayload& p
   if (data.empty())
     throw core::MapBuilderError(std::string("the ") + (binary ? "binary" : "full") + " OctoMap payload was not built");
   return { messageEndingWith(data, octomapHeadroom(header), binary ? "octomap_binary" : "octomap_full",
-                             [&](ser::OStream& stream) { writeOctomapPrefix(stream, header, binary, payload.resolution); }) };
+                             [&](ser::OStream& stream)
+                             { writeOctomapPrefix(stream, header, binary, payload.resolution); }) };
 }
 
 Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const core::OccupiedCubes& cubes,
-                                                                         const core::GridSpec& spec,
-                                                                         const std_msgs::Header& header)
+                                                                          const core::GridSpec& spec,
+                                                                          const std_msgs::Header& header)
 {
   visualization_msgs::Marker clear;
   clear.header = header;
@@ -181,9 +183,10 @@ Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const 
 
   // Colours run over the OctoMap keys of the grid's lowest and highest layer.
   const std::pair<int, int> z_keys = core::gridZKeys(spec);
-  const auto color = [&](const core::OccupiedCubes::Slab& s) { return heightColor(core::slabHeightFraction(s, z_keys)); };
+  const auto color = [&](const core::OccupiedCubes::Slab& s)
+  { return heightColor(core::slabHeightFraction(s, z_keys)); };
 
-  constexpr std::uint64_t POINT_BYTES = 3 * sizeof(double);  // geometry_msgs/Point
+  constexpr std::uint64_t POINT_BYTES = 3 * sizeof(double);                // geometry_msgs/Point
   const std::uint64_t slab_marker_bytes = ser::serializationLength(slab);  // with empty point and colour arrays
   std::uint64_t length = 4 + ser::serializationLength(clear);
   for (const core::OccupiedCubes::Slab& s : cubes.slabs())
@@ -209,13 +212,16 @@ Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const 
   }
   expectFilled(stream, "occupied_cells_vis_array");
   const double resolution = cubes.resolution();
-  cubes.forEach([&](unsigned level, int x, int y, int z) {
-    const double centre[3] = { core::octreeBlockCentre(resolution, level, x), core::octreeBlockCentre(resolution, level, y),
-                               core::octreeBlockCentre(resolution, level, z) };
-    std::uint8_t*& out = cursors[level][std::size_t(z - cubes.firstZ(level))];
-    std::memcpy(out, centre, sizeof(centre));
-    out += POINT_BYTES;
-  });
+  cubes.forEach(
+      [&](unsigned level, int x, int y, int z)
+      {
+        const double centre[3] = { core::octreeBlockCentre(resolution, level, x),
+                                   core::octreeBlockCentre(resolution, level, y),
+                                   core::octreeBlockCentre(resolution, level, z) };
+        std::uint8_t*& out = cursors[level][std::size_t(z - cubes.firstZ(level))];
+        std::memcpy(out, centre, sizeof(centre));
+        out += POINT_BYTES;
+      });
   return { message };
 }
 

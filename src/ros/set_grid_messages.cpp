@@ -1,9 +1,9 @@
 #include "map_builder/ros/set_grid_messages.h"
 
-#include "map_builder/ros/msg_conversions.h"
-
 #include <atomic>
 #include <chrono>
+
+#include "map_builder/ros/msg_conversions.h"
 
 namespace map_builder
 {
@@ -27,28 +27,33 @@ SetGridMessages buildSetGridMessages(const core::TriangleMesh& mesh, const core:
   std::atomic<std::int64_t> serialize_ns(0);
   options.voxelize.headroom_bytes = grid3DHeadroom(header);
   options.octomap_headroom.binary = options.octomap_headroom.full = octomapHeadroom(header);
-  options.octomap_consumer = [&](const core::OctomapPayload& payload) {
-    timed(serialize_ns, [&] {
-      out.octomap_binary = serializeOctomap(payload, true, header);
-      out.octomap_full = serializeOctomap(payload, false, header);
-      if (markers)
-      {
-        const core::OccupiedCubes cubes(payload, max_marker_cubes, core::gridZKeys(spec));
-        out.markers = serializeOccupiedCellsMarkers(cubes, spec, header);
-        out.marker_cubes = cubes.count();
-        out.marker_leaves = cubes.leafCount();
-        out.marker_min_level = cubes.minLevel();
-      }
-    });
+  options.octomap_consumer = [&](const core::OctomapPayload& payload)
+  {
+    timed(serialize_ns,
+          [&]
+          {
+            out.octomap_binary = serializeOctomap(payload, true, header);
+            out.octomap_full = serializeOctomap(payload, false, header);
+            if (markers)
+            {
+              const core::OccupiedCubes cubes(payload, max_marker_cubes, core::gridZKeys(spec));
+              out.markers = serializeOccupiedCellsMarkers(cubes, spec, header);
+              out.marker_cubes = cubes.count();
+              out.marker_leaves = cubes.leafCount();
+              out.marker_min_level = cubes.minLevel();
+            }
+          });
   };
   auto maps = std::make_shared<core::BuiltMaps>(core::buildMaps(mesh, spec, options));
-  timed(serialize_ns, [&] {
-    // A grid built in tiles has no dense grid, so no grid_3d (its markers come from the OctoMap all the same).
-    if (!maps->tiled)
-      out.grid_3d = serializeGrid3D(maps->grid, header);
-    out.map = toOccupancyGrid(spec, maps->map2d, header);
-    out.map_offset = toMapOffset(spec, header);
-  });
+  timed(serialize_ns,
+        [&]
+        {
+          // A grid built in tiles has no dense grid, so no grid_3d (its markers come from the OctoMap all the same).
+          if (!maps->tiled)
+            out.grid_3d = serializeGrid3D(maps->grid, header);
+          out.map = toOccupancyGrid(spec, maps->map2d, header);
+          out.map_offset = toMapOffset(spec, header);
+        });
   out.maps = std::move(maps);
   out.messages_seconds = double(serialize_ns.load()) * 1e-9;
   return out;

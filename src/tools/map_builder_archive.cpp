@@ -1,10 +1,6 @@
 // map_builder_archive: inspects and validates `.map` probability archives (doc/contract.md section 5)
 // without a roscore.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/io/probability_archive.h"
-#include "map_builder/util/number_format.h"
-
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
@@ -14,6 +10,10 @@
 #include <limits>
 #include <string>
 #include <vector>
+
+#include "map_builder/io/probability_archive.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 namespace
 {
@@ -107,8 +107,8 @@ int listCommand(const std::string& directory)
       const ProbabilityArchive archive = map_builder::core::readArchive(path);
       const Summary s = summarize(archive.probability);
       std::cout << file << "  model " << archive.model_name << "  " << archive.time.toString() << "  "
-                << archive.spec.toString() << "  " << archive.probability.size() << " cells  probability min "
-                << s.min << " mean " << s.mean << " max " << s.max << "\n";
+                << archive.spec.toString() << "  " << archive.probability.size() << " cells  probability min " << s.min
+                << " mean " << s.mean << " max " << s.max << "\n";
     }
     catch (const ArchiveError& e)
     {

@@ -1,17 +1,6 @@
 // map_builder_cli: builds every map of one grid from a model file without ROS and writes them as
 // files (map_server PGM + YAML, OctoMap .bt/.ot, binvox, PNG), with the same core as the node.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/build/grid_fitting.h"
-#include "map_builder/map_builder_config.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/io/map_files.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/loaders/scene.h"
-#include "map_builder/util/number_format.h"
-#include "map_builder/util/timing.h"
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -25,11 +14,22 @@
 #include <iostream>
 #include <limits>
 #include <new>
-#include <utility>
 #include <sstream>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
+
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/loaders/scene.h"
+#include "map_builder/map_builder_config.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
+#include "map_builder/util/timing.h"
 
 namespace
 {
@@ -164,7 +164,8 @@ Options parseArguments(const std::vector<std::string>& args)
     seen.push_back(option);
     // Takes the option's n values; a following "--option" means the values are missing (a
     // negative number has a single dash, so "--grid -3.25 ..." still works).
-    auto values = [&](std::size_t n, const char* what) {
+    auto values = [&](std::size_t n, const char* what)
+    {
       std::vector<std::string> taken;
       while (taken.size() < n && a + 1 < args.size() && args[a + 1].rfind("--", 0) != 0)
         taken.push_back(args[++a]);
@@ -293,9 +294,9 @@ Options parseArguments(const std::vector<std::string>& args)
     entry.file = map_builder::core::resolveModelFileName(entry.file);
   options.config.map_model = options.model;
   if (options.basename.empty())
-    options.basename = !options.config.scene_name.empty() ?
-                           options.config.scene_name :
-                           map_builder::core::modelNameFromPath(options.config.sceneEntries().front().file);
+    options.basename = !options.config.scene_name.empty()
+                           ? options.config.scene_name
+                           : map_builder::core::modelNameFromPath(options.config.sceneEntries().front().file);
   return options;
 }
 
@@ -357,7 +358,10 @@ private:
   bool shown_ = false;
 };
 
-std::string seconds(double value) { return formatFixed(value, 3) + " s"; }
+std::string seconds(double value)
+{
+  return formatFixed(value, 3) + " s";
+}
 
 int fail(const std::string& message)
 {
@@ -514,18 +518,17 @@ int run(const Options& options)
             << "load      " << model.timingSummary() << "\n";
   if (options.has_fit)
     std::cout << "fit       " << fit_summary << "\n"
-              << "          (--grid " << formatRoundTrip(spec.origin_x) << " " << formatRoundTrip(spec.origin_y)
-              << " " << formatRoundTrip(spec.origin_z) << " " << formatRoundTrip(spec.grid_size) << " "
-              << spec.grid_number_x << " " << spec.grid_number_y << " " << spec.grid_number_z_hi << " "
-              << spec.grid_number_z_lo << ")\n";
+              << "          (--grid " << formatRoundTrip(spec.origin_x) << " " << formatRoundTrip(spec.origin_y) << " "
+              << formatRoundTrip(spec.origin_z) << " " << formatRoundTrip(spec.grid_size) << " " << spec.grid_number_x
+              << " " << spec.grid_number_y << " " << spec.grid_number_z_hi << " " << spec.grid_number_z_lo << ")\n";
   if (!model.warnings.empty())
     std::cout << "warnings  " << model.warnings.size() << (options.verbose ? "" : " (--verbose lists them)") << "\n";
   std::cout << "grid      " << spec.toString() << ", " << spec.cellCount() << " cells\n"
-            << "occupied  3D " << occupied_3d << " of " << spec.cellCount() << " cells, 2D "
-            << occupied_2d << " of " << spec.layerCellCount() << " cells\n"
-            << "time      load " << seconds(load_seconds) << ", voxelize " << seconds(voxelize_seconds)
-            << ", project " << seconds(project_seconds) << ", octomap " << seconds(octomap_seconds)
-            << ", write " << seconds(write_seconds) << "\n";
+            << "occupied  3D " << occupied_3d << " of " << spec.cellCount() << " cells, 2D " << occupied_2d << " of "
+            << spec.layerCellCount() << " cells\n"
+            << "time      load " << seconds(load_seconds) << ", voxelize " << seconds(voxelize_seconds) << ", project "
+            << seconds(project_seconds) << ", octomap " << seconds(octomap_seconds) << ", write "
+            << seconds(write_seconds) << "\n";
   for (std::size_t f = 0; f < files.size(); ++f)
     std::cout << (f == 0 ? "files     " : "          ") << files[f] << "\n";
   const int dim = map_builder::core::binvoxDimension(spec);

@@ -30,7 +30,10 @@ std::string formatSignificant(double value, int digits)
   return toChars(value, std::chars_format::general, digits < 1 ? 1 : digits);
 }
 
-std::string formatFullPrecision(double value) { return formatSignificant(value, 17); }
+std::string formatFullPrecision(double value)
+{
+  return formatSignificant(value, 17);
+}
 
 std::string formatRoundTrip(double value)
 {

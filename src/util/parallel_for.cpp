@@ -23,7 +23,8 @@ void parallelFor(int count, int threads, const std::function<void(int)>& body,
   std::atomic<int> next(0), done(0);
   std::exception_ptr failure;
   std::mutex failure_mutex;
-  auto work = [&](bool report) {
+  auto work = [&](bool report)
+  {
     for (int item; (item = next++) < count;)
     {
       try

@@ -1,7 +1,5 @@
 #include "map_builder/util/subprocess.h"
 
-#include "map_builder/util/errors.h"
-
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
@@ -17,6 +15,8 @@
 #include <cstring>
 #include <filesystem>
 #include <sstream>
+
+#include "map_builder/util/errors.h"
 
 extern char** environ;
 
@@ -87,11 +87,20 @@ ssize_t writeWithoutSigpipe(int fd, const char* data, std::size_t size)
 }
 }  // namespace
 
-bool SubprocessResult::exited() const { return WIFEXITED(wait_status); }
+bool SubprocessResult::exited() const
+{
+  return WIFEXITED(wait_status);
+}
 
-int SubprocessResult::exitStatus() const { return exited() ? WEXITSTATUS(wait_status) : -1; }
+int SubprocessResult::exitStatus() const
+{
+  return exited() ? WEXITSTATUS(wait_status) : -1;
+}
 
-bool SubprocessResult::succeeded() const { return !timed_out && !output_limit_exceeded && exitStatus() == 0; }
+bool SubprocessResult::succeeded() const
+{
+  return !timed_out && !output_limit_exceeded && exitStatus() == 0;
+}
 
 std::string SubprocessResult::describeEnd() const
 {
@@ -182,8 +191,8 @@ SubprocessResult runSubprocess(const std::string& program, const std::vector<std
         continue;
       if (sinks[f] == nullptr)
       {
-        const ssize_t n = writeWithoutSigpipe(fds[f].fd, options.input.data() + input_written,
-                                              options.input.size() - input_written);
+        const ssize_t n =
+            writeWithoutSigpipe(fds[f].fd, options.input.data() + input_written, options.input.size() - input_written);
         if (n > 0)
           input_written += std::size_t(n);
         // A child that exits without reading everything (EPIPE) ends its input; so does the last byte.

@@ -1,9 +1,9 @@
-#include "map_builder/voxel/voxelizer.h"
-
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <vector>
+
+#include "map_builder/voxel/voxelizer.h"
 
 namespace map_builder::core
 {
@@ -62,7 +62,10 @@ class BoundaryFill
 {
 public:
   explicit BoundaryFill(DenseGrid& grid)
-    : nx_(grid.spec().nx()), ny_(grid.spec().ny()), nz_(grid.spec().nz()), cells_(grid.cells().data())
+    : nx_(grid.spec().nx())
+    , ny_(grid.spec().ny())
+    , nz_(grid.spec().nz())
+    , cells_(grid.cells().data())
     , capacity_(std::max<std::size_t>(4096, grid.cells().size() / 16))
   {
   }
@@ -106,7 +109,7 @@ public:
           while (hi + 1 < nx_ && r[hi + 1] == PENDING)
             ++hi;
           std::memset(r + lo, REACHED, std::size_t(hi - lo + 1));
-          stack_.push_back({row, std::uint16_t(lo), std::uint16_t(hi)});
+          stack_.push_back({ row, std::uint16_t(lo), std::uint16_t(hi) });
           drainIfFull();
           i = hi + 1;
         }
@@ -126,7 +129,7 @@ private:
     const bool room = stack_.size() < capacity_;
     std::memset(r + lo, room ? REACHED : PENDING, std::size_t(hi - lo + 1));
     if (room)
-      stack_.push_back({row, std::uint16_t(lo), std::uint16_t(hi)});
+      stack_.push_back({ row, std::uint16_t(lo), std::uint16_t(hi) });
     else
       overflowed_ = true;
     return hi;
@@ -158,8 +161,8 @@ private:
       const Span span = stack_.back();
       stack_.pop_back();
       const int j = int(span.row % std::uint32_t(ny_)), k = int(span.row / std::uint32_t(ny_));
-      const int nj[4] = {j - 1, j + 1, j, j};
-      const int nk[4] = {k, k, k - 1, k + 1};
+      const int nj[4] = { j - 1, j + 1, j, j };
+      const int nk[4] = { k, k, k - 1, k + 1 };
       for (int n = 0; n < 4; ++n)
       {
         if (nj[n] < 0 || nj[n] >= ny_ || nk[n] < 0 || nk[n] >= nz_)

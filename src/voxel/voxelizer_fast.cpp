@@ -1,14 +1,12 @@
-#include "map_builder/voxel/voxelizer.h"
-
-#include "map_builder/util/parallel_for.h"
-
-#include "geometry/internal/exact_predicates.h"
-#include "voxel/internal/voxelizer_internal.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
+
+#include "geometry/internal/exact_predicates.h"
+#include "map_builder/util/parallel_for.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "voxel/internal/voxelizer_internal.h"
 
 namespace map_builder::core
 {
@@ -129,7 +127,7 @@ class TriangleRasterizer
 {
 public:
   TriangleRasterizer(const CellBounds& bounds, bool grid_safe, std::uint8_t* cells)
-    : axes_{AxisCells(bounds.axis[0]), AxisCells(bounds.axis[1]), AxisCells(bounds.axis[2])}
+    : axes_{ AxisCells(bounds.axis[0]), AxisCells(bounds.axis[1]), AxisCells(bounds.axis[2]) }
     , grid_safe_(grid_safe)
     , cells_(cells)
   {
@@ -441,7 +439,8 @@ private:
   void setRun(int axis, int first, int last, int* idx)
   {
     idx[axis] = first;
-    std::uint8_t* cell = cells_ + std::size_t(idx[0]) + stride_[1] * std::size_t(idx[1]) + stride_[2] * std::size_t(idx[2]);
+    std::uint8_t* cell =
+        cells_ + std::size_t(idx[0]) + stride_[1] * std::size_t(idx[1]) + stride_[2] * std::size_t(idx[2]);
     if (axis == 0)
     {
       std::memset(cell, 1, std::size_t(last - first + 1));
@@ -464,11 +463,13 @@ private:
     int start_d = clampTo(d_, axes_[d_].guess(v_[first_vertex][d_]));
     int start_a_layer = clampTo(a_, axes_[a_].guess(v_[first_vertex][a_]));
     int idx[3];
-    const auto stage2 = [&](int c) {
+    const auto stage2 = [&](int c)
+    {
       idx[d_] = c;
       return classify2(idx);
     };
-    const auto stage3 = [&](int c) {
+    const auto stage3 = [&](int c)
+    {
       idx[a_] = c;
       return classify3(idx);
     };
@@ -534,24 +535,28 @@ void rasterizeTriangles(const TriangleMesh& mesh, const CellBounds& bounds, std:
   std::vector<int> row_lo(n), row_hi(n);
   const int chunks = int(std::min<std::size_t>(std::size_t(max_threads) * 4, n / 4096 + 1));
   std::vector<double> box_cells(std::size_t(chunks), 0.0);
-  parallelFor(chunks, max_threads, [&](int chunk) {
-    TriangleRasterizer probe(bounds, grid_safe, cells);
-    int lo[3], hi[3];
-    for (std::size_t t = n * std::size_t(chunk) / std::size_t(chunks); t < n * std::size_t(chunk + 1) / std::size_t(chunks); ++t)
-    {
-      if (probe.boxRange(mesh.triangles[t], lo, hi))
-      {
-        row_lo[t] = lo[1];
-        row_hi[t] = hi[1];
-        box_cells[std::size_t(chunk)] += double(hi[0] - lo[0] + 1) * double(hi[1] - lo[1] + 1) * double(hi[2] - lo[2] + 1);
-      }
-      else
-      {
-        row_lo[t] = 1;
-        row_hi[t] = 0;
-      }
-    }
-  });
+  parallelFor(chunks, max_threads,
+              [&](int chunk)
+              {
+                TriangleRasterizer probe(bounds, grid_safe, cells);
+                int lo[3], hi[3];
+                for (std::size_t t = n * std::size_t(chunk) / std::size_t(chunks);
+                     t < n * std::size_t(chunk + 1) / std::size_t(chunks); ++t)
+                {
+                  if (probe.boxRange(mesh.triangles[t], lo, hi))
+                  {
+                    row_lo[t] = lo[1];
+                    row_hi[t] = hi[1];
+                    box_cells[std::size_t(chunk)] +=
+                        double(hi[0] - lo[0] + 1) * double(hi[1] - lo[1] + 1) * double(hi[2] - lo[2] + 1);
+                  }
+                  else
+                  {
+                    row_lo[t] = 1;
+                    row_hi[t] = 0;
+                  }
+                }
+              });
   // Little work finishes before a thread would start: a thread per 256 triangles or per 64k cells
   // of their boxes, whichever gives more. The result is the same for any count.
   double work_cells = 0.0;
@@ -583,10 +588,11 @@ void rasterizeTriangles(const TriangleMesh& mesh, const CellBounds& bounds, std:
 
   parallelFor(
       slabs, threads,
-      [&](int s) {
+      [&](int s)
+      {
         TriangleRasterizer rasterizer(bounds, grid_safe, cells);
-        const int lim_lo[3] = {0, slabBegin(s), 0};
-        const int lim_hi[3] = {bounds.count(0) - 1, slabBegin(s + 1) - 1, bounds.count(2) - 1};
+        const int lim_lo[3] = { 0, slabBegin(s), 0 };
+        const int lim_hi[3] = { bounds.count(0) - 1, slabBegin(s + 1) - 1, bounds.count(2) - 1 };
         for (std::size_t m = offset[std::size_t(s)]; m < offset[std::size_t(s) + 1]; ++m)
           rasterizer.rasterize(mesh.triangles[members[m]], lim_lo, lim_hi);
       },
@@ -602,11 +608,11 @@ bool triangleIntersectsBox(const Triangle& triangle, const Eigen::Vector3d& box_
   bool safe = true;
   for (int a = 0; a < 3; ++a)
   {
-    bounds.axis[a] = {box_min[a], box_max[a]};
+    bounds.axis[a] = { box_min[a], box_max[a] };
     safe = safe && exact::inSafeRange(box_min[a]) && exact::inSafeRange(box_max[a]);
   }
   std::uint8_t cell = 0;
-  const int lim[3] = {0, 0, 0};
+  const int lim[3] = { 0, 0, 0 };
   detail::TriangleRasterizer(bounds, safe, &cell).rasterize(triangle, lim, lim);
   return cell != 0;
 }

@@ -2,17 +2,16 @@
 // The SDF tests' fixture: files written into a fresh folder, worlds around a few models, and the
 // check that a load fails with a one-line ModelLoadError naming the file and the reason.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <string>
+
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core::test
 {

@@ -1,10 +1,7 @@
 // map_builder_cli end to end: runs the built binary (found next to this test binary) on a box
 // written here, whose cells are worked out by hand, and on bad command lines.
 
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,6 +14,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "test_helpers.h"
 
 namespace
 {
@@ -50,7 +49,10 @@ const char* const BOX_OBJ =
 // are occupied and the 2D map has the 6 cells i = 1..3, j = 1..2.
 const std::vector<std::string> GRID = { "--grid", "-1", "-1", "0", "0.5", "6", "4", "2", "1" };
 
-bool boxCell(int i, int j, int k) { return i >= 1 && i <= 3 && j >= 1 && j <= 2 && k >= 1 && k <= 2; }
+bool boxCell(int i, int j, int k)
+{
+  return i >= 1 && i <= 3 && j >= 1 && j <= 2 && k >= 1 && k <= 2;
+}
 
 class Cli : public ::testing::Test
 {
@@ -238,18 +240,21 @@ TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
 {
   const std::string plain_file = dir_ + "/plain";
   std::ofstream(plain_file) << "x";
-  auto with = [&](std::vector<std::string> base, std::initializer_list<std::string> extra) {
+  auto with = [&](std::vector<std::string> base, std::initializer_list<std::string> extra)
+  {
     base.insert(base.end(), extra);
     return base;
   };
   // --model FILE, the box grid, then `rest`.
-  auto modelArgs = [&](const std::string& model, std::initializer_list<std::string> rest) {
+  auto modelArgs = [&](const std::string& model, std::initializer_list<std::string> rest)
+  {
     std::vector<std::string> args = { "--model", model };
     args.insert(args.end(), GRID.begin(), GRID.end());
     args.insert(args.end(), rest);
     return args;
   };
-  auto grid = [&](std::initializer_list<std::string> values) {
+  auto grid = [&](std::initializer_list<std::string> values)
+  {
     std::vector<std::string> args = { "--model", model_, "--grid" };
     args.insert(args.end(), values);
     args.insert(args.end(), { "--out", dir_ + "/maps" });
@@ -272,23 +277,31 @@ TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
     { with(boxArgs(), { "--model-pose", "0", "0", "0", "0", "pi", "0" }), 2, { "pitch", "pi" } },
     { with(boxArgs(), { "--max-cells", "71" }), 2, { "max_cells", "71" } },
     { with(boxArgs(), { "--max-dense-cells", "0" }), 2, { "--max-dense-cells", "0" } },
-    { with(boxArgs(), { "--max-dense-cells", "47", "--fill-interior" }), 2, { "max_dense_cells = 47", "fill_interior" } },
+    { with(boxArgs(), { "--max-dense-cells", "47", "--fill-interior" }),
+      2,
+      { "max_dense_cells = 47", "fill_interior" } },
     { with(boxArgs(), { "--basename", ".." }), 2, { "basename", "\"..\"" } },
     { with(boxArgs(), { "--basename", "a/b" }), 2, { "basename", "a/b" } },
     { with(boxArgs(), { "--quiet", "--quiet" }), 2, { "--quiet" } },
     { with(boxArgs(), { "--fit", "0.5" }), 2, { "--grid", "--fit", "not both" } },
     { with(boxArgs(), { "--margin", "0.5" }), 2, { "--margin", "--fit" } },
     { { "--model", model_, "--fit", "0", "--out", dir_ + "/maps" }, 2, { "grid_size = 0" } },
-    { { "--model", model_, "--fit", "0.5", "--z-range", "1", "--out", dir_ + "/maps" }, 2, { "--z-range", "2 values" } },
-    { { "--model", model_, "--fit", "0.5", "--origin-z", "0.2", "--out", dir_ + "/maps" }, 2,
+    { { "--model", model_, "--fit", "0.5", "--z-range", "1", "--out", dir_ + "/maps" },
+      2,
+      { "--z-range", "2 values" } },
+    { { "--model", model_, "--fit", "0.5", "--origin-z", "0.2", "--out", dir_ + "/maps" },
+      2,
       { "origin_z = 0.2", "not a multiple of grid_size 0.5" } },
     // assimp reads OBJ coordinates as float: x [-0.4f, 0.6f] is [-0.40000000596, 0.60000002384].
     // 1/16 m: x from -0.4375 (17 columns), y from -0.25 (9 rows), z from 0.0625 (9 layers). At
     // 0.1 m the float bounds lie just outside the lattice (12 x 7 x 6); from g = 0.6f / 6 =
     // 0.1000000040 on, 10 x 5 x 6 = 300 cells (4 g, 2 g, 0 below; 6 g, 3 g, 6 g above), so 0.101.
-    { { "--model", model_, "--fit", "0.0625", "--max-cells", "300", "--out", dir_ + "/maps" }, 2,
-      { "17 x 9 x 9 = 1377 cells", "max_cells = 300", "the finest grid_size that fits is 0.101 (10 x 5 x 6 = 300 cells)" } },
-    { { "--model", model_, "--fit", "0.1", "--max-cells", "300", "--out", dir_ + "/maps" }, 2,
+    { { "--model", model_, "--fit", "0.0625", "--max-cells", "300", "--out", dir_ + "/maps" },
+      2,
+      { "17 x 9 x 9 = 1377 cells", "max_cells = 300",
+        "the finest grid_size that fits is 0.101 (10 x 5 x 6 = 300 cells)" } },
+    { { "--model", model_, "--fit", "0.1", "--max-cells", "300", "--out", dir_ + "/maps" },
+      2,
       { "12 x 7 x 6 = 504 cells" } },
     { modelArgs(dir_ + "/missing.obj", { "--out", dir_ + "/maps" }), 1, { dir_ + "/missing.obj" } },
     { modelArgs(std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/garbage.stl", { "--out", dir_ + "/maps" }),
@@ -318,7 +331,6 @@ TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
   EXPECT_EQ(readBytes(plain_file), "x");
 }
 
-
 TEST_F(Cli, GazeboWorldFromAPlainShellCountsListsOrRefusesItsWarnings)
 {
   // Only ROS_PACKAGE_PATH is set (the folder holding the fixture world package) and HOME is
@@ -328,8 +340,10 @@ TEST_F(Cli, GazeboWorldFromAPlainShellCountsListsOrRefusesItsWarnings)
   const std::string plain = "env -i PATH=/usr/bin:/bin HOME=" + shellQuote(home.path()) + " ROS_PACKAGE_PATH=" +
                             shellQuote(std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/gazebo");
   // Grid: x cells [-2.47 + 0.5 i, ...] for i < 10, y cells [-0.97 + 0.5 j, ...] for j < 4, z [0.01, 1.01].
-  const std::vector<std::string> args = { "--model", "worlds/wrong_case.world", "--grid", "-2.47", "-0.97", "0.01",
-                                          "0.5", "10", "4", "2", "0", "--out", dir_ + "/gazebo" };
+  const std::vector<std::string> args = {
+    "--model", "worlds/wrong_case.world", "--grid", "-2.47", "-0.97", "0.01", "0.5", "10", "4", "2", "0",
+    "--out",   dir_ + "/gazebo"
+  };
   CliRun counted = run(args, plain);
   ASSERT_EQ(counted.status, 0) << counted.err;
   // The crate [1.5, 2.5] x [-0.5, 0.5] x [0, 1] occupies columns 7..9 and rows 0..2: 9 cells. The
@@ -363,8 +377,8 @@ TEST_F(Cli, SdformatFaultsGazeboToleratesAreCountedListedOrRefused)
   const std::string world = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/sdf/tolerance/invalid_inertia.world";
   // Grid: x cells [-0.27 + 0.5 i, ...] (i = 0..4 overlap [0, 2]), y cells [1.03 + 0.5 j, ...]
   // (j = 0..2 overlap [1.5, 2.5]), one z layer [0.01, 0.51] holding the top face: 15 of 24 cells.
-  const std::vector<std::string> grid = { "--model", world, "--grid", "-0.27", "1.03", "0.01", "0.5", "6", "4",
-                                          "1",       "0",   "--out",  dir_ + "/inertia" };
+  const std::vector<std::string> grid = { "--model", world, "--grid", "-0.27", "1.03",  "0.01",           "0.5",
+                                          "6",       "4",   "1",      "0",     "--out", dir_ + "/inertia" };
   const CliRun built = run(grid);
   ASSERT_EQ(built.status, 0) << built.err;
   EXPECT_NE(built.out.find("2D 15 of 24 cells"), std::string::npos) << built.out;

@@ -1,12 +1,6 @@
 // COLLADA text that Gazebo 11 reads and assimp 5.2 refuses (src/loaders/mesh/internal/collada_leniency.h):
 // each rule on a cube written both ways, and every COLLADA file of the repository left untouched.
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/util/errors.h"
-
-#include "loaders/mesh/internal/collada_leniency.h"
-
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <filesystem>
@@ -14,6 +8,10 @@
 #include <iterator>
 #include <string>
 #include <vector>
+
+#include "loaders/mesh/internal/collada_leniency.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {
@@ -24,9 +22,9 @@ namespace fs = std::filesystem;
 /// The slots of the cube document below that each rule's variant fills differently.
 struct ColladaSlots
 {
-  std::string images;     ///< the content of <library_images>
+  std::string images;  ///< the content of <library_images>
   std::string color = "<color>0.3 0.3 0.3 1</color>";
-  std::string vertices_comment;  ///< text before the <input> of <vertices>
+  std::string vertices_comment;                 ///< text before the <input> of <vertices>
   std::string second_node_name = "Camera_002";  ///< the second camera node's name
 };
 
@@ -37,14 +35,16 @@ std::string cubeDocument(const ColladaSlots& s)
 <COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
   <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
   <library_cameras><camera id="cam"><optics><technique_common><perspective><yfov>40</yfov><aspect_ratio>1.5</aspect_ratio><znear>0.1</znear><zfar>100</zfar></perspective></technique_common></optics></camera></library_cameras>
-  <library_images>)" + s.images + R"(</library_images>
+  <library_images>)" +
+         s.images + R"(</library_images>
   <library_effects><effect id="grey"><profile_COMMON><technique sid="common"><lambert><diffuse>)" +
          s.color + R"(</diffuse></lambert></technique></profile_COMMON></effect></library_effects>
   <library_materials><material id="grey-material"><instance_effect url="#grey"/></material></library_materials>
   <library_geometries><geometry id="cube"><mesh>
     <source id="cube-positions"><float_array id="cube-positions-array" count="24">0 0 0 1 0 0 1 1 0 0 1 0 0 0 1 1 0 1 1 1 1 0 1 1</float_array>
       <technique_common><accessor source="#cube-positions-array" count="8" stride="3"><param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
-    <vertices id="cube-vertices">)" + s.vertices_comment + R"(
+    <vertices id="cube-vertices">)" +
+         s.vertices_comment + R"(
       <input semantic="POSITION" source="#cube-positions"/>
     </vertices>
     <triangles material="grey-material" count="12"><input semantic="VERTEX" source="#cube-vertices" offset="0"/>
@@ -53,7 +53,8 @@ std::string cubeDocument(const ColladaSlots& s)
   <library_visual_scenes><visual_scene id="scene">
     <node id="cube-node" name="cube"><translate>2 0 0</translate><instance_geometry url="#cube"><bind_material><technique_common><instance_material symbol="grey-material" target="#grey-material"/></technique_common></bind_material></instance_geometry></node>
     <node id="camera-1" name="Camera_001"><instance_camera url="#cam"/></node>
-    <node id="camera-2" name=")" + s.second_node_name + R"("><instance_camera url="#cam"/></node>
+    <node id="camera-2" name=")" +
+         s.second_node_name + R"("><instance_camera url="#cam"/></node>
   </visual_scene></library_visual_scenes>
   <scene><instance_visual_scene url="#scene"/></scene>
 </COLLADA>
@@ -100,7 +101,7 @@ protected:
     for (std::size_t t = 0; t < 12; ++t)
       for (int v = 0; v < 3; ++v)
         EXPECT_EQ(a.mesh.triangles[t][v], b.mesh.triangles[t][v]) << "triangle " << t << " vertex " << v;
-    EXPECT_TRUE(a.warnings.empty());  // Gazebo reads the file without a word: so does map_builder
+    EXPECT_TRUE(a.warnings.empty());                   // Gazebo reads the file without a word: so does map_builder
     EXPECT_DOUBLE_EQ(a.mesh.bounds().min().x(), 2.0);  // the node's translate applies as before
   }
 

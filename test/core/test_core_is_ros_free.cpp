@@ -37,8 +37,8 @@ const std::regex ROS_INCLUDE(
     R"(#\s*include\s*[<"](ros/|nodelet/|pluginlib/|roscpp|rosconsole|[a-z_]+_msgs/|map_builder/[A-Z]))");
 
 /// The stage folders of the ROS-free core (everything but src/ros, src/nodes and the ROS headers).
-const std::vector<std::string> CORE_STAGES = { "geometry", "loaders", "voxel", "reference", "octomap",
-                                               "build", "io", "util" };
+const std::vector<std::string> CORE_STAGES = { "geometry", "loaders", "voxel", "reference",
+                                               "octomap",  "build",   "io",    "util" };
 /// The stages of the map_builder_maps library.
 const std::vector<std::string> MAPS_STAGES = { "geometry", "voxel", "octomap", "build", "io", "util" };
 
@@ -83,7 +83,8 @@ TEST(CoreIsRosFree, MapsLibraryIncludesNoLoaderOrFcl)
 {
   // map_builder_maps links Eigen, OctoMap and zlib only: no parser, no FCL, no loader header.
   const std::regex loader(
-      R"(#\s*include\s*[<"](fcl/|assimp/|Inventor/|sdf/|urdf|gdal|FreeImage|tinyxml|console_bridge|map_builder/loaders/|map_builder/reference/|loaders/|reference/))");
+      R"(#\s*include\s*[<"](fcl/|assimp/|Inventor/|sdf/|urdf|gdal|FreeImage|tinyxml|console_bridge|)"
+      R"(map_builder/loaders/|map_builder/reference/|loaders/|reference/))");
   std::size_t files = 0;
   for (const fs::path& folder : coreFolders(MAPS_STAGES))
     if (fs::exists(folder))

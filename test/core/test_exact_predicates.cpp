@@ -1,13 +1,13 @@
 // Exact orientation predicates. Every expected sign is derived by hand in the comment next to it, or computed
 // with 128-bit integer arithmetic on inputs that are exact multiples of a power of two.
 
-#include "geometry/internal/exact_predicates.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
 #include <random>
+
+#include "geometry/internal/exact_predicates.h"
 
 namespace map_builder::core
 {
@@ -77,19 +77,19 @@ TEST(ExactPredicates, Orient2dWhereNaiveDoubleGetsTheSignWrong)
 // zero z, so the normal is (0, 0, orient2d(p, q, r)) and orient3d = orient2d(p, q, r) * (d_z - a_z): sign(j - i).
 TEST(ExactPredicates, Orient3dWhereNaiveDoubleGetsTheSignWrong)
 {
-  const double b[3] = {12, 12, 0}, c[3] = {24, 24, 0}, d[3] = {0.3, 0.7, 1};
-  const double a_wrong[3] = {0.5 + 41 * ULP_HALF, 0.5 + 48 * ULP_HALF, 0};
+  const double b[3] = { 12, 12, 0 }, c[3] = { 24, 24, 0 }, d[3] = { 0.3, 0.7, 1 };
+  const double a_wrong[3] = { 0.5 + 41 * ULP_HALF, 0.5 + 48 * ULP_HALF, 0 };
   ASSERT_LT(naiveOrient3d(a_wrong, b, c, d), 0.0);
   EXPECT_EQ(orient3d(a_wrong, b, c, d), 1);
   for (int i = 0; i < 64; ++i)
   {
     for (int j = 0; j < 64; ++j)
     {
-      const double a[3] = {0.5 + i * ULP_HALF, 0.5 + j * ULP_HALF, 0};
+      const double a[3] = { 0.5 + i * ULP_HALF, 0.5 + j * ULP_HALF, 0 };
       const int expected = (j > i) - (j < i);
       ASSERT_EQ(orient3d(a, b, c, d), expected) << i << " " << j;
       ASSERT_EQ(orient3dExact(a, b, c, d), expected) << i << " " << j;
-      ASSERT_EQ(orient3d(b, c, a, d), expected);  // cyclic
+      ASSERT_EQ(orient3d(b, c, a, d), expected);   // cyclic
       ASSERT_EQ(orient3d(b, a, c, d), -expected);  // odd permutation
     }
   }
@@ -113,7 +113,7 @@ TEST(ExactPredicates, Orient2dExactZeroWithDecimalCoordinates)
 // doubles give a non-zero value.
 TEST(ExactPredicates, Orient3dExactZeroForCoplanarDecimalPoints)
 {
-  const double a[3] = {3.0, 3.4, 1.9}, b[3] = {3.5, 2.2, 1.5}, c[3] = {0.5, 3.8, 1.9}, d[3] = {1.0, 2.6, 1.5};
+  const double a[3] = { 3.0, 3.4, 1.9 }, b[3] = { 3.5, 2.2, 1.5 }, c[3] = { 0.5, 3.8, 1.9 }, d[3] = { 1.0, 2.6, 1.5 };
   for (int i = 0; i < 3; ++i)
   {
     // All values lie in [0.5, 4): multiples of 2^-53, so scaling by 2^53 gives exact integers.
@@ -125,7 +125,7 @@ TEST(ExactPredicates, Orient3dExactZeroForCoplanarDecimalPoints)
   EXPECT_EQ(orient3dExact(a, b, c, d), 0);
   EXPECT_EQ(orient3d(d, a, b, c), 0);
   // d_z moved by delta: orient = n_z * delta with n_z = (b-a)_x (c-a)_y - (b-a)_y (c-a)_x = 0.5*0.4 - 1.2*2.5 < 0.
-  const double d_up[3] = {1.0, 2.6, std::nextafter(1.5, 2.0)}, d_down[3] = {1.0, 2.6, std::nextafter(1.5, 1.0)};
+  const double d_up[3] = { 1.0, 2.6, std::nextafter(1.5, 2.0) }, d_down[3] = { 1.0, 2.6, std::nextafter(1.5, 1.0) };
   EXPECT_EQ(orient3d(a, b, c, d_up), -1);
   EXPECT_EQ(orient3d(a, b, c, d_down), 1);
 }
@@ -134,17 +134,17 @@ TEST(ExactPredicates, Orient3dExactZeroForCoplanarDecimalPoints)
 // and multiplies the determinant by a positive factor, so the signs above carry over.
 TEST(ExactPredicates, TinyHugeAndDenormalCoordinates)
 {
-  for (int e : {-1000, -700, 600, 900})
+  for (int e : { -1000, -700, 600, 900 })
   {
     const double s = std::ldexp(1.0, e);
     const double pu = (0.5 + 41 * ULP_HALF) * s, pw = (0.5 + 48 * ULP_HALF) * s;
     EXPECT_EQ(orient2d(pu, pw, 12 * s, 12 * s, 24 * s, 24 * s), 1) << e;
     EXPECT_EQ(orient2d(pw, pu, 12 * s, 12 * s, 24 * s, 24 * s), -1) << e;
     EXPECT_EQ(orient2d(0.1 * s, 0.2 * s, 0.3 * s, 0.6 * s, 0.7 * s, 1.4 * s), 0) << e;
-    const double a[3] = {3.0 * s, 3.4 * s, 1.9 * s}, b[3] = {3.5 * s, 2.2 * s, 1.5 * s};
-    const double c[3] = {0.5 * s, 3.8 * s, 1.9 * s}, d[3] = {1.0 * s, 2.6 * s, 1.5 * s};
+    const double a[3] = { 3.0 * s, 3.4 * s, 1.9 * s }, b[3] = { 3.5 * s, 2.2 * s, 1.5 * s };
+    const double c[3] = { 0.5 * s, 3.8 * s, 1.9 * s }, d[3] = { 1.0 * s, 2.6 * s, 1.5 * s };
     EXPECT_EQ(orient3d(a, b, c, d), 0) << e;
-    const double d_up[3] = {1.0 * s, 2.6 * s, std::nextafter(1.5 * s, 2.0 * s)};
+    const double d_up[3] = { 1.0 * s, 2.6 * s, std::nextafter(1.5 * s, 2.0 * s) };
     EXPECT_EQ(orient3d(a, b, c, d_up), -1) << e;
   }
   // Mixed magnitudes: p = 0, q = (1, m), x = (2, 2m) is collinear (x = 2q); x = (2, 3m) gives 1*3m - m*2 = m > 0.
@@ -154,8 +154,8 @@ TEST(ExactPredicates, TinyHugeAndDenormalCoordinates)
   EXPECT_EQ(orient2d(0, 0, 1, m, 2, m), -1);
   EXPECT_EQ(orient2d(0, 0, 1e250, 1e-250, 2e250, 2e-250), 0);
   // Triangle in z = 0 with normal +z: a point m above it is positive, m below negative.
-  const double o[3] = {0, 0, 0}, ex[3] = {1, 0, 0}, ey[3] = {0, 1, 0};
-  const double above[3] = {0.3, 0.2, m}, below[3] = {0.3, 0.2, -m}, on[3] = {1e300, -1e300, 0};
+  const double o[3] = { 0, 0, 0 }, ex[3] = { 1, 0, 0 }, ey[3] = { 0, 1, 0 };
+  const double above[3] = { 0.3, 0.2, m }, below[3] = { 0.3, 0.2, -m }, on[3] = { 1e300, -1e300, 0 };
   EXPECT_EQ(orient3d(o, ex, ey, above), 1);
   EXPECT_EQ(orient3d(o, ex, ey, below), -1);
   EXPECT_EQ(orient3d(o, ex, ey, on), 0);

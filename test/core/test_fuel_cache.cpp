@@ -4,10 +4,6 @@
 // used (file and function in github.com/gazebosim/gz-fuel-tools, branches ign-fuel-tools4 to
 // gz-fuel-tools11; see src/loaders/gazebo/internal/fuel_cache.h).
 
-#include "map_builder/util/errors.h"
-
-#include "loaders/gazebo/internal/fuel_cache.h"
-
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -18,13 +14,16 @@
 #include <string>
 #include <vector>
 
+#include "loaders/gazebo/internal/fuel_cache.h"
+#include "map_builder/util/errors.h"
+
 namespace map_builder::core
 {
 namespace
 {
 namespace fs = std::filesystem;
-using detail::FuelUri;
 using detail::fuelCacheRoots;
+using detail::FuelUri;
 using detail::parseFuelUri;
 using detail::resolveFuelUri;
 
@@ -62,11 +61,12 @@ protected:
                         const std::string& name, const std::string& version)
   {
     const fs::path dir = root / host / owner / "models" / name / version;
-    write(dir / "model.config", "<?xml version=\"1.0\"?>\n<model><name>" + name +
-                                    "</name><sdf version=\"1.6\">model.sdf</sdf></model>\n");
+    write(dir / "model.config",
+          "<?xml version=\"1.0\"?>\n<model><name>" + name + "</name><sdf version=\"1.6\">model.sdf</sdf></model>\n");
     write(dir / "model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"><model name=\"" + name +
                                  "\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry>"
-                                 "<mesh><uri>https://" + host + "/1.0/" + owner + "/models/" + name + "/" + version +
+                                 "<mesh><uri>https://" +
+                                 host + "/1.0/" + owner + "/models/" + name + "/" + version +
                                  "/files/meshes/body.obj</uri></mesh></geometry></collision></link></model></sdf>\n");
     write(dir / "meshes" / "body.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     return dir;
@@ -75,7 +75,8 @@ protected:
   /// An environment of `values` only.
   static detail::EnvironmentGetter environment(const std::map<std::string, std::string>& values)
   {
-    return [values](const std::string& name) -> std::optional<std::string> {
+    return [values](const std::string& name) -> std::optional<std::string>
+    {
       const auto found = values.find(name);
       return found == values.end() ? std::nullopt : std::optional<std::string>(found->second);
     };
@@ -211,16 +212,16 @@ TEST_F(FuelCache, CacheRootsFollowTheEnvironment)
   EXPECT_EQ(fuelCacheRoots(environment({ { "HOME", home }, { "IGN_FUEL_CACHE_PATH", ign_env.string() } })),
             (Roots{ ign_env, gz_root_ }));
   EXPECT_EQ(fuelCacheRoots(environment({ { "HOME", home },
-                                          { "GZ_FUEL_CACHE_PATH", gz_env.string() },
-                                          { "IGN_FUEL_CACHE_PATH", ign_env.string() } })),
+                                         { "GZ_FUEL_CACHE_PATH", gz_env.string() },
+                                         { "IGN_FUEL_CACHE_PATH", ign_env.string() } })),
             (Roots{ gz_env, ign_env }));
   // gz-common env(): an empty value is unset. ClientConfig(): a value naming no folder is an
   // error and the default stays.
   EXPECT_EQ(fuelCacheRoots(environment({ { "HOME", home }, { "GZ_FUEL_CACHE_PATH", "" } })),
             (Roots{ gz_root_, ign_root_ }));
   EXPECT_EQ(fuelCacheRoots(environment({ { "HOME", home },
-                                          { "GZ_FUEL_CACHE_PATH", (dir_ / "none").string() },
-                                          { "IGN_FUEL_CACHE_PATH", (dir_ / "none").string() } })),
+                                         { "GZ_FUEL_CACHE_PATH", (dir_ / "none").string() },
+                                         { "IGN_FUEL_CACHE_PATH", (dir_ / "none").string() } })),
             (Roots{ gz_root_, ign_root_ }));
   // Without HOME gz-fuel-tools would use the working directory; map_builder never does.
   EXPECT_EQ(fuelCacheRoots(environment({})), Roots{});
@@ -228,8 +229,10 @@ TEST_F(FuelCache, CacheRootsFollowTheEnvironment)
 
   // ClientConfig() reads ~/.gz/fuel/config.yaml; LoadConfig(): its cache path replaces the
   // default unless GZ_FUEL_CACHE_PATH is set.
-  write(gz_root_ / "config.yaml", "---\n# The list of servers.\nservers:\n  -\n    url: https://fuel.gazebosim.org\n\n"
-                                   "cache:\n  path: " + (dir_ / "configured").string() + "\n");
+  write(gz_root_ / "config.yaml",
+        "---\n# The list of servers.\nservers:\n  -\n    url: https://fuel.gazebosim.org\n\n"
+        "cache:\n  path: " +
+            (dir_ / "configured").string() + "\n");
   EXPECT_EQ(fuelCacheRoots(environment({ { "HOME", home } })), (Roots{ dir_ / "configured", ign_root_ }));
   EXPECT_EQ(fuelCacheRoots(environment({ { "HOME", home }, { "GZ_FUEL_CACHE_PATH", gz_env.string() } })),
             (Roots{ gz_env, ign_root_ }));
@@ -396,12 +399,13 @@ TEST_F(FuelCache, NonFuelUriIsUntouched)
 
 TEST_F(FuelCache, MissingModelMessage)
 {
-  const std::string expected = "not in the Fuel cache: looked for fuel.gazebosim.org/openrobotics/models/ambulance/"
-                               "<highest version> in " +
-                               gz_root_.string() + ", " + ign_root_.string() +
-                               "; nothing is downloaded: `gz fuel download -u "
-                               "\"https://fuel.gazebosim.org/1.0/OpenRobotics/models/Ambulance\"` (`ign fuel download` "
-                               "with Ignition) downloads it";
+  const std::string expected =
+      "not in the Fuel cache: looked for fuel.gazebosim.org/openrobotics/models/ambulance/"
+      "<highest version> in " +
+      gz_root_.string() + ", " + ign_root_.string() +
+      "; nothing is downloaded: `gz fuel download -u "
+      "\"https://fuel.gazebosim.org/1.0/OpenRobotics/models/Ambulance\"` (`ign fuel download` "
+      "with Ignition) downloads it";
   EXPECT_EQ(resolveFuelUri(AMBULANCE, bothRoots()).reason, expected);
   try
   {

@@ -1,8 +1,6 @@
 // Replays the fuzzing seed corpus and every stored crashing input (test/fuzz/corpus/<target>/ and
 // test/fuzz/regressions/<target>/) through the fuzz targets' entry points: each input must be
 // handled as the contract says (decoded, or refused with a typed error naming the input).
-#include "../fuzz/fuzz_targets.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +9,8 @@
 #include <iterator>
 #include <string>
 #include <vector>
+
+#include "../fuzz/fuzz_targets.h"
 
 // Both parsers leak on some malformed input: Coin3D the field instances of a PROTO declaration
 // whose file fails to parse later, assimp's OBJ importer the mesh it was building when it throws.
@@ -77,17 +77,16 @@ TEST(FuzzRegressions, ArchiveEntryPointAcceptsAValidArchiveAndRefusesACorruptOne
 {
   // "m\0", 2024-01-02 03:04:05, origin 0 0 0, size 1.0, 1 x 1 x (1 + 0) cells, probability 0.5.
   std::vector<std::uint8_t> bytes = { 'm', 0, 0xe8, 0x07, 1, 0, 2, 0, 3, 0, 4, 0, 5, 0 };
-  bytes.insert(bytes.end(), 24, 0);                                   // origin_x, origin_y, origin_z
-  const std::uint8_t one[] = { 0, 0, 0, 0, 0, 0, 0xf0, 0x3f };        // 1.0
-  const std::uint8_t half[] = { 0, 0, 0, 0, 0, 0, 0xe0, 0x3f };       // 0.5
+  bytes.insert(bytes.end(), 24, 0);                              // origin_x, origin_y, origin_z
+  const std::uint8_t one[] = { 0, 0, 0, 0, 0, 0, 0xf0, 0x3f };   // 1.0
+  const std::uint8_t half[] = { 0, 0, 0, 0, 0, 0, 0xe0, 0x3f };  // 0.5
   bytes.insert(bytes.end(), one, one + 8);
   for (std::uint8_t count : { 1, 0, 1, 0, 1, 0, 0, 0 })
     bytes.push_back(count);
   bytes.insert(bytes.end(), half, half + 8);
   ASSERT_EQ(bytes.size(), 2u + 12u + 32u + 8u + 8u);
   EXPECT_EQ(runArchiveReader(bytes.data(), bytes.size()), "");
-  const core::ProbabilityArchive decoded =
-      core::decodeArchive(std::string(bytes.begin(), bytes.end()), "hand-made");
+  const core::ProbabilityArchive decoded = core::decodeArchive(std::string(bytes.begin(), bytes.end()), "hand-made");
   EXPECT_EQ(decoded.model_name, "m");
   EXPECT_EQ(decoded.probability, std::vector<double>{ 0.5 });
   bytes.back() = 0x7f;  // 0.5 -> NaN: refused, and the entry point is still content
@@ -107,7 +106,6 @@ TEST(FuzzRegressions, ModelEntryPointPicksTheExtensionFromTheFirstByte)
   EXPECT_FALSE(fs::exists(scratchDirectory() + "/input.obj"));
 }
 
-
 // Found while testing hostile models: Coin3D followed these until the stack overflowed or forever.
 class VrmlReferenceGuard : public ::testing::Test
 {
@@ -117,10 +115,7 @@ protected:
     dir_ = fs::path(scratchDirectory()) / "vrml_guard";
     fs::create_directories(dir_);
   }
-  void TearDown() override
-  {
-    fs::remove_all(dir_);
-  }
+  void TearDown() override { fs::remove_all(dir_); }
   std::string write(const std::string& name, const std::string& body)
   {
     const std::string path = (dir_ / name).string();
@@ -192,10 +187,11 @@ TEST_F(VrmlReferenceGuard, MissingNestedInlineIsAnError)
 TEST_F(VrmlReferenceGuard, DeepButFiniteNestingLoadsAndRunawayNestingIsRefused)
 {
   // Each level a Box (12 triangles) and an Inline of the next; the last level only a Box.
-  auto chain = [this](const std::string& prefix, int levels) {
+  auto chain = [this](const std::string& prefix, int levels)
+  {
     for (int i = 0; i < levels; ++i)
-      write(prefix + std::to_string(i) + ".wrl", "Shape { geometry Box { } }\nInline { url \"" + prefix +
-                                                     std::to_string(i + 1) + ".wrl\" }\n");
+      write(prefix + std::to_string(i) + ".wrl",
+            "Shape { geometry Box { } }\nInline { url \"" + prefix + std::to_string(i + 1) + ".wrl\" }\n");
     write(prefix + std::to_string(levels) + ".wrl", "Shape { geometry Box { } }\n");
     return (dir_ / (prefix + "0.wrl")).string();
   };

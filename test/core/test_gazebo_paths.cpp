@@ -4,13 +4,6 @@
 // an empty folder (no Gazebo model database), as in a plain shell on a machine without Gazebo.
 // Expected geometry is worked out from the fixtures' numbers, written in their comments.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-
-#include "loaders/gazebo/internal/gazebo_paths.h"
-#include "sdf_test_helpers.h"
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -21,6 +14,12 @@
 #include <map>
 #include <optional>
 #include <string>
+
+#include "loaders/gazebo/internal/gazebo_paths.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "sdf_test_helpers.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -89,10 +88,14 @@ void writeBoxModel(const std::string& parent, const std::string& name, double si
   const std::string s = std::to_string(size);
   write(parent + "/" + name + "/model.config",
         "<?xml version=\"1.0\"?><model><name>" + name + "</name><sdf version=\"1.6\">model.sdf</sdf></model>");
-  write(parent + "/" + name + "/model.sdf",
-        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><model name=\"" + name + "\"><static>true</static>"
-        "<link name=\"link\"><pose>0 0 " + std::to_string(size / 2) + " 0 0 0</pose><collision name=\"c\">"
-        "<geometry><box><size>" + s + " " + s + " " + s + "</size></box></geometry></collision></link></model></sdf>");
+  write(parent + "/" + name + "/model.sdf", "<?xml version=\"1.0\"?><sdf version=\"1.6\"><model name=\"" + name +
+                                                "\"><static>true</static>"
+                                                "<link name=\"link\"><pose>0 0 " +
+                                                std::to_string(size / 2) +
+                                                " 0 0 0</pose><collision name=\"c\">"
+                                                "<geometry><box><size>" +
+                                                s + " " + s + " " + s +
+                                                "</size></box></geometry></collision></link></model></sdf>");
 }
 
 class GazeboPathsTest : public ::testing::Test
@@ -101,10 +104,11 @@ protected:
   /// The plain shell: only ROS_PACKAGE_PATH (the folder holding the fixture package), an empty HOME.
   std::map<std::string, std::optional<std::string>> plainShell(const std::string& ros_package_path = GAZEBO_DATA)
   {
-    return { { "ROS_PACKAGE_PATH", ros_package_path }, { "HOME", home_.path() },
-             { "GAZEBO_MODEL_PATH", std::nullopt },   { "GAZEBO_RESOURCE_PATH", std::nullopt },
-             { "SDF_PATH", std::nullopt },            { "GZ_FUEL_CACHE_PATH", std::nullopt },
-             { "IGN_FUEL_CACHE_PATH", std::nullopt } };
+    return {
+      { "ROS_PACKAGE_PATH", ros_package_path }, { "HOME", home_.path() },     { "GAZEBO_MODEL_PATH", std::nullopt },
+      { "GAZEBO_RESOURCE_PATH", std::nullopt }, { "SDF_PATH", std::nullopt }, { "GZ_FUEL_CACHE_PATH", std::nullopt },
+      { "IGN_FUEL_CACHE_PATH", std::nullopt }
+    };
   }
   const test::TempDir home_{ "map_builder_empty_home" };
   const test::TempDir temp_{ "map_builder_gazebo_paths" };
@@ -130,7 +134,8 @@ TEST_F(GazeboPathsTest, PackageExportsAreReadAsRospackPluginsListsThem)
   write(dir_ + "/ws/src/folder_name/inner/package.xml", "<package format=\"2\"><name>inner</name></package>");
   write(dir_ + "/ws/src/ignored/package.xml", "<package format=\"2\"><name>ignored</name></package>");
   write(dir_ + "/ws/src/CATKIN_IGNORE_parent/CATKIN_IGNORE", "");
-  write(dir_ + "/ws/src/CATKIN_IGNORE_parent/hidden/package.xml", "<package format=\"2\"><name>hidden</name></package>");
+  write(dir_ + "/ws/src/CATKIN_IGNORE_parent/hidden/package.xml",
+        "<package format=\"2\"><name>hidden</name></package>");
   write(dir_ + "/ws/src/ignored/CATKIN_IGNORE", "");
   const auto crawled = detail::rosPackages(dir_ + "/ws");
   ASSERT_EQ(crawled->by_name.size(), 1u);
@@ -159,8 +164,8 @@ TEST_F(GazeboPathsTest, SearchOrderIsGazebosThenMapBuildersAdditions)
         expected_models.push_back((entry.path() / "models").string());
     }
   }
-  for (const std::string& dir : std::vector<std::string>{ dir_ + "/m1", dir_ + "/m2", PACKAGE_DIR + "/models", dir_ + "/s1", dir_ + "/world",
-                                  detail::standInModelDir() })
+  for (const std::string& dir : std::vector<std::string>{ dir_ + "/m1", dir_ + "/m2", PACKAGE_DIR + "/models",
+                                                          dir_ + "/s1", dir_ + "/world", detail::standInModelDir() })
     expected_models.push_back(dir);
   expected_resources.push_back(dir_ + "/r1");
   expected_resources.push_back(PACKAGE_DIR);
@@ -203,8 +208,9 @@ TEST_F(GazeboPathsTest, FuelIncludesAndTheirMeshesComeFromTheFuelCache)
   ScopedEnvironment environment(plainShell(""));
   const std::string crate = home_.path() + "/.gz/fuel/fuel.gazebosim.org/openrobotics/models/crate/";
   writeBoxModel(crate, "1", 5.0);
-  write(crate + "2/model.config", "<?xml version=\"1.0\"?><model><name>Crate</name><sdf version=\"1.6\">model.sdf</sdf>"
-                                  "</model>");
+  write(crate + "2/model.config",
+        "<?xml version=\"1.0\"?><model><name>Crate</name><sdf version=\"1.6\">model.sdf</sdf>"
+        "</model>");
   write(crate + "2/model.sdf",
         "<?xml version=\"1.0\"?><sdf version=\"1.6\"><model name=\"crate\"><static>true</static>"
         "<link name=\"link\"><collision name=\"c\"><geometry><mesh><uri>"
@@ -212,15 +218,17 @@ TEST_F(GazeboPathsTest, FuelIncludesAndTheirMeshesComeFromTheFuelCache)
         "</collision></link><include><uri>https://fuel.ignitionrobotics.org/1.0/OpenRobotics/models/Pallet</uri>"
         "<pose>0 0 1 0 0 0</pose></include></model></sdf>");
   // The unit cube [0, 1]^3: 12 triangles.
-  write(crate + "2/meshes/crate.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
-                                      "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
-                                      "f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+  write(crate + "2/meshes/crate.obj",
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+        "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+        "f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
   // Pallet: a 2 m box on z = 0 (12 triangles), z [0, 2] in its frame.
   writeBoxModel(home_.path() + "/.ignition/fuel/fuel.ignitionrobotics.org/openrobotics/models/pallet", "1", 2.0);
   const std::string world = dir_ + "/fuel.world";
-  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include>"
-               "<uri>https://fuel.gazebosim.org/1.0/OpenRobotics/models/Crate</uri><pose>10 0 0 0 0 0</pose>"
-               "</include></world></sdf>");
+  write(world,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include>"
+        "<uri>https://fuel.gazebosim.org/1.0/OpenRobotics/models/Crate</uri><pose>10 0 0 0 0 0</pose>"
+        "</include></world></sdf>");
   const LoadedModel loaded = loadModel(world);
   EXPECT_TRUE(loaded.warnings.empty()) << loaded.warnings.front();
   // The cube at x = 10: [10, 11] x [0, 1] x [0, 1]; the pallet 1 m up at x = 10: [9, 11] x [-1, 1] x [1, 3].
@@ -229,11 +237,13 @@ TEST_F(GazeboPathsTest, FuelIncludesAndTheirMeshesComeFromTheFuelCache)
   EXPECT_EQ(loaded.mesh.bounds().max(), Eigen::Vector3d(11, 1, 3));
 
   // A model not in the cache: refused, naming both cache folders and the download command.
-  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include>"
-               "<uri>https://fuel.gazebosim.org/1.0/OpenRobotics/models/Missing</uri></include></world></sdf>");
+  write(world,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include>"
+        "<uri>https://fuel.gazebosim.org/1.0/OpenRobotics/models/Missing</uri></include></world></sdf>");
   expectLoadError(world, { "<include> uri 'https://fuel.gazebosim.org/1.0/OpenRobotics/models/Missing' cannot be "
                            "resolved (not in the Fuel cache: looked for fuel.gazebosim.org/openrobotics/models/missing/"
-                           "<highest version> in " + home_.path() + "/.gz/fuel, " + home_.path() + "/.ignition/fuel;",
+                           "<highest version> in " +
+                               home_.path() + "/.gz/fuel, " + home_.path() + "/.ignition/fuel;",
                            "`gz fuel download -u \"https://fuel.gazebosim.org/1.0/OpenRobotics/models/Missing\"`" });
 }
 
@@ -241,8 +251,9 @@ TEST_F(GazeboPathsTest, StandInsForSunAndGroundPlaneMatchGazebosModels)
 {
   ScopedEnvironment environment(plainShell(""));
   const std::string world = dir_ + "/w.world";
-  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model://sun</uri>"
-               "</include><include><uri>model://ground_plane</uri></include></world></sdf>");
+  write(world,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model://sun</uri>"
+        "</include><include><uri>model://ground_plane</uri></include></world></sdf>");
   const LoadedModel collision = loadModel(world);
   EXPECT_TRUE(collision.mesh.empty());
   ASSERT_EQ(collision.planes.size(), 1u);
@@ -264,8 +275,9 @@ TEST_F(GazeboPathsTest, AModelOnThePathWinsOverTheStandIn)
   const ScopedEnvironment models({ { "GAZEBO_MODEL_PATH", dir_ + "/models" } });
   writeBoxModel(dir_ + "/models", "ground_plane", 3.0);
   const std::string world = dir_ + "/worlds/w.world";
-  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model://ground_plane"
-               "</uri></include></world></sdf>");
+  write(world,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model://ground_plane"
+        "</uri></include></world></sdf>");
   const LoadedModel loaded = loadModel(world);
   EXPECT_TRUE(loaded.planes.empty());
   EXPECT_EQ(loaded.mesh.bounds().max(), Eigen::Vector3d(1.5, 1.5, 3));
@@ -286,11 +298,11 @@ TEST_F(GazeboPathsTest, WrongCaseMeshIsAWarningAndTheRestIsMapped)
   const std::string& warning = world.warnings[0];
   for (const std::string& fragment : std::vector<std::string>{
            path + ": model 'statue' link 'body' collision 'stone'", "mesh uri 'file://models/statue/meshes/Statue.OBJ'",
-         "cannot be resolved (looked for 'models/statue/meshes/Statue.OBJ' in " + PACKAGE_DIR +
-             "/worlds, then in the resource folders ",
-         PACKAGE_DIR + " (each also under models/, media/models/ and Media/models/)",
-         "(" + PACKAGE_DIR + "/models/statue/meshes/statue.obj exists, in another letter case)",
-         "left out of the map, as Gazebo simulates the world without it" })
+           "cannot be resolved (looked for 'models/statue/meshes/Statue.OBJ' in " + PACKAGE_DIR +
+               "/worlds, then in the resource folders ",
+           PACKAGE_DIR + " (each also under models/, media/models/ and Media/models/)",
+           "(" + PACKAGE_DIR + "/models/statue/meshes/statue.obj exists, in another letter case)",
+           "left out of the map, as Gazebo simulates the world without it" })
     EXPECT_NE(warning.find(fragment), std::string::npos) << "'" << fragment << "' not in: " << warning;
 }
 
@@ -309,12 +321,13 @@ TEST_F(GazeboPathsTest, UnreadableMeshIsAWarningNamingTheReaderError)
   ScopedEnvironment environment(plainShell(""));
   write(dir_ + "/meshes/empty.stl", "");
   const std::string world = dir_ + "/w.world";
-  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\">"
-               "<model name=\"a\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box><size>1 1 "
-               "1</size></box></geometry></collision></link></model>"
-               "<model name=\"b\"><static>true</static><link name=\"l\"><collision name=\"c1\"><geometry><mesh><uri>"
-               "meshes/empty.stl</uri></mesh></geometry></collision><collision name=\"c2\"><geometry><mesh><uri>"
-               "meshes/empty.stl</uri></mesh></geometry></collision></link></model></world></sdf>");
+  write(world,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\">"
+        "<model name=\"a\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box><size>1 1 "
+        "1</size></box></geometry></collision></link></model>"
+        "<model name=\"b\"><static>true</static><link name=\"l\"><collision name=\"c1\"><geometry><mesh><uri>"
+        "meshes/empty.stl</uri></mesh></geometry></collision><collision name=\"c2\"><geometry><mesh><uri>"
+        "meshes/empty.stl</uri></mesh></geometry></collision></link></model></world></sdf>");
   const LoadedModel loaded = loadModel(world);
   EXPECT_EQ(loaded.mesh.size(), 12u);
   // One warning per collision that uses it, each naming the loader's reason.
@@ -332,12 +345,14 @@ TEST_F(GazeboPathsTest, AWorldWhoseOnlyMeshIsMissingHasNoGeometry)
 {
   ScopedEnvironment environment(plainShell(""));
   const std::string world = dir_ + "/w.world";
-  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><model name=\"b\"><static>true"
-               "</static><link name=\"l\"><collision name=\"c\"><geometry><mesh><uri>meshes/gone.dae</uri></mesh>"
-               "</geometry></collision></link></model></world></sdf>");
+  write(world,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><model name=\"b\"><static>true"
+        "</static><link name=\"l\"><collision name=\"c\"><geometry><mesh><uri>meshes/gone.dae</uri></mesh>"
+        "</geometry></collision></link></model></world></sdf>");
   // The error says why: the warning of the mesh left out.
-  expectLoadError(world, { "no geometry to map", "; 1 load warning(s), the first: model 'b' link 'l' collision 'c': "
-                                                 "mesh uri 'meshes/gone.dae' cannot be resolved" });
+  expectLoadError(world, { "no geometry to map",
+                           "; 1 load warning(s), the first: model 'b' link 'l' collision 'c': "
+                           "mesh uri 'meshes/gone.dae' cannot be resolved" });
 }
 
 // ------------------------------------------------------------------ URIs
@@ -348,10 +363,11 @@ TEST_F(GazeboPathsTest, ThreeSlashModelUrisResolveAsGazeboResolvesThem)
   ScopedEnvironment environment(plainShell(""));
   const ScopedEnvironment models({ { "GAZEBO_MODEL_PATH", std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/sdf" } });
   const std::string world = dir_ + "/w.world";
-  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model:///sdf_test_crate"
-               "</uri></include><model name=\"m\"><static>true</static><pose>5 0 0 0 0 0</pose><link name=\"l\">"
-               "<collision name=\"c\"><geometry><mesh><uri>model:///sdf_test_crate/meshes/wedge.obj</uri></mesh>"
-               "</geometry></collision></link></model></world></sdf>");
+  write(world,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model:///sdf_test_crate"
+        "</uri></include><model name=\"m\"><static>true</static><pose>5 0 0 0 0 0</pose><link name=\"l\">"
+        "<collision name=\"c\"><geometry><mesh><uri>model:///sdf_test_crate/meshes/wedge.obj</uri></mesh>"
+        "</geometry></collision></link></model></world></sdf>");
   const LoadedModel loaded = loadModel(world);
   EXPECT_TRUE(loaded.warnings.empty()) << loaded.warnings.front();
   // The crate (its wedge scaled 0.5) at the origin and the plain wedge (x, y in [-0.5, 0.5], z in
@@ -374,11 +390,13 @@ TEST_F(GazeboPathsTest, AFolderInTheWorkingDirectoryNeverShadowsAModel)
   writeBoxModel(dir_ + "/cwd", "shadowed", 5.0);
   writeBoxModel(dir_ + "/cwd", "only_here", 4.0);
   const std::string world = dir_ + "/worlds/w.world";
-  write(world, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model://shadowed</uri>"
-               "</include></world></sdf>");
+  write(world,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model://shadowed</uri>"
+        "</include></world></sdf>");
   const std::string other = dir_ + "/worlds/other.world";
-  write(other, "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model://only_here"
-               "</uri></include></world></sdf>");
+  write(other,
+        "<?xml version=\"1.0\"?><sdf version=\"1.6\"><world name=\"w\"><include><uri>model://only_here"
+        "</uri></include></world></sdf>");
   const ScopedWorkingDirectory cwd(dir_ + "/cwd");
   const LoadedModel loaded = loadModel(world);
   EXPECT_EQ(loaded.mesh.bounds().max(), Eigen::Vector3d(0.5, 0.5, 1));

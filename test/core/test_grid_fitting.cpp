@@ -2,17 +2,17 @@
 // points are not exact in floating point, negative coordinates, flat geometry), the ground plane,
 // the z options, every refusal, and fits of fixture worlds and meshes whose bounds are known.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/build/grid_fitting.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
 
 #include <random>
 #include <string>
+
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -79,7 +79,9 @@ void expectTightCover(const GridSpec& spec, const Eigen::AlignedBox3d& box, bool
     if (n == 1)
       continue;
     const double second_lower = a == 0 ? cellLowerX(spec, 1) : a == 1 ? cellLowerY(spec, 1) : cellLowerZ(spec, 1);
-    const double last_lower = a == 0 ? cellLowerX(spec, n - 1) : a == 1 ? cellLowerY(spec, n - 1) : cellLowerZ(spec, n - 1);
+    const double last_lower = a == 0   ? cellLowerX(spec, n - 1)
+                              : a == 1 ? cellLowerY(spec, n - 1)
+                                       : cellLowerZ(spec, n - 1);
     EXPECT_GT(second_lower, box.min()[a]) << "a cell too many below, axis " << a << " " << spec.toString();
     EXPECT_LT(last_lower, box.max()[a]) << "a cell too many above, axis " << a << " " << spec.toString();
   }
@@ -180,8 +182,8 @@ TEST(GridFitting, AFloorMadeOfTrianglesAtZeroStaysOutOfTheTwoDimensionalMap)
   for (double clearance : { 0.0, 0.02 })
   {
     const FittedGrid fit = fitGrid(model, request(0.1, 0.05), clearance, DEFAULT_MAX_CELLS);
-    EXPECT_EQ(fit.spec, makeSpec(-4 * 0.1, -7 * 0.1, clearance == 0.0 ? 0.1 : 0.0, 0.1, 18, 12, clearance == 0.0 ? 8 : 9,
-                                 clearance == 0.0 ? 2 : 1))
+    EXPECT_EQ(fit.spec, makeSpec(-4 * 0.1, -7 * 0.1, clearance == 0.0 ? 0.1 : 0.0, 0.1, 18, 12,
+                                 clearance == 0.0 ? 8 : 9, clearance == 0.0 ? 2 : 1))
         << clearance << " " << fit.spec.toString();
     BuildOptions options;
     options.projection.ground_clearance_m = clearance;
@@ -189,7 +191,8 @@ TEST(GridFitting, AFloorMadeOfTrianglesAtZeroStaysOutOfTheTwoDimensionalMap)
     EXPECT_EQ(maps.occupied_2d, 72u) << "ground_clearance " << clearance;
     for (int j = 0; j < fit.spec.ny(); ++j)
       for (int i = 0; i < fit.spec.nx(); ++i)
-        ASSERT_EQ(maps.map2d[std::size_t(i + fit.spec.nx() * j)] != 0, i >= 5 && i <= 13 && j >= 2 && j <= 9) << i << " " << j;
+        ASSERT_EQ(maps.map2d[std::size_t(i + fit.spec.nx() * j)] != 0, i >= 5 && i <= 13 && j >= 2 && j <= 9)
+            << i << " " << j;
   }
 }
 
@@ -197,15 +200,15 @@ TEST(GridFitting, BordersOfTheLatticeInFloatingPoint)
 {
   // 0.3 / 0.1 = 2.9999999999999996 and 3 * 0.1 = 0.30000000000000004 > 0.3: the origin is 0.2.
   LoadedModel flat;
-  flat.mesh.triangles.push_back({ Eigen::Vector3d(0.3, 0.3, 0.3), Eigen::Vector3d(0.35, 0.3, 0.3),
-                                  Eigen::Vector3d(0.3, 0.35, 0.3) });
+  flat.mesh.triangles.push_back(
+      { Eigen::Vector3d(0.3, 0.3, 0.3), Eigen::Vector3d(0.35, 0.3, 0.3), Eigen::Vector3d(0.3, 0.35, 0.3) });
   FittedGrid fit = fitGrid(flat, request(0.1, 0.0), 0.0, DEFAULT_MAX_CELLS);
   EXPECT_EQ(fit.spec, makeSpec(0.2, 0.2, 0.2, 0.1, 2, 2, 1, 0)) << fit.spec.toString();
   expectTightCover(fit.spec, fit.covered);
   // Exactly on the lattice (0.5 = 5 * 0.1): the geometry touches the bottom of one layer.
   LoadedModel on_lattice;
-  on_lattice.mesh.triangles.push_back({ Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.5, 0.5, 0.5),
-                                        Eigen::Vector3d(0.5, 0.5, 0.5) });
+  on_lattice.mesh.triangles.push_back(
+      { Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.5, 0.5, 0.5) });
   fit = fitGrid(on_lattice, request(0.1, 0.0), 0.0, DEFAULT_MAX_CELLS);
   EXPECT_EQ(fit.spec, makeSpec(0.5, 0.5, 0.5, 0.1, 1, 1, 1, 0)) << fit.spec.toString();
   // Negative: x [-0.3, -0.1]; -3 * 0.1 = -0.30000000000000004 is the origin, and 2 cells end at
@@ -233,7 +236,8 @@ TEST(GridFitting, RandomBoxesAreCoveredTightlyOnTheLattice)
     ASSERT_TRUE(fit.covered.isApprox(expected, 0.0));
     expectTightCover(fit.spec, expected);
     if (HasFailure())
-      FAIL() << "box " << lo.transpose() << " .. " << hi.transpose() << " g " << r.grid_size << " margin " << r.margin_m;
+      FAIL() << "box " << lo.transpose() << " .. " << hi.transpose() << " g " << r.grid_size << " margin "
+             << r.margin_m;
   }
 }
 
@@ -283,7 +287,8 @@ TEST(GridFitting, RefusalsNameTheFieldAndTheReason)
       << fitError(model, r);
   LoadedModel planes_only;
   addFloor(planes_only, 0.0);
-  EXPECT_NE(fitError(planes_only, request(0.1, 0.0)).find("no finite geometry (1 infinite plane(s)"), std::string::npos);
+  EXPECT_NE(fitError(planes_only, request(0.1, 0.0)).find("no finite geometry (1 infinite plane(s)"),
+            std::string::npos);
 }
 
 TEST(GridFitting, TooFineACellNamesTheCountAndTheFinestThatFits)
@@ -316,8 +321,7 @@ TEST(GridFitting, TooFineACellNamesTheCountAndTheFinestThatFits)
   GridFitRequest on_origin = request(0.05, 0.0);
   on_origin.origin_z = 1.0;
   const std::string divided = fitError(cube, on_origin, 0.0, 1000);
-  EXPECT_NE(divided.find("the finest grid_size that fits is 0.1 (10 x 10 x 10"), std::string::npos)
-      << divided;
+  EXPECT_NE(divided.find("the finest grid_size that fits is 0.1 (10 x 10 x 10"), std::string::npos) << divided;
 }
 
 TEST(GridFitting, FixtureWorldWithoutTheRobot)
@@ -330,7 +334,8 @@ TEST(GridFitting, FixtureWorldWithoutTheRobot)
   // floor at 0 and no clearance: origin_z 0.25, 2 layers below, 4 above.
   FittedGrid fit = fitGrid(world, request(0.25, 0.25), 0.0, DEFAULT_MAX_CELLS);
   EXPECT_EQ(fit.spec, makeSpec(-2.5, -2.5, 0.25, 0.25, 23, 20, 4, 2)) << fit.spec.toString();
-  EXPECT_TRUE(fit.geometry.isApprox(Eigen::AlignedBox3d(Eigen::Vector3d(-2.125, -2.125, 0), Eigen::Vector3d(3, 2.125, 1)), 0.0));
+  EXPECT_TRUE(fit.geometry.isApprox(
+      Eigen::AlignedBox3d(Eigen::Vector3d(-2.125, -2.125, 0), Eigen::Vector3d(3, 2.125, 1)), 0.0));
   // The robot (z up to 1.5) counts when it is not excluded: 6 layers above origin_z.
   const LoadedModel with_robot = loadModel(fitFile("room.world"));
   fit = fitGrid(with_robot, request(0.25, 0.25), 0.0, DEFAULT_MAX_CELLS);
@@ -355,7 +360,8 @@ TEST(GridFitting, FixtureMesh)
 {
   // duct.obj: x [0, 1], y [-0.125, 0.125], z [0.5, 0.75]; no ground plane, so origin_z is the bottom.
   const LoadedModel duct = loadModel(fitFile("duct.obj"));
-  EXPECT_EQ(fitGrid(duct, request(0.25, 0.0), 0.0, DEFAULT_MAX_CELLS).spec, makeSpec(0.0, -0.25, 0.5, 0.25, 4, 2, 1, 0));
+  EXPECT_EQ(fitGrid(duct, request(0.25, 0.0), 0.0, DEFAULT_MAX_CELLS).spec,
+            makeSpec(0.0, -0.25, 0.5, 0.25, 4, 2, 1, 0));
   // Placed by model_pose (+0.1 in x): x [0.1, 1.1] -> origin 0, 5 columns.
   ModelPlacement moved;
   moved.pose[0] = 0.1;

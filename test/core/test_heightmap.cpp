@@ -3,13 +3,6 @@
 // with GDAL; every expected height, triangle and cell is worked out by hand from the Gazebo 11
 // rules listed in src/loaders/gazebo/internal/heightmap.h, in the comments next to it.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/voxel/voxelizer.h"
-
-#include "loaders/gazebo/internal/heightmap.h"
-#include "test_helpers.h"
-
 #include <FreeImage.h>
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
@@ -24,6 +17,12 @@
 #include <initializer_list>
 #include <string>
 #include <vector>
+
+#include "loaders/gazebo/internal/heightmap.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -48,8 +47,7 @@ std::string pngChunk(const std::string& type, const std::string& data)
   appendBigEndian(chunk, std::uint32_t(data.size()), 4);
   const std::string body = type + data;
   chunk += body;
-  appendBigEndian(chunk, std::uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(body.data()), uInt(body.size()))),
-                  4);
+  appendBigEndian(chunk, std::uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(body.data()), uInt(body.size()))), 4);
   return chunk;
 }
 
@@ -103,7 +101,10 @@ void writeUniformJpeg(const std::string& path, int side, int value)
 }
 
 /// Degrees of longitude (along the equator) or latitude that span `metres` on Gazebo's 6371 km sphere.
-double degreesFor(double metres) { return metres / 6371000.0 * 180.0 / PI; }
+double degreesFor(double metres)
+{
+  return metres / 6371000.0 * 180.0 / PI;
+}
 
 /**
  * A one-band Float32 GeoTIFF in WGS84 whose top-left corner is at (0 deg, 0 deg), pixels of
@@ -341,12 +342,12 @@ TEST_F(Heightmaps, EightBitHeightsAreNormalisedByTheBrightestPixel)
   const HeightmapGrid g = grid(file("grey.png"), Eigen::Vector3d(8, 8, 4));
   ASSERT_EQ(g.samples, 5);
   EXPECT_NEAR(g.height(0, 0), 0.0, 1e-6);
-  EXPECT_NEAR(g.height(2, 0), 1.0, 1e-6);   // 50
-  EXPECT_NEAR(g.height(4, 0), 2.0, 1e-6);   // 100
-  EXPECT_NEAR(g.height(1, 0), 0.5, 1e-6);   // (0 + 50) / 2
-  EXPECT_NEAR(g.height(0, 2), 3.0, 1e-6);   // 150
-  EXPECT_NEAR(g.height(2, 2), 4.0, 1e-6);   // 200
-  EXPECT_NEAR(g.height(3, 3), 1.5, 1e-6);   // (200 + 100 + 0 + 0) / 4 = 75
+  EXPECT_NEAR(g.height(2, 0), 1.0, 1e-6);  // 50
+  EXPECT_NEAR(g.height(4, 0), 2.0, 1e-6);  // 100
+  EXPECT_NEAR(g.height(1, 0), 0.5, 1e-6);  // (0 + 50) / 2
+  EXPECT_NEAR(g.height(0, 2), 3.0, 1e-6);  // 150
+  EXPECT_NEAR(g.height(2, 2), 4.0, 1e-6);  // 200
+  EXPECT_NEAR(g.height(3, 3), 1.5, 1e-6);  // (200 + 100 + 0 + 0) / 4 = 75
   EXPECT_NEAR(g.height(4, 4), 0.0, 1e-6);
 }
 
@@ -368,7 +369,7 @@ TEST_F(Heightmaps, SixteenBitHeightsUseTheWholeValue)
   const HeightmapGrid g = grid(file("deep.png"), Eigen::Vector3d(8, 8, 8));
   EXPECT_NEAR(g.height(2, 0), 2.0, 1e-5);
   EXPECT_NEAR(g.height(4, 0), 8.0, 1e-5);
-  EXPECT_NEAR(g.height(3, 0), 5.0, 1e-5);                 // (10000 + 40000) / 2
+  EXPECT_NEAR(g.height(3, 0), 5.0, 1e-5);  // (10000 + 40000) / 2
   EXPECT_NEAR(g.height(2, 2), 300.0 / 40000.0 * 8, 1e-6);
   EXPECT_NE(g.source.find("16-bit"), std::string::npos) << g.source;
 }
@@ -377,10 +378,9 @@ TEST_F(Heightmaps, RgbHeightsComeFromTheFirstChannelInFreeImagesOrder)
 {
   // FreeImage keeps 24-bit pixels as B G R on little-endian machines and Gazebo reads channel 0:
   // blue. The brightest pixel (200, 200, 200) sets the max to 200/255.
-  writePng(file("rgb.png"), 3, 3, 8, 2,
-           { 200, 200, 200, 0, 0, 100, 100, 0, 0,  //
-             0, 0, 0, 50, 50, 50, 0, 0, 0,         //
-             0, 0, 0, 0, 0, 0, 0, 0, 0 });
+  writePng(file("rgb.png"), 3, 3, 8, 2, { 200, 200, 200, 0,  0,  100, 100, 0, 0,  //
+                                          0,   0,   0,   50, 50, 50,  0,   0, 0,  //
+                                          0,   0,   0,   0,  0,  0,   0,   0, 0 });
   const HeightmapGrid g = grid(file("rgb.png"), Eigen::Vector3d(8, 8, 4));
   EXPECT_NEAR(g.height(0, 0), 4.0, 1e-6);  // grey 200
   EXPECT_NEAR(g.height(2, 0), 2.0, 1e-6);  // blue 100
@@ -545,8 +545,8 @@ TEST_F(Heightmaps, ModelUriIsResolvedThroughGazeboModelPath)
 TEST_F(Heightmaps, ImageThatIsNotSquareTwoToTheNPlusOneIsRefusedNamingTheModel)
 {
   writePng(file("wide.png"), 5, 3, 8, 0, std::vector<std::uint32_t>(15, 7));
-  expectError(world("<uri>wide.png</uri>"), { "model 'terrain' link 'link' collision 'c'", "wide.png",
-                                              "5 x 3 pixels", "2^n + 1" });
+  expectError(world("<uri>wide.png</uri>"),
+              { "model 'terrain' link 'link' collision 'c'", "wide.png", "5 x 3 pixels", "2^n + 1" });
   writeGrey8(file("four.png"), 4, std::vector<std::uint32_t>(16, 7));
   expectError(world("<uri>four.png</uri>"), { "model 'terrain'", "4 x 4 pixels", "2^n + 1" });
 }

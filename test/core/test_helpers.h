@@ -3,10 +3,6 @@
 // folder, a file's bytes, an OcTree's serialised bytes and the OcTrees doc/contract.md section 4 defines;
 // where the optional OpenHRP3 sample models are.
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 #include <stdlib.h>
@@ -23,6 +19,10 @@
 #include <system_error>
 #include <unordered_map>
 #include <vector>
+
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 namespace map_builder::core::test
 {

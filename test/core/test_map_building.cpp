@@ -1,17 +1,16 @@
-#include "test_helpers.h"
-#include "map_builder/build/map_building.h"
+#include <gtest/gtest.h>
 
-#include "map_builder/util/errors.h"
+#include "map_builder/build/map_building.h"
 #include "map_builder/io/map_files.h"
 #include "map_builder/octomap/octomap_conversion.h"
-
-#include <gtest/gtest.h>
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
-#include <unistd.h>
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdint>
@@ -37,9 +36,8 @@ using test::updateNodeTree;
 /// The closed box [lo, hi] as 12 triangles.
 void addBox(TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
 {
-  const auto corner = [&](int c) {
-    return Eigen::Vector3d((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
-  };
+  const auto corner = [&](int c)
+  { return Eigen::Vector3d((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z()); };
   const int faces[6][4] = {
     { 0, 1, 3, 2 }, { 4, 5, 7, 6 }, { 0, 1, 5, 4 }, { 2, 3, 7, 6 }, { 0, 2, 6, 4 }, { 1, 3, 7, 5 },
   };
@@ -161,10 +159,12 @@ TEST(MapBuilding, GridConsumersSeeTheFinishedGridOnce)
       DenseGrid seen[3];
       for (int c = 0; c < 3; ++c)
       {
-        options.grid_consumers.push_back([&, c](const DenseGrid& grid) {
-          ++calls[c];
-          seen[c] = grid;
-        });
+        options.grid_consumers.push_back(
+            [&, c](const DenseGrid& grid)
+            {
+              ++calls[c];
+              seen[c] = grid;
+            });
       }
       const BuiltMaps maps = buildMaps(mesh, spec, options);
       for (int c = 0; c < 3; ++c)

@@ -2,11 +2,6 @@
 // format's own rules (map_server's loader, the binvox spec, the PNG spec) or by the format's
 // reference tool (octomap, binvox2bt), and compared with cells chosen by hand.
 
-#include "test_helpers.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/io/map_files.h"
-
 #include <gtest/gtest.h>
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
@@ -24,6 +19,11 @@
 #include <string>
 #include <tuple>
 #include <vector>
+
+#include "map_builder/build/map_building.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -385,8 +385,8 @@ TEST(MapFiles, BinvoxReadByOctomapBinvox2bt)
   for (bool mark_free : { false, true })
   {
     const std::string out = dir.file(mark_free ? "free.bt" : "occupied.bt");
-    const std::string command = tool + (mark_free ? " --mark-free" : "") + " -o " + out + " " +
-                                dir.file("g.binvox") + " > /dev/null 2>&1";
+    const std::string command =
+        tool + (mark_free ? " --mark-free" : "") + " -o " + out + " " + dir.file("g.binvox") + " > /dev/null 2>&1";
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
     octomap::OcTree tree(0.1);
     ASSERT_TRUE(tree.readBinary(out)) << out;  // binvox2bt exits 0 even on a bad file
@@ -597,7 +597,9 @@ TEST(MapFiles, WriteAllRejectsBadBasenames)
 TEST(MapFiles, WriteAllRejectsAnUnwritableDirectory)
 {
   TempDir dir;
-  { std::ofstream(dir.file("plain")) << "x"; }
+  {
+    std::ofstream(dir.file("plain")) << "x";
+  }
   const std::string out = dir.file("plain/maps");
   try
   {

@@ -1,12 +1,6 @@
 // Model loader tests. Every expected count and bound is worked out by hand from the fixture's
 // geometry (stated in each fixture's header comment and repeated here), not taken from a load.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/voxel/voxelizer.h"
-
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -22,6 +16,11 @@
 #include <tuple>
 #include <utility>
 #include <vector>
+
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -107,8 +106,16 @@ TriangleMesh inside(const TriangleMesh& mesh, const Eigen::Vector3d& min, const 
 void writeStoredZip(const std::string& path, const std::vector<std::pair<std::string, std::string>>& entries)
 {
   std::string zip, central;
-  auto u16 = [](std::string& out, unsigned v) { out += char(v & 0xff); out += char((v >> 8) & 0xff); };
-  auto u32 = [&u16](std::string& out, unsigned long v) { u16(out, unsigned(v & 0xffff)); u16(out, unsigned(v >> 16)); };
+  auto u16 = [](std::string& out, unsigned v)
+  {
+    out += char(v & 0xff);
+    out += char((v >> 8) & 0xff);
+  };
+  auto u32 = [&u16](std::string& out, unsigned long v)
+  {
+    u16(out, unsigned(v & 0xffff));
+    u16(out, unsigned(v >> 16));
+  };
   for (const auto& [name, data] : entries)
   {
     const unsigned long crc = crc32(0L, reinterpret_cast<const Bytef*>(data.data()), uInt(data.size()));
@@ -162,7 +169,7 @@ TEST(ModelLoaderAssimp, ObjQuadCubeIsTriangulated)
   const LoadedModel model = loadModel(dataFile("cube_quads.obj"));
   EXPECT_EQ(model.mesh.size(), 12u);
   EXPECT_EQ(model.degenerate_triangles, 0u);
-  expectBox(model.mesh.bounds(), {1, -1, 0}, {2, 0, 1}, 0.0);
+  expectBox(model.mesh.bounds(), { 1, -1, 0 }, { 2, 0, 1 }, 0.0);
   EXPECT_EQ(model.name, "cube_quads");
   EXPECT_EQ(model.path, dataFile("cube_quads.obj"));
   EXPECT_EQ(model.format.rfind("assimp: ", 0), 0u) << model.format;
@@ -176,7 +183,7 @@ TEST(ModelLoaderAssimp, MillimetreStlScaledToMetres)
   placement.scale = 0.001;
   const LoadedModel model = loadModel(dataFile("box_mm.stl"), placement);
   EXPECT_EQ(model.mesh.size(), 12u);
-  expectBox(model.mesh.bounds(), {1.0, 0.0, 0.0}, {1.1, 0.2, 0.05}, 1e-9);
+  expectBox(model.mesh.bounds(), { 1.0, 0.0, 0.0 }, { 1.1, 0.2, 0.05 }, 1e-9);
 }
 
 TEST(ModelLoaderAssimp, ColladaUpAxisIsIgnoredAsGazeboAndRvizDo)
@@ -186,7 +193,7 @@ TEST(ModelLoaderAssimp, ColladaUpAxisIsIgnoredAsGazeboAndRvizDo)
   const LoadedModel model = loadModel(dataFile("wall_y_up_cm.dae"));
   EXPECT_EQ(model.mesh.size(), 12u);
   EXPECT_EQ(model.degenerate_triangles, 0u);
-  expectBox(model.mesh.bounds(), {0.8, 0.5, 0}, {1.0, 4.5, 2.5});
+  expectBox(model.mesh.bounds(), { 0.8, 0.5, 0 }, { 1.0, 4.5, 2.5 });
   EXPECT_NE(model.format.find("Collada"), std::string::npos) << model.format;
 }
 
@@ -196,7 +203,8 @@ TEST(ModelLoaderAssimp, ColladaLandsTheSameWhateverUpAxisItDeclares)
   const test::TempDir dir;
   const std::string y_up = test::readBytes(dataFile("wall_y_up_cm.dae"));
   const LoadedModel reference = loadModel(dataFile("wall_y_up_cm.dae"));
-  auto replaced = [&y_up](const std::string& with) {
+  auto replaced = [&y_up](const std::string& with)
+  {
     std::string text = y_up;
     const std::string tag = "<up_axis>Y_UP</up_axis>";
     text.replace(text.find(tag), tag.size(), with);
@@ -264,7 +272,7 @@ TEST(ModelLoaderAssimp, ZeroAreaTrianglesAreKeptAndCounted)
   const LoadedModel model = loadModel(dataFile("degenerate.obj"));
   EXPECT_EQ(model.mesh.size(), 4u);
   EXPECT_EQ(model.degenerate_triangles, 3u);
-  expectBox(model.mesh.bounds(), {0, 0, 2}, {3, 1, 2}, 0.0);
+  expectBox(model.mesh.bounds(), { 0, 0, 2 }, { 3, 1, 2 }, 0.0);
 }
 
 // --------------------------------------------------------------------------------------- VRML
@@ -275,7 +283,7 @@ TEST(ModelLoaderVrml, NestedTransformWithCenterScaleAndRotation)
   // translation (10, 0, 0); outer translation (0, 0, 1) => x [9, 13], y [-2, 0], z [-2, 4].
   const LoadedModel model = loadModel(dataFile("transformed.wrl"));
   EXPECT_EQ(model.mesh.size(), 12u);
-  expectBox(model.mesh.bounds(), {9, -2, -2}, {13, 0, 4});
+  expectBox(model.mesh.bounds(), { 9, -2, -2 }, { 13, 0, 4 });
   EXPECT_EQ(model.format, "VRML97 (Coin3D)");
 }
 
@@ -284,43 +292,42 @@ TEST(ModelLoaderVrml, PrimitivesAreTessellated)
   const LoadedModel model = loadModel(dataFile("primitives.wrl"));
   EXPECT_EQ(model.mesh.size(), 12u + 76u + 390u + 38u + 4u + 12u);
   EXPECT_EQ(model.degenerate_triangles, 0u);
-  expectBox(model.mesh.bounds(), {-0.5, -1, -1.5}, {10.5, 1, 1.5});
+  expectBox(model.mesh.bounds(), { -0.5, -1, -1.5 }, { 10.5, 1, 1.5 });
 
   // The primitives sit apart along x, so a triangle's centroid tells which one it belongs to.
-  auto in_x = [&](double lo, double hi) {
-    return select(model.mesh, [lo, hi](const Eigen::Vector3d& c) { return c.x() > lo && c.x() < hi; });
-  };
+  auto in_x = [&](double lo, double hi)
+  { return select(model.mesh, [lo, hi](const Eigen::Vector3d& c) { return c.x() > lo && c.x() < hi; }); };
   const TriangleMesh box = in_x(-1, 1);
   EXPECT_EQ(box.size(), 12u);
-  expectBox(box.bounds(), {-0.5, -1, -1.5}, {0.5, 1, 1.5});
+  expectBox(box.bounds(), { -0.5, -1, -1.5 }, { 0.5, 1, 1.5 });
 
   // Cylinder r 0.5, h 2 along y: a 20-gon (vertices on the +-x and +-z axes among them),
   // 2 x 20 side triangles and 2 x 18 cap triangles.
   const TriangleMesh cylinder = in_x(1, 3);
   EXPECT_EQ(cylinder.size(), 76u);
-  expectBox(cylinder.bounds(), {1.5, -1, -0.5}, {2.5, 1, 0.5});
+  expectBox(cylinder.bounds(), { 1.5, -1, -0.5 }, { 2.5, 1, 0.5 });
 
   // Sphere r 0.5, poles on y, 15 slices of 24 deg starting at -z, rings every 180/14 deg: the
   // equator ring reaches 0.5 sin(96 deg) in x and 0.5 cos(168 deg) at most in z.
   const TriangleMesh sphere = in_x(3, 5);
   EXPECT_EQ(sphere.size(), 2u * 15u * 13u);
   const double sx = 0.5 * std::sin(96.0 * PI / 180.0);
-  expectBox(sphere.bounds(), {4 - sx, -0.5, -0.5}, {4 + sx, 0.5, -0.5 * std::cos(168.0 * PI / 180.0)});
+  expectBox(sphere.bounds(), { 4 - sx, -0.5, -0.5 }, { 4 + sx, 0.5, -0.5 * std::cos(168.0 * PI / 180.0) });
 
   // Cone r 0.5, h 1: 20 side triangles and an 18-triangle fan for the bottom.
   const TriangleMesh cone = in_x(5, 7);
   EXPECT_EQ(cone.size(), 38u);
-  expectBox(cone.bounds(), {5.5, -0.5, -0.5}, {6.5, 0.5, 0.5});
+  expectBox(cone.bounds(), { 5.5, -0.5, -0.5 }, { 6.5, 0.5, 0.5 });
 
   // ElevationGrid 3 x 2 posts, spacing 0.5 x 1, heights up to 0.5: 2 quads.
   const TriangleMesh grid = in_x(7.9, 9.2);
   EXPECT_EQ(grid.size(), 4u);
-  expectBox(grid.bounds(), {8, 0, 0}, {9, 0.5, 1});
+  expectBox(grid.bounds(), { 8, 0, 0 }, { 9, 0.5, 1 });
 
   // Extrusion of the unit square along a 1 m spine in y: 4 side quads and 2 square caps.
   const TriangleMesh extrusion = in_x(9.2, 11);
   EXPECT_EQ(extrusion.size(), 12u);
-  expectBox(extrusion.bounds(), {9.5, 0, -0.5}, {10.5, 1, 0.5});
+  expectBox(extrusion.bounds(), { 9.5, 0, -0.5 }, { 10.5, 1, 0.5 });
 }
 
 TEST(ModelLoaderVrml, RelativeInlinesAndDefUse)
@@ -329,9 +336,9 @@ TEST(ModelLoaderVrml, RelativeInlinesAndDefUse)
   // Inline'd by the Inline'd file relative to its own folder.
   const LoadedModel model = loadModel(dataFile("inline_parent.wrl"));
   EXPECT_EQ(model.mesh.size(), 48u);
-  expectBox(model.mesh.bounds(), {-0.5, -0.5, 0}, {5.5, 0.5, 1.2});
-  EXPECT_EQ(inside(model.mesh, {-0.1, -0.1, 1.0}, {0.1, 0.1, 1.2}).size(), 12u);
-  EXPECT_EQ(inside(model.mesh, {4.9, -0.1, 1.0}, {5.1, 0.1, 1.2}).size(), 12u);
+  expectBox(model.mesh.bounds(), { -0.5, -0.5, 0 }, { 5.5, 0.5, 1.2 });
+  EXPECT_EQ(inside(model.mesh, { -0.1, -0.1, 1.0 }, { 0.1, 0.1, 1.2 }).size(), 12u);
+  EXPECT_EQ(inside(model.mesh, { 4.9, -0.1, 1.0 }, { 5.1, 0.1, 1.2 }).size(), 12u);
 }
 
 TEST(ModelLoaderVrml, RelativeInlineWorksFromAnyWorkingDirectory)
@@ -357,7 +364,7 @@ TEST(ModelLoaderVrml, GzippedVrml)
 {
   const LoadedModel model = loadModel(dataFile("box.wrl.gz"));
   EXPECT_EQ(model.mesh.size(), 12u);
-  expectBox(model.mesh.bounds(), {-0.5, -1, -1.5}, {0.5, 1, 1.5});
+  expectBox(model.mesh.bounds(), { -0.5, -1, -1.5 }, { 0.5, 1, 1.5 });
   EXPECT_EQ(model.name, "box");
 }
 
@@ -367,16 +374,18 @@ TEST(ModelLoaderVrml, ConcurrentLoadsAreSafe)
   std::vector<std::thread> threads;
   for (std::size_t i = 0; i < counts.size(); ++i)
   {
-    threads.emplace_back([&counts, i] {
-      try
-      {
-        counts[i] = loadModel(dataFile(i % 2 ? "primitives.wrl" : "inline_parent.wrl")).mesh.size();
-      }
-      catch (...)
-      {
-        counts[i] = 0;
-      }
-    });
+    threads.emplace_back(
+        [&counts, i]
+        {
+          try
+          {
+            counts[i] = loadModel(dataFile(i % 2 ? "primitives.wrl" : "inline_parent.wrl")).mesh.size();
+          }
+          catch (...)
+          {
+            counts[i] = 0;
+          }
+        });
   }
   for (std::thread& t : threads)
   {
@@ -401,7 +410,7 @@ TEST(ModelLoaderPlacement, ScaleThenPose)
   placement.pose[5] = PI / 2;
   const LoadedModel model = loadModel(dataFile("cube_quads.obj"), placement);
   EXPECT_EQ(model.mesh.size(), 12u);
-  expectBox(model.mesh.bounds(), {10, 2, 0.5}, {12, 4, 2.5}, 1e-12);
+  expectBox(model.mesh.bounds(), { 10, 2, 0.5 }, { 12, 4, 2.5 }, 1e-12);
 }
 
 TEST(ModelLoaderPlacement, RollTurnsYIntoZ)
@@ -410,21 +419,21 @@ TEST(ModelLoaderPlacement, RollTurnsYIntoZ)
   ModelPlacement placement;
   placement.pose[3] = PI / 2;
   const LoadedModel model = loadModel(dataFile("cube_quads.obj"), placement);
-  expectBox(model.mesh.bounds(), {1, -1, -1}, {2, 0, 0}, 1e-12);
+  expectBox(model.mesh.bounds(), { 1, -1, -1 }, { 2, 0, 0 }, 1e-12);
 }
 
 TEST(ModelLoaderPlacement, InvalidScaleOrPoseIsRefused)
 {
   const std::string path = dataFile("cube_quads.obj");
-  for (double scale : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()})
+  for (double scale : { 0.0, -1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity() })
   {
     ModelPlacement placement;
     placement.scale = scale;
-    expectLoadError(path, {"model_scale"}, placement);
+    expectLoadError(path, { "model_scale" }, placement);
   }
   ModelPlacement placement;
   placement.pose[4] = std::numeric_limits<double>::quiet_NaN();
-  expectLoadError(path, {"model_pose", "pitch"}, placement);
+  expectLoadError(path, { "model_pose", "pitch" }, placement);
 }
 
 TEST(ModelLoaderPlacement, CoordinatesBeyondAGigametreAreRefused)
@@ -432,65 +441,65 @@ TEST(ModelLoaderPlacement, CoordinatesBeyondAGigametreAreRefused)
   // The cube reaches x = 2: scaled by 1e9 that is 2e9 m.
   ModelPlacement placement;
   placement.scale = 1e9;
-  expectLoadError(dataFile("cube_quads.obj"), {"beyond", "1e9"}, placement);
+  expectLoadError(dataFile("cube_quads.obj"), { "beyond", "1e9" }, placement);
   // 1e300 overflows nothing yet (2e300) but is refused the same way.
   placement.scale = 1e300;
-  expectLoadError(dataFile("cube_quads.obj"), {"beyond"}, placement);
+  expectLoadError(dataFile("cube_quads.obj"), { "beyond" }, placement);
 }
 
 // ----------------------------------------------------------------------------------- failures
 
 TEST(ModelLoaderErrors, MissingFile)
 {
-  expectLoadError(dataFile("no_such_model.wrl"), {"does not exist"});
-  expectLoadError(dataFile("no_such_model.obj"), {"does not exist"});
+  expectLoadError(dataFile("no_such_model.wrl"), { "does not exist" });
+  expectLoadError(dataFile("no_such_model.obj"), { "does not exist" });
 }
 
 TEST(ModelLoaderErrors, Directory)
 {
-  expectLoadError(dataFile("inline"), {"directory"});
+  expectLoadError(dataFile("inline"), { "directory" });
 }
 
 TEST(ModelLoaderErrors, EmptyFile)
 {
-  expectLoadError(dataFile("empty.wrl"), {"empty"});
+  expectLoadError(dataFile("empty.wrl"), { "empty" });
 }
 
 TEST(ModelLoaderErrors, TruncatedVrml)
 {
   // Coin's own reason and the line it stopped at are passed on.
-  expectLoadError(dataFile("truncated.wrl"), {"cannot parse", "line 6"});
+  expectLoadError(dataFile("truncated.wrl"), { "cannot parse", "line 6" });
 }
 
 TEST(ModelLoaderErrors, GarbledVrml)
 {
-  expectLoadError(dataFile("garbled.wrl"), {"cannot parse", "line 3"});
+  expectLoadError(dataFile("garbled.wrl"), { "cannot parse", "line 3" });
 }
 
 TEST(ModelLoaderErrors, BinaryGarbageWithMeshExtension)
 {
-  expectLoadError(dataFile("garbage.stl"), {"assimp cannot read"});
+  expectLoadError(dataFile("garbage.stl"), { "assimp cannot read" });
 }
 
 TEST(ModelLoaderErrors, VrmlWithoutSurfaces)
 {
   // Points and a line only.
-  expectLoadError(dataFile("no_geometry.wrl"), {"no geometry"});
+  expectLoadError(dataFile("no_geometry.wrl"), { "no geometry" });
 }
 
 TEST(ModelLoaderErrors, MissingInline)
 {
-  expectLoadError(dataFile("inline_missing.wrl"), {"Inline", "no_such_part.wrl"});
+  expectLoadError(dataFile("inline_missing.wrl"), { "Inline", "no_such_part.wrl" });
 }
 
 TEST(ModelLoaderErrors, HugeCoordinate)
 {
-  expectLoadError(dataFile("huge_coordinate.obj"), {"triangle 0", "beyond"});
+  expectLoadError(dataFile("huge_coordinate.obj"), { "triangle 0", "beyond" });
 }
 
 TEST(ModelLoaderErrors, NanCoordinate)
 {
-  expectLoadError(dataFile("nan_coordinate.obj"), {"triangle 0", "non-finite"});
+  expectLoadError(dataFile("nan_coordinate.obj"), { "triangle 0", "non-finite" });
 }
 
 // ------------------------------------------------------------------------------- names, summary
@@ -526,7 +535,7 @@ TEST(ModelLoaderSampleWorld, CountsAndBounds)
   // 13 boxes (floor, 4 walls, bump, 2 obstacles, table top, 4 legs) and a 20-sided cylinder.
   EXPECT_EQ(model.mesh.size(), 13u * 12u + 76u);
   EXPECT_EQ(model.degenerate_triangles, 0u);
-  expectBox(model.mesh.bounds(), {0, 0, -0.1}, {8, 6, 1.2});
+  expectBox(model.mesh.bounds(), { 0, 0, -0.1 }, { 8, 6, 1.2 });
   EXPECT_EQ(model.name, "EnvSampleWithBumpAndObstacle");
   EXPECT_LT(seconds, 1.0);
 }
@@ -552,32 +561,32 @@ TEST(ModelLoaderSampleWorld, PartsWhereTheHeaderSays)
     }
   }
   EXPECT_EQ(top_below_or_at_zero, 0.0);
-  EXPECT_EQ(inside(mesh, {0, 0, -0.1}, {8, 6, 0}).size(), 12u + 11u * 2u + 18u)
+  EXPECT_EQ(inside(mesh, { 0, 0, -0.1 }, { 8, 6, 0 }).size(), 12u + 11u * 2u + 18u)
       << "the floor slab (12), the bottom faces of the 11 boxes standing on it (2 each: walls, bump, "
          "obstacles, legs) and the pillar's bottom cap (18)";
 
-  EXPECT_EQ(inside(mesh, {2.0, 1.0, 0}, {2.1, 3.0, 0.03}).size(), 12u) << "bump";
-  EXPECT_EQ(inside(mesh, {5.2, 1.3, 0}, {5.8, 1.7, 0.5}).size(), 12u) << "box A";
+  EXPECT_EQ(inside(mesh, { 2.0, 1.0, 0 }, { 2.1, 3.0, 0.03 }).size(), 12u) << "bump";
+  EXPECT_EQ(inside(mesh, { 5.2, 1.3, 0 }, { 5.8, 1.7, 0.5 }).size(), 12u) << "box A";
   const double h = 0.5 / std::sqrt(2.0);
-  const TriangleMesh box_b = inside(mesh, {1.5 - h, 4.5 - h, 0}, {1.5 + h, 4.5 + h, 0.5});
+  const TriangleMesh box_b = inside(mesh, { 1.5 - h, 4.5 - h, 0 }, { 1.5 + h, 4.5 + h, 0.5 });
   EXPECT_EQ(box_b.size(), 12u) << "box B";
-  expectBox(box_b.bounds(), {1.5 - h, 4.5 - h, 0}, {1.5 + h, 4.5 + h, 0.5});
-  const TriangleMesh pillar = inside(mesh, {3.3, 3.8, 0}, {3.7, 4.2, 0.8});
+  expectBox(box_b.bounds(), { 1.5 - h, 4.5 - h, 0 }, { 1.5 + h, 4.5 + h, 0.5 });
+  const TriangleMesh pillar = inside(mesh, { 3.3, 3.8, 0 }, { 3.7, 4.2, 0.8 });
   EXPECT_EQ(pillar.size(), 76u) << "pillar";
-  expectBox(pillar.bounds(), {3.3, 3.8, 0}, {3.7, 4.2, 0.8});
+  expectBox(pillar.bounds(), { 3.3, 3.8, 0 }, { 3.7, 4.2, 0.8 });
 
   // The Inline'd table: 60 triangles, top at z [0.68, 0.72], nothing else over its footprint
   // between the floor and the underside of the top except the four legs.
-  const TriangleMesh table = inside(mesh, {5.4, 3.6, 0}, {6.6, 4.4, 0.72});
+  const TriangleMesh table = inside(mesh, { 5.4, 3.6, 0 }, { 6.6, 4.4, 0.72 });
   EXPECT_EQ(table.size(), 60u) << "table";
-  expectBox(table.bounds(), {5.4, 3.6, 0}, {6.6, 4.4, 0.72});
-  EXPECT_EQ(inside(mesh, {5.4, 3.6, 0.68}, {6.6, 4.4, 0.72}).size(), 12u + 4u * 2u)
+  expectBox(table.bounds(), { 5.4, 3.6, 0 }, { 6.6, 4.4, 0.72 });
+  EXPECT_EQ(inside(mesh, { 5.4, 3.6, 0.68 }, { 6.6, 4.4, 0.72 }).size(), 12u + 4u * 2u)
       << "table top and the legs' top faces";
-  for (double x : {5.45, 6.55})
+  for (double x : { 5.45, 6.55 })
   {
-    for (double y : {3.65, 4.35})
+    for (double y : { 3.65, 4.35 })
     {
-      EXPECT_EQ(inside(mesh, {x - 0.025, y - 0.025, 0}, {x + 0.025, y + 0.025, 0.68}).size(), 12u)
+      EXPECT_EQ(inside(mesh, { x - 0.025, y - 0.025, 0 }, { x + 0.025, y + 0.025, 0.68 }).size(), 12u)
           << "leg at " << x << ", " << y;
     }
   }
@@ -587,7 +596,7 @@ TEST(ModelLoaderSampleWorld, InlinedTableFileAlone)
 {
   const LoadedModel model = loadModel(modelFile("EnvSampleTable.wrl"));
   EXPECT_EQ(model.mesh.size(), 60u);
-  expectBox(model.mesh.bounds(), {-0.6, -0.4, 0}, {0.6, 0.4, 0.72});
+  expectBox(model.mesh.bounds(), { -0.6, -0.4, 0 }, { 0.6, 0.4, 0.72 });
 }
 
 // -------------------------------------------------------------------- OpenHRP-style fixtures
@@ -610,9 +619,8 @@ double doubleArea(const Triangle& t)
 /// Whether the point (x, y) lies inside or on triangle t seen from above.
 bool coversXy(const Triangle& t, double x, double y)
 {
-  auto side = [x, y](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return (b.x() - a.x()) * (y - a.y()) - (b.y() - a.y()) * (x - a.x());
-  };
+  auto side = [x, y](const Eigen::Vector3d& a, const Eigen::Vector3d& b)
+  { return (b.x() - a.x()) * (y - a.y()) - (b.y() - a.y()) * (x - a.x()); };
   const double s0 = side(t[0], t[1]), s1 = side(t[1], t[2]), s2 = side(t[2], t[0]);
   return (s0 >= 0 && s1 >= 0 && s2 >= 0) || (s0 <= 0 && s1 <= 0 && s2 <= 0);
 }
@@ -627,15 +635,15 @@ TEST(ModelLoaderOpenHrpStyle, FloorOfProtoSegments)
   const LoadedModel model = loadModel(openhrpFixture("floor_segments.wrl"));
   EXPECT_EQ(model.mesh.size(), 32u);
   EXPECT_EQ(model.degenerate_triangles, 0u);
-  expectBox(model.mesh.bounds(), {-1.5, -1.5, -0.2}, {4.5, 1.5, 0.1});
-  EXPECT_EQ(inside(model.mesh, {-1.5, -1.5, -0.2}, {4.5, 1.5, 0}).size(), 12u + 2u + 2u)
+  expectBox(model.mesh.bounds(), { -1.5, -1.5, -0.2 }, { 4.5, 1.5, 0.1 });
+  EXPECT_EQ(inside(model.mesh, { -1.5, -1.5, -0.2 }, { 4.5, 1.5, 0 }).size(), 12u + 2u + 2u)
       << "the slab, and the bottom faces of the ridge and the strip on its top z = 0";
-  const TriangleMesh ridge = inside(model.mesh, {2.25, -1.5, 0}, {2.75, 1.5, 0.1});
+  const TriangleMesh ridge = inside(model.mesh, { 2.25, -1.5, 0 }, { 2.75, 1.5, 0.1 });
   EXPECT_EQ(ridge.size(), 8u);
-  expectBox(ridge.bounds(), {2.25, -1.5, 0}, {2.75, 1.5, 0.1});
-  const TriangleMesh strip = inside(model.mesh, {1.4, -1.5, 0}, {1.6, 1.5, 0.02});
+  expectBox(ridge.bounds(), { 2.25, -1.5, 0 }, { 2.75, 1.5, 0.1 });
+  const TriangleMesh strip = inside(model.mesh, { 1.4, -1.5, 0 }, { 1.6, 1.5, 0.02 });
   EXPECT_EQ(strip.size(), 12u);
-  expectBox(strip.bounds(), {1.4, -1.5, 0}, {1.6, 1.5, 0.02});
+  expectBox(strip.bounds(), { 1.4, -1.5, 0 }, { 1.6, 1.5, 0.02 });
 }
 
 TEST(ModelLoaderOpenHrpStyle, GeneratedQuadsAndDefUseCrates)
@@ -645,12 +653,12 @@ TEST(ModelLoaderOpenHrpStyle, GeneratedQuadsAndDefUseCrates)
   const LoadedModel model = loadModel(openhrpFixture("boxes_on_floor.wrl"));
   EXPECT_EQ(model.mesh.size(), 50u);
   EXPECT_EQ(model.degenerate_triangles, 0u);
-  expectBox(model.mesh.bounds(), {-1, -1, 0}, {3, 1, 0.4});
-  EXPECT_EQ(inside(model.mesh, {-1, -1, 0}, {3, 1, 0}).size(), 2u + 4u * 2u)
+  expectBox(model.mesh.bounds(), { -1, -1, 0 }, { 3, 1, 0.4 });
+  EXPECT_EQ(inside(model.mesh, { -1, -1, 0 }, { 3, 1, 0 }).size(), 2u + 4u * 2u)
       << "the floor, and the bottom faces of the four boxes standing on it";
   const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes = {
-    { { 0.3, -0.6, 0 }, { 0.5, -0.2, 0.2 } },     // BOX_A
-    { { 1.0, 0.1, 0 }, { 1.3, 0.5, 0.4 } },       // BOX_B
+    { { 0.3, -0.6, 0 }, { 0.5, -0.2, 0.2 } },      // BOX_A
+    { { 1.0, 0.1, 0 }, { 1.3, 0.5, 0.4 } },        // BOX_B
     { { 2.05, -0.65, 0 }, { 2.35, -0.35, 0.3 } },  // CRATE
     { { 2.05, 0.35, 0 }, { 2.35, 0.65, 0.3 } },    // USE CRATE
   };
@@ -677,7 +685,8 @@ TEST(ModelLoaderOpenHrpStyle, BoxesOnFloorCellsByHand)
   // Each box's layer 1 (3*5, 4*5, 4*4 and 4*4 cells) is also the floor's: 861 + 27 + 62 + 40 + 40 = 1030.
   const LoadedModel model = loadModel(openhrpFixture("boxes_on_floor.wrl"));
   const GridSpec spec = test::makeSpec(-1.175, -1.175, 0.025, 0.1, 43, 23, 5, 2);
-  auto shell = [](int i, int j, int k, int i0, int i1, int j0, int j1, int k0, int k1) {
+  auto shell = [](int i, int j, int k, int i0, int i1, int j0, int j1, int k0, int k1)
+  {
     const bool overlaps = i >= i0 && i <= i1 && j >= j0 && j <= j1 && k >= k0 && k <= k1;
     const bool within = i > i0 && i < i1 && j > j0 && j < j1 && k > k0 && k < k1;
     return overlaps && !within;
@@ -707,30 +716,30 @@ TEST(ModelLoaderOpenHrpStyle, WedgeRidgeUnevenPatchAndConcavePlate)
   const LoadedModel model = loadModel(openhrpFixture("ramps_on_floor.wrl"));
   EXPECT_EQ(model.mesh.size(), 2u + 12u + 12u + 12u + 4u);
   EXPECT_EQ(model.degenerate_triangles, 4u);
-  expectBox(model.mesh.bounds(), {-1, -1, -0.02}, {3, 1, 0.25});
+  expectBox(model.mesh.bounds(), { -1, -1, -0.02 }, { 3, 1, 0.25 });
 
-  const TriangleMesh wedge = inside(model.mesh, {0.2, -0.25, 0}, {0.6, 0.25, 0.08});
+  const TriangleMesh wedge = inside(model.mesh, { 0.2, -0.25, 0 }, { 0.6, 0.25, 0.08 });
   EXPECT_EQ(wedge.size(), 12u);
   EXPECT_EQ(wedge.degenerateCount(), 4u) << "one per side, two for the collapsed end";
-  expectBox(wedge.bounds(), {0.2, -0.25, 0}, {0.6, 0.25, 0.08});
+  expectBox(wedge.bounds(), { 0.2, -0.25, 0 }, { 0.6, 0.25, 0.08 });
   double wedge_area = 0;
   for (const Triangle& t : wedge.triangles)
     wedge_area += doubleArea(t) / 2;
   // Slope 0.4 x 0.5 tilted by 0.08 over 0.4, bottom 0.4 x 0.5, high end 0.5 x 0.08, two sides 0.4 x 0.08 / 2.
   EXPECT_NEAR(wedge_area, 0.5 * std::hypot(0.4, 0.08) + 0.2 + 0.04 + 2 * 0.016, 1e-6);
 
-  const TriangleMesh ridge = inside(model.mesh, {1.0, -0.4, 0}, {1.8, 0.4, 0.06});
+  const TriangleMesh ridge = inside(model.mesh, { 1.0, -0.4, 0 }, { 1.8, 0.4, 0.06 });
   EXPECT_EQ(ridge.size(), 12u);
-  expectBox(ridge.bounds(), {1.0, -0.4, 0}, {1.8, 0.4, 0.06});
+  expectBox(ridge.bounds(), { 1.0, -0.4, 0 }, { 1.8, 0.4, 0.06 });
 
-  const TriangleMesh patch = inside(model.mesh, {2.0, -0.4, -0.02}, {2.6, 0.4, 0.03});
+  const TriangleMesh patch = inside(model.mesh, { 2.0, -0.4, -0.02 }, { 2.6, 0.4, 0.03 });
   EXPECT_EQ(patch.size(), 12u);
   EXPECT_EQ(patch.degenerateCount(), 0u);
-  expectBox(patch.bounds(), {2.0, -0.4, -0.02}, {2.6, 0.4, 0.03});
+  expectBox(patch.bounds(), { 2.0, -0.4, -0.02 }, { 2.6, 0.4, 0.03 });
 
   // The L: its triangles cover 0.2 m^2, points of both its arms once and the notch never (a fan from
   // its first point would cover (-0.55, -0.45) and 0.36 m^2).
-  const TriangleMesh shelf = inside(model.mesh, {-0.8, -0.8, 0.25}, {-0.2, -0.2, 0.25});
+  const TriangleMesh shelf = inside(model.mesh, { -0.8, -0.8, 0.25 }, { -0.2, -0.2, 0.25 });
   ASSERT_EQ(shelf.size(), 4u);
   double shelf_area = 0;
   for (const Triangle& t : shelf.triangles)
@@ -754,13 +763,17 @@ TEST(ModelLoaderOpenHrpStyle, ModellerExportTurnedZUpAndScaled)
   const LoadedModel model = loadModel(openhrpFixture("cabinet.wrl"));
   EXPECT_EQ(model.mesh.size(), 6u * 12u + 28u);
   EXPECT_EQ(model.degenerate_triangles, 0u);
-  expectBox(model.mesh.bounds(), {1.5, -0.9, 0}, {2.3, -0.44, 0.72});
+  expectBox(model.mesh.bounds(), { 1.5, -0.9, 0 }, { 2.3, -0.44, 0.72 });
   // A part's box also holds the faces of its neighbours that lie in its planes.
   const std::vector<std::tuple<const char*, Eigen::Vector3d, Eigen::Vector3d, std::size_t>> parts = {
-    { "board-top and the tops of left, right and back (z = 0.68)", { 1.5, -0.9, 0.68 }, { 2.3, -0.5, 0.72 },
+    { "board-top and the tops of left, right and back (z = 0.68)",
+      { 1.5, -0.9, 0.68 },
+      { 2.3, -0.5, 0.72 },
       12 + 3 * 2 },
     { "board-shelf", { 1.54, -0.88, 0.32 }, { 2.26, -0.5, 0.34 }, 12 },
-    { "board-door, the knob's octagon and the shelf's front (y = -0.5) on it", { 1.54, -0.5, 0 }, { 2.26, -0.48, 0.68 },
+    { "board-door, the knob's octagon and the shelf's front (y = -0.5) on it",
+      { 1.54, -0.5, 0 },
+      { 2.26, -0.48, 0.68 },
       12 + 6 + 2 },
     { "knob-1", { 2.15, -0.48, 0.31 }, { 2.21, -0.44, 0.37 }, 16 + 2 * 6 },
   };
@@ -788,8 +801,8 @@ TEST(ModelLoaderOpenHrpStyle, InlineInsideAPrototypedSegment)
           << "triangle " << t << " vertex " << v;
   TriangleMesh plate;
   plate.triangles.assign(room.mesh.triangles.begin() + std::ptrdiff_t(cabinet.mesh.size()), room.mesh.triangles.end());
-  expectBox(plate.bounds(), {-3, -1, -0.02}, {1, 2, 0});
-  expectBox(room.mesh.bounds(), {-3, -1, -0.02}, {1.3, 2, 0.72});
+  expectBox(plate.bounds(), { -3, -1, -0.02 }, { 1, 2, 0 });
+  expectBox(room.mesh.bounds(), { -3, -1, -0.02 }, { 1.3, 2, 0.72 });
 }
 
 TEST(ModelLoaderOpenHrpStyle, JointTransformFieldsThroughTheProto)
@@ -801,12 +814,12 @@ TEST(ModelLoaderOpenHrpStyle, JointTransformFieldsThroughTheProto)
   // y [-0.5, 0.5] and z [-1, 5].
   const LoadedModel model = loadModel(openhrpFixture("joint_pose.wrl"));
   ASSERT_EQ(model.mesh.size(), 24u);
-  expectBox(model.mesh.bounds(), {9.5, 0.5, 2}, {10.5, 1.6, 8});
+  expectBox(model.mesh.bounds(), { 9.5, 0.5, 2 }, { 10.5, 1.6, 8 });
   TriangleMesh link, tool;
   link.triangles.assign(model.mesh.triangles.begin(), model.mesh.triangles.begin() + 12);
   tool.triangles.assign(model.mesh.triangles.begin() + 12, model.mesh.triangles.end());
-  expectBox(link.bounds(), {9.5, 0.5, 2}, {10.5, 1.5, 8});
-  expectBox(tool.bounds(), {9.9, 1.4, 4.7}, {10.1, 1.6, 5.3});
+  expectBox(link.bounds(), { 9.5, 0.5, 2 }, { 10.5, 1.5, 8 });
+  expectBox(tool.bounds(), { 9.9, 1.4, 4.7 }, { 10.1, 1.6, 5.3 });
 }
 
 TEST(ModelLoaderOpenHrpStyle, ExternProtoFromARelativeUrl)
@@ -815,9 +828,9 @@ TEST(ModelLoaderOpenHrpStyle, ExternProtoFromARelativeUrl)
   // protos/hrp_protos.wrl: Humanoid at z = 1, Joint at x = 2, a unit Box.
   const LoadedModel model = loadModel(openhrpFixture("extern_protos.wrl"));
   EXPECT_EQ(model.mesh.size(), 12u);
-  expectBox(model.mesh.bounds(), {1.5, -0.5, 0.5}, {2.5, 0.5, 1.5});
+  expectBox(model.mesh.bounds(), { 1.5, -0.5, 0.5 }, { 2.5, 0.5, 1.5 });
   // The PROTO file alone declares, and so draws, nothing.
-  expectLoadError(openhrpFixture("protos/hrp_protos.wrl"), {"no geometry"});
+  expectLoadError(openhrpFixture("protos/hrp_protos.wrl"), { "no geometry" });
 }
 
 // --------------------------------------------------------------------------- OpenHRP3 models
@@ -876,21 +889,22 @@ TEST(ModelLoaderOpenHrp, KnownFloors)
   // Joint at z = -0.1.
   const LoadedModel longfloor = loadModel(openhrpDir() + "longfloor.wrl");
   EXPECT_EQ(longfloor.mesh.size(), 12u);
-  expectBox(longfloor.mesh.bounds(), {-2, -2, -0.2}, {5, 2, 0});
+  expectBox(longfloor.mesh.bounds(), { -2, -2, -0.2 }, { 5, 2, 0 });
   // env.wrl, under a Joint at z = -0.1: Box 4 x 4 x 0.2 at 0 (12), an Extrusion of a closed
   // 3-corner section (x [-0.2, 0.2], z [0.1, 0.15]) along y [-2, 2] (3 side quads + 2 caps = 8), a
   // Box 0.2 x 4 x 0.02 at z 0.11 (12) => 32 triangles, z [-0.2, 0.05].
   const LoadedModel env = loadModel(openhrpDir() + "env.wrl");
   EXPECT_EQ(env.mesh.size(), 32u);
-  expectBox(env.mesh.bounds(), {-2, -2, -0.2}, {2, 2, 0.05});
+  expectBox(env.mesh.bounds(), { -2, -2, -0.2 }, { 2, 2, 0.05 });
 }
 
 TEST(ModelLoaderOpenHrp, FurnitureInlinesDesk)
 {
   if (!std::filesystem::is_directory(openhrpDir()))
   {
-    GTEST_SKIP() << absentBut("ModelLoaderOpenHrpStyle.InlineInsideAPrototypedSegment "
-                              "(test/data/openhrp/room_with_cabinet.wrl)");
+    GTEST_SKIP() << absentBut(
+        "ModelLoaderOpenHrpStyle.InlineInsideAPrototypedSegment "
+        "(test/data/openhrp/room_with_cabinet.wrl)");
   }
   // furniture.wrl holds nothing but an identity Transform around Inline "desk.wrl".
   const LoadedModel desk = loadModel(openhrpDir() + "desk.wrl");

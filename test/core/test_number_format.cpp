@@ -2,8 +2,6 @@
 // independent printf (Python's %-formatting, David Gay's dtoa), borders included: zeros of both signs,
 // the switch to scientific notation, the 15/16/17-digit round trip, denormals, infinities and NaN.
 
-#include "map_builder/util/number_format.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +9,8 @@
 #include <limits>
 #include <locale>
 #include <string>
+
+#include "map_builder/util/number_format.h"
 
 namespace map_builder::core
 {
@@ -27,7 +27,7 @@ TEST(NumberFormat, RoundTripTakesTheFewestOf15To17Digits)
   EXPECT_EQ(formatRoundTrip(0.05), "0.05");  // not 0.050000000000000003
   EXPECT_EQ(formatRoundTrip(1638.4000000000001), "1638.4");
   EXPECT_EQ(formatRoundTrip(-10.025), "-10.025");
-  EXPECT_EQ(formatRoundTrip(1.0 / 3.0), "0.3333333333333333");  // 16 digits
+  EXPECT_EQ(formatRoundTrip(1.0 / 3.0), "0.3333333333333333");   // 16 digits
   EXPECT_EQ(formatRoundTrip(0.1 + 0.2), "0.30000000000000004");  // 17 digits
   EXPECT_EQ(formatRoundTrip(123456789.123), "123456789.123");
   EXPECT_EQ(formatRoundTrip(-2.5e-7), "-2.5e-07");
@@ -62,8 +62,8 @@ TEST(NumberFormat, RoundTripReadsBackExactly)
 
 TEST(NumberFormat, NonFiniteValuesPrintAsPrintfPrintsThem)
 {
-  for (const std::string& text : { formatRoundTrip(INF), formatSignificant(INF, 9), formatFullPrecision(INF),
-                                   formatFixed(INF, 3) })
+  for (const std::string& text :
+       { formatRoundTrip(INF), formatSignificant(INF, 9), formatFullPrecision(INF), formatFixed(INF, 3) })
     EXPECT_EQ(text, "inf");
   EXPECT_EQ(formatRoundTrip(-INF), "-inf");
   EXPECT_EQ(formatFixed(-INF, 0), "-inf");

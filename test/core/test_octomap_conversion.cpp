@@ -1,8 +1,3 @@
-#include "test_helpers.h"
-#include "map_builder/octomap/octomap_conversion.h"
-
-#include "map_builder/util/errors.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +10,10 @@
 #include <string>
 #include <unordered_map>
 #include <vector>
+
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -69,32 +68,35 @@ void expectSameTree(const octomap::OcTree& actual, const octomap::OcTree& expect
 void expectCellsMatch(const octomap::OcTree& tree, const DenseGrid& grid)
 {
   const GridSpec& spec = grid.spec();
-  forEachCell(spec, [&](int i, int j, int k) {
-    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-    const octomap::OcTreeNode* node = tree.search(c.x(), c.y(), c.z());
-    ASSERT_NE(node, nullptr) << "cell " << i << " " << j << " " << k;
-    EXPECT_EQ(node, tree.search(octomap::point3d(float(c.x()), float(c.y()), float(c.z()))));
-    EXPECT_EQ(tree.isNodeOccupied(node), grid.occupied(i, j, k)) << "cell " << i << " " << j << " " << k;
-    EXPECT_EQ(node->getLogOdds(),
-              grid.occupied(i, j, k) ? tree.getClampingThresMaxLog() : tree.getClampingThresMinLog());
-    // The neighbours one cell beyond the grid along each axis are unknown.
-    const int outside[3][2] = { { -1, spec.nx() }, { -1, spec.ny() }, { -1, spec.nz() } };
-    const int index[3] = { i, j, k };
-    for (int axis = 0; axis < 3; ++axis)
-    {
-      for (int beyond : outside[axis])
-      {
-        if (std::abs(beyond - index[axis]) != 1)
-        {
-          continue;
-        }
-        int n[3] = { i, j, k };
-        n[axis] = beyond;
-        const Eigen::Vector3d o = cellCenter(spec, n[0], n[1], n[2]);
-        EXPECT_EQ(tree.search(o.x(), o.y(), o.z()), nullptr) << "outside " << n[0] << " " << n[1] << " " << n[2];
-      }
-    }
-  });
+  forEachCell(spec,
+              [&](int i, int j, int k)
+              {
+                const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+                const octomap::OcTreeNode* node = tree.search(c.x(), c.y(), c.z());
+                ASSERT_NE(node, nullptr) << "cell " << i << " " << j << " " << k;
+                EXPECT_EQ(node, tree.search(octomap::point3d(float(c.x()), float(c.y()), float(c.z()))));
+                EXPECT_EQ(tree.isNodeOccupied(node), grid.occupied(i, j, k)) << "cell " << i << " " << j << " " << k;
+                EXPECT_EQ(node->getLogOdds(),
+                          grid.occupied(i, j, k) ? tree.getClampingThresMaxLog() : tree.getClampingThresMinLog());
+                // The neighbours one cell beyond the grid along each axis are unknown.
+                const int outside[3][2] = { { -1, spec.nx() }, { -1, spec.ny() }, { -1, spec.nz() } };
+                const int index[3] = { i, j, k };
+                for (int axis = 0; axis < 3; ++axis)
+                {
+                  for (int beyond : outside[axis])
+                  {
+                    if (std::abs(beyond - index[axis]) != 1)
+                    {
+                      continue;
+                    }
+                    int n[3] = { i, j, k };
+                    n[axis] = beyond;
+                    const Eigen::Vector3d o = cellCenter(spec, n[0], n[1], n[2]);
+                    EXPECT_EQ(tree.search(o.x(), o.y(), o.z()), nullptr)
+                        << "outside " << n[0] << " " << n[1] << " " << n[2];
+                  }
+                }
+              });
 }
 
 /// Building more inner values or pruning must not change a finished tree.
@@ -118,10 +120,12 @@ DenseGrid randomGrid(const GridSpec& spec, unsigned seed)
   {
     b = block_occupied(rng) ? 1 : 0;
   }
-  forEachCell(spec, [&](int i, int j, int k) {
-    const std::uint8_t v = blocks[std::size_t(i / 4) + bx * (std::size_t(j / 4) + by * std::size_t(k / 4))];
-    grid.set(i, j, k, flip(rng) ? 1 - v : v);
-  });
+  forEachCell(spec,
+              [&](int i, int j, int k)
+              {
+                const std::uint8_t v = blocks[std::size_t(i / 4) + bx * (std::size_t(j / 4) + by * std::size_t(k / 4))];
+                grid.set(i, j, k, flip(rng) ? 1 - v : v);
+              });
   return grid;
 }
 
@@ -137,9 +141,9 @@ std::string firstDifference(const std::vector<std::int8_t>& actual, const std::v
              std::to_string(int(std::uint8_t(expected[b])));
     }
   }
-  return actual.size() == expected.size() ? "none" :
-                                            "sizes " + std::to_string(actual.size()) + " and " +
-                                                std::to_string(expected.size());
+  return actual.size() == expected.size()
+             ? "none"
+             : "sizes " + std::to_string(actual.size()) + " and " + std::to_string(expected.size());
 }
 
 /// serializeOctomap(grid) on 1 and 2 threads is byte for byte what `expected` writes, with its size.
@@ -155,8 +159,8 @@ void expectPayloadOf(const DenseGrid& grid, const octomap::OcTree& expected)
     EXPECT_EQ(payload.node_count, expected.size());
     EXPECT_EQ(payload.node_count, expected.calcNumNodes());
     // Counted as the grid is read: every cell, also two cells sharing a key at the half-cell shift.
-    EXPECT_EQ(payload.occupied_cells,
-              std::uint64_t(std::count_if(grid.cells().begin(), grid.cells().end(), [](std::uint8_t v) { return v != 0; })));
+    EXPECT_EQ(payload.occupied_cells, std::uint64_t(std::count_if(grid.cells().begin(), grid.cells().end(),
+                                                                  [](std::uint8_t v) { return v != 0; })));
     EXPECT_TRUE(payload.binary == binary) << firstDifference(payload.binary, binary);
     EXPECT_TRUE(payload.full == full) << firstDifference(payload.full, full);
   }
@@ -187,12 +191,15 @@ TEST(OctomapConversion, TwoByTwoByTwoMixed)
   EXPECT_EQ(tree->size(), 24u);
   EXPECT_EQ(tree->calcNumNodes(), 24u);
   EXPECT_EQ(tree->getNumLeafNodes(), 8u);
-  forEachCell(grid.spec(), [&](int i, int j, int k) {
-    const octomap::OcTreeNode* node = tree->search(octomap::OcTreeKey(32768 + i, 32768 + j, 32768 + k));
-    ASSERT_NE(node, nullptr);
-    const bool occupied = i == 1 && j == 0 && k == 1;
-    EXPECT_EQ(node->getLogOdds(), occupied ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog());
-  });
+  forEachCell(grid.spec(),
+              [&](int i, int j, int k)
+              {
+                const octomap::OcTreeNode* node = tree->search(octomap::OcTreeKey(32768 + i, 32768 + j, 32768 + k));
+                ASSERT_NE(node, nullptr);
+                const bool occupied = i == 1 && j == 0 && k == 1;
+                EXPECT_EQ(node->getLogOdds(),
+                          occupied ? tree->getClampingThresMaxLog() : tree->getClampingThresMinLog());
+              });
   // Inner nodes hold the maximum of their children: all occupied here.
   for (auto it = tree->begin_tree(); it != tree->end_tree(); ++it)
   {
@@ -248,16 +255,18 @@ TEST(OctomapConversion, NegativeOriginWithLowerLayers)
   grid.set(1, 2, 0, 1);
   grid.set(1, 2, 1, 1);
   const auto tree = toOcTree(grid);
-  forEachCell(spec, [&](int i, int j, int k) {
-    const octomap::OcTreeKey key(32766 + i, 32763 + j, 32768 + k);
-    const octomap::OcTreeNode* node = tree->search(key);
-    ASSERT_NE(node, nullptr);
-    EXPECT_EQ(tree->isNodeOccupied(node), grid.occupied(i, j, k));
-    const octomap::point3d leaf_centre = tree->keyToCoord(key);
-    EXPECT_NEAR(leaf_centre.x(), -0.75 + 0.5 * i, 1e-6);
-    EXPECT_NEAR(leaf_centre.y(), -2.25 + 0.5 * j, 1e-6);
-    EXPECT_NEAR(leaf_centre.z(), 0.25 + 0.5 * k, 1e-6);
-  });
+  forEachCell(spec,
+              [&](int i, int j, int k)
+              {
+                const octomap::OcTreeKey key(32766 + i, 32763 + j, 32768 + k);
+                const octomap::OcTreeNode* node = tree->search(key);
+                ASSERT_NE(node, nullptr);
+                EXPECT_EQ(tree->isNodeOccupied(node), grid.occupied(i, j, k));
+                const octomap::point3d leaf_centre = tree->keyToCoord(key);
+                EXPECT_NEAR(leaf_centre.x(), -0.75 + 0.5 * i, 1e-6);
+                EXPECT_NEAR(leaf_centre.y(), -2.25 + 0.5 * j, 1e-6);
+                EXPECT_NEAR(leaf_centre.z(), 0.25 + 0.5 * k, 1e-6);
+              });
   double x, y, z;
   tree->getMetricMin(x, y, z);
   EXPECT_DOUBLE_EQ(x, -1.0);
@@ -293,18 +302,20 @@ TEST(OctomapConversion, OffLatticeOriginShiftsLeaves)
   grid.set(0, 1, 0, 1);
   grid.set(1, 1, 1, 1);
   const auto tree = toOcTree(grid);
-  forEachCell(spec, [&](int i, int j, int k) {
-    const octomap::OcTreeKey key(32768 + i, 32765 + j, 32765 + k);
-    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-    const octomap::OcTreeNode* node = tree->search(key);
-    ASSERT_NE(node, nullptr);
-    EXPECT_EQ(node, tree->search(c.x(), c.y(), c.z()));
-    EXPECT_EQ(tree->isNodeOccupied(node), grid.occupied(i, j, k));
-    const octomap::point3d leaf_centre = tree->keyToCoord(key);
-    EXPECT_NEAR(leaf_centre.x(), 0.174 + 0.2 * i - shift, 1e-6);
-    EXPECT_NEAR(leaf_centre.y(), -0.426 + 0.2 * j - shift, 1e-6);
-    EXPECT_NEAR(leaf_centre.z(), -0.426 + 0.2 * k - shift, 1e-6);
-  });
+  forEachCell(spec,
+              [&](int i, int j, int k)
+              {
+                const octomap::OcTreeKey key(32768 + i, 32765 + j, 32765 + k);
+                const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+                const octomap::OcTreeNode* node = tree->search(key);
+                ASSERT_NE(node, nullptr);
+                EXPECT_EQ(node, tree->search(c.x(), c.y(), c.z()));
+                EXPECT_EQ(tree->isNodeOccupied(node), grid.occupied(i, j, k));
+                const octomap::point3d leaf_centre = tree->keyToCoord(key);
+                EXPECT_NEAR(leaf_centre.x(), 0.174 + 0.2 * i - shift, 1e-6);
+                EXPECT_NEAR(leaf_centre.y(), -0.426 + 0.2 * j - shift, 1e-6);
+                EXPECT_NEAR(leaf_centre.z(), -0.426 + 0.2 * k - shift, 1e-6);
+              });
   expectCellsMatch(*tree, grid);
   expectSameTree(*tree, *updateNodeTree(grid));
   expectSettled(*tree);
@@ -348,10 +359,10 @@ TEST(OctomapConversion, AlignedUniformCubeIsOneLeaf)
 
 TEST(OctomapConversion, RandomGridEqualsPerCellReference)
 {
-  for (const GridSpec& spec : { makeSpec(-1.55, 2.05, 0.3, 0.05, 64, 48, 15, 5),
-                                makeSpec(-1.55 + 0.37 * 0.05, 2.05 - 0.37 * 0.05, 0.3 + 0.11 * 0.05, 0.05, 64, 48, 15,
-                                         5),
-                                makeSpec(0.0, 0.0, 0.0, 0.3, 33, 31, 1, 0) })
+  for (const GridSpec& spec :
+       { makeSpec(-1.55, 2.05, 0.3, 0.05, 64, 48, 15, 5),
+         makeSpec(-1.55 + 0.37 * 0.05, 2.05 - 0.37 * 0.05, 0.3 + 0.11 * 0.05, 0.05, 64, 48, 15, 5),
+         makeSpec(0.0, 0.0, 0.0, 0.3, 33, 31, 1, 0) })
   {
     for (unsigned seed : { 1u, 2u })
     {
@@ -377,20 +388,24 @@ TEST(OctomapConversion, HalfCellShiftMergesCellsSharingALeaf)
   octomap::OcTree lattice(spec.grid_size);
   std::unordered_map<octomap::OcTreeKey, bool, octomap::OcTreeKey::KeyHash> leaf_occupied;
   std::size_t cells = 0;
-  forEachCell(spec, [&](int i, int j, int k) {
-    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-    const octomap::OcTreeKey key = lattice.coordToKey(c.x(), c.y(), c.z());
-    leaf_occupied[key] = leaf_occupied[key] || grid.occupied(i, j, k);
-    ++cells;
-  });
+  forEachCell(spec,
+              [&](int i, int j, int k)
+              {
+                const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+                const octomap::OcTreeKey key = lattice.coordToKey(c.x(), c.y(), c.z());
+                leaf_occupied[key] = leaf_occupied[key] || grid.occupied(i, j, k);
+                ++cells;
+              });
   ASSERT_LT(leaf_occupied.size(), cells) << "no two centres share a leaf: the test lost its purpose";
 
-  forEachCell(spec, [&](int i, int j, int k) {
-    const Eigen::Vector3d c = cellCenter(spec, i, j, k);
-    const octomap::OcTreeNode* node = tree->search(c.x(), c.y(), c.z());
-    ASSERT_NE(node, nullptr) << "cell " << i << " " << j << " " << k;
-    EXPECT_EQ(tree->isNodeOccupied(node), leaf_occupied.at(lattice.coordToKey(c.x(), c.y(), c.z())));
-  });
+  forEachCell(spec,
+              [&](int i, int j, int k)
+              {
+                const Eigen::Vector3d c = cellCenter(spec, i, j, k);
+                const octomap::OcTreeNode* node = tree->search(c.x(), c.y(), c.z());
+                ASSERT_NE(node, nullptr) << "cell " << i << " " << j << " " << k;
+                EXPECT_EQ(tree->isNodeOccupied(node), leaf_occupied.at(lattice.coordToKey(c.x(), c.y(), c.z())));
+              });
   std::size_t covered_leaves = 0;
   for (auto it = tree->begin_leafs(); it != tree->end_leafs(); ++it)
   {
@@ -539,13 +554,11 @@ TEST(SerializeOctomap, RandomGridsEqualThePerCellTreesBytes)
 {
   // Odd and even first keys per axis, on and off the lattice, layers below origin_z, thin slabs.
   const double g = 0.05;
-  for (const GridSpec& spec : { makeSpec(-1.55, 2.05, 0.3, g, 64, 48, 15, 5),
-                                makeSpec(0.0, 0.0, 0.0, g, 37, 29, 9, 0),
-                                makeSpec(-1.55 + 0.37 * g, 2.05 - 0.61 * g, 0.3 + 0.23 * g, g, 64, 48, 15, 5),
-                                makeSpec(0.37 * g, -0.61 * g, 0.77 * g, g, 50, 3, 1, 2),
-                                makeSpec(-0.8, -0.8, 0.0, 0.1, 16, 16, 8, 8),
-                                makeSpec(0.0, 0.0, 0.0, 0.3, 33, 31, 1, 0),
-                                makeSpec(5.0, -7.0, -1.0, 1.0, 1, 1, 1, 0) })
+  for (const GridSpec& spec :
+       { makeSpec(-1.55, 2.05, 0.3, g, 64, 48, 15, 5), makeSpec(0.0, 0.0, 0.0, g, 37, 29, 9, 0),
+         makeSpec(-1.55 + 0.37 * g, 2.05 - 0.61 * g, 0.3 + 0.23 * g, g, 64, 48, 15, 5),
+         makeSpec(0.37 * g, -0.61 * g, 0.77 * g, g, 50, 3, 1, 2), makeSpec(-0.8, -0.8, 0.0, 0.1, 16, 16, 8, 8),
+         makeSpec(0.0, 0.0, 0.0, 0.3, 33, 31, 1, 0), makeSpec(5.0, -7.0, -1.0, 1.0, 1, 1, 1, 0) })
   {
     for (unsigned seed : { 1u, 2u, 3u })
     {
@@ -559,10 +572,10 @@ TEST(SerializeOctomap, RandomGridsEqualThePerCellTreesBytes)
 TEST(SerializeOctomap, UniformAndPatternedGrids)
 {
   const std::vector<GridSpec> specs = {
-    makeSpec(0, 0, 0, 0.1, 16, 16, 16, 0),               // one aligned 16^3 leaf
-    makeSpec(-0.8, -0.8, 0.0, 0.1, 16, 16, 8, 8),        // across the root's split
+    makeSpec(0, 0, 0, 0.1, 16, 16, 16, 0),              // one aligned 16^3 leaf
+    makeSpec(-0.8, -0.8, 0.0, 0.1, 16, 16, 8, 8),       // across the root's split
     makeSpec(0.037, 0.061, -0.077, 0.1, 21, 18, 5, 6),  // off the lattice
-    makeSpec(0.1, 0.0, 0.0, 0.1, 1, 1, 40, 0),           // one column
+    makeSpec(0.1, 0.0, 0.0, 0.1, 1, 1, 40, 0),          // one column
   };
   for (const GridSpec& spec : specs)
   {
@@ -570,12 +583,14 @@ TEST(SerializeOctomap, UniformAndPatternedGrids)
     {
       SCOPED_TRACE(spec.toString() + " pattern " + std::to_string(pattern));
       DenseGrid grid(spec);
-      forEachCell(spec, [&](int i, int j, int k) {
-        // All free, all occupied, a checkerboard (no two neighbours alike: every block is mixed), and
-        // occupied layers alternating in pairs.
-        const int values[4] = { 0, 1, (i + j + k) % 2, (k / 2) % 2 };
-        grid.set(i, j, k, std::uint8_t(values[pattern]));
-      });
+      forEachCell(spec,
+                  [&](int i, int j, int k)
+                  {
+                    // All free, all occupied, a checkerboard (no two neighbours alike: every block is mixed), and
+                    // occupied layers alternating in pairs.
+                    const int values[4] = { 0, 1, (i + j + k) % 2, (k / 2) % 2 };
+                    grid.set(i, j, k, std::uint8_t(values[pattern]));
+                  });
       expectPayloadOf(grid, *updateNodeTree(grid));
     }
   }
@@ -611,9 +626,9 @@ TEST(SerializeOctomap, GridsAcrossTilesOnAnyThreadCount)
   // off it, on 1, 2 and 3 threads (expectPayloadOf checks 1 and 2).
   const double g = 0.05;
   const GridSpec specs[] = {
-    makeSpec(-3.2 + 0.37 * g, 0.61 * g, 0.23 * g, g, 131, 70, 9, 0),       // three tiles along x
-    makeSpec(0.05, -3.25, -3.0, g, 9, 66, 70, 60),                          // odd first keys, tiles along y and z
-    makeSpec(-3.2 + 0.5 * g, 0.5 * g, -0.5 * g, g, 140, 5, 35, 35),         // half a cell off: shared and skipped keys
+    makeSpec(-3.2 + 0.37 * g, 0.61 * g, 0.23 * g, g, 131, 70, 9, 0),  // three tiles along x
+    makeSpec(0.05, -3.25, -3.0, g, 9, 66, 70, 60),                    // odd first keys, tiles along y and z
+    makeSpec(-3.2 + 0.5 * g, 0.5 * g, -0.5 * g, g, 140, 5, 35, 35),   // half a cell off: shared and skipped keys
   };
   for (const GridSpec& spec : specs)
   {
@@ -663,12 +678,14 @@ TEST(SerializeOctomap, FreeSpaceAndSolidSlabsAcrossTiles)
   {
     SCOPED_TRACE(spec.toString());
     DenseGrid grid(spec);
-    forEachCell(spec, [&](int i, int j, int k) {
-      const bool slab = k >= 2 && k < 12 && j >= 3;   // solid, across every tile along x
-      const bool wall = i == 70 && k >= 12;             // a one-cell wall standing on it
-      const bool speck = (i * 7 + j * 13 + k * 29) % 997 == 0;
-      grid.set(i, j, k, std::uint8_t(slab || wall || speck));
-    });
+    forEachCell(spec,
+                [&](int i, int j, int k)
+                {
+                  const bool slab = k >= 2 && k < 12 && j >= 3;  // solid, across every tile along x
+                  const bool wall = i == 70 && k >= 12;          // a one-cell wall standing on it
+                  const bool speck = (i * 7 + j * 13 + k * 29) % 997 == 0;
+                  grid.set(i, j, k, std::uint8_t(slab || wall || speck));
+                });
     expectPayloadOf(grid, *leafwiseTree(grid));
   }
 }

@@ -2,16 +2,6 @@
 // cubes: every expectation comes from an OcTree filled by one updateNode() per cell (OctoMap's own
 // leaves, keys and centres) or from the dense grid itself.
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/headroom_array.h"
-#include "map_builder/octomap/occupied_cubes.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/octomap/octree_stream.h"
-
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
@@ -23,6 +13,15 @@
 #include <set>
 #include <tuple>
 #include <vector>
+
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/headroom_array.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/octomap/octree_stream.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -164,7 +163,8 @@ TEST(OctreeStream, FullStreamFromTheBinaryOneIsWriteData)
       std::size_t largest = 0;
       const std::uint64_t bytes = expandFullStream(
           payload,
-          [&](const std::int8_t* data, std::size_t size) {
+          [&](const std::int8_t* data, std::size_t size)
+          {
             written.insert(written.end(), data, data + size);
             largest = std::max(largest, size);
           },

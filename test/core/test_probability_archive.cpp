@@ -1,10 +1,4 @@
-#include "map_builder/util/errors.h"
-#include "map_builder/io/probability_archive.h"
-
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
-
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -24,6 +18,10 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "map_builder/io/probability_archive.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -60,7 +58,10 @@ const unsigned char SAMPLE_BYTES[] = {
   0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xf0, 0x3f,  // p[7] 1.0
 };
 
-std::string sampleBytes() { return std::string(reinterpret_cast<const char*>(SAMPLE_BYTES), sizeof(SAMPLE_BYTES)); }
+std::string sampleBytes()
+{
+  return std::string(reinterpret_cast<const char*>(SAMPLE_BYTES), sizeof(SAMPLE_BYTES));
+}
 
 void putDouble(std::string& bytes, std::size_t offset, const unsigned char (&le)[8])
 {
@@ -115,7 +116,10 @@ void writeFile(const std::string& path, const std::string& bytes)
   ASSERT_TRUE(out.good()) << path;
 }
 
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool contains(const std::string& text, const std::string& part)
+{
+  return text.find(part) != std::string::npos;
+}
 
 void expectSameArchive(const ProbabilityArchive& expected, const ProbabilityArchive& actual)
 {
@@ -519,7 +523,8 @@ TEST_F(ProbabilityArchiveTest, KilledWriterLeavesNoArchive)
 
   // Kill the writer as soon as it holds a file in dir_ open (an unnamed O_TMPFILE shows in /proc as
   // "<dir>/#<inode> (deleted)") or, with a broken writer, any file appears there.
-  const auto writing = [&] {
+  const auto writing = [&]
+  {
     std::error_code error;
     for (const auto& fd : fs::directory_iterator("/proc/" + std::to_string(child) + "/fd", error))
     {

@@ -1,18 +1,17 @@
-// The 2D projection (doc/contract.md section 3). Grids use g = 1/8 and origins on multiples of 1/8, so every cell bound and
-// every face below is an exact binary fraction and the expected cells follow from the closed-prism rule by hand.
-
-#include "test_helpers.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/build/projection_2d.h"
-#include "map_builder/voxel/voxelizer.h"
+// The 2D projection (doc/contract.md section 3). Grids use g = 1/8 and origins on multiples of 1/8, so every cell bound
+// and every face below is an exact binary fraction and the expected cells follow from the closed-prism rule by hand.
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <functional>
 #include <vector>
+
+#include "map_builder/build/projection_2d.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -23,7 +22,8 @@ using Vec = Eigen::Vector3d;
 using test::boxMesh;
 using test::makeSpec;
 
-void expectMap(const std::vector<std::uint8_t>& map, const GridSpec& spec, const std::function<bool(int, int)>& expected)
+void expectMap(const std::vector<std::uint8_t>& map, const GridSpec& spec,
+               const std::function<bool(int, int)>& expected)
 {
   ASSERT_EQ(map.size(), std::size_t(spec.nx()) * std::size_t(spec.ny()));
   int wrong = 0;
@@ -41,7 +41,8 @@ void expectMap(const std::vector<std::uint8_t>& map, const GridSpec& spec, const
 /// OR over layers [k_begin, k_end) of the grid, computed directly.
 std::function<bool(int, int)> layersOr(const DenseGrid& grid, int k_begin, int k_end)
 {
-  return [&grid, k_begin, k_end](int i, int j) {
+  return [&grid, k_begin, k_end](int i, int j)
+  {
     for (int k = k_begin; k < k_end; ++k)
       if (grid.occupied(i, j, k))
         return true;
@@ -61,7 +62,7 @@ TriangleMesh scene()
 TEST(Projection, DefaultIsOrOverLayersAtOrAboveOrigin)
 {
   const TriangleMesh mesh = scene();
-  for (double shift : {0.0, 0.37})
+  for (double shift : { 0.0, 0.37 })
   {
     const GridSpec spec = makeSpec(-0.5 + shift * 0.125, -0.5, shift * 0.125, 0.125, 40, 32, 14, 4);
     const DenseGrid surface = FastVoxelizer().voxelize(mesh, spec);
@@ -109,7 +110,7 @@ TEST(Projection, GroundClearanceDropsTheFloor)
   const GridSpec spec = makeSpec(-0.5, -0.5, 0, 0.125, 40, 32, 8, 4);
   const auto floor = [](int i, int j) { return i >= 3 && i <= 36 && j >= 3 && j <= 28; };
   const auto obstacle = [](int i, int j) { return i >= 11 && i <= 16 && j >= 11 && j <= 16; };
-  for (bool fill : {false, true})
+  for (bool fill : { false, true })
   {
     VoxelizeOptions voxelize;
     voxelize.fill_interior = fill;
@@ -132,15 +133,14 @@ TEST(Projection, GroundClearanceDropsTheFloor)
 TEST(Projection, MaxHeightLetsTheRobotPassUnderATable)
 {
   TriangleMesh table = boxMesh(Vec(0, 0, 0.75), Vec(1, 0.75, 0.8125));
-  for (double x : {0.0, 0.9375})
-    for (double y : {0.0, 0.6875})
+  for (double x : { 0.0, 0.9375 })
+    for (double y : { 0.0, 0.6875 })
       table.append(boxMesh(Vec(x, y, 0), Vec(x + 0.0625, y + 0.0625, 0.75)));
   const GridSpec spec = makeSpec(-0.5, -0.5, 0, 0.125, 16, 14, 8, 0);
   const DenseGrid grid = FastVoxelizer().voxelize(table, spec);
   const auto top = [](int i, int j) { return i >= 3 && i <= 12 && j >= 3 && j <= 10; };
-  const auto legs = [](int i, int j) {
-    return (i == 3 || i == 4 || i == 11 || i == 12) && (j == 3 || j == 4 || j == 9 || j == 10);
-  };
+  const auto legs = [](int i, int j)
+  { return (i == 3 || i == 4 || i == 11 || i == 12) && (j == 3 || j == 4 || j == 9 || j == 10); };
   expectMap(project2d(table, grid, ProjectionOptions()), spec, top);
   ProjectionOptions under;
   under.max_height_m = 0.74;

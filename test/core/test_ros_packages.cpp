@@ -4,16 +4,15 @@
 // files only, metapackages, <name> white space, hidden folders, depth, links, a crawl again for a
 // name the cached crawl lacks.
 
-#include "map_builder/loaders/ros_packages.h"
-
-#include "loaders/internal/ros_packages.h"
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include "loaders/internal/ros_packages.h"
+#include "map_builder/loaders/ros_packages.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {

@@ -1,22 +1,21 @@
 // Composed scenes (map_models): concatenation, placement per entry, the archive name rule, errors,
 // and the configuration checks of map_models / exclude_models / scene_name.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/map_builder_config.h"
-#include "map_builder/loaders/scene.h"
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <cmath>
 #include <cstdlib>
-#include <sstream>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
+
+#include "map_builder/loaders/scene.h"
+#include "map_builder/map_builder_config.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -64,8 +63,7 @@ TEST_F(SceneFiles, MixesVrmlMeshAndSdfEachWithItsPlacement)
 {
   // cube_quads.obj: unit cube x [1, 2], y [-1, 0], z [0, 1]; box.wrl.gz: VRML Box 1 x 2 x 3 centred.
   const std::vector<SceneEntry> entries = { entry(dataFile("cube_quads.obj"), 10, 0, 0, 0, 2.0),
-                                            entry(dataFile("box.wrl.gz"), 0, 20, 1.5),
-                                            entry(world_, 0, 0, 3) };
+                                            entry(dataFile("box.wrl.gz"), 0, 20, 1.5), entry(world_, 0, 0, 3) };
   const LoadedModel scene = loadScene(entries);
   EXPECT_EQ(scene.name, "cube_quads");
   ASSERT_EQ(scene.mesh.size(), 12u + 12u + 12u);
@@ -160,7 +158,8 @@ TEST(SceneConfig, EntriesComeFromMapModelsOrMapModel)
 
 TEST(SceneConfig, InvalidCombinationsAreNamed)
 {
-  auto expectRefused = [](const MapBuilderConfig& config, const std::string& fragment) {
+  auto expectRefused = [](const MapBuilderConfig& config, const std::string& fragment)
+  {
     try
     {
       config.validate();
@@ -237,9 +236,10 @@ TEST_F(SceneCli, AddModelExcludeModelsAndSceneName)
   // x + 10 (x [11, 12], y [-1, 0]) covers columns 24..26, rows 0..2; the robot cube (x, y in
   // [-0.5, 0.5]) columns 1..3, rows 1..3.
   const std::vector<std::string> grid = { "--grid", "-1.03", "-1.03", "0.013", "0.5", "30", "4", "3", "1" };
-  std::vector<std::string> args = { "--add-model", world_, "0", "0", "0", "0", "0", "0", "1",
-                                    "--add-model", dataFile("cube_quads.obj"), "10", "0", "0", "0", "0", "0", "1",
-                                    "--out", dir_ + "/maps" };
+  std::vector<std::string> args = {
+    "--add-model", world_, "0", "0", "0", "0", "0", "0",     "1",           "--add-model", dataFile("cube_quads.obj"),
+    "10",          "0",    "0", "0", "0", "0", "1", "--out", dir_ + "/maps"
+  };
   args.insert(args.end(), grid.begin(), grid.end());
   std::string out, err;
   ASSERT_EQ(run(args, out, err), 0) << err;
@@ -262,7 +262,8 @@ TEST_F(SceneCli, AddModelExcludeModelsAndSceneName)
 TEST_F(SceneCli, BadSceneOptionsAreUsageErrors)
 {
   const std::vector<std::string> tail = { "--grid", "0", "0", "0", "1", "2", "2", "1", "0", "--out", dir_ + "/maps" };
-  auto usage = [&](std::vector<std::string> args, const std::string& named) {
+  auto usage = [&](std::vector<std::string> args, const std::string& named)
+  {
     args.insert(args.end(), tail.begin(), tail.end());
     std::string out, err;
     EXPECT_EQ(run(args, out, err), 2) << err;

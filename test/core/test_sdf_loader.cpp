@@ -4,16 +4,6 @@
 // exactly the same grid. Grids are in generic position (no face on a cell plane), so rounding in
 // the two ways of composing poses cannot change a cell.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/build/projection_2d.h"
-#include "map_builder/loaders/scene.h"
-#include "map_builder/voxel/voxelizer.h"
-
-#include "loaders/gazebo/internal/sdf_loader.h"
-#include "sdf_test_helpers.h"
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -25,6 +15,15 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "loaders/gazebo/internal/sdf_loader.h"
+#include "map_builder/build/projection_2d.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/loaders/scene.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "sdf_test_helpers.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -192,7 +191,7 @@ TEST_F(SdfWorld, EqualsTheSceneComposedFromSeparateFiles)
   const DenseGrid actual = voxelize(world, spec);
   EXPECT_GT(expected.occupiedCount(), 0u);
   EXPECT_EQ(differences(actual, expected), 0u) << "cells differ; world " << actual.occupiedCount() << " occupied, "
-                                                << "scene " << expected.occupiedCount();
+                                               << "scene " << expected.occupiedCount();
   EXPECT_TRUE(actual == expected);
 }
 
@@ -359,8 +358,9 @@ TEST(SdfPlanes, TiltedPlaneIsClippedToThePolygonInsideTheBox)
 
 TEST_F(SdfFiles, UnresolvedMeshUriIsNamed)
 {
-  const std::string path = writeWorld(
-      "w.world", "<model name=\"statue\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry>"
+  const std::string path =
+      writeWorld("w.world",
+                 "<model name=\"statue\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry>"
                  "<mesh><uri>model://no_such_model_anywhere/meshes/statue.dae</uri></mesh></geometry></collision>"
                  "</link></model>");
   // Gazebo simulates a world without a mesh it cannot find: a warning (test_gazebo_paths.cpp);
@@ -381,26 +381,29 @@ TEST_F(SdfFiles, UnresolvedIncludeIsNamed)
 
 TEST_F(SdfFiles, UnknownGeometryIsNamed)
 {
-  const std::string path = writeWorld("w.world", "<model name=\"party_hat\"><static>true</static><link name=\"l\">"
-                                                 "<collision name=\"c\"><geometry><cone><radius>1</radius><length>2"
-                                                 "</length></cone></geometry></collision></link></model>");
+  const std::string path = writeWorld("w.world",
+                                      "<model name=\"party_hat\"><static>true</static><link name=\"l\">"
+                                      "<collision name=\"c\"><geometry><cone><radius>1</radius><length>2"
+                                      "</length></cone></geometry></collision></link></model>");
   expectError(path, { "model 'party_hat' link 'l' collision 'c'", "unknown geometry <cone>" });
 }
 
 TEST_F(SdfFiles, HeightmapWithoutItsImageIsNamed)
 {
-  const std::string path = writeWorld(
-      "w.world", "<model name=\"terrain\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry>"
+  const std::string path =
+      writeWorld("w.world",
+                 "<model name=\"terrain\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry>"
                  "<heightmap><uri>file://terrain.png</uri><size>10 10 2</size></heightmap></geometry></collision>"
                  "</link></model>");
-  expectError(path, { "model 'terrain' link 'l' collision 'c'", "heightmap uri 'file://terrain.png'",
-                      "cannot be resolved" });
+  expectError(path,
+              { "model 'terrain' link 'l' collision 'c'", "heightmap uri 'file://terrain.png'", "cannot be resolved" });
 }
 
 TEST_F(SdfFiles, MalformedXmlIsRefusedWithTheParserReason)
 {
-  const std::string path = write("broken.world", "<?xml version=\"1.0\"?>\n<sdf version=\"1.7\">\n<world name=\"w\">\n"
-                                                 "<model name=\"m\">\n<link name=\"l\">\n</world>\n</sdf>\n");
+  const std::string path = write("broken.world",
+                                 "<?xml version=\"1.0\"?>\n<sdf version=\"1.7\">\n<world name=\"w\">\n"
+                                 "<model name=\"m\">\n<link name=\"l\">\n</world>\n</sdf>\n");
   expectError(path, { "not well-formed XML", "XML_ERROR_MISMATCHED_ELEMENT", "Line number=5", "name=link" });
 }
 
@@ -412,9 +415,10 @@ TEST_F(SdfFiles, InvalidSdfValueIsRefused)
 
 TEST_F(SdfFiles, WorldWithoutGeometryIsRefused)
 {
-  const std::string path = writeWorld("empty.world", "<light name=\"sun\" type=\"directional\"><direction>0 0 -1"
-                                                     "</direction></light>\n<model name=\"marker\"><static>true"
-                                                     "</static><link name=\"l\"/></model>");
+  const std::string path = writeWorld("empty.world",
+                                      "<light name=\"sun\" type=\"directional\"><direction>0 0 -1"
+                                      "</direction></light>\n<model name=\"marker\"><static>true"
+                                      "</static><link name=\"l\"/></model>");
   expectError(path, { "no geometry to map", "1 model(s) with no collision geometry" });
 }
 
@@ -515,9 +519,8 @@ TEST_F(SdfFiles, OldSdfVersionsAreRead)
 
 TEST_F(SdfFiles, ModelFileIsPlacedByItsOwnPose)
 {
-  const std::string path =
-      write("crate_copy.sdf", "<?xml version=\"1.0\"?><sdf version=\"1.7\">" + boxModel("m", "3 0 0.5 0 0 0", "1 1 1") +
-                                  "</sdf>");
+  const std::string path = write("crate_copy.sdf", "<?xml version=\"1.0\"?><sdf version=\"1.7\">" +
+                                                       boxModel("m", "3 0 0.5 0 0 0", "1 1 1") + "</sdf>");
   const LoadedModel model = loadModel(path);
   EXPECT_EQ(model.mesh.bounds().min(), Eigen::Vector3d(2.5, -0.5, 0));
   EXPECT_EQ(model.name, "crate_copy");
@@ -559,8 +562,9 @@ TEST_F(SdfFiles, GazeboModelPathAndPackageUris)
   write("pkgs/my_meshes/package.xml", "<package format=\"2\"><name>my_meshes</name></package>");
   const std::string wedge = sdfData("sdf_test_crate/meshes/wedge.obj");
   fs::copy_file(wedge, dir_ + "/pkgs/my_meshes/wedge.obj");
-  const std::string path = writeWorld(
-      "w.world", "<include><uri>model://sdf_test_crate</uri></include>"
+  const std::string path =
+      writeWorld("w.world",
+                 "<include><uri>model://sdf_test_crate</uri></include>"
                  "<model name=\"m\"><static>true</static><pose>5 0 0 0 0 0</pose><link name=\"l\">"
                  "<collision name=\"c\"><geometry><mesh><uri>package://my_meshes/wedge.obj</uri></mesh></geometry>"
                  "</collision></link></model>");
@@ -597,13 +601,15 @@ TEST_F(SdfFiles, UriSchemes)
 TEST_F(SdfFiles, SubmeshIsSelectedAndCentred)
 {
   // Two OBJ objects: part_a at x [0, 1], part_b at x [10, 12], y [0, 2], z [0, 4].
-  write("parts.obj", "o part_a\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"
-                     "o part_b\nv 10 0 0\nv 12 0 0\nv 12 2 4\nf 4 5 6\n");
-  auto world = [this](const std::string& submesh) {
+  write("parts.obj",
+        "o part_a\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"
+        "o part_b\nv 10 0 0\nv 12 0 0\nv 12 2 4\nf 4 5 6\n");
+  auto world = [this](const std::string& submesh)
+  {
     return writeWorld("w" + std::to_string(submesh.size()) + ".world",
                       "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><mesh>"
-                      "<uri>parts.obj</uri>" + submesh +
-                          "<scale>1 2 3</scale></mesh></geometry></collision></link></model>");
+                      "<uri>parts.obj</uri>" +
+                          submesh + "<scale>1 2 3</scale></mesh></geometry></collision></link></model>");
   };
   const LoadedModel both = loadModel(world(""));
   EXPECT_EQ(both.mesh.size(), 2u);
@@ -625,17 +631,19 @@ TEST_F(SdfFiles, ColladaMeshesAndSubmeshesFollowTheOneMeshConvention)
   // as a world's mesh, as its submesh "Wall", and in a composed scene: the same triangles as
   // map_model gives, moved by the model pose (10, 0, 0).
   const std::string dae = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/wall_y_up_cm.dae";
-  auto world = [&](const std::string& name, const std::string& submesh) {
-    return writeWorld(name, "<model name=\"wall\"><static>true</static><pose>10 0 0 0 0 0</pose><link name=\"l\">"
-                            "<collision name=\"c\"><geometry><mesh><uri>file://" + dae + "</uri>" + submesh +
-                                "</mesh></geometry></collision></link></model>");
+  auto world = [&](const std::string& name, const std::string& submesh)
+  {
+    return writeWorld(name,
+                      "<model name=\"wall\"><static>true</static><pose>10 0 0 0 0 0</pose><link name=\"l\">"
+                      "<collision name=\"c\"><geometry><mesh><uri>file://" +
+                          dae + "</uri>" + submesh + "</mesh></geometry></collision></link></model>");
   };
   const LoadedModel alone = loadModel(dae, pose(10, 0, 0, 0, 0, 0));
-  const LoadedModel in_scene = loadScene({ SceneEntry{ dae, pose(10, 0, 0, 0, 0, 0) },
-                                           SceneEntry{ world("scene.world", "<submesh><name>Wall</name></submesh>"),
-                                                       ModelPlacement() } });
-  for (const LoadedModel& model :
-       { loadModel(world("mesh.world", "")), loadModel(world("submesh.world", "<submesh><name>Wall</name></submesh>")) })
+  const LoadedModel in_scene =
+      loadScene({ SceneEntry{ dae, pose(10, 0, 0, 0, 0, 0) },
+                  SceneEntry{ world("scene.world", "<submesh><name>Wall</name></submesh>"), ModelPlacement() } });
+  for (const LoadedModel& model : { loadModel(world("mesh.world", "")),
+                                    loadModel(world("submesh.world", "<submesh><name>Wall</name></submesh>")) })
   {
     ASSERT_EQ(model.mesh.size(), 12u);
     for (std::size_t t = 0; t < 12; ++t)
@@ -657,13 +665,16 @@ TEST_F(SdfFiles, SubmeshesAreNamedAsGazebosColladaLoaderNamesThem)
   // 20. "Tail_Gate" is the first group of that name, the child's x0 = 30, not its parent Frame's
   // own geometry (x0 = 40), which Gazebo loads after the child and so also calls "Tail_Gate".
   const std::string dae = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/submesh_names.dae";
-  auto world = [&](const std::string& name) {
-    return writeWorld(name + ".world", "<model name=\"m\"><static>true</static><link name=\"l\"><collision "
-                                       "name=\"c\"><geometry><mesh><uri>file://" + dae + "</uri><submesh><name>" +
-                                           name + "</name></submesh></mesh></geometry></collision></link></model>");
+  auto world = [&](const std::string& name)
+  {
+    return writeWorld(name + ".world",
+                      "<model name=\"m\"><static>true</static><link name=\"l\"><collision "
+                      "name=\"c\"><geometry><mesh><uri>file://" +
+                          dae + "</uri><submesh><name>" + name +
+                          "</name></submesh></mesh></geometry></collision></link></model>");
   };
-  for (const auto& [name, x0] : std::vector<std::pair<std::string, double>>{
-           { "Steering_Wheel", 0.0 }, { "Bed", 10.0 }, { "Tail_Gate", 30.0 } })
+  for (const auto& [name, x0] :
+       std::vector<std::pair<std::string, double>>{ { "Steering_Wheel", 0.0 }, { "Bed", 10.0 }, { "Tail_Gate", 30.0 } })
   {
     const LoadedModel model = loadModel(world(name));
     ASSERT_EQ(model.mesh.size(), 1u) << name;
@@ -720,10 +731,10 @@ TEST(SdfShapes, PolylineWithAHoleOccupiesTheRingOnly)
 {
   // Square [0, 1]^2 with a square hole [0.25, 0.75]^2, height 1. Grid g = 0.1, origin (-0.23, -0.23, 0.05):
   // cell planes at x, y = -0.23 + 0.1 i, never on 0, 0.25, 0.75 or 1; z layers [0.05 + 0.1 (k - 1), ...].
-  const TriangleMesh mesh = detail::polylineTriangles(
-      { { { 0, 0 }, { 1, 0 }, { 1, 1 }, { 0, 1 }, { 0, 0 } },
-        { { 0.25, 0.25 }, { 0.75, 0.25 }, { 0.75, 0.75 }, { 0.25, 0.75 } } },
-      1.0);
+  const TriangleMesh mesh =
+      detail::polylineTriangles({ { { 0, 0 }, { 1, 0 }, { 1, 1 }, { 0, 1 }, { 0, 0 } },
+                                  { { 0.25, 0.25 }, { 0.75, 0.25 }, { 0.75, 0.75 }, { 0.25, 0.75 } } },
+                                1.0);
   GridSpec spec;
   spec.origin_x = -0.23;
   spec.origin_y = -0.23;
@@ -745,7 +756,8 @@ TEST(SdfShapes, PolylineWithAHoleOccupiesTheRingOnly)
         // A cell inside the open hole touches nothing of the ring.
         const bool in_hole = x0 > 0.25 && x1 < 0.75 && y0 > 0.25 && y1 < 0.75;
         // A cell crossing the outer or the hole's boundary square touches a side wall.
-        auto crossesBoundary = [&](double a, double b) {
+        auto crossesBoundary = [&](double a, double b)
+        {
           const bool inside = x0 > a && x1 < b && y0 > a && y1 < b;
           return overlaps(x0, x1, a, b) && overlaps(y0, y1, a, b) && !inside;
         };

@@ -3,13 +3,6 @@
 // Fixtures: test/data/sdf/tolerance/ (each states its geometry in its header comment) and small
 // worlds written here. Expected bounds and counts are worked out from the boxes' sizes and poses.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-
-#include "loaders/gazebo/internal/sdf_tolerance.h"
-#include "loaders/gazebo/internal/xml_text.h"
-#include "sdf_test_helpers.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,6 +10,12 @@
 #include <cstdlib>
 #include <string>
 #include <vector>
+
+#include "loaders/gazebo/internal/sdf_tolerance.h"
+#include "loaders/gazebo/internal/xml_text.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "sdf_test_helpers.h"
 
 namespace map_builder::core
 {
@@ -73,8 +72,8 @@ TEST(SdfTolerance, InvalidInertiaLoadsWithAWarningNamingFileModelAndLink)
   const LoadedModel model = loadModel(path);
   EXPECT_EQ(model.mesh.size(), 12u);
   expectBounds(model.mesh, { 0, 1.5, 0 }, { 2, 2.5, 0.5 });
-  const auto warnings = warningsWith(model, { path + ": line 13:", "model 'cart' link 'chassis'", "invalid inertia",
-                                              "tolerated" });
+  const auto warnings =
+      warningsWith(model, { path + ": line 13:", "model 'cart' link 'chassis'", "invalid inertia", "tolerated" });
   EXPECT_EQ(warnings.size(), 1u) << allWarnings(model);
   EXPECT_EQ(model.warnings.size(), 1u) << allWarnings(model);
 }
@@ -99,8 +98,9 @@ TEST(SdfTolerance, ValuesOutOfSdformatsRangesOutsideGeometryAreLeftOut)
 TEST_F(SdfFiles, UnreadableValuesOutsideGeometryAreLeftOut)
 {
   // A friction coefficient that is no number at all, on a 1 m box at (0, 0, 0.5).
-  const std::string path = writeWorld(
-      "w.world", "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><pose>0 0 0.5 0 0 0"
+  const std::string path =
+      writeWorld("w.world",
+                 "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><pose>0 0 0.5 0 0 0"
                  "</pose><geometry><box><size>1 1 1</size></box></geometry>\n<surface><friction><ode><mu>slippery</mu>"
                  "</ode></friction></surface></collision></link></model>");
   const LoadedModel model = loadModel(path);
@@ -118,15 +118,16 @@ TEST_F(SdfFiles, TinyXmlLeniencyInTheWorldAndInIncludedModelFiles)
   const LoadedModel model = loadModel(path);
   EXPECT_EQ(model.mesh.size(), 36u);
   expectBounds(model.mesh, { -5.1, -2, 0 }, { 11, 2, 3 });
-  EXPECT_EQ(warningsWith(model, { path, "line 6: XML declaration", "line 16: unquoted attribute value name=walls",
-                                  "TinyXML" })
+  EXPECT_EQ(warningsWith(model,
+                         { path, "line 6: XML declaration", "line 16: unquoted attribute value name=walls", "TinyXML" })
                 .size(),
             1u)
       << allWarnings(model);
   EXPECT_EQ(warningsWith(model, { toleranceData("licence_first/model.sdf"), "line 5: XML declaration" }).size(), 1u)
       << allWarnings(model);
-  EXPECT_EQ(warningsWith(model, { toleranceData("unquoted_names/model.sdf"), "line 4: unquoted attribute value "
-                                                                             "name=crate" })
+  EXPECT_EQ(warningsWith(model, { toleranceData("unquoted_names/model.sdf"),
+                                  "line 4: unquoted attribute value "
+                                  "name=crate" })
                 .size(),
             1u)
       << allWarnings(model);
@@ -144,13 +145,14 @@ TEST_F(SdfFiles, RepairedCopiesKeepLineNumbers)
 {
   // An unquoted attribute on line 3 and <mu> -1 on line 6 are tolerated; the box size on line 9
   // is not, and its error still names line 9 of this file.
-  const std::string path = write("w.world", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"><world name=\"w\">\n"
-                                            "<model name=m><static>true</static><link name=\"l\">\n"
-                                            "<collision name=\"a\"><geometry><box><size>1 1 1</size></box>\n"
-                                            "</geometry><surface><friction><ode>\n<mu>-1</mu>\n"
-                                            "</ode></friction></surface></collision>\n<collision name=\"b\">\n"
-                                            "<geometry><box><size>1 x 1</size></box></geometry>\n"
-                                            "</collision></link></model></world></sdf>\n");
+  const std::string path = write("w.world",
+                                 "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"><world name=\"w\">\n"
+                                 "<model name=m><static>true</static><link name=\"l\">\n"
+                                 "<collision name=\"a\"><geometry><box><size>1 1 1</size></box>\n"
+                                 "</geometry><surface><friction><ode>\n<mu>-1</mu>\n"
+                                 "</ode></friction></surface></collision>\n<collision name=\"b\">\n"
+                                 "<geometry><box><size>1 x 1</size></box></geometry>\n"
+                                 "</collision></link></model></world></sdf>\n");
   expectError(path, { "not valid", "line 9", "<size>" });
 }
 
@@ -221,8 +223,9 @@ TEST_F(SdfFiles, MaterialsWithoutUriAndModelsWithoutLinksAreWarnings)
 {
   // A visual whose material <script> has no <uri>, and a non-static model with no link; the box
   // of model 'm' (1 m, at the origin) is the map.
-  const std::string path = writeWorld(
-      "w.world", "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box><size>"
+  const std::string path =
+      writeWorld("w.world",
+                 "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box><size>"
                  "1 1 1</size></box></geometry></collision><visual name=\"v\"><geometry><box><size>1 1 1</size></box>"
                  "</geometry><material><script><name>Gazebo/Grey</name></script></material></visual></link></model>"
                  "<model name=\"empty\"><pose>3 0 0 0 0 0</pose></model>");
@@ -240,13 +243,15 @@ TEST_F(SdfFiles, StrictWorldRefusesEveryToleratedSdformatFault)
   ModelLoadOptions strict;
   strict.strict_world = true;
   const std::string lenient =
-      write("lenient.world", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"><world name=\"w\">\n<model name=crate>"
-                             "<static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box><size>1 1 1"
-                             "</size></box></geometry></collision></link></model></world></sdf>\n");
-  const std::string friction = writeWorld(
-      "friction.world", "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box>"
-                        "<size>1 1 1</size></box></geometry>\n<surface><friction><ode><mu>-1</mu></ode></friction>"
-                        "</surface></collision></link></model>");
+      write("lenient.world",
+            "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"><world name=\"w\">\n<model name=crate>"
+            "<static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box><size>1 1 1"
+            "</size></box></geometry></collision></link></model></world></sdf>\n");
+  const std::string friction =
+      writeWorld("friction.world",
+                 "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><box>"
+                 "<size>1 1 1</size></box></geometry>\n<surface><friction><ode><mu>-1</mu></ode></friction>"
+                 "</surface></collision></link></model>");
   const std::string duplicate = writeWorld(
       "duplicate.world", boxModel("crate", "0 0 0.5 0 0 0", "1 1 1") + boxModel("crate", "5 0 0.5 0 0 0", "1 1 1"));
   const struct
@@ -275,9 +280,10 @@ TEST_F(SdfFiles, UnreadableValueInGeometryIsRefused)
 {
   // A cylinder radius that is no number: the shape is unknown. (sdformat 12's only range inside
   // geometry, a plane's <size> >= 0 0, is never checked: it validates single numbers only.)
-  const std::string path = writeWorld("w.world", "<model name=\"post\"><static>true</static><link name=\"l\">\n"
-                                                 "<collision name=\"c\"><geometry><cylinder><radius>wide</radius>"
-                                                 "<length>1</length></cylinder></geometry></collision></link></model>");
+  const std::string path = writeWorld("w.world",
+                                      "<model name=\"post\"><static>true</static><link name=\"l\">\n"
+                                      "<collision name=\"c\"><geometry><cylinder><radius>wide</radius>"
+                                      "<length>1</length></cylinder></geometry></collision></link></model>");
   expectError(path, { "not valid", "<radius>", "line 5", "wide" });
 }
 
@@ -291,8 +297,9 @@ TEST_F(SdfFiles, MalformedXmlInAnIncludedModelNamesThatFile)
 {
   write("broken_model/model.config",
         "<?xml version=\"1.0\"?><model><name>broken_model</name><sdf version=\"1.6\">model.sdf</sdf></model>");
-  const std::string broken = write("broken_model/model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">\n"
-                                                             "<model name=\"b\">\n<link name=\"l\">\n</model>\n</sdf>\n");
+  const std::string broken = write("broken_model/model.sdf",
+                                   "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">\n"
+                                   "<model name=\"b\">\n<link name=\"l\">\n</model>\n</sdf>\n");
   const std::string path = writeWorld("w.world", "<include><uri>model://broken_model</uri></include>", "1.6");
   expectError(path, { "the included file " + broken, "not well-formed XML", "Line number=4", "name=link" });
 }
@@ -302,8 +309,9 @@ TEST_F(SdfFiles, UnresolvedNestedIncludeIsRefused)
   // sdformat 12 only prints the error of an <include> inside an included file and leaves the
   // model out; a whole model would be missing from the map, so the load is refused, naming the
   // included file, the line of its <include> and the folders searched.
-  write("outer/model.config", "<?xml version=\"1.0\"?><model><name>outer</name><sdf version=\"1.6\">model.sdf</sdf>"
-                              "</model>");
+  write("outer/model.config",
+        "<?xml version=\"1.0\"?><model><name>outer</name><sdf version=\"1.6\">model.sdf</sdf>"
+        "</model>");
   write("outer/model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">" +
                                modelWith("outer", "<include><uri>model://no_such_inner_model</uri></include>") +
                                "</sdf>\n");
@@ -315,13 +323,15 @@ TEST_F(SdfFiles, UnresolvedNestedIncludeIsRefused)
 TEST_F(SdfFiles, NestedIncludesResolveThroughTheWorldsModelPaths)
 {
   // outer (a box at the origin) includes inner (a box at x = 4) from the world's folder.
-  write("outer/model.config", "<?xml version=\"1.0\"?><model><name>outer</name><sdf version=\"1.6\">model.sdf</sdf>"
-                              "</model>");
-  write("outer/model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">" +
-                               modelWith("outer", "<include><uri>model://inner</uri><pose>4 0 0 0 0 0</pose></include>") +
-                               "</sdf>\n");
-  write("inner/model.config", "<?xml version=\"1.0\"?><model><name>inner</name><sdf version=\"1.6\">model.sdf</sdf>"
-                              "</model>");
+  write("outer/model.config",
+        "<?xml version=\"1.0\"?><model><name>outer</name><sdf version=\"1.6\">model.sdf</sdf>"
+        "</model>");
+  write("outer/model.sdf",
+        "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">" +
+            modelWith("outer", "<include><uri>model://inner</uri><pose>4 0 0 0 0 0</pose></include>") + "</sdf>\n");
+  write("inner/model.config",
+        "<?xml version=\"1.0\"?><model><name>inner</name><sdf version=\"1.6\">model.sdf</sdf>"
+        "</model>");
   write("inner/model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">" + modelWith("inner", "") + "</sdf>\n");
   const LoadedModel model = loadModel(writeWorld("w.world", "<include><uri>model://outer</uri></include>", "1.6"));
   EXPECT_EQ(model.mesh.size(), 24u);
@@ -331,11 +341,13 @@ TEST_F(SdfFiles, NestedIncludesResolveThroughTheWorldsModelPaths)
 TEST_F(SdfFiles, IncludeCycleIsRefusedInsteadOfLoopingForever)
 {
   // sdformat 12 recurses without end on a model that includes itself.
-  write("loop/model.config", "<?xml version=\"1.0\"?><model><name>loop</name><sdf version=\"1.6\">model.sdf</sdf>"
-                             "</model>");
+  write("loop/model.config",
+        "<?xml version=\"1.0\"?><model><name>loop</name><sdf version=\"1.6\">model.sdf</sdf>"
+        "</model>");
   const std::string loop = write("loop/model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">" +
-                                                       modelWith("loop", "<include><uri>model://loop</uri><name>again"
-                                                                         "</name></include>") +
+                                                       modelWith("loop",
+                                                                 "<include><uri>model://loop</uri><name>again"
+                                                                 "</name></include>") +
                                                        "</sdf>\n");
   const std::string path = writeWorld("w.world", "<include><uri>model://loop</uri></include>", "1.6");
   const auto start = std::chrono::steady_clock::now();
@@ -349,12 +361,24 @@ TEST(SdfToleranceTable, EveryFaultHasOneRuleWithAReason)
 {
   using detail::SdfFault;
   using detail::Tolerance;
-  const SdfFault faults[] = { SdfFault::MALFORMED_XML,    SdfFault::TINYXML_LENIENCY,   SdfFault::VALUE_IN_GEOMETRY,
-                              SdfFault::VALUE_ELSEWHERE,  SdfFault::INCLUDE_UNRESOLVED, SdfFault::PLACEMENT,
-                              SdfFault::PARSE_OTHER,      SdfFault::GEOMETRY_INVALID,   SdfFault::INERTIA,
-                              SdfFault::JOINT,            SdfFault::FRAME_GRAPH,        SdfFault::NAMES,
-                              SdfFault::MODEL_WITHOUT_LINK, SdfFault::ELEMENT_ELSEWHERE, SdfFault::DEPRECATED,
-                              SdfFault::MESH_MISSING,     SdfFault::SUBMESH_MISSING,    SdfFault::UNKNOWN };
+  const SdfFault faults[] = { SdfFault::MALFORMED_XML,
+                              SdfFault::TINYXML_LENIENCY,
+                              SdfFault::VALUE_IN_GEOMETRY,
+                              SdfFault::VALUE_ELSEWHERE,
+                              SdfFault::INCLUDE_UNRESOLVED,
+                              SdfFault::PLACEMENT,
+                              SdfFault::PARSE_OTHER,
+                              SdfFault::GEOMETRY_INVALID,
+                              SdfFault::INERTIA,
+                              SdfFault::JOINT,
+                              SdfFault::FRAME_GRAPH,
+                              SdfFault::NAMES,
+                              SdfFault::MODEL_WITHOUT_LINK,
+                              SdfFault::ELEMENT_ELSEWHERE,
+                              SdfFault::DEPRECATED,
+                              SdfFault::MESH_MISSING,
+                              SdfFault::SUBMESH_MISSING,
+                              SdfFault::UNKNOWN };
   for (SdfFault fault : faults)
   {
     EXPECT_EQ(detail::toleranceRule(fault).fault, fault);
@@ -390,8 +414,9 @@ TEST(SdfToleranceTable, WhatShapesGeometry)
 
 TEST(TinyXmlLeniency, DeclarationAfterACommentAndUnquotedValuesAreRepairedLineForLine)
 {
-  const std::string text = "<!-- licence\n  text -->\n<?xml version='1.0'?>\n<a b=one c=\"two\" d=3.5/>\n"
-                           "<!-- x --><e f=x/y g='it''s'/>\n";
+  const std::string text =
+      "<!-- licence\n  text -->\n<?xml version='1.0'?>\n<a b=one c=\"two\" d=3.5/>\n"
+      "<!-- x --><e f=x/y g='it''s'/>\n";
   const detail::XmlScan scan = detail::scanXml(text);
   ASSERT_EQ(scan.leniencies.size(), 4u);
   EXPECT_EQ(scan.leniencies[0].line, 3);
@@ -422,12 +447,14 @@ TEST(TinyXmlLeniency, DeclarationAfterACommentAndUnquotedValuesAreRepairedLineFo
 TEST_F(SdfFiles, LoadStagesNameWhatTheyRead)
 {
   // One world including one model folder with one mesh: parse (2 SDF files), meshes (1), triangles.
-  write("crate/model.config", "<?xml version=\"1.0\"?><model><name>crate</name><sdf version=\"1.6\">model.sdf</sdf>"
-                              "</model>");
+  write("crate/model.config",
+        "<?xml version=\"1.0\"?><model><name>crate</name><sdf version=\"1.6\">model.sdf</sdf>"
+        "</model>");
   write("crate/block.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-  write("crate/model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"><model name=\"crate\"><static>true</static>"
-                           "<link name=\"l\"><collision name=\"c\"><geometry><mesh><uri>model://crate/block.obj</uri>"
-                           "</mesh></geometry></collision></link></model></sdf>\n");
+  write("crate/model.sdf",
+        "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"><model name=\"crate\"><static>true</static>"
+        "<link name=\"l\"><collision name=\"c\"><geometry><mesh><uri>model://crate/block.obj</uri>"
+        "</mesh></geometry></collision></link></model></sdf>\n");
   const LoadedModel model = loadModel(writeWorld("w.world", "<include><uri>model://crate</uri></include>", "1.6"));
   ASSERT_EQ(model.stages.size(), 3u);
   EXPECT_EQ(model.stages[0].name, "parse");

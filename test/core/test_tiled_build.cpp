@@ -1,13 +1,3 @@
-#include "test_helpers.h"
-#include "map_builder/build/tiled_build.h"
-
-#include "map_builder/util/errors.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/io/map_files.h"
-#include "map_builder/octomap/occupied_cubes.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/octomap/octree_stream.h"
-
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
@@ -18,6 +8,15 @@
 #include <random>
 #include <string>
 #include <vector>
+
+#include "map_builder/build/map_building.h"
+#include "map_builder/build/tiled_build.h"
+#include "map_builder/io/map_files.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/octomap/octree_stream.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -82,10 +81,10 @@ std::vector<GridSpec> tileSpecs()
 {
   const double g = 0.05;
   return {
-    makeSpec(-0.3, -0.3, 0.0, g, 72, 62, 26, 12),                                 // on the lattice
-    makeSpec(-0.3 + 0.37 * g, -0.3 + 0.61 * g, 0.23 * g, g, 71, 61, 25, 13),      // generic position
-    makeSpec(-0.3 + 0.5 * g, -0.3 - 0.5 * g, 0.5 * g, g, 67, 59, 24, 11),         // half a cell off
-    makeSpec(-0.33, -0.29, -0.51, 0.07, 51, 41, 27, 0),                           // odd sizes, below 0
+    makeSpec(-0.3, -0.3, 0.0, g, 72, 62, 26, 12),                             // on the lattice
+    makeSpec(-0.3 + 0.37 * g, -0.3 + 0.61 * g, 0.23 * g, g, 71, 61, 25, 13),  // generic position
+    makeSpec(-0.3 + 0.5 * g, -0.3 - 0.5 * g, 0.5 * g, g, 67, 59, 24, 11),     // half a cell off
+    makeSpec(-0.33, -0.29, -0.51, 0.07, 51, 41, 27, 0),                       // odd sizes, below 0
   };
 }
 }  // namespace
@@ -117,7 +116,8 @@ TEST(TilePlan, TilesHoldTheirKeysAndFitTheBudget)
 {
   for (const GridSpec& spec : tileSpecs())
   {
-    for (const std::uint64_t budget : { std::uint64_t(64), std::uint64_t(700), std::uint64_t(5000), std::uint64_t(40000) })
+    for (const std::uint64_t budget :
+         { std::uint64_t(64), std::uint64_t(700), std::uint64_t(5000), std::uint64_t(40000) })
     {
       SCOPED_TRACE(spec.toString() + ", budget " + std::to_string(budget));
       const TilePlan plan = planTiles(spec, budget);
@@ -159,8 +159,8 @@ TEST(TilePlan, TilesInFlightStayWithinMaxDenseCells)
   EXPECT_EQ(tileCellBudget(30000, 3), 10000u);
   EXPECT_EQ(tileCellBudget(30000, 0), 30000u);
   // The terrain of 3000 x 3000 x 300 cells at 0.1 m: tiles of 256 keys a side, 16.7M cells.
-  const TilePlan terrain = planTiles(makeSpec(-150.03, -150.07, 0.01, 0.1, 3000, 3000, 280, 20),
-                                     tileCellBudget(DEFAULT_MAX_DENSE_CELLS, 2));
+  const TilePlan terrain =
+      planTiles(makeSpec(-150.03, -150.07, 0.01, 0.1, 3000, 3000, 280, 20), tileCellBudget(DEFAULT_MAX_DENSE_CELLS, 2));
   EXPECT_EQ(terrain.level, 8u);
   EXPECT_LE(terrain.largestTileCells(), MAX_TILE_CELLS);
   for (const GridSpec& spec : tileSpecs())
@@ -287,7 +287,8 @@ TEST(TiledBuild, ReportsProgressAndCallsOnlyTheOctomapConsumer)
   int grid_calls = 0, octomap_calls = 0;
   OctomapPayload consumed;
   options.grid_consumers.push_back([&](const DenseGrid&) { ++grid_calls; });
-  options.octomap_consumer = [&](const OctomapPayload& payload) {
+  options.octomap_consumer = [&](const OctomapPayload& payload)
+  {
     ++octomap_calls;
     consumed = payload;
   };
@@ -343,9 +344,8 @@ TEST(TiledBuild, BinaryOnlyWithHeadroomAsTheCliAndTheNodeAskForIt)
   EXPECT_EQ(tiled.octomap.binary.headroom(), 37u);
   EXPECT_TRUE(tiled.octomap.binary == dense.octomap.binary);
   std::vector<std::int8_t> expanded;
-  expandFullStream(tiled.octomap, [&](const std::int8_t* data, std::size_t size) {
-    expanded.insert(expanded.end(), data, data + size);
-  });
+  expandFullStream(tiled.octomap, [&](const std::int8_t* data, std::size_t size)
+                   { expanded.insert(expanded.end(), data, data + size); });
   EXPECT_TRUE(expanded == dense.octomap.full);
 
   // Markers merged to a small limit, from either payload: the same cubes.

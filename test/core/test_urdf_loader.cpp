@@ -2,14 +2,6 @@
 // shapes written as SDF and against sdformat's own URDF conversion (cell for cell), package://
 // meshes, exclude_models on links, geometry_source, xacro (present, and absent by PATH), errors.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/build/grid_fitting.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/loaders/model_loader.h"
-#include "loaders/gazebo/internal/sdf_loader.h"
-#include "test_helpers.h"
-#include "loaders/urdf/internal/urdf_loader.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,6 +10,14 @@
 #include <optional>
 #include <regex>
 #include <string>
+
+#include "loaders/gazebo/internal/sdf_loader.h"
+#include "loaders/urdf/internal/urdf_loader.h"
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/build/map_building.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -99,8 +99,9 @@ TEST_F(Urdf, LinkAndCollisionPosesByHand)
   EXPECT_EQ(only_b.excluded_models, std::vector<std::string>{ "chain::c" });
   ModelLoadOptions without_b;
   without_b.exclude_models = { "chain::b" };  // the scoped name; b takes c with it
-  EXPECT_NE(loadError(path, without_b).find("no geometry to map: 1 link(s) with no collision geometry, excluded by "
-                                            "exclude_models: chain::b"),
+  EXPECT_NE(loadError(path, without_b)
+                .find("no geometry to map: 1 link(s) with no collision geometry, excluded by "
+                      "exclude_models: chain::b"),
             std::string::npos);
 }
 
@@ -172,7 +173,8 @@ TEST_F(Urdf, PackageMeshesResolveThroughRosPackagePath)
   // Not there yet: a warning naming link, collision, filename and folder; alone it leaves no geometry.
   std::string message = loadError(relative);
   EXPECT_NE(message.find("link 'l' collision #1: mesh 'meshes/guard.obj' cannot be resolved (looked for "
-                         "'meshes/guard.obj' in " + temp_.path()),
+                         "'meshes/guard.obj' in " +
+                         temp_.path()),
             std::string::npos)
       << message;
   EXPECT_NE(message.find("no geometry to map: 1 link(s) with no collision geometry, 1 mesh element(s) left out"),
@@ -181,9 +183,10 @@ TEST_F(Urdf, PackageMeshesResolveThroughRosPackagePath)
   std::filesystem::create_directories(temp_.file("meshes"));
   std::filesystem::copy_file(urdfFile("packages/workcell_meshes/meshes/guard.obj"), temp_.file("meshes/guard.obj"));
   EXPECT_EQ(loadModel(relative).mesh.size(), GUARD);
-  const std::string absolute = write("absolute.urdf", "<robot name=\"a\"><link name=\"l\"><collision><geometry><mesh "
-                                                      "filename=\"file://" + temp_.file("meshes/guard.obj") +
-                                                      "\"/></geometry></collision></link></robot>");
+  const std::string absolute = write("absolute.urdf",
+                                     "<robot name=\"a\"><link name=\"l\"><collision><geometry><mesh "
+                                     "filename=\"file://" +
+                                         temp_.file("meshes/guard.obj") + "\"/></geometry></collision></link></robot>");
   EXPECT_EQ(loadModel(absolute).mesh.size(), GUARD);
   // An unknown package is named, with where it was looked for.
   const std::string unknown = write("unknown.urdf", R"(<robot name="u"><link name="l"><collision><geometry>
@@ -192,9 +195,11 @@ TEST_F(Urdf, PackageMeshesResolveThroughRosPackagePath)
   EXPECT_NE(message.find("mesh 'package://no_such_package/m.stl' cannot be resolved"), std::string::npos) << message;
   EXPECT_NE(message.find("no ROS package 'no_such_package' on ROS_PACKAGE_PATH"), std::string::npos) << message;
   // A mesh that is no mesh: the loader's own error, under the link's name.
-  const std::string garbage = write("garbage.urdf", "<robot name=\"x\"><link name=\"l\"><collision><geometry><mesh "
-                                                    "filename=\"" + std::string(MAP_BUILDER_SOURCE_DIR) +
-                                                    "/test/data/garbage.stl\"/></geometry></collision></link></robot>");
+  const std::string garbage = write("garbage.urdf",
+                                    "<robot name=\"x\"><link name=\"l\"><collision><geometry><mesh "
+                                    "filename=\"" +
+                                        std::string(MAP_BUILDER_SOURCE_DIR) +
+                                        "/test/data/garbage.stl\"/></geometry></collision></link></robot>");
   message = loadError(garbage);
   EXPECT_NE(message.find("link 'l' collision #1: mesh '"), std::string::npos) << message;
   EXPECT_NE(message.find("cannot be read: Cannot load model"), std::string::npos) << message;
@@ -215,7 +220,7 @@ TEST_F(Urdf, MissingMeshIsLeftOutWithAWarningOrRefusedUnderStrictWorld)
   EXPECT_TRUE(model.mesh.bounds().max().isApprox(Eigen::Vector3d(0.5, 0.25, 0.125), 1e-6));
   ASSERT_EQ(model.warnings.size(), 2u);  // one per element, each naming it
   EXPECT_NE(model.warnings[0].find(path + ": link 'cover' collision 'lid': mesh "
-                                   "'package://workcell_meshes/meshes/Guard.obj' cannot be resolved"),
+                                          "'package://workcell_meshes/meshes/Guard.obj' cannot be resolved"),
             std::string::npos)
       << model.warnings[0];
   EXPECT_NE(model.warnings[1].find("link 'cover' collision 'again'"), std::string::npos) << model.warnings[1];
@@ -277,8 +282,9 @@ TEST_F(Urdf, XacroIsExpandedByTheXacroCommand)
     for (int v = 0; v < 3; ++v)
       ASSERT_EQ(expanded.mesh.triangles[t][v], written.mesh.triangles[t][v]) << "triangle " << t;
   // xacro's own error, with its exit status and what it said.
-  const std::string broken = write("broken.urdf.xacro", "<robot name=\"b\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">"
-                                                        "<xacro:undefined_macro/></robot>");
+  const std::string broken = write("broken.urdf.xacro",
+                                   "<robot name=\"b\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">"
+                                   "<xacro:undefined_macro/></robot>");
   const std::string message = loadError(broken);
   EXPECT_NE(message.find("Cannot load model \"" + broken + "\""), std::string::npos) << message;
   EXPECT_NE(message.find("failed (exit status"), std::string::npos) << message;
@@ -288,11 +294,14 @@ TEST_F(Urdf, MissingXacroIsNamed)
 {
   const test::ScopedEnv no_xacro("PATH", temp_.path());  // a folder without xacro
   const std::string message = loadError(urdfFile("workcell.urdf.xacro"));
-  EXPECT_NE(message.find("Cannot load model \"" + urdfFile("workcell.urdf.xacro") + "\": it is a xacro file and the "
-                         "xacro command is not on PATH (PATH=" + temp_.path() + ")"),
+  EXPECT_NE(message.find("Cannot load model \"" + urdfFile("workcell.urdf.xacro") +
+                         "\": it is a xacro file and the "
+                         "xacro command is not on PATH (PATH=" +
+                         temp_.path() + ")"),
             std::string::npos)
       << message;
-  EXPECT_NE(message.find("xacro " + urdfFile("workcell.urdf.xacro") + " > workcell.urdf"), std::string::npos) << message;
+  EXPECT_NE(message.find("xacro " + urdfFile("workcell.urdf.xacro") + " > workcell.urdf"), std::string::npos)
+      << message;
 }
 
 TEST_F(Urdf, UnreadableUrdfIsRefusedWithUrdfdomsReason)
@@ -305,7 +314,8 @@ TEST_F(Urdf, UnreadableUrdfIsRefusedWithUrdfdomsReason)
     { "<robot name=\"x\"><link name=\"a\"/><joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"zz\"/>"
       "</joint></robot>",
       "it is not a URDF urdfdom can read: Failed to build tree: child link [zz] of joint [j] not found" },
-    { "<robot name=\"x\"><link name=\"a\"><collision><geometry><box size=\"1 1\"/></geometry></collision></link></robot>",
+    { "<robot name=\"x\"><link name=\"a\"><collision><geometry><box size=\"1 "
+      "1\"/></geometry></collision></link></robot>",
       "Could not parse collision element for Link [a]" },
     { "<robot name=\"x\"><link name=\"a\">", "it is not a URDF urdfdom can read" },
     { "<sdf version=\"1.7\"/>", "Could not find the 'robot' element" },

@@ -1,13 +1,5 @@
 // src/util: parallelFor, the text helpers, secondsSince and runSubprocess (through /bin/sh).
 
-#include "map_builder/util/errors.h"
-#include "map_builder/util/parallel_for.h"
-#include "map_builder/util/subprocess.h"
-#include "map_builder/util/text.h"
-#include "map_builder/util/timing.h"
-
-#include "test_helpers.h"
-
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -16,6 +8,13 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "map_builder/util/errors.h"
+#include "map_builder/util/parallel_for.h"
+#include "map_builder/util/subprocess.h"
+#include "map_builder/util/text.h"
+#include "map_builder/util/timing.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -33,7 +32,8 @@ TEST(ParallelFor, RunsEveryItemOnceOnTheThreadsAsked)
     bool progress_off_caller = false;
     parallelFor(
         int(runs.size()), threads, [&](int item) { ++runs[std::size_t(item)]; },
-        [&](double fraction) {
+        [&](double fraction)
+        {
           progress_off_caller = progress_off_caller || std::this_thread::get_id() != caller;
           progress.push_back(fraction);
         });
@@ -64,7 +64,8 @@ TEST(ParallelFor, RethrowsTheFirstFailureAfterEveryThreadStopped)
 {
   std::atomic<int> started(0);
   EXPECT_THROW(parallelFor(100000, 4,
-                           [&](int item) {
+                           [&](int item)
+                           {
                              ++started;
                              if (item == 10)
                                throw std::runtime_error("item 10");

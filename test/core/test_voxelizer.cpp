@@ -1,17 +1,10 @@
-// Voxelisers (doc/contract.md section 2). Expected cells of the hand-made meshes are derived in the comments from the closed
-// box rule on grids whose bounds are exact binary fractions, so no rounding is involved; the fast voxeliser is then
-// compared with the FCL reference on meshes and models.
-
-#include "test_helpers.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/reference/fcl_voxelizer.h"
-#include "map_builder/voxel/voxelizer.h"
+// Voxelisers (doc/contract.md section 2). Expected cells of the hand-made meshes are derived in the comments from the
+// closed box rule on grids whose bounds are exact binary fractions, so no rounding is involved; the fast voxeliser is
+// then compared with the FCL reference on meshes and models.
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -23,6 +16,12 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/reference/fcl_voxelizer.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "test_helpers.h"
 
 namespace map_builder::core
 {
@@ -39,16 +38,18 @@ using test::boxMesh;
 TriangleMesh sphereMesh(const Vec& centre, double radius, int rings, int segments)
 {
   const double pi = 3.14159265358979323846;
-  auto point = [&](int r, int s) {
+  auto point = [&](int r, int s)
+  {
     const double theta = pi * r / rings, phi = 2 * pi * s / segments;
-    return Vec(centre + radius * Vec(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)));
+    return Vec(centre +
+               radius * Vec(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)));
   };
   TriangleMesh mesh;
   for (int r = 0; r < rings; ++r)
     for (int s = 0; s < segments; ++s)
     {
-      mesh.triangles.push_back({point(r, s), point(r + 1, s), point(r + 1, s + 1)});
-      mesh.triangles.push_back({point(r, s), point(r + 1, s + 1), point(r, s + 1)});
+      mesh.triangles.push_back({ point(r, s), point(r + 1, s), point(r + 1, s + 1) });
+      mesh.triangles.push_back({ point(r, s), point(r + 1, s + 1), point(r, s + 1) });
     }
   return mesh;
 }
@@ -62,11 +63,12 @@ TriangleMesh cylinderMesh(const Vec& base, double radius, double height, int seg
   for (int s = 0; s < segments; ++s)
   {
     const double a0 = 2 * pi * s / segments, a1 = 2 * pi * (s + 1) / segments;
-    const Vec p0 = base + radius * Vec(std::cos(a0), std::sin(a0), 0), p1 = base + radius * Vec(std::cos(a1), std::sin(a1), 0);
-    mesh.triangles.push_back({p0, p1, Vec(p1 + up)});
-    mesh.triangles.push_back({p0, Vec(p1 + up), Vec(p0 + up)});
-    mesh.triangles.push_back({base, p1, p0});
-    mesh.triangles.push_back({Vec(base + up), Vec(p0 + up), Vec(p1 + up)});
+    const Vec p0 = base + radius * Vec(std::cos(a0), std::sin(a0), 0),
+              p1 = base + radius * Vec(std::cos(a1), std::sin(a1), 0);
+    mesh.triangles.push_back({ p0, p1, Vec(p1 + up) });
+    mesh.triangles.push_back({ p0, Vec(p1 + up), Vec(p0 + up) });
+    mesh.triangles.push_back({ base, p1, p0 });
+    mesh.triangles.push_back({ Vec(base + up), Vec(p0 + up), Vec(p1 + up) });
   }
   return mesh;
 }
@@ -93,8 +95,8 @@ TriangleMesh roomMesh()
   mesh.append(sphereMesh(Vec(1.3, 2.2, 0.55), 0.33, 9, 14));
   mesh.append(cylinderMesh(Vec(2.7, 0.7, 0), 0.17, 1.1, 13));
   mesh.append(boxMesh(Vec(1.0, 0.5, 0.7), Vec(1.8, 1.1, 0.74)));
-  for (double x : {1.02, 1.75})
-    for (double y : {0.52, 1.05})
+  for (double x : { 1.02, 1.75 })
+    for (double y : { 0.52, 1.05 })
       mesh.append(boxMesh(Vec(x, y, 0), Vec(x + 0.03, y + 0.03, 0.7)));
   return mesh;
 }
@@ -104,10 +106,10 @@ TriangleMesh roomMesh()
 TriangleMesh degenerateMesh()
 {
   TriangleMesh mesh;
-  mesh.triangles.push_back({Vec(0.3, 0.4, 0.2), Vec(1.9, 1.3, 1.1), Vec(1.1, 0.85, 0.65)});  // the sliver
-  mesh.triangles.push_back({Vec(0.3, 0.4, 0.2), Vec(1.9, 1.3, 1.1), Vec(0.3, 0.4, 0.2)});    // its segment
-  mesh.triangles.push_back({Vec(3.1, 0.3, 0.9), Vec(3.1, 0.3, 0.9), Vec(3.6, 1.7, 0.3)});
-  mesh.triangles.push_back({Vec(2.2, 2.4, 0.8), Vec(2.2, 2.4, 0.8), Vec(2.2, 2.4, 0.8)});
+  mesh.triangles.push_back({ Vec(0.3, 0.4, 0.2), Vec(1.9, 1.3, 1.1), Vec(1.1, 0.85, 0.65) });  // the sliver
+  mesh.triangles.push_back({ Vec(0.3, 0.4, 0.2), Vec(1.9, 1.3, 1.1), Vec(0.3, 0.4, 0.2) });    // its segment
+  mesh.triangles.push_back({ Vec(3.1, 0.3, 0.9), Vec(3.1, 0.3, 0.9), Vec(3.6, 1.7, 0.3) });
+  mesh.triangles.push_back({ Vec(2.2, 2.4, 0.8), Vec(2.2, 2.4, 0.8), Vec(2.2, 2.4, 0.8) });
   return mesh;
 }
 
@@ -148,15 +150,17 @@ TEST(VoxelizerFast, UnitCubeWithFacesOnCellPlanes)
 {
   const TriangleMesh cube = boxMesh(Vec(0, 0, 0), Vec(1, 1, 1));
   const GridSpec spec = makeSpec(-0.5, -0.5, 0.0, 0.25, 8, 8, 6, 2);
-  for (int threads : {1, 2})
+  for (int threads : { 1, 2 })
   {
     const DenseGrid surface = FastVoxelizer().voxelize(cube, spec, withThreads(threads));
     EXPECT_EQ(surface.occupiedCount(), 208u);
-    expectCells(surface, [](int i, int j, int k) {
-      const bool meets = inRange(i, 1, 6) && inRange(j, 1, 6) && inRange(k, 1, 6);
-      const bool inside = inRange(i, 3, 4) && inRange(j, 3, 4) && inRange(k, 3, 4);
-      return meets && !inside;
-    });
+    expectCells(surface,
+                [](int i, int j, int k)
+                {
+                  const bool meets = inRange(i, 1, 6) && inRange(j, 1, 6) && inRange(k, 1, 6);
+                  const bool inside = inRange(i, 3, 4) && inRange(j, 3, 4) && inRange(k, 3, 4);
+                  return meets && !inside;
+                });
     const DenseGrid filled = FastVoxelizer().voxelize(cube, spec, withThreads(threads, true));
     EXPECT_EQ(filled.occupiedCount(), 216u);
     expectCells(filled, [](int i, int j, int k) { return inRange(i, 1, 6) && inRange(j, 1, 6) && inRange(k, 1, 6); });
@@ -173,10 +177,12 @@ TEST(VoxelizerFast, UnitCubeOnOffsetGrid)
   const GridSpec spec = makeSpec(-0.5 + shift, -0.5 + shift, shift, 0.25, 8, 8, 6, 2);
   const DenseGrid surface = FastVoxelizer().voxelize(cube, spec);
   EXPECT_EQ(surface.occupiedCount(), 98u);
-  expectCells(surface, [](int i, int j, int k) {
-    return inRange(i, 1, 5) && inRange(j, 1, 5) && inRange(k, 1, 5) &&
-           !(inRange(i, 2, 4) && inRange(j, 2, 4) && inRange(k, 2, 4));
-  });
+  expectCells(surface,
+              [](int i, int j, int k)
+              {
+                return inRange(i, 1, 5) && inRange(j, 1, 5) && inRange(k, 1, 5) &&
+                       !(inRange(i, 2, 4) && inRange(j, 2, 4) && inRange(k, 2, 4));
+              });
   EXPECT_EQ(FastVoxelizer().voxelize(cube, spec, withThreads(0, true)).occupiedCount(), 125u);
 }
 
@@ -200,26 +206,28 @@ TEST(VoxelizerFast, AxisAlignedBoxAtKnownPosition)
 TEST(VoxelizerFast, SlopedTriangleTouchingCellCorners)
 {
   TriangleMesh mesh;
-  mesh.triangles.push_back({Vec(1, 0, 0), Vec(0, 1, 0), Vec(0, 0, 1)});
-  for (bool offset : {false, true})
+  mesh.triangles.push_back({ Vec(1, 0, 0), Vec(0, 1, 0), Vec(0, 0, 1) });
+  for (bool offset : { false, true })
   {
     const double ox = offset ? -0.5 + 0.37 * 0.25 : -0.5;
     const GridSpec spec = makeSpec(ox, ox, ox, 0.25, 8, 8, 8, 0);
     const DenseGrid grid = FastVoxelizer().voxelize(mesh, spec);
     int touching = 0;
-    expectCells(grid, [&](int i, int j, int k) {
-      const double lo[3] = {ox + 0.25 * i, ox + 0.25 * j, ox + 0.25 * k};
-      double low_sum = 0, high_sum = 0;
-      for (double l : lo)
-      {
-        if (l + 0.25 < 0)
-          return false;
-        low_sum += std::max(l, 0.0);
-        high_sum += l + 0.25;
-      }
-      touching += low_sum == 1.0 || high_sum == 1.0;
-      return low_sum <= 1.0 && 1.0 <= high_sum;
-    });
+    expectCells(grid,
+                [&](int i, int j, int k)
+                {
+                  const double lo[3] = { ox + 0.25 * i, ox + 0.25 * j, ox + 0.25 * k };
+                  double low_sum = 0, high_sum = 0;
+                  for (double l : lo)
+                  {
+                    if (l + 0.25 < 0)
+                      return false;
+                    low_sum += std::max(l, 0.0);
+                    high_sum += l + 0.25;
+                  }
+                  touching += low_sum == 1.0 || high_sum == 1.0;
+                  return low_sum <= 1.0 && 1.0 <= high_sum;
+                });
     if (!offset)
     {
       EXPECT_GT(touching, 10) << "the lattice grid must exercise exact touching";
@@ -232,12 +240,15 @@ TEST(VoxelizerFast, SlopedTriangleTouchingCellCorners)
 TEST(VoxelizerFast, FlatTriangleOnCellPlane)
 {
   TriangleMesh mesh;
-  mesh.triangles.push_back({Vec(0, 0, 0), Vec(1, 0, 0), Vec(0, 1, 0)});
+  mesh.triangles.push_back({ Vec(0, 0, 0), Vec(1, 0, 0), Vec(0, 1, 0) });
   const GridSpec spec = makeSpec(-0.5, -0.5, 0, 0.25, 8, 8, 2, 2);
-  expectCells(FastVoxelizer().voxelize(mesh, spec), [](int i, int j, int k) {
-    const double x0 = -0.5 + 0.25 * i, y0 = -0.5 + 0.25 * j;
-    return (k == 1 || k == 2) && x0 + 0.25 >= 0 && y0 + 0.25 >= 0 && std::max(x0, 0.0) + std::max(y0, 0.0) <= 1.0;
-  });
+  expectCells(FastVoxelizer().voxelize(mesh, spec),
+              [](int i, int j, int k)
+              {
+                const double x0 = -0.5 + 0.25 * i, y0 = -0.5 + 0.25 * j;
+                return (k == 1 || k == 2) && x0 + 0.25 >= 0 && y0 + 0.25 >= 0 &&
+                       std::max(x0, 0.0) + std::max(y0, 0.0) <= 1.0;
+              });
 }
 
 // Zero-area triangles still occupy the cells they touch. The segment (0,0,0)-(1,1,0) (third vertex its midpoint)
@@ -246,25 +257,27 @@ TEST(VoxelizerFast, FlatTriangleOnCellPlane)
 TEST(VoxelizerFast, DegenerateTrianglesTouchingExactly)
 {
   TriangleMesh segment;
-  segment.triangles.push_back({Vec(0, 0, 0), Vec(1, 1, 0), Vec(0.5, 0.5, 0)});
+  segment.triangles.push_back({ Vec(0, 0, 0), Vec(1, 1, 0), Vec(0.5, 0.5, 0) });
   const GridSpec spec = makeSpec(-0.5, -0.5, 0, 0.25, 8, 8, 2, 2);
-  expectCells(FastVoxelizer().voxelize(segment, spec), [](int i, int j, int k) {
-    const double x0 = -0.5 + 0.25 * i, y0 = -0.5 + 0.25 * j;
-    const double lo = std::max({x0, y0, 0.0}), hi = std::min({x0 + 0.25, y0 + 0.25, 1.0});
-    return (k == 1 || k == 2) && lo <= hi;
-  });
+  expectCells(FastVoxelizer().voxelize(segment, spec),
+              [](int i, int j, int k)
+              {
+                const double x0 = -0.5 + 0.25 * i, y0 = -0.5 + 0.25 * j;
+                const double lo = std::max({ x0, y0, 0.0 }), hi = std::min({ x0 + 0.25, y0 + 0.25, 1.0 });
+                return (k == 1 || k == 2) && lo <= hi;
+              });
   // Along the diagonal: cells (c, c) for c in [1, 6] and the corner-touching (c, c+1), (c+1, c) for c in [1, 5]:
   // 6 + 10 = 16 per layer, 32 in total.
   EXPECT_EQ(FastVoxelizer().voxelize(segment, spec).occupiedCount(), 32u);
 
   TriangleMesh point;
-  point.triangles.push_back({Vec(0.25, 0.5, 0.0), Vec(0.25, 0.5, 0.0), Vec(0.25, 0.5, 0.0)});
-  expectCells(FastVoxelizer().voxelize(point, spec), [](int i, int j, int k) {
-    return inRange(i, 2, 3) && inRange(j, 3, 4) && inRange(k, 1, 2);
-  });
+  point.triangles.push_back({ Vec(0.25, 0.5, 0.0), Vec(0.25, 0.5, 0.0), Vec(0.25, 0.5, 0.0) });
+  expectCells(FastVoxelizer().voxelize(point, spec),
+              [](int i, int j, int k) { return inRange(i, 2, 3) && inRange(j, 3, 4) && inRange(k, 1, 2); });
   TriangleMesh inner_point;
-  inner_point.triangles.push_back({Vec(0.3, 0.6, 0.1), Vec(0.3, 0.6, 0.1), Vec(0.3, 0.6, 0.1)});
-  expectCells(FastVoxelizer().voxelize(inner_point, spec), [](int i, int j, int k) { return i == 3 && j == 4 && k == 2; });
+  inner_point.triangles.push_back({ Vec(0.3, 0.6, 0.1), Vec(0.3, 0.6, 0.1), Vec(0.3, 0.6, 0.1) });
+  expectCells(FastVoxelizer().voxelize(inner_point, spec),
+              [](int i, int j, int k) { return i == 3 && j == 4 && k == 2; });
 }
 
 // triangleIntersectsBox on contacts decided by a single exact comparison or orientation.
@@ -274,30 +287,30 @@ TEST(VoxelizerBoxTest, TouchingAndNearMisses)
   const double below_half = std::nextafter(0.5, 0.0);
   const Vec just_under(below_half, below_half, below_half);
   // The plane x + y + z = 1.5 passes through the box's upper corner (0.5, 0.5, 0.5).
-  const Triangle plane = {Vec(1.5, 0, 0), Vec(0, 1.5, 0), Vec(0, 0, 1.5)};
+  const Triangle plane = { Vec(1.5, 0, 0), Vec(0, 1.5, 0), Vec(0, 0, 1.5) };
   EXPECT_TRUE(triangleIntersectsBox(plane, zero, half));
   EXPECT_FALSE(triangleIntersectsBox(plane, zero, just_under));
   // A segment ending on the corner, and one along x + y = 1 at z = 0.5 passing through the corner (an edge x edge
   // contact that only the cross-product axes decide).
-  const Triangle from_corner = {half, Vec(1, 1, 1), Vec(1, 1, 1)};
+  const Triangle from_corner = { half, Vec(1, 1, 1), Vec(1, 1, 1) };
   EXPECT_TRUE(triangleIntersectsBox(from_corner, zero, half));
   EXPECT_FALSE(triangleIntersectsBox(from_corner, zero, just_under));
-  const Triangle skew = {Vec(0, 1, 0.5), Vec(1, 0, 0.5), Vec(0.25, 0.75, 0.5)};
+  const Triangle skew = { Vec(0, 1, 0.5), Vec(1, 0, 0.5), Vec(0.25, 0.75, 0.5) };
   EXPECT_TRUE(triangleIntersectsBox(skew, zero, half));
   EXPECT_FALSE(triangleIntersectsBox(skew, zero, just_under));
   // Its bounding box overlaps the box [0, 0.45]^2 x [0, 1] but the segment (x + y = 1) does not reach it.
   EXPECT_FALSE(triangleIntersectsBox(skew, zero, Vec(0.45, 0.45, 1.0)));
   // A segment lying in the top face's plane z = 1 of [0, 1]^3 touches it along its length.
-  const Triangle on_face = {Vec(0, 0.5, 1), Vec(0.5, 0, 1), Vec(0.5, 0, 1)};
+  const Triangle on_face = { Vec(0, 0.5, 1), Vec(0.5, 0, 1), Vec(0.5, 0, 1) };
   EXPECT_TRUE(triangleIntersectsBox(on_face, zero, Vec(1, 1, 1)));
   EXPECT_FALSE(triangleIntersectsBox(on_face, zero, Vec(1, 1, std::nextafter(1.0, 0.0))));
   // A point on a box corner, and one just outside.
-  const Triangle corner_point = {half, half, half};
+  const Triangle corner_point = { half, half, half };
   EXPECT_TRUE(triangleIntersectsBox(corner_point, zero, half));
   EXPECT_FALSE(triangleIntersectsBox(corner_point, zero, just_under));
   // A triangle containing the box (it crosses it) and one whose plane crosses the box but which lies beside it.
-  EXPECT_TRUE(triangleIntersectsBox({Vec(-5, -5, 0.3), Vec(5, -5, 0.3), Vec(0, 5, 0.3)}, zero, half));
-  EXPECT_FALSE(triangleIntersectsBox({Vec(1, 1, 0), Vec(2, 1, 0), Vec(1, 2, 1)}, zero, half));
+  EXPECT_TRUE(triangleIntersectsBox({ Vec(-5, -5, 0.3), Vec(5, -5, 0.3), Vec(0, 5, 0.3) }, zero, half));
+  EXPECT_FALSE(triangleIntersectsBox({ Vec(1, 1, 0), Vec(2, 1, 0), Vec(1, 2, 1) }, zero, half));
   // An empty box meets nothing.
   EXPECT_FALSE(triangleIntersectsBox(plane, half, zero));
 }
@@ -310,15 +323,16 @@ TEST(VoxelizerBoxTest, TouchingAndNearMisses)
 bool satOverlap(const Triangle& t, const Vec& lo, const Vec& hi)
 {
   const Vec centre = (lo + hi) / 2, half = (hi - lo) / 2;
-  const Vec v[3] = {t[0] - centre, t[1] - centre, t[2] - centre};
-  const auto separated = [&](const Vec& axis) {
+  const Vec v[3] = { t[0] - centre, t[1] - centre, t[2] - centre };
+  const auto separated = [&](const Vec& axis)
+  {
     if (axis.isZero(0.0))
       return false;
     const double p0 = axis.dot(v[0]), p1 = axis.dot(v[1]), p2 = axis.dot(v[2]);
     const double r = half.x() * std::abs(axis.x()) + half.y() * std::abs(axis.y()) + half.z() * std::abs(axis.z());
-    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+    return std::min({ p0, p1, p2 }) > r || std::max({ p0, p1, p2 }) < -r;
   };
-  const Vec edges[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
+  const Vec edges[3] = { v[1] - v[0], v[2] - v[1], v[0] - v[2] };
   if (separated(Vec::UnitX()) || separated(Vec::UnitY()) || separated(Vec::UnitZ()) ||
       separated(edges[0].cross(edges[1])))
     return false;
@@ -334,7 +348,7 @@ Triangle latticeTriangle(std::mt19937& random)
 {
   std::uniform_int_distribution<int> coordinate(-6, 6);
   auto vertex = [&]() -> Vec { return Vec(coordinate(random), coordinate(random), coordinate(random)) / 4.0; };
-  Triangle t = {vertex(), vertex(), vertex()};
+  Triangle t = { vertex(), vertex(), vertex() };
   switch (random() % 8)
   {
     case 0:
@@ -384,7 +398,7 @@ TEST(VoxelizerBoxTest, AgreesWithExactOracleOnLatticeInputs)
 TEST(VoxelizerFast, RandomLatticeTrianglesMatchExactOracle)
 {
   std::mt19937 random(77);
-  for (double g : {0.25, 0.125})
+  for (double g : { 0.25, 0.125 })
   {
     const int n = int(3.5 / g);
     const GridSpec spec = makeSpec(-1.75, -1.75, -1.75 + 4 * g, g, n, n, n - 4, 4);
@@ -404,8 +418,8 @@ TEST(VoxelizerFast, RandomLatticeTrianglesMatchExactOracle)
             bool expected = false;
             for (const Triangle& t : mesh.triangles)
               expected = expected || satOverlap(t, lo, hi);
-            ASSERT_EQ(grid.occupied(i, j, k), expected) << "g " << g << " trial " << trial << " cell " << i << " "
-                                                         << j << " " << k;
+            ASSERT_EQ(grid.occupied(i, j, k), expected)
+                << "g " << g << " trial " << trial << " cell " << i << " " << j << " " << k;
           }
     }
   }
@@ -500,15 +514,17 @@ Comparison compareWithReference(const TriangleMesh& mesh, const GridSpec& spec, 
     reference_cells.assign(result.cells, 0);
     std::vector<std::thread> threads;
     for (int t = 0; t < 2; ++t)
-      threads.emplace_back([&, t] {
-        for (std::size_t n = std::size_t(t); n < sample.size(); n += 2)
-        {
-          const std::size_t c = sample[n];
-          const int i = int(c % std::size_t(nx)), j = int(c / std::size_t(nx) % std::size_t(ny));
-          const int k = int(c / (std::size_t(nx) * std::size_t(ny)));
-          reference_cells[c] = probe.occupied(spec, i, j, k);
-        }
-      });
+      threads.emplace_back(
+          [&, t]
+          {
+            for (std::size_t n = std::size_t(t); n < sample.size(); n += 2)
+            {
+              const std::size_t c = sample[n];
+              const int i = int(c % std::size_t(nx)), j = int(c / std::size_t(nx) % std::size_t(ny));
+              const int k = int(c / (std::size_t(nx) * std::size_t(ny)));
+              reference_cells[c] = probe.occupied(spec, i, j, k);
+            }
+          });
     for (std::thread& thread : threads)
       thread.join();
   }
@@ -537,10 +553,11 @@ Comparison compareWithReference(const TriangleMesh& mesh, const GridSpec& spec, 
 
 void report(const std::string& what, const GridSpec& spec, const Comparison& c)
 {
-  std::printf("  %-36s g %.3f %9zu cells, %8zu compared, %6zu occupied, %4zu mismatches; fast %.4f s, "
-              "reference %.2f s\n",
-              what.c_str(), spec.grid_size, c.cells, c.compared, c.fast_occupied, c.mismatches, c.fast_seconds,
-              c.reference_seconds);
+  std::printf(
+      "  %-36s g %.3f %9zu cells, %8zu compared, %6zu occupied, %4zu mismatches; fast %.4f s, "
+      "reference %.2f s\n",
+      what.c_str(), spec.grid_size, c.cells, c.compared, c.fast_occupied, c.mismatches, c.fast_seconds,
+      c.reference_seconds);
 }
 
 /// Exact agreement on generic grids (origin shifted by 0.37 g), near-touching differences only on lattice ones.
@@ -560,12 +577,12 @@ void checkAgainstReference(const std::string& what, const TriangleMesh& mesh, co
 
 TEST(VoxelizerFast, MatchesReferenceOnHandMadeMeshes)
 {
-  checkAgainstReference("unit cube", boxMesh(Vec(0, 0, 0), Vec(1, 1, 1)), {0.1, 0.0625});
-  checkAgainstReference("rotated box", boxMesh(Vec(-0.4, -0.3, -0.2), Vec(0.4, 0.3, 0.2),
-                                               rotation(0.6, Vec(1, 2, 3), Vec(0.3, 0.1, 0.5))),
-                        {0.05});
-  checkAgainstReference("sphere", sphereMesh(Vec(0.1, 0.2, 0.3), 0.7, 12, 20), {0.05});
-  checkAgainstReference("room", roomMesh(), {0.1, 0.05});
+  checkAgainstReference("unit cube", boxMesh(Vec(0, 0, 0), Vec(1, 1, 1)), { 0.1, 0.0625 });
+  checkAgainstReference(
+      "rotated box",
+      boxMesh(Vec(-0.4, -0.3, -0.2), Vec(0.4, 0.3, 0.2), rotation(0.6, Vec(1, 2, 3), Vec(0.3, 0.1, 0.5))), { 0.05 });
+  checkAgainstReference("sphere", sphereMesh(Vec(0.1, 0.2, 0.3), 0.7, 12, 20), { 0.05 });
+  checkAgainstReference("room", roomMesh(), { 0.1, 0.05 });
 }
 
 // FCL's GJK misjudges zero-area and sliver triangles (it misses a point touching cell corners and reports a box 2 mm
@@ -575,13 +592,13 @@ TEST(VoxelizerFast, MatchesReferenceOnHandMadeMeshes)
 TEST(VoxelizerFast, SliversAndSegmentsAgree)
 {
   const TriangleMesh parts = degenerateMesh();
-  for (double g : {0.1, 0.05, 0.02})
+  for (double g : { 0.1, 0.05, 0.02 })
   {
     const GridSpec spec = coveringSpec(roomMesh(), g, GENERIC);
     TriangleMesh sliver, segment, reversed;
-    sliver.triangles = {parts.triangles[0]};
-    segment.triangles = {parts.triangles[1]};
-    reversed.triangles = {{Vec(1.9, 1.3, 1.1), Vec(1.9, 1.3, 1.1), Vec(0.3, 0.4, 0.2)}};
+    sliver.triangles = { parts.triangles[0] };
+    segment.triangles = { parts.triangles[1] };
+    reversed.triangles = { { Vec(1.9, 1.3, 1.1), Vec(1.9, 1.3, 1.1), Vec(0.3, 0.4, 0.2) } };
     const DenseGrid cells = FastVoxelizer().voxelize(segment, spec);
     EXPECT_GE(cells.occupiedCount(), std::size_t(1.6 / g)) << "at least one cell per g along x";
     EXPECT_TRUE(FastVoxelizer().voxelize(sliver, spec) == cells) << g;
@@ -594,12 +611,12 @@ TEST(VoxelizerFast, ResultDoesNotDependOnThreads)
   TriangleMesh mesh = roomMesh();
   mesh.append(degenerateMesh());
   mesh.append(sphereMesh(Vec(2, 1.5, 0.5), 1.2, 20, 31));
-  for (bool offset : {false, true})
+  for (bool offset : { false, true })
   {
     const GridSpec spec = coveringSpec(mesh, 0.02, offset ? GENERIC : LATTICE);
     const DenseGrid one = FastVoxelizer().voxelize(mesh, spec, withThreads(1));
     EXPECT_GT(one.occupiedCount(), 10000u);
-    for (int threads : {2, 3, 0})
+    for (int threads : { 2, 3, 0 })
       EXPECT_TRUE(FastVoxelizer().voxelize(mesh, spec, withThreads(threads)) == one) << threads << " threads";
     const DenseGrid filled = FastVoxelizer().voxelize(mesh, spec, withThreads(1, true));
     EXPECT_TRUE(FastVoxelizer().voxelize(mesh, spec, withThreads(3, true)) == filled);
@@ -616,7 +633,7 @@ std::string modelFile(const std::string& name)
 TEST(VoxelizerFast, SampleWorldMatchesReference)
 {
   const LoadedModel model = loadModel(modelFile("EnvSampleWithBumpAndObstacle.wrl"));
-  checkAgainstReference("EnvSampleWithBumpAndObstacle", model.mesh, {0.1, 0.05});
+  checkAgainstReference("EnvSampleWithBumpAndObstacle", model.mesh, { 0.1, 0.05 });
 }
 
 TEST(VoxelizerFast, FixturesMatchReference)
@@ -641,7 +658,7 @@ TEST(VoxelizerFast, FixturesMatchReference)
       continue;  // the loader's rejection fixtures
     }
     ++loaded;
-    checkAgainstReference(entry.path().filename().string(), model.mesh, {0.1, 0.05});
+    checkAgainstReference(entry.path().filename().string(), model.mesh, { 0.1, 0.05 });
   }
   EXPECT_GE(loaded, 8);
 }
@@ -654,9 +671,9 @@ TEST(VoxelizerFast, OpenHrpStyleFixturesMatchReference)
   const std::string dir = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/openhrp/";
   for (const char* name : { "floor_segments.wrl", "boxes_on_floor.wrl", "ramps_on_floor.wrl", "room_with_cabinet.wrl",
                             "joint_pose.wrl", "extern_protos.wrl" })
-    checkAgainstReference(name, loadModel(dir + name).mesh, {0.1, 0.05});
+    checkAgainstReference(name, loadModel(dir + name).mesh, { 0.1, 0.05 });
   // Boards 0.02 to 0.04 m thick, at cells of their thickness.
-  checkAgainstReference("cabinet.wrl", loadModel(dir + "cabinet.wrl").mesh, {0.1, 0.05, 0.02});
+  checkAgainstReference("cabinet.wrl", loadModel(dir + "cabinet.wrl").mesh, { 0.1, 0.05, 0.02 });
 }
 
 // An extra on OpenHRP3's own sample models, where present (see test::openHrpModelsDir()).
@@ -664,15 +681,16 @@ TEST(VoxelizerFast, OpenHrpModelsMatchReference)
 {
   const std::string dir = test::openHrpModelsDir();
   if (!std::filesystem::is_directory(dir))
-    GTEST_SKIP() << dir << " is absent; VoxelizerFast.OpenHrpStyleFixturesMatchReference checks the same on the "
-                           "repository's fixtures (test/data/openhrp/)";
+    GTEST_SKIP() << dir
+                 << " is absent; VoxelizerFast.OpenHrpStyleFixturesMatchReference checks the same on the "
+                    "repository's fixtures (test/data/openhrp/)";
   int loaded = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir))
   {
     if (entry.path().extension() != ".wrl")
       continue;
     ++loaded;
-    checkAgainstReference(entry.path().filename().string(), loadModel(entry.path().string()).mesh, {0.1, 0.05});
+    checkAgainstReference(entry.path().filename().string(), loadModel(entry.path().string()).mesh, { 0.1, 0.05 });
   }
   EXPECT_GE(loaded, 8);
 }
@@ -705,7 +723,7 @@ DenseGrid voxelizeWith(const std::string& name, const TriangleMesh& mesh, const 
 TEST(Voxelizer, InvalidSpecIsRefused)
 {
   const TriangleMesh cube = boxMesh(Vec(0, 0, 0), Vec(1, 1, 1));
-  for (const char* name : {"fast", "reference"})
+  for (const char* name : { "fast", "reference" })
   {
     EXPECT_THROW(voxelizeWith(name, cube, makeSpec(0, 0, 0, 0.0, 4, 4, 4, 0)), GridSpecError) << name;
     EXPECT_THROW(voxelizeWith(name, cube, makeSpec(0, 0, 0, 0.1, 0, 4, 4, 0)), GridSpecError) << name;
@@ -717,9 +735,9 @@ TEST(Voxelizer, EmptyMeshAndNonFiniteTrianglesOccupyNothing)
 {
   const GridSpec spec = makeSpec(-1, -1, 0, 0.25, 8, 8, 4, 4);
   TriangleMesh bad;
-  bad.triangles.push_back({Vec(0, 0, 0), Vec(NAN, 0, 0), Vec(0, 1, 0)});
-  bad.triangles.push_back({Vec(0, 0, 0), Vec(INFINITY, 0, 0), Vec(0, 1, 0)});
-  for (const char* name : {"fast", "reference"})
+  bad.triangles.push_back({ Vec(0, 0, 0), Vec(NAN, 0, 0), Vec(0, 1, 0) });
+  bad.triangles.push_back({ Vec(0, 0, 0), Vec(INFINITY, 0, 0), Vec(0, 1, 0) });
+  for (const char* name : { "fast", "reference" })
   {
     EXPECT_EQ(voxelizeWith(name, TriangleMesh(), spec).occupiedCount(), 0u) << name;
     EXPECT_EQ(voxelizeWith(name, bad, spec).occupiedCount(), 0u) << name;
@@ -732,8 +750,8 @@ TEST(Voxelizer, MeshOutsideTheGridOccupiesNothing)
   EXPECT_EQ(FastVoxelizer().voxelize(boxMesh(Vec(2, 0, 0), Vec(3, 1, 1)), spec).occupiedCount(), 0u);
   // A box enclosing the whole grid has no face inside it: nothing occupied, and fill finds no enclosed cell since
   // every cell connects to the grid boundary.
-  EXPECT_EQ(FastVoxelizer().voxelize(boxMesh(Vec(-5, -5, -5), Vec(5, 5, 5)), spec, withThreads(1, true)).occupiedCount(),
-            0u);
+  EXPECT_EQ(
+      FastVoxelizer().voxelize(boxMesh(Vec(-5, -5, -5), Vec(5, 5, 5)), spec, withThreads(1, true)).occupiedCount(), 0u);
   // A face exactly on the grid's outer plane x = 1 touches the last column.
   const DenseGrid touching = FastVoxelizer().voxelize(boxMesh(Vec(1, 0, 0), Vec(2, 1, 1)), spec);
   expectCells(touching, [](int i, int, int) { return i == 3; });
@@ -743,13 +761,14 @@ TEST(Voxelizer, ProgressFromTheCallingThread)
 {
   const TriangleMesh mesh = roomMesh();
   const GridSpec spec = coveringSpec(mesh, 0.1, GENERIC);
-  for (const char* name : {"fast", "reference"})
+  for (const char* name : { "fast", "reference" })
   {
     std::vector<double> seen;
     bool other_thread = false;
     const std::thread::id caller = std::this_thread::get_id();
     VoxelizeOptions options = withThreads(2);
-    options.progress = [&](double fraction) {
+    options.progress = [&](double fraction)
+    {
       seen.push_back(fraction);
       other_thread = other_thread || std::this_thread::get_id() != caller;
     };
@@ -770,14 +789,15 @@ DenseGrid naiveFill(DenseGrid grid)
   const GridSpec& s = grid.spec();
   std::vector<char> reached(grid.cells().size(), 0);
   std::queue<std::array<int, 3>> queue;
-  auto visit = [&](int i, int j, int k) {
+  auto visit = [&](int i, int j, int k)
+  {
     if (i < 0 || j < 0 || k < 0 || i >= s.nx() || j >= s.ny() || k >= s.nz())
       return;
     const std::size_t c = cellIndex(s, i, j, k);
     if (grid.cells()[c] == 0 && !reached[c])
     {
       reached[c] = 1;
-      queue.push({i, j, k});
+      queue.push({ i, j, k });
     }
   };
   for (int k = 0; k < s.nz(); ++k)
@@ -844,10 +864,10 @@ TEST(VoxelizerFill, AgreesWithBreadthFirstSearch)
   std::mt19937 random(99);
   // Random occupancy around the percolation threshold gives many small enclosed pockets; the large grid has many
   // short runs, enough to overflow the fill's bounded stack and take its rescan path.
-  for (const GridSpec& spec : {makeSpec(0, 0, 0, 1, 7, 9, 6, 0), makeSpec(0, 0, 0, 1, 40, 30, 20, 5),
-                               makeSpec(0, 0, 0, 1, 120, 110, 100, 0)})
+  for (const GridSpec& spec : { makeSpec(0, 0, 0, 1, 7, 9, 6, 0), makeSpec(0, 0, 0, 1, 40, 30, 20, 5),
+                                makeSpec(0, 0, 0, 1, 120, 110, 100, 0) })
   {
-    for (double density : {0.3, 0.55, 0.7})
+    for (double density : { 0.3, 0.55, 0.7 })
     {
       DenseGrid grid(spec);
       std::bernoulli_distribution occupied(density);

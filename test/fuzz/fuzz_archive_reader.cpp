@@ -1,8 +1,8 @@
 // libFuzzer target: the probability archive reader (decodeArchive and readArchive, cross-checked).
-#include "fuzz_targets.h"
-
 #include <cstdio>
 #include <cstdlib>
+
+#include "fuzz_targets.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {

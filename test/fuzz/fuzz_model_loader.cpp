@@ -1,8 +1,8 @@
 // libFuzzer target: loadModel() on a file whose extension (.wrl .obj .stl .dae) the first byte picks.
-#include "fuzz_targets.h"
-
 #include <cstdio>
 #include <cstdlib>
+
+#include "fuzz_targets.h"
 
 // Both parsers leak on some malformed input: Coin3D the field instances of a PROTO declaration
 // whose file fails to parse later, assimp's OBJ importer the mesh it was building when it throws.

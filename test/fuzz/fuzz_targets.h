@@ -5,10 +5,6 @@
 // Each returns "" when the input was handled as the contract says (decoded, or refused with the
 // core's typed error naming the input) and otherwise a description of the violation.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/io/probability_archive.h"
-
 #include <unistd.h>
 
 #include <cmath>
@@ -18,6 +14,10 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include "map_builder/io/probability_archive.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder::fuzz
 {
@@ -50,7 +50,10 @@ inline void writeFile(const std::string& path, const std::uint8_t* data, std::si
   out.write(reinterpret_cast<const char*>(data), std::streamsize(size));
 }
 
-inline bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+inline bool contains(const std::string& text, const std::string& part)
+{
+  return text.find(part) != std::string::npos;
+}
 
 inline bool sameArchive(const core::ProbabilityArchive& a, const core::ProbabilityArchive& b)
 {

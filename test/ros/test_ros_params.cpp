@@ -1,17 +1,16 @@
 // resolveModelPath(): a package:// map_model is found by the core's resolver (core::findRosPackage(),
 // rospack's rules), the same one the worlds and robots the core loads go through.
 
-#include "map_builder/loaders/ros_packages.h"
-#include "map_builder/ros/ros_params.h"
-#include "map_builder/util/errors.h"
-
-#include "../core/test_helpers.h"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include "../core/test_helpers.h"
+#include "map_builder/loaders/ros_packages.h"
+#include "map_builder/ros/ros_params.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder
 {
@@ -35,8 +34,7 @@ TEST(ResolveModelPath, PackageUrisGoThroughTheCoresResolver)
 
   EXPECT_EQ(resolveModelPath("package://world_pkg/worlds/a.world"), dir.file("ws/src/world_pkg") + "/worlds/a.world");
   EXPECT_EQ(resolveModelPath("package://world_pkg"), dir.file("ws/src/world_pkg"));
-  EXPECT_EQ(resolveModelPath("package://world_pkg/x.wrl"),
-            core::findRosPackage("world_pkg") + "/x.wrl");
+  EXPECT_EQ(resolveModelPath("package://world_pkg/x.wrl"), core::findRosPackage("world_pkg") + "/x.wrl");
   // A metapackage is no package to rospack, and so none here either.
   for (const std::string& unknown : { "package://meta_pkg/a.world", "package://no_such_pkg/a.world" })
   {

@@ -1,14 +1,6 @@
 // The messages serialised straight from the maps must be byte for byte what roscpp makes of the
 // message structs a subscriber receives, built here independently from the grid, cell by cell.
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/ros/serialized_messages.h"
-#include "map_builder/ros/set_grid_messages.h"
-
-#include "../core/test_helpers.h"
-
 #include <geometry_msgs/PointStamped.h>
 #include <gtest/gtest.h>
 #include <map_builder/Grid3D.h>
@@ -18,9 +10,16 @@
 
 #include <algorithm>
 #include <cstring>
-#include <tuple>
 #include <string>
+#include <tuple>
 #include <vector>
+
+#include "../core/test_helpers.h"
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/ros/serialized_messages.h"
+#include "map_builder/ros/set_grid_messages.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder
 {
@@ -102,9 +101,9 @@ std_msgs::ColorRGBA color(float r, float g, float b)
 /// Marker `m` of `array` with its points sorted (the walk writes them in the tree's order).
 visualization_msgs::Marker sortedPoints(visualization_msgs::Marker marker)
 {
-  std::sort(marker.points.begin(), marker.points.end(), [](const geometry_msgs::Point& a, const geometry_msgs::Point& b) {
-    return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
-  });
+  std::sort(marker.points.begin(), marker.points.end(),
+            [](const geometry_msgs::Point& a, const geometry_msgs::Point& b)
+            { return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x); });
   return marker;
 }
 
@@ -164,8 +163,8 @@ Serialized<visualization_msgs::MarkerArray> markersOf(const core::DenseGrid& gri
                                                       std::uint64_t max_cubes = 1000000)
 {
   const core::OctomapPayload payload = core::serializeOctomap(grid, true, false, 1);
-  return serializeOccupiedCellsMarkers(core::OccupiedCubes(payload, max_cubes, core::gridZKeys(grid.spec())), grid.spec(),
-                                       header);
+  return serializeOccupiedCellsMarkers(core::OccupiedCubes(payload, max_cubes, core::gridZKeys(grid.spec())),
+                                       grid.spec(), header);
 }
 }  // namespace
 

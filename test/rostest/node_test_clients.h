@@ -2,8 +2,6 @@
 // marker cube holds (by the cell centres inside it, as rviz draws it).
 #pragma once
 
-#include "map_builder/geometry/grid_spec.h"
-
 #include <gtest/gtest.h>
 #include <map_builder/SetGrid.h>
 #include <ros/ros.h>
@@ -13,6 +11,8 @@
 #include <cmath>
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
 
 namespace map_builder::test
 {

@@ -1,13 +1,13 @@
 // config/map_builder.yaml, loaded as the launch file loads it, must equal the compiled defaults,
 // and name no parameter the node does not read.
-#include "map_builder/util/errors.h"
-#include "map_builder/map_builder_config.h"
-#include "map_builder/ros/ros_params.h"
-
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 
 #include <set>
+
+#include "map_builder/map_builder_config.h"
+#include "map_builder/ros/ros_params.h"
+#include "map_builder/util/errors.h"
 
 TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
 {
@@ -38,11 +38,25 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   EXPECT_EQ(loaded.has_initial_grid, defaults.has_initial_grid);
 
   // Every parameter of doc/contract.md section 7 but the optional initial_grid is listed in the file.
-  const std::set<std::string> known = { "map_model", "model_pose", "model_scale", "map_models", "exclude_models",
-                                        "geometry_source", "strict_world", "scene_name", "probability_data_file",
-                                        "reuse_latest_archive", "frame_id", "fill_interior", "ground_clearance",
-                                        "projection_max_height", "max_cells", "max_dense_cells", "publish_markers",
-                                        "max_marker_cubes", "threads" };
+  const std::set<std::string> known = { "map_model",
+                                        "model_pose",
+                                        "model_scale",
+                                        "map_models",
+                                        "exclude_models",
+                                        "geometry_source",
+                                        "strict_world",
+                                        "scene_name",
+                                        "probability_data_file",
+                                        "reuse_latest_archive",
+                                        "frame_id",
+                                        "fill_interior",
+                                        "ground_clearance",
+                                        "projection_max_height",
+                                        "max_cells",
+                                        "max_dense_cells",
+                                        "publish_markers",
+                                        "max_marker_cubes",
+                                        "threads" };
   for (const std::string& name : known)
     EXPECT_TRUE(pnh.hasParam(name)) << name << " is missing from config/map_builder.yaml";
   std::vector<std::string> all;
@@ -170,10 +184,10 @@ TEST(MapBuilderConfigFile, InitialGridFitIsRead)
   EXPECT_FALSE(config.initial_fit.origin_z);
 
   // Each refusal names initial_grid and what is wrong.
-  const std::vector<std::pair<std::string, std::string>> bad = {
-    { "grid_number_x", "not 'grid_number_x'" }, { "grid_size", "a number in field grid_size" },
-    { "margin", "margin = -1" }, { "fit", "true or false in field fit" }
-  };
+  const std::vector<std::pair<std::string, std::string>> bad = { { "grid_number_x", "not 'grid_number_x'" },
+                                                                 { "grid_size", "a number in field grid_size" },
+                                                                 { "margin", "margin = -1" },
+                                                                 { "fit", "true or false in field fit" } };
   for (const auto& [field, named] : bad)
   {
     XmlRpc::XmlRpcValue wrong = fit;

@@ -9,8 +9,8 @@ TEST(MapBuilderInitialGrid, MapsArriveWithoutAnyCall)
   ros::NodeHandle nh;
   nav_msgs::OccupancyGridConstPtr map;
   map_builder::Grid3DConstPtr grid;
-  ros::Subscriber map_sub = nh.subscribe<nav_msgs::OccupancyGrid>(
-      "map", 1, [&](const nav_msgs::OccupancyGridConstPtr& msg) { map = msg; });
+  ros::Subscriber map_sub =
+      nh.subscribe<nav_msgs::OccupancyGrid>("map", 1, [&](const nav_msgs::OccupancyGridConstPtr& msg) { map = msg; });
   ros::Subscriber grid_sub =
       nh.subscribe<map_builder::Grid3D>("grid_3d", 1, [&](const map_builder::Grid3DConstPtr& msg) { grid = msg; });
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(60.0);

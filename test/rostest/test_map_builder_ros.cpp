@@ -1,13 +1,6 @@
 // Talks to a running map_builder (node or nodelet, per the .test file) through real service
 // clients and latched subscriptions, and checks every map against an independent computation:
 // the FCL reference voxeliser on the same model, on a grid in generic position (doc/contract.md section 2).
-#include "map_builder/map_builder_config.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/reference/fcl_voxelizer.h"
-#include "map_builder/voxel/voxelizer.h"
-#include "map_builder/ros/msg_conversions.h"
-#include "node_test_clients.h"
-
 #include <geometry_msgs/PointStamped.h>
 #include <gtest/gtest.h>
 #include <map_builder/Grid3D.h>
@@ -32,6 +25,13 @@
 #include <memory>
 #include <string>
 
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/map_builder_config.h"
+#include "map_builder/reference/fcl_voxelizer.h"
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/voxel/voxelizer.h"
+#include "node_test_clients.h"
+
 namespace
 {
 using map_builder::SetGrid;
@@ -43,8 +43,8 @@ using map_builder::test::waitForLatched;
 // The grid every check uses: the sample world's bounds, origin off the g lattice by 0.37 g.
 SetGrid::Request testGrid()
 {
-  static const core::LoadedModel model = core::loadModel(
-      ros::package::getPath("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE);
+  static const core::LoadedModel model =
+      core::loadModel(ros::package::getPath("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE);
   const Eigen::AlignedBox3d box = model.mesh.bounds();
   const double g = 0.1;
   SetGrid::Request request;
@@ -62,9 +62,10 @@ SetGrid::Request testGrid()
 // The reference grid for testGrid(), computed once.
 const core::DenseGrid& referenceGrid()
 {
-  static const core::DenseGrid grid = [] {
-    const core::LoadedModel model = core::loadModel(
-        ros::package::getPath("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE);
+  static const core::DenseGrid grid = []
+  {
+    const core::LoadedModel model =
+        core::loadModel(ros::package::getPath("map_builder") + "/models/" + core::DEFAULT_MODEL_FILE);
     return core::ReferenceVoxelizer().voxelize(model.mesh, map_builder::fromSetGridRequest(testGrid()));
   }();
   return grid;
@@ -99,7 +100,8 @@ TEST(MapBuilderRos, PositionalRosserviceCallBuildsTheGrid)
   EXPECT_NE(output.find("success: True"), std::string::npos) << output;
   const std::uint64_t expected_3d = referenceGrid().occupiedCount();
   EXPECT_NE(output.find("occupied_cells_3d: " + std::to_string(expected_3d)), std::string::npos)
-      << "expected occupied_cells_3d " << expected_3d << " in:\n" << output;
+      << "expected occupied_cells_3d " << expected_3d << " in:\n"
+      << output;
 }
 
 TEST(MapBuilderRos, ResponseCountsEqualTheReference)
@@ -300,7 +302,8 @@ TEST(MapBuilderRos, BadRequestsAreRefusedAndMapsStay)
     SetGrid::Request request;
   };
   std::vector<Case> cases;
-  auto add = [&](const std::string& field, auto change) {
+  auto add = [&](const std::string& field, auto change)
+  {
     SetGrid::Request request = testGrid();
     change(request);
     cases.push_back({ field, request });
@@ -319,13 +322,15 @@ TEST(MapBuilderRos, BadRequestsAreRefusedAndMapsStay)
   add("grid_number_z_lo", [](SetGrid::Request& r) { r.grid_number_z_lo = -1; });
   add("grid_number_z_hi + grid_number_z_lo", [](SetGrid::Request& r) { r.grid_number_z_hi = r.grid_number_z_lo = 0; });
   // max_cells is 249999999 in the .test files: 2500 x 1000 x 100 is one cell over.
-  add("max_cells", [](SetGrid::Request& r) {
-    r.grid_size = 0.01;
-    r.grid_number_x = 2500;
-    r.grid_number_y = 1000;
-    r.grid_number_z_hi = 100;
-    r.grid_number_z_lo = 0;
-  });
+  add("max_cells",
+      [](SetGrid::Request& r)
+      {
+        r.grid_size = 0.01;
+        r.grid_number_x = 2500;
+        r.grid_number_y = 1000;
+        r.grid_number_z_hi = 100;
+        r.grid_number_z_lo = 0;
+      });
   add("origin_x", [](SetGrid::Request& r) { r.origin_x = 1e9; });
 
   for (const Case& c : cases)
@@ -357,9 +362,8 @@ TEST(MapBuilderRos, StaticMapAnswersDuringALargeBuild)
   large.grid_number_z_lo = 2;
   const auto start = std::chrono::steady_clock::now();
   auto build = std::async(std::launch::async, [&] { return callSetGrid(large); });
-  auto since = [](std::chrono::steady_clock::time_point t) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-  };
+  auto since = [](std::chrono::steady_clock::time_point t)
+  { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); };
 
   ros::NodeHandle nh;
   int answers_while_building = 0;

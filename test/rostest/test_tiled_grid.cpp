@@ -4,13 +4,6 @@
 // the last dense grid's, the markers must cover exactly the dense grid's occupied cells, map_output
 // must be refused, and save_map must write every file but the .binvox. max_cells is given as
 // 3.0e9, as a grid beyond 32-bit XmlRpc integers must be.
-#include "map_builder/map_builder_config.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/ros/msg_conversions.h"
-#include "node_test_clients.h"
-#include "map_builder/ros/ros_params.h"
-
 #include <gtest/gtest.h>
 #include <map_builder/Grid3D.h>
 #include <map_builder/MapOutput.h>
@@ -28,6 +21,13 @@
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "map_builder/build/map_building.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/map_builder_config.h"
+#include "map_builder/ros/msg_conversions.h"
+#include "map_builder/ros/ros_params.h"
+#include "node_test_clients.h"
 
 namespace
 {

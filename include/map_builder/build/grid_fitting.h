@@ -1,13 +1,12 @@
 #pragma once
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/loaded_model.h"
-
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <optional>
 #include <string>
+
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/loaded_model.h"
 
 namespace map_builder::core
 {
@@ -31,10 +30,10 @@ struct GridFitRequest
 struct FittedGrid
 {
   GridSpec spec;
-  Eigen::AlignedBox3d geometry;  ///< bounds of the finite geometry (the triangles) [m]
-  Eigen::AlignedBox3d covered;   ///< the box the grid had to cover: geometry plus margin, z as requested [m]
+  Eigen::AlignedBox3d geometry;   ///< bounds of the finite geometry (the triangles) [m]
+  Eigen::AlignedBox3d covered;    ///< the box the grid had to cover: geometry plus margin, z as requested [m]
   std::optional<double> floor_z;  ///< height of the ground plane that set origin_z, if one did [m]
-  std::string origin_z_rule;     ///< how origin_z was chosen, for the user
+  std::string origin_z_rule;      ///< how origin_z was chosen, for the user
 
   /// One line: the spec, its cell count, the covered box and the origin_z rule.
   std::string summary() const;

@@ -1,15 +1,15 @@
 #pragma once
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/build/projection_2d.h"
-#include "map_builder/geometry/triangle_mesh.h"
-#include "map_builder/voxel/voxelizer.h"
-
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <vector>
+
+#include "map_builder/build/projection_2d.h"
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/triangle_mesh.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/voxel/voxelizer.h"
 
 namespace map_builder::core
 {
@@ -22,8 +22,8 @@ struct BuiltMaps
   GridSpec spec;  ///< the grid built (buildMaps() sets it either way)
   /// The grid built: `spec` of a tiled build, the dense grid's own spec otherwise.
   const GridSpec& gridSpec() const { return tiled ? spec : grid.spec(); }
-  DenseGrid grid;                        ///< doc/contract.md section 2, surface or interior-filled
-  std::vector<std::uint8_t> map2d;       ///< doc/contract.md section 3, NX*NY bytes, 1 occupied
+  DenseGrid grid;                   ///< doc/contract.md section 2, surface or interior-filled
+  std::vector<std::uint8_t> map2d;  ///< doc/contract.md section 3, NX*NY bytes, 1 occupied
   /// doc/contract.md section 4, serialised (no OcTree is built): `octomap.binary` / `octomap.full` are the
   /// `data` of the octomap_binary / octomap_full messages and the .bt / .ot payloads.
   OctomapPayload octomap;

@@ -1,10 +1,10 @@
 #pragma once
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <cstdint>
 #include <vector>
+
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 namespace map_builder::core
 {

@@ -1,12 +1,12 @@
 #pragma once
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <array>
 #include <cstdint>
 #include <vector>
+
+#include "map_builder/build/map_building.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 namespace map_builder::core
 {
@@ -23,8 +23,8 @@ constexpr std::uint64_t MAX_TILE_CELLS = std::uint64_t(1) << 24;
 struct TilePlan
 {
   unsigned level = 0;
-  std::array<int, 3> first_cube{ { 0, 0, 0 } };    ///< cube coordinate (key >> level) of each axis' first tile
-  std::array<std::vector<int>, 3> cell_begin;      ///< per axis: tiles + 1 cell indices, from 0 to the cell count
+  std::array<int, 3> first_cube{ { 0, 0, 0 } };  ///< cube coordinate (key >> level) of each axis' first tile
+  std::array<std::vector<int>, 3> cell_begin;    ///< per axis: tiles + 1 cell indices, from 0 to the cell count
 
   int tiles(int axis) const { return int(cell_begin[std::size_t(axis)].size()) - 1; }
   std::uint64_t tileCount() const;

@@ -1,10 +1,10 @@
 #pragma once
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/headroom_array.h"
-
 #include <cstdint>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/headroom_array.h"
 
 namespace map_builder::core
 {

@@ -1,7 +1,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -29,10 +28,10 @@ constexpr std::uint64_t DEFAULT_MAX_DENSE_CELLS = std::uint64_t(1) << 28;
  */
 struct GridSpec
 {
-  double origin_x = 0.0;   ///< outer corner of cell (0, 0, LO) in x [m]
-  double origin_y = 0.0;   ///< outer corner of cell (0, 0, LO) in y [m]
-  double origin_z = 0.0;   ///< the plane between layer LO-1 and layer LO [m]
-  double grid_size = 0.0;  ///< cell edge g [m]
+  double origin_x = 0.0;              ///< outer corner of cell (0, 0, LO) in x [m]
+  double origin_y = 0.0;              ///< outer corner of cell (0, 0, LO) in y [m]
+  double origin_z = 0.0;              ///< the plane between layer LO-1 and layer LO [m]
+  double grid_size = 0.0;             ///< cell edge g [m]
   std::int16_t grid_number_x = 0;     ///< NX
   std::int16_t grid_number_y = 0;     ///< NY
   std::int16_t grid_number_z_hi = 0;  ///< HI: layers above origin_z
@@ -72,9 +71,15 @@ inline std::size_t cellIndex(const GridSpec& spec, int i, int j, int k)
 }
 
 /// Lower x bound ox + i*g of cell column i; cell i spans [cellLowerX(i), cellLowerX(i+1)].
-inline double cellLowerX(const GridSpec& spec, int i) { return spec.origin_x + double(i) * spec.grid_size; }
+inline double cellLowerX(const GridSpec& spec, int i)
+{
+  return spec.origin_x + double(i) * spec.grid_size;
+}
 /// Lower y bound oy + j*g of cell row j.
-inline double cellLowerY(const GridSpec& spec, int j) { return spec.origin_y + double(j) * spec.grid_size; }
+inline double cellLowerY(const GridSpec& spec, int j)
+{
+  return spec.origin_y + double(j) * spec.grid_size;
+}
 /// Lower z bound oz + (k-LO)*g of layer k (k = 0 is the lowest layer).
 inline double cellLowerZ(const GridSpec& spec, int k)
 {

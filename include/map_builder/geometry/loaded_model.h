@@ -4,15 +4,14 @@
 // user is told about the load. The loaders (library map_builder_loaders) fill it; everything after
 // them (fitting, building, the CLI's reports) reads it without depending on any parser.
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstddef>
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 namespace map_builder::core
 {
@@ -23,7 +22,7 @@ namespace map_builder::core
  */
 struct InfinitePlane
 {
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();   ///< a point of the plane [m]
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();    ///< a point of the plane [m]
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit normal
   std::string source;                                 ///< e.g. "model 'ground_plane' link 'link' collision 'collision'"
 };
@@ -31,9 +30,9 @@ struct InfinitePlane
 /// One stage of loading a model and its time, for the load log (node and CLI).
 struct LoadStage
 {
-  std::string name;     ///< "parse" (reading the files), "meshes" (mesh files of an SDF world), "triangles"
-  double seconds = 0.0; ///< wall-clock time of the stage [s]
-  std::string detail;   ///< what it handled, e.g. "sdformat 12.3.0, 92 SDF files", "14 mesh files"
+  std::string name;      ///< "parse" (reading the files), "meshes" (mesh files of an SDF world), "triangles"
+  double seconds = 0.0;  ///< wall-clock time of the stage [s]
+  std::string detail;    ///< what it handled, e.g. "sdformat 12.3.0, 92 SDF files", "14 mesh files"
 };
 
 /// A loaded model: the world-space triangles and what the user is told about them.
@@ -42,9 +41,9 @@ struct LoadedModel
   TriangleMesh mesh;
   /// Infinite planes (SDF <plane> collisions), map frame; use meshForGrid() to voxelise them.
   std::vector<InfinitePlane> planes;
-  std::string path;        ///< the file that was read (as given, after package:// resolution)
-  std::string name;        ///< the file's stem, e.g. "EnvSampleWithBumpAndObstacle"; the archive's model name
-  std::string format;      ///< "VRML97 (Coin3D)", "assimp: <importer>" or "SDF <version> (sdformat ...)"
+  std::string path;    ///< the file that was read (as given, after package:// resolution)
+  std::string name;    ///< the file's stem, e.g. "EnvSampleWithBumpAndObstacle"; the archive's model name
+  std::string format;  ///< "VRML97 (Coin3D)", "assimp: <importer>" or "SDF <version> (sdformat ...)"
   std::size_t degenerate_triangles = 0;  ///< zero-area triangles, kept (they still touch cells)
   /// Scoped names of the SDF models left out by `exclude_models`, in file order.
   std::vector<std::string> excluded_models;

@@ -1,14 +1,14 @@
 #pragma once
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/octomap/octomap_conversion.h"
-
 #include <octomap/OcTree.h>
 
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/octomap/octomap_conversion.h"
 
 namespace map_builder::core
 {
@@ -79,9 +79,9 @@ void validateMapBasename(const std::string& basename);
 /**
  * Writes every map of one build into `directory` (created with its parents if missing):
  * `<basename>.pgm` + `.yaml` (map_server), `.bt` and `.ot` (OctoMap, from `maps.octomap`), `.binvox` (dense grid;
- * left out when binvoxDimension() > MAX_BINVOX_DIM or the maps were built in tiles) and `.png` (2D map). Everything is checked
- * before the first file is written; each file is written atomically, so a failure part-way leaves
- * the files already written complete and the failing one absent.
+ * left out when binvoxDimension() > MAX_BINVOX_DIM or the maps were built in tiles) and `.png` (2D map). Everything is
+ * checked before the first file is written; each file is written atomically, so a failure part-way leaves the files
+ * already written complete and the failing one absent.
  * @returns the paths written, in that order.
  * @throws MapBuilderError naming the basename, the directory or the file, and the reason.
  */

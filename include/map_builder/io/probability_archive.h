@@ -1,10 +1,10 @@
 #pragma once
 
-#include "map_builder/geometry/grid_spec.h"
-
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
 
 namespace map_builder::core
 {

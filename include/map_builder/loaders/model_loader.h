@@ -1,12 +1,11 @@
 #pragma once
 
-#include "map_builder/geometry/loaded_model.h"
-
 #include <Eigen/Core>
-
 #include <cstddef>
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/loaded_model.h"
 
 namespace map_builder::core
 {
@@ -14,7 +13,7 @@ namespace map_builder::core
 struct ModelPlacement
 {
   /// x y z roll pitch yaw [m, rad] of the model in the map frame.
-  double pose[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  double pose[6] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
   /// Uniform scale applied before the pose (0.001 for a millimetre STL). Must be finite and > 0.
   double scale = 1.0;
 };

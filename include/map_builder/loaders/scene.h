@@ -1,17 +1,17 @@
 #pragma once
 
-#include "map_builder/loaders/model_loader.h"
-
 #include <string>
 #include <vector>
+
+#include "map_builder/loaders/model_loader.h"
 
 namespace map_builder::core
 {
 /// One file of a composed scene (parameter `map_models`): `{file, pose, scale}`.
 struct SceneEntry
 {
-  std::string file;           ///< VRML, any mesh assimp reads, or SDF (.world / .sdf)
-  ModelPlacement placement;   ///< `pose` [x y z roll pitch yaw] and `scale`, applied to the whole file
+  std::string file;          ///< VRML, any mesh assimp reads, or SDF (.world / .sdf)
+  ModelPlacement placement;  ///< `pose` [x y z roll pitch yaw] and `scale`, applied to the whole file
 };
 
 /**

@@ -1,14 +1,13 @@
 #pragma once
 
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/octomap/octree_stream.h"
-
-#include "map_builder/geometry/grid_spec.h"
-
 #include <array>
 #include <cstdint>
 #include <utility>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/octomap/octree_stream.h"
 
 namespace map_builder::core
 {

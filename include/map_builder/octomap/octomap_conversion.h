@@ -1,13 +1,13 @@
 #pragma once
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/geometry/headroom_array.h"
-
 #include <octomap/OcTree.h>
 
 #include <cstdint>
 #include <memory>
 #include <vector>
+
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/headroom_array.h"
 
 namespace map_builder::core
 {
@@ -41,8 +41,8 @@ struct OctomapPayload
   std::uint64_t node_count = 0;  ///< OcTree::size() (inner nodes too): the files' `size`
   /// The grid's occupied cells (serializeOctomap() counts them as it reads the grid).
   std::uint64_t occupied_cells = 0;
-  PayloadBytes binary;           ///< byte for byte OcTree::writeBinaryData(); empty if not asked for
-  PayloadBytes full;             ///< byte for byte OcTree::writeData(); empty if not asked for
+  PayloadBytes binary;  ///< byte for byte OcTree::writeBinaryData(); empty if not asked for
+  PayloadBytes full;    ///< byte for byte OcTree::writeData(); empty if not asked for
 };
 
 /// Free bytes to keep in front of each payload (HeadroomArray), for the header of its message.

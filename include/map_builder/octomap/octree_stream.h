@@ -1,13 +1,13 @@
 #pragma once
 
-#include "map_builder/util/errors.h"
-#include "map_builder/octomap/octomap_conversion.h"
-
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <string>
+
+#include "map_builder/octomap/octomap_conversion.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {

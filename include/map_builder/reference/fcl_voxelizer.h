@@ -3,10 +3,10 @@
 // The FCL reference voxeliser (library map_builder_reference): only the tests, the benchmark and
 // the exactness checks link it, so the installed node and CLI do not depend on FCL.
 
-#include "map_builder/voxel/voxelizer.h"
-
 #include <memory>
 #include <string>
+
+#include "map_builder/voxel/voxelizer.h"
 
 namespace map_builder::core
 {

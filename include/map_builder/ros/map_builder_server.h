@@ -1,11 +1,5 @@
 #pragma once
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/map_builder_config.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/loaders/scene.h"
-
 #include <map_builder/FitGrid.h>
 #include <map_builder/MapOutput.h>
 #include <map_builder/ProbabilityGrid.h>
@@ -24,6 +18,12 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "map_builder/build/map_building.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/loaders/scene.h"
+#include "map_builder/map_builder_config.h"
 
 namespace map_builder
 {
@@ -86,9 +86,9 @@ private:
   ros::NodeHandle pnh_;
   const core::MapBuilderConfig config_;
   const std::vector<core::SceneEntry> scene_;  ///< map_model or map_models, paths resolved
-  const std::string archive_path_;    ///< resolved probability_data_file
-  const std::string archive_dir_;     ///< where map_output writes
-  const bool archive_is_file_;        ///< probability_data_file names a .map file
+  const std::string archive_path_;             ///< resolved probability_data_file
+  const std::string archive_dir_;              ///< where map_output writes
+  const bool archive_is_file_;                 ///< probability_data_file names a .map file
 
   ros::Publisher map_pub_, map_metadata_pub_, octomap_binary_pub_, octomap_full_pub_, grid_3d_pub_, map_offset_pub_,
       probability_pub_, markers_pub_;

@@ -1,10 +1,5 @@
 #pragma once
 
-#include "map_builder/build/grid_fitting.h"
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/octomap/octomap_conversion.h"
-#include "map_builder/io/probability_archive.h"
-
 #include <geometry_msgs/PointStamped.h>
 #include <map_builder/FitGrid.h>
 #include <map_builder/GridSpec.h>
@@ -18,6 +13,11 @@
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "map_builder/build/grid_fitting.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/io/probability_archive.h"
+#include "map_builder/octomap/octomap_conversion.h"
 
 namespace map_builder
 {

@@ -1,11 +1,11 @@
 #pragma once
 
-#include "map_builder/map_builder_config.h"
-
 #include <ros/node_handle.h>
 
 #include <string>
 #include <vector>
+
+#include "map_builder/map_builder_config.h"
 
 namespace map_builder
 {

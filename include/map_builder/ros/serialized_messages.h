@@ -1,9 +1,5 @@
 #pragma once
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/octomap/occupied_cubes.h"
-#include "map_builder/octomap/octomap_conversion.h"
-
 #include <map_builder/Grid3D.h>
 #include <octomap_msgs/Octomap.h>
 #include <ros/message_traits.h>
@@ -14,6 +10,10 @@
 
 #include <cstddef>
 #include <utility>
+
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/octomap/occupied_cubes.h"
+#include "map_builder/octomap/octomap_conversion.h"
 
 namespace map_builder
 {
@@ -75,8 +75,8 @@ Serialized<octomap_msgs::Octomap> serializeOctomap(const core::OctomapPayload& p
  * @throws core::MapBuilderError if the array would exceed 4 GiB.
  */
 Serialized<visualization_msgs::MarkerArray> serializeOccupiedCellsMarkers(const core::OccupiedCubes& cubes,
-                                                                         const core::GridSpec& spec,
-                                                                         const std_msgs::Header& header);
+                                                                          const core::GridSpec& spec,
+                                                                          const std_msgs::Header& header);
 
 }  // namespace map_builder
 

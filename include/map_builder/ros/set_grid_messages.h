@@ -1,17 +1,16 @@
 #pragma once
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/build/map_building.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
-#include "map_builder/ros/serialized_messages.h"
-
 #include <geometry_msgs/PointStamped.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <std_msgs/Header.h>
 
 #include <cstdint>
 #include <memory>
+
+#include "map_builder/build/map_building.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
+#include "map_builder/ros/serialized_messages.h"
 
 namespace map_builder
 {
@@ -22,12 +21,12 @@ struct SetGridMessages
   nav_msgs::OccupancyGrid map;  ///< `map`, its `info` is `map_metadata`; also the static_map answer
   geometry_msgs::PointStamped map_offset;
   Serialized<octomap_msgs::Octomap> octomap_binary, octomap_full;
-  Serialized<Grid3D> grid_3d;  ///< empty (no buffer) for a grid built in tiles
+  Serialized<Grid3D> grid_3d;                           ///< empty (no buffer) for a grid built in tiles
   Serialized<visualization_msgs::MarkerArray> markers;  ///< empty (no buffer) unless asked for
-  std::uint64_t marker_cubes = 0;      ///< cubes in `markers`
-  std::uint64_t marker_leaves = 0;     ///< occupied OctoMap leaves (cubes before merging)
-  unsigned marker_min_level = 0;       ///< OccupiedCubes::minLevel(): > 0 when merged to fit
-  double messages_seconds = 0.0;  ///< summed time spent making the messages (on whichever thread)
+  std::uint64_t marker_cubes = 0;                       ///< cubes in `markers`
+  std::uint64_t marker_leaves = 0;                      ///< occupied OctoMap leaves (cubes before merging)
+  unsigned marker_min_level = 0;                        ///< OccupiedCubes::minLevel(): > 0 when merged to fit
+  double messages_seconds = 0.0;                        ///< summed time spent making the messages (on whichever thread)
 };
 
 /**

@@ -28,8 +28,8 @@ struct SubprocessOptions
 /// What a finished child left.
 struct SubprocessResult
 {
-  std::string out;  ///< its standard output (cut at the limit when output_limit_exceeded)
-  std::string err;  ///< its standard error, when captured
+  std::string out;      ///< its standard output (cut at the limit when output_limit_exceeded)
+  std::string err;      ///< its standard error, when captured
   int wait_status = 0;  ///< as waitpid() gives it
   bool timed_out = false;
   bool output_limit_exceeded = false;

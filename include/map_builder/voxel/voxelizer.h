@@ -1,13 +1,13 @@
 #pragma once
 
-#include "map_builder/geometry/dense_grid.h"
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <cstddef>
 #include <functional>
 #include <memory>
 #include <string>
+
+#include "map_builder/geometry/dense_grid.h"
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 namespace map_builder::core
 {

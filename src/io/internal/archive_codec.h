@@ -3,12 +3,12 @@
 // Private to src/io: the byte layout of the probability archive (doc/contract.md section 5) and its
 // validation, for the file operations in archive_files.cpp, which read and write it a piece at a time.
 
-#include "map_builder/io/probability_archive.h"
-
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "map_builder/io/probability_archive.h"
 
 namespace map_builder::core
 {
@@ -22,7 +22,10 @@ constexpr std::size_t ARCHIVE_FIXED_HEADER_BYTES = 6 * 2 + 4 * 8 + 4 * 2;
 constexpr std::size_t ARCHIVE_MAX_HEADER_BYTES = ARCHIVE_NAME_FIELD_LIMIT + ARCHIVE_FIXED_HEADER_BYTES;
 
 /// `'path'`, as archive messages name files.
-inline std::string inQuotes(const std::string& path) { return "'" + path + "'"; }
+inline std::string inQuotes(const std::string& path)
+{
+  return "'" + path + "'";
+}
 
 /// Stores `value` as 8 little-endian bytes, whatever the host's byte order.
 void putF64(unsigned char* out, double value);

@@ -2,11 +2,11 @@
 
 // Private to src/io: the one atomic file writer under every map file and the probability archive.
 
-#include "map_builder/util/errors.h"
-
 #include <cstddef>
 #include <functional>
 #include <string>
+
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {

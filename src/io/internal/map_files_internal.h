@@ -2,12 +2,12 @@
 
 // Private to src/io: the checks and the pixel rule the map file writers share (map_files.cpp).
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/octomap/octomap_conversion.h"
-
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/octomap/octomap_conversion.h"
 
 namespace map_builder::core
 {
@@ -17,7 +17,10 @@ namespace detail
 void checkMap2d(const std::string& path, const GridSpec& spec, const std::vector<std::uint8_t>& map2d);
 
 /// The map_saver pixel of a 2D map cell: 0 (black) occupied, 254 free; 205 (unknown) never occurs.
-inline std::uint8_t mapPixel(std::uint8_t cell) { return cell ? 0 : 254; }
+inline std::uint8_t mapPixel(std::uint8_t cell)
+{
+  return cell ? 0 : 254;
+}
 
 /**
  * @throws MapBuilderError naming `path` unless `payload` is one of a tree of payload.node_count

@@ -2,8 +2,6 @@
 
 #include "loaders/gazebo/internal/fuel_cache.h"
 
-#include "map_builder/util/errors.h"
-
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -13,6 +11,8 @@
 #include <regex>
 #include <sstream>
 #include <utility>
+
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {
@@ -83,10 +83,12 @@ std::string collapseSlashes(const std::string& text)
 // gz-fuel-tools src/FuelClient.cc, FuelClientPrivate: kModelUrlRegexStr, kModelFileUrlRegexStr,
 // kWorldUrlRegexStr, kWorldFileUrlRegexStr (the same in ignition-fuel-tools 4 and gz-fuel-tools 11).
 // Groups: 1 scheme, 2 server, 3 API version, 4 owner, 5 name, 6 version, 7 file path.
-const char* const RESOURCE_URL = "^([[:alnum:]\\.\\+\\-]+):\\/\\/([^\\/\\s]+)\\/+([0-9]+[.][0-9]+)?\\/*"
-                                 "([^\\/\\s]+)\\/+KIND\\/+([^\\/]+)\\/*([0-9]*|tip)/?";
-const char* const RESOURCE_FILE_URL = "^([[:alnum:]\\.\\+\\-]+):\\/\\/([^\\/\\s]+)\\/+([0-9]+[.][0-9]+)?\\/*"
-                                      "([^\\/\\s]+)\\/+KIND\\/+([^\\/]+)\\/+([0-9]*|tip)\\/+files\\/+(.*)/?";
+const char* const RESOURCE_URL =
+    "^([[:alnum:]\\.\\+\\-]+):\\/\\/([^\\/\\s]+)\\/+([0-9]+[.][0-9]+)?\\/*"
+    "([^\\/\\s]+)\\/+KIND\\/+([^\\/]+)\\/*([0-9]*|tip)/?";
+const char* const RESOURCE_FILE_URL =
+    "^([[:alnum:]\\.\\+\\-]+):\\/\\/([^\\/\\s]+)\\/+([0-9]+[.][0-9]+)?\\/*"
+    "([^\\/\\s]+)\\/+KIND\\/+([^\\/]+)\\/+([0-9]*|tip)\\/+files\\/+(.*)/?";
 
 std::regex kindRegex(std::string pattern, const char* kind)
 {
@@ -247,10 +249,9 @@ std::optional<FuelUri> parseFuelUri(const std::string& text)
     bool file;
   };
   // src/Interface.cc fetchResourceWithClient(): model, model file, world, world file.
-  for (const Form& form : { Form{ &model_url, FuelUri::Kind::MODEL, false },
-                            Form{ &model_file_url, FuelUri::Kind::MODEL, true },
-                            Form{ &world_url, FuelUri::Kind::WORLD, false },
-                            Form{ &world_file_url, FuelUri::Kind::WORLD, true } })
+  for (const Form& form :
+       { Form{ &model_url, FuelUri::Kind::MODEL, false }, Form{ &model_file_url, FuelUri::Kind::MODEL, true },
+         Form{ &world_url, FuelUri::Kind::WORLD, false }, Form{ &world_file_url, FuelUri::Kind::WORLD, true } })
   {
     std::smatch match;
     if (!std::regex_match(normal, match, *form.regex))
@@ -330,7 +331,8 @@ std::string configCachePath(const fs::path& cache)
 std::vector<fs::path> fuelCacheRoots(const EnvironmentGetter& environment)
 {
   // gz-common env(): an empty value is no value.
-  auto variable = [&environment](const char* name) -> std::string {
+  auto variable = [&environment](const char* name) -> std::string
+  {
     const std::optional<std::string> value = environment(name);
     return value ? *value : "";
   };
@@ -339,7 +341,8 @@ std::vector<fs::path> fuelCacheRoots(const EnvironmentGetter& environment)
   const std::string home = variable("HOME");
 
   std::vector<fs::path> roots;
-  auto add = [&roots](const fs::path& path) {
+  auto add = [&roots](const fs::path& path)
+  {
     if (path.empty())
       return;
     const fs::path normal = path.lexically_normal();
@@ -381,9 +384,10 @@ FuelResolution resolveFuelUri(const std::string& uri, const std::vector<fs::path
   const std::optional<FuelUri> parsed = parseFuelUri(uri);
   if (!parsed)
   {
-    resolution.reason = "not a Fuel URI: Fuel names a model as http(s)://HOST[/1.0]/OWNER/models/NAME[/VERSION], "
-                        "a world with worlds/ instead of models/, and a file in either with "
-                        ".../VERSION/files/PATH";
+    resolution.reason =
+        "not a Fuel URI: Fuel names a model as http(s)://HOST[/1.0]/OWNER/models/NAME[/VERSION], "
+        "a world with worlds/ instead of models/, and a file in either with "
+        ".../VERSION/files/PATH";
     return resolution;
   }
   const FuelUri& fuel = *parsed;

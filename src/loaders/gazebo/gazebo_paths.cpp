@@ -1,16 +1,15 @@
 #include "loaders/gazebo/internal/gazebo_paths.h"
 
-#include "map_builder/util/text.h"
-
-#include "loaders/gazebo/internal/fuel_cache.h"
-#include "loaders/gazebo/internal/sdf_loader.h"
-#include "loaders/internal/loaders_internal.h"
-
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <utility>
+
+#include "loaders/gazebo/internal/fuel_cache.h"
+#include "loaders/gazebo/internal/sdf_loader.h"
+#include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -96,10 +95,12 @@ const std::string& standInModelDir()
       std::string pattern = (fs::temp_directory_path(error) / "map_builder_gazebo_models_XXXXXX").string();
       if (error || mkdtemp(&pattern[0]) == nullptr)
         return;
-      const std::string config = "<?xml version=\"1.0\"?>\n<model>\n  <name>NAME</name>\n  <version>1.0</version>\n"
-                                 "  <sdf version=\"1.6\">model.sdf</sdf>\n  <description>map_builder's stand-in for "
-                                 "Gazebo's model://NAME</description>\n</model>\n";
-      auto configFor = [&config](const std::string& name) {
+      const std::string config =
+          "<?xml version=\"1.0\"?>\n<model>\n  <name>NAME</name>\n  <version>1.0</version>\n"
+          "  <sdf version=\"1.6\">model.sdf</sdf>\n  <description>map_builder's stand-in for "
+          "Gazebo's model://NAME</description>\n</model>\n";
+      auto configFor = [&config](const std::string& name)
+      {
         std::string text = config;
         for (std::size_t at = text.find("NAME"); at != std::string::npos; at = text.find("NAME", at + name.size()))
           text.replace(at, 4, name);
@@ -111,11 +112,12 @@ const std::string& standInModelDir()
           "    <diffuse>0.8 0.8 0.8 1</diffuse>\n    <specular>0.2 0.2 0.2 1</specular>\n"
           "    <direction>-0.5 0.1 -0.9</direction>\n  </light>\n</sdf>\n";
       const std::string plane = "<geometry><plane><normal>0 0 1</normal><size>100 100</size></plane></geometry>";
-      const std::string ground = "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">\n  <model name=\"ground_plane\">\n"
-                                 "    <static>true</static>\n    <link name=\"link\">\n"
-                                 "      <collision name=\"collision\">" +
-                                 plane + "</collision>\n      <visual name=\"visual\">" + plane +
-                                 "</visual>\n    </link>\n  </model>\n</sdf>\n";
+      const std::string ground =
+          "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">\n  <model name=\"ground_plane\">\n"
+          "    <static>true</static>\n    <link name=\"link\">\n"
+          "      <collision name=\"collision\">" +
+          plane + "</collision>\n      <visual name=\"visual\">" + plane +
+          "</visual>\n    </link>\n  </model>\n</sdf>\n";
       const std::vector<std::pair<std::string, std::string>> files = {
         { "sun/model.config", configFor("sun") },
         { "sun/model.sdf", sun },
@@ -199,7 +201,8 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
 {
   searched.clear();
   std::vector<fs::path> tried;
-  auto first = [&tried](const std::vector<fs::path>& candidates) -> std::string {
+  auto first = [&tried](const std::vector<fs::path>& candidates) -> std::string
+  {
     for (const fs::path& candidate : candidates)
     {
       if (pathExists(candidate))
@@ -208,7 +211,8 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
     }
     return "";
   };
-  auto join = [](const std::vector<std::string>& dirs) {
+  auto join = [](const std::vector<std::string>& dirs)
+  {
     std::string text;
     for (const std::string& dir : dirs)
       text += (text.empty() ? "" : ", ") + dir;
@@ -216,7 +220,8 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
   };
   // A name that differs only in letter case is the usual reason (a world written on a
   // case-insensitive file system); Gazebo does not find it either.
-  auto caseHint = [&tried]() -> std::string {
+  auto caseHint = [&tried]() -> std::string
+  {
     for (const fs::path& path : tried)
     {
       const std::string variant = caseInsensitiveMatch(path);
@@ -253,8 +258,8 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
       found = inPackage();
     if (found.empty())
       searched = "looked for '" + rest + "' in " + join(model_dirs_) +
-                 (has_package ? " and in ROS package '" + name + "' (" + package->second.dir + ")" :
-                                "; no ROS package '" + name + "' on ROS_PACKAGE_PATH") +
+                 (has_package ? " and in ROS package '" + name + "' (" + package->second.dir + ")"
+                              : "; no ROS package '" + name + "' on ROS_PACKAGE_PATH") +
                  caseHint();
     return found;
   }
@@ -263,7 +268,8 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
     // A Fuel model, world or file, from the Fuel cache as gz-fuel-tools reads it (fuel_cache.h).
     if (!parseFuelUri(uri))
     {
-      searched = "an " + scheme + ":// URI that names no Fuel model, world or file is not supported: nothing is "
+      searched = "an " + scheme +
+                 ":// URI that names no Fuel model, world or file is not supported: nothing is "
                  "downloaded";
       return "";
     }
@@ -304,8 +310,8 @@ std::string GazeboPaths::resolve(const std::string& uri, const std::string& file
       candidates.push_back(fs::path(dir) / suffix / rest);
   found = first(candidates);
   if (found.empty())
-    searched = "looked for '" + rest + "' in " + join(near) + ", then in the resource folders " +
-               join(resource_dirs_) + " (each also under models/, media/models/ and Media/models/)" + caseHint();
+    searched = "looked for '" + rest + "' in " + join(near) + ", then in the resource folders " + join(resource_dirs_) +
+               " (each also under models/, media/models/ and Media/models/)" + caseHint();
   return found;
 }
 

@@ -3,11 +3,11 @@
 
 #include "loaders/gazebo/internal/heightmap.h"
 
-#include "loaders/internal/loaders_internal.h"
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+
+#include "loaders/internal/loaders_internal.h"
 
 namespace map_builder::core
 {
@@ -49,9 +49,9 @@ HeightmapGrid loadHeightmapGrid(const HeightmapParams& params)
   HeightmapGrid grid;
   grid.source = raster.source;
   // HeightmapShape::LoadTerrainFile: a DEM without <size> takes its extent and its elevation range.
-  grid.size = raster.is_dem && !params.size_given ?
-                  Eigen::Vector3d(raster.extent.x(), raster.extent.y(), raster.max_elevation - raster.min_elevation) :
-                  params.size;
+  grid.size = raster.is_dem && !params.size_given
+                  ? Eigen::Vector3d(raster.extent.x(), raster.extent.y(), raster.max_elevation - raster.min_elevation)
+                  : params.size;
   if (!grid.size.allFinite() || grid.size.x() <= 0.0 || grid.size.y() <= 0.0)
     throw HeightmapError("the DEM's extent " + vector3(grid.size) + " is not a usable terrain size; set <size>");
 
@@ -102,7 +102,10 @@ HeightmapGrid loadHeightmapGrid(const HeightmapParams& params)
   return grid;
 }
 
-double heightmapBase(double offset_z) { return offset_z - HEIGHTMAP_THICKNESS; }
+double heightmapBase(double offset_z)
+{
+  return offset_z - HEIGHTMAP_THICKNESS;
+}
 
 TriangleMesh heightmapSolid(const HeightmapGrid& grid, double offset_z)
 {
@@ -111,11 +114,11 @@ TriangleMesh heightmapSolid(const HeightmapGrid& grid, double offset_z)
   // ODE's heightfield (heightfield.cpp, dxHeightfieldData::SetData): sample spacing size / (N - 1),
   // centred on the origin; its local z axis (image rows) becomes -y after Gazebo's +90 deg roll.
   const double dx = width / (n - 1), dy = depth / (n - 1);
-  auto vertex = [&](int col, int row) {
-    return Eigen::Vector3d(col * dx - width / 2.0, depth / 2.0 - row * dy, double(grid.height(col, row)) + offset_z);
-  };
+  auto vertex = [&](int col, int row)
+  { return Eigen::Vector3d(col * dx - width / 2.0, depth / 2.0 - row * dy, double(grid.height(col, row)) + offset_z); };
   const double base = heightmapBase(offset_z);
-  auto below = [base](Eigen::Vector3d v) {
+  auto below = [base](Eigen::Vector3d v)
+  {
     v.z() = base;
     return v;
   };

@@ -1,8 +1,6 @@
 // Heightmap files through GDAL: which reader Gazebo 11 uses for a file
 // (common/HeightmapDataLoader.cc) and DEMs as its common::Dem reads them (common/Dem.cc).
 
-#include "loaders/gazebo/internal/heightmap.h"
-
 #include <cpl_error.h>
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
@@ -12,6 +10,8 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+
+#include "loaders/gazebo/internal/heightmap.h"
 
 namespace map_builder::core
 {
@@ -66,7 +66,10 @@ Dataset openDataset(const std::string& file)
   return dataset;
 }
 
-bool isPowerOfTwo(unsigned int x) { return x != 0 && (x & (x - 1)) == 0; }
+bool isPowerOfTwo(unsigned int x)
+{
+  return x != 0 && (x & (x - 1)) == 0;
+}
 
 /// ignition::math::roundUpPowerOfTwo: the smallest power of two >= x (1 for x = 0).
 unsigned int roundUpPowerOfTwo(unsigned int x)
@@ -140,7 +143,8 @@ HeightmapRaster readHeightmapDem(const std::string& file)
       OGRCreateCoordinateTransformation(&source, &target));
   if (!to_wgs84)
     throw HeightmapError("the DEM '" + file + "' cannot be transformed to WGS84" + QuietGdal::reason());
-  auto corner = [&](double px, double py, double& lat, double& lon) {
+  auto corner = [&](double px, double py, double& lat, double& lon)
+  {
     double x = geo[0] + px * geo[1] + py * geo[2];
     double y = geo[3] + px * geo[4] + py * geo[5];
     if (!to_wgs84->Transform(1, &x, &y))
@@ -156,8 +160,8 @@ HeightmapRaster readHeightmapDem(const std::string& file)
 
   HeightmapRaster raster;
   raster.is_dem = true;
-  raster.extent = Eigen::Vector2d(sphereDistance(ul_lat, ul_lon, ur_lat, ur_lon),
-                                  sphereDistance(ul_lat, ul_lon, ll_lat, ll_lon));
+  raster.extent =
+      Eigen::Vector2d(sphereDistance(ul_lat, ul_lon, ur_lat, ur_lon), sphereDistance(ul_lat, ul_lon, ll_lat, ll_lon));
   const unsigned int side = std::max(paddedSide(unsigned(x_size)), paddedSide(unsigned(y_size)));
   if (side > unsigned(MAX_HEIGHTMAP_SAMPLES))
     throw HeightmapError("the DEM '" + file + "' is " + std::to_string(x_size) + " x " + std::to_string(y_size) +
@@ -205,13 +209,13 @@ HeightmapRaster readHeightmapDem(const std::string& file)
   raster.min_elevation = min;
   raster.max_elevation = max;
   raster.values.assign(elevations.begin(), elevations.end());
-  raster.source = driver + " DEM, " + std::to_string(x_size) + " x " + std::to_string(y_size) + " pixels" +
-                  (dest_width != unsigned(x_size) || dest_height != unsigned(y_size) || side != dest_width ||
-                           side != dest_height ?
-                       " (resampled to " + std::to_string(dest_width) + " x " + std::to_string(dest_height) +
-                           ", padded to " + std::to_string(side) + " x " + std::to_string(side) + ")" :
-                       "") +
-                  ", elevations " + std::to_string(min) + " to " + std::to_string(max) + " m";
+  raster.source =
+      driver + " DEM, " + std::to_string(x_size) + " x " + std::to_string(y_size) + " pixels" +
+      (dest_width != unsigned(x_size) || dest_height != unsigned(y_size) || side != dest_width || side != dest_height
+           ? " (resampled to " + std::to_string(dest_width) + " x " + std::to_string(dest_height) + ", padded to " +
+                 std::to_string(side) + " x " + std::to_string(side) + ")"
+           : "") +
+      ", elevations " + std::to_string(min) + " to " + std::to_string(max) + " m";
   return raster;
 }
 

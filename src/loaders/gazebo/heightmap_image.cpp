@@ -1,12 +1,12 @@
 // Heightmap images through FreeImage, the library Gazebo 11's common::Image loads them with, so the
 // pixel values (palette indices, channel order, PNG gamma) are the ones Gazebo sees.
 
-#include "loaders/gazebo/internal/heightmap.h"
-
 #include <FreeImage.h>
 
 #include <memory>
 #include <mutex>
+
+#include "loaders/gazebo/internal/heightmap.h"
 
 namespace map_builder::core
 {
@@ -27,11 +27,17 @@ struct BitmapDeleter
   void operator()(FIBITMAP* bitmap) const { FreeImage_Unload(bitmap); }
 };
 
-bool isPowerOfTwo(unsigned int x) { return x != 0 && (x & (x - 1)) == 0; }
+bool isPowerOfTwo(unsigned int x)
+{
+  return x != 0 && (x & (x - 1)) == 0;
+}
 
 /// ignition::math::Color::Clamp() for a channel value >= 0, which common::Image::GetPixel
 /// applies to raw 0-255 values: above 1 it divides by 255; 0 and 1 stay as they are.
-float gazeboColorChannel(float value) { return value > 1.0f ? value / 255.0f : value; }
+float gazeboColorChannel(float value)
+{
+  return value > 1.0f ? value / 255.0f : value;
+}
 
 /// The three channels common::Image::GetPixel reports for an RGB(A) pixel: on a BGR build of
 /// FreeImage (little-endian) it stores blue, green, red as "r, g, b", so R() is the pixel's blue.
@@ -55,9 +61,9 @@ std::string pixelType(FIBITMAP* bitmap)
   switch (type)
   {
     case FIT_BITMAP:
-      return bits + (FreeImage_GetColorType(bitmap) == FIC_RGB || FreeImage_GetColorType(bitmap) == FIC_RGBALPHA ?
-                         " colour" :
-                         " grey/palette");
+      return bits + (FreeImage_GetColorType(bitmap) == FIC_RGB || FreeImage_GetColorType(bitmap) == FIC_RGBALPHA
+                         ? " colour"
+                         : " grey/palette");
     case FIT_UINT16:
     case FIT_INT16:
       return "16-bit grey";

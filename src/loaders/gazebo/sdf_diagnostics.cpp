@@ -2,12 +2,12 @@
 
 #include "loaders/gazebo/internal/sdf_diagnostics.h"
 
-#include "loaders/internal/loaders_internal.h"
-#include "loaders/gazebo/internal/sdf_tolerance.h"
-
 #include <map>
 #include <optional>
 #include <utility>
+
+#include "loaders/gazebo/internal/sdf_tolerance.h"
+#include "loaders/internal/loaders_internal.h"
 
 namespace map_builder::core
 {
@@ -26,7 +26,10 @@ struct Place
 
 using ErrorKey = std::pair<int, std::string>;
 
-ErrorKey keyOf(const sdf::Error& error) { return { int(error.Code()), error.Message() }; }
+ErrorKey keyOf(const sdf::Error& error)
+{
+  return { int(error.Code()), error.Message() };
+}
 
 /// `errors` without one occurrence of each error of `known`.
 sdf::Errors without(sdf::Errors errors, const sdf::Errors& known)
@@ -193,8 +196,8 @@ void reviewSdfErrors(const ParsedSdf& parsed, const std::string& path, const Mod
     const std::string message = (place.where.empty() ? "" : place.where + ": ") + error.Message();
     if (toleranceRule(fault).decision == Tolerance::ERROR)
     {
-      refused.push_back(place.line ? sdf::Error(error.Code(), message, place.file, *place.line) :
-                                     sdf::Error(error.Code(), message, place.file));
+      refused.push_back(place.line ? sdf::Error(error.Code(), message, place.file, *place.line)
+                                   : sdf::Error(error.Code(), message, place.file));
       continue;
     }
     const std::string at = faultPlace(place.file, place.line, path);

@@ -22,27 +22,26 @@
 
 #include "loaders/gazebo/internal/sdf_loader.h"
 
-#include "loaders/gazebo/internal/gazebo_paths.h"
-#include "loaders/gazebo/internal/heightmap.h"
-#include "loaders/internal/loaders_internal.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/util/timing.h"
-#include "loaders/gazebo/internal/sdf_diagnostics.h"
-#include "loaders/gazebo/internal/sdf_parsing.h"
-#include "loaders/gazebo/internal/sdf_tolerance.h"
-
-#include <sdf/sdf.hh>
-
 #include <algorithm>
 #include <cctype>
 #include <chrono>
-#include <deque>
 #include <cstdlib>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <sdf/sdf.hh>
 #include <sstream>
+
+#include "loaders/gazebo/internal/gazebo_paths.h"
+#include "loaders/gazebo/internal/heightmap.h"
+#include "loaders/gazebo/internal/sdf_diagnostics.h"
+#include "loaders/gazebo/internal/sdf_parsing.h"
+#include "loaders/gazebo/internal/sdf_tolerance.h"
+#include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/timing.h"
 
 namespace map_builder::core
 {
@@ -63,7 +62,10 @@ Eigen::Affine3d toEigen(const ignition::math::Pose3d& pose)
   return transform;
 }
 
-Eigen::Vector3d toEigen(const ignition::math::Vector3d& v) { return Eigen::Vector3d(v.X(), v.Y(), v.Z()); }
+Eigen::Vector3d toEigen(const ignition::math::Vector3d& v)
+{
+  return Eigen::Vector3d(v.X(), v.Y(), v.Z());
+}
 
 /// World poses recorded by a world's first <state> (Gazebo applies them on load).
 struct StatePoses
@@ -98,7 +100,6 @@ void readStateModels(const sdf::ElementPtr& parent, std::map<std::string, StateP
     readStateModels(child, state.models);
   }
 }
-
 
 /**
  * The DOM objects of `parent`'s `tag` children, in file order. sdformat keeps only the first of
@@ -165,15 +166,14 @@ public:
     if (root.WorldCount() > 0)
     {
       if (root.WorldCount() > 1)
-        model_.warnings.push_back(path_ + ": " + std::to_string(root.WorldCount()) +
-                                  " worlds; only the first, '" + root.WorldByIndex(0)->Name() + "', is mapped");
+        model_.warnings.push_back(path_ + ": " + std::to_string(root.WorldCount()) + " worlds; only the first, '" +
+                                  root.WorldByIndex(0)->Name() + "', is mapped");
       const sdf::World& world = *root.WorldByIndex(0);
       const sdf::ElementPtr state = world.Element() ? world.Element()->FindElement("state") : nullptr;
       if (state)
         readStateModels(state, state_.models);
-      for (const auto& [child, in_graph] : models_of(world.Element(), [&world](const std::string& name) {
-             return world.ModelByName(name);
-           }))
+      for (const auto& [child, in_graph] :
+           models_of(world.Element(), [&world](const std::string& name) { return world.ModelByName(name); }))
         addModel(*child, in_graph, Eigen::Affine3d::Identity(), "", state_.models, models);
     }
     else if (root.Model() != nullptr)
@@ -213,22 +213,21 @@ public:
     model_.stages.push_back({ "parse", parse_seconds,
                               "sdformat " SDF_VERSION_FULL ", " + std::to_string(parsed_.files) + " SDF file" +
                                   (parsed_.files == 1 ? "" : "s") });
-    model_.stages.push_back({ "meshes", mesh_seconds_,
-                              std::to_string(mesh_files_) + " mesh file" + (mesh_files_ == 1 ? "" : "s") });
+    model_.stages.push_back(
+        { "meshes", mesh_seconds_, std::to_string(mesh_files_) + " mesh file" + (mesh_files_ == 1 ? "" : "s") });
     model_.stages.push_back({ "triangles", std::max(0.0, walk_seconds - mesh_seconds_),
-                              std::to_string(model_.mesh.size()) + " triangles, " + std::to_string(models) +
-                                  " model" + (models == 1 ? "" : "s") });
+                              std::to_string(model_.mesh.size()) + " triangles, " + std::to_string(models) + " model" +
+                                  (models == 1 ? "" : "s") });
   }
 
 private:
   template <typename ByName>
   std::vector<std::pair<const sdf::Model*, bool>> models_of(const sdf::ElementPtr& parent, const ByName& by_name)
   {
-    return everyChild<sdf::Model>(parent, "model", by_name,
-                                  [](sdf::Model& model, const sdf::ElementPtr& element) {
-                                    model.Load(element, sdf::ParserConfig());
-                                  },
-                                  standalone_models_);
+    return everyChild<sdf::Model>(
+        parent, "model", by_name,
+        [](sdf::Model& model, const sdf::ElementPtr& element) { model.Load(element, sdf::ParserConfig()); },
+        standalone_models_);
   }
 
   /// The folder of the SDF file an element comes from (`file_path`, maybe a repaired copy), for relative URIs.
@@ -282,9 +281,9 @@ private:
                  number(shape_scale.z()) + ") must be finite and > 0");
 
     const Eigen::Affine3d model_pose =
-        state != nullptr && state->has_pose ?
-            state->pose :
-            (is_root ? parent : parent * resolve(model.SemanticPose(), model.RawPose(), in_graph, where));
+        state != nullptr && state->has_pose
+            ? state->pose
+            : (is_root ? parent : parent * resolve(model.SemanticPose(), model.RawPose(), in_graph, where));
     const auto links = everyChild<sdf::Link>(
         model.Element(), "link", [&model](const std::string& name) { return model.LinkByName(name); },
         [](sdf::Link& link, const sdf::ElementPtr& element) { link.Load(element); }, standalone_links_);
@@ -296,8 +295,8 @@ private:
       const auto link_state = state == nullptr ? nullptr : &state->links;
       const bool moved = link_state != nullptr && link_state->count(link.Name()) > 0;
       const Eigen::Affine3d link_pose =
-          moved ? link_state->at(link.Name()) :
-                  model_pose * resolve(link.SemanticPose(), link.RawPose(), graph, link_where);
+          moved ? link_state->at(link.Name())
+                : model_pose * resolve(link.SemanticPose(), link.RawPose(), graph, link_where);
       if (options_.geometry_source == GeometrySource::COLLISION)
       {
         const auto collisions = everyChild<sdf::Collision>(
@@ -321,10 +320,10 @@ private:
         for (const auto& [visual, visual_in_graph] : visuals)
         {
           const std::string geometry_where = link_where + " visual " + quoted(visual->Name());
-          addGeometry(visual->Geom(),
-                      link_pose * resolve(visual->SemanticPose(), visual->RawPose(), graph && visual_in_graph,
-                                          geometry_where),
-                      shape_scale, false, visual->Element(), geometry_where);
+          addGeometry(
+              visual->Geom(),
+              link_pose * resolve(visual->SemanticPose(), visual->RawPose(), graph && visual_in_graph, geometry_where),
+              shape_scale, false, visual->Element(), geometry_where);
         }
       }
     }
@@ -592,8 +591,8 @@ private:
     }
     if (!cached->second.unreadable.empty())
       return tolerateSdfFault(SdfFault::MESH_MISSING, path_,
-                              where + ": mesh uri '" + uri + "' cannot be read: " + cached->second.unreadable,
-                              options_, model_);
+                              where + ": mesh uri '" + uri + "' cannot be read: " + cached->second.unreadable, options_,
+                              model_);
     addTriangles(cached->second.triangles, pose * Eigen::Scaling(scale));
   }
 

@@ -4,11 +4,6 @@
 
 #include "loaders/gazebo/internal/sdf_parsing.h"
 
-#include "loaders/internal/loaders_internal.h"
-#include "loaders/gazebo/internal/sdf_loader.h"
-#include "loaders/gazebo/internal/sdf_source_files.h"
-#include "loaders/gazebo/internal/sdf_tolerance.h"
-
 #include <console_bridge/console.h>
 
 #include <cctype>
@@ -19,6 +14,11 @@
 #include <sstream>
 #include <thread>
 #include <vector>
+
+#include "loaders/gazebo/internal/sdf_loader.h"
+#include "loaders/gazebo/internal/sdf_source_files.h"
+#include "loaders/gazebo/internal/sdf_tolerance.h"
+#include "loaders/internal/loaders_internal.h"
 
 namespace map_builder::core
 {
@@ -79,14 +79,12 @@ std::optional<sdf::Error> parsePrintedError(const std::string& line)
   sdf::Error error(static_cast<sdf::ErrorCode>(code), line.substr(at + 5));
   // info is "xmlpath[:file][:Lline]"; xml paths may hold ':' in names, files are existing paths.
   const std::size_t l = info.rfind(":L");
-  if (l != std::string::npos && l + 2 < info.size() &&
-      info.find_first_not_of("0123456789", l + 2) == std::string::npos)
+  if (l != std::string::npos && l + 2 < info.size() && info.find_first_not_of("0123456789", l + 2) == std::string::npos)
   {
     error.SetLineNumber(std::atoi(info.c_str() + l + 2));
     info.erase(l);
   }
-  for (std::size_t colon = info.rfind(':'); colon != std::string::npos && colon > 0;
-       colon = info.rfind(':', colon - 1))
+  for (std::size_t colon = info.rfind(':'); colon != std::string::npos && colon > 0; colon = info.rfind(':', colon - 1))
   {
     std::error_code ignored;
     if (fs::exists(info.substr(colon + 1), ignored))
@@ -147,10 +145,12 @@ sdf::ParserConfig parserConfig(const std::string& world_dir, const GazeboPaths& 
     config.AddURIPath("file://", dir);
     config.AddURIPath("", dir);  // a plain relative <uri>: every name starts with ""
   }
-  config.SetFindCallback([world_dir, &paths](const std::string& uri) {
-    std::string searched;
-    return paths.resolve(uri, world_dir, searched);
-  });
+  config.SetFindCallback(
+      [world_dir, &paths](const std::string& uri)
+      {
+        std::string searched;
+        return paths.resolve(uri, world_dir, searched);
+      });
   return config;
 }
 
@@ -196,8 +196,8 @@ std::string describeXmlPath(const std::string& xml_path)
     const std::size_t name_at = step.find("[@name=\"");
     const std::string element = step.substr(0, step.find('['));
     if (name_at != std::string::npos && element != "sdf")
-      named += (named.empty() ? "" : " ") + element + " '" +
-               step.substr(name_at + 8, step.rfind('"') - name_at - 8) + "'";
+      named +=
+          (named.empty() ? "" : " ") + element + " '" + step.substr(name_at + 8, step.rfind('"') - name_at - 8) + "'";
     else if (element != "sdf" && name_at == std::string::npos && !named.empty())
       elements += "<" + element + ">";
     at = end;
@@ -208,9 +208,9 @@ std::string describeXmlPath(const std::string& xml_path)
 /// The bound a value broke, from sdformat's "The value [v] is less than the minimum allowed value of [m] for key [k]".
 std::optional<ValueBound> brokenBound(const std::string& console, const std::string& key)
 {
-  for (const auto& [phrase, is_minimum] : { std::pair<const char*, bool>{ "less than the minimum allowed value of [", true },
-                                            std::pair<const char*, bool>{ "greater than the maximum allowed value of [",
-                                                                          false } })
+  for (const auto& [phrase, is_minimum] :
+       { std::pair<const char*, bool>{ "less than the minimum allowed value of [", true },
+         std::pair<const char*, bool>{ "greater than the maximum allowed value of [", false } })
   {
     for (std::size_t at = console.find(phrase); at != std::string::npos; at = console.find(phrase, at + 1))
     {
@@ -233,7 +233,8 @@ std::string valueReason(const std::string& console, const std::string& key)
   std::istringstream lines(console);
   for (std::string line; std::getline(lines, line);)
   {
-    if (line.find("for key [" + key + "]") == std::string::npos && line.find("for key[" + key + "]") == std::string::npos)
+    if (line.find("for key [" + key + "]") == std::string::npos &&
+        line.find("for key[" + key + "]") == std::string::npos)
       continue;
     const std::size_t bracket = line.find("] ");
     line = line.compare(0, 5, "Error") == 0 && bracket != std::string::npos ? line.substr(bracket + 2) : line;
@@ -268,8 +269,7 @@ SdformatOutputCapture::~SdformatOutputCapture()
       std::cerr << line << "\n";
 }
 
-void SdformatOutputCapture::log(const std::string& text, console_bridge::LogLevel level, const char* filename,
-                                int line)
+void SdformatOutputCapture::log(const std::string& text, console_bridge::LogLevel level, const char* filename, int line)
 {
   if (std::this_thread::get_id() != thread_ && previous_handler_ != nullptr)
     previous_handler_->log(text, level, filename, line);
@@ -379,8 +379,7 @@ void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& 
       if (reading || error.Code() != sdf::ErrorCode::URI_LOOKUP)
         break;
     }
-    const std::string name =
-        leaf == nullptr ? "" : leaf->Message().substr(23, leaf->Message().find('>') - 23);
+    const std::string name = leaf == nullptr ? "" : leaf->Message().substr(23, leaf->Message().find('>') - 23);
     const std::string reason = name.empty() ? "" : valueReason(console, name);
     if (leaf != nullptr && !reason.empty() && !xmlPathShapesGeometry(*leaf->XmlPath()) && round < MAX_REPAIR_ROUNDS)
     {
@@ -389,13 +388,12 @@ void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& 
           sources.dropElements(*leaf->FilePath(), *leaf->LineNumber(), name, bound, droppableElement);
       if (count > 0)
       {
-        parsed.faults.push_back(
-            { SdfFault::VALUE_ELSEWHERE, faultPlace(*leaf->FilePath(), *leaf->LineNumber(), path) + ": " +
-                                             describeXmlPath(*leaf->XmlPath()) + ": " + reason + "; <" + name +
-                                             "> left out" +
-                                             (count > 1 ? " there and in " + std::to_string(count - 1) + " more <" +
-                                                              name + "> of this file breaking the same bound" :
-                                                          "") });
+        parsed.faults.push_back({ SdfFault::VALUE_ELSEWHERE,
+                                  faultPlace(*leaf->FilePath(), *leaf->LineNumber(), path) + ": " +
+                                      describeXmlPath(*leaf->XmlPath()) + ": " + reason + "; <" + name + "> left out" +
+                                      (count > 1 ? " there and in " + std::to_string(count - 1) + " more <" + name +
+                                                       "> of this file breaking the same bound"
+                                                 : "") });
         continue;
       }
     }

@@ -1,11 +1,11 @@
 // Tessellation of SDF's analytic shapes (see sdf_loader.h for the segment counts).
 
-#include "loaders/gazebo/internal/sdf_loader.h"
-
 #include <algorithm>
 #include <cmath>
 #include <utility>
 #include <vector>
+
+#include "loaders/gazebo/internal/sdf_loader.h"
 
 namespace map_builder::core
 {
@@ -70,9 +70,8 @@ double yAt(const Edge& edge, double x)
 TriangleMesh boxTriangles(const Eigen::Vector3d& size)
 {
   const Eigen::Vector3d h = size / 2.0;
-  auto corner = [&h](int i) {
-    return Eigen::Vector3d((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 4) ? h.z() : -h.z());
-  };
+  auto corner = [&h](int i)
+  { return Eigen::Vector3d((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 4) ? h.z() : -h.z()); };
   TriangleMesh mesh;
   // Faces as corner indices (bit 0: +x, bit 1: +y, bit 2: +z).
   const int faces[6][4] = { { 0, 2, 3, 1 }, { 4, 5, 7, 6 }, { 0, 1, 5, 4 },
@@ -173,8 +172,7 @@ TriangleMesh polylineTriangles(const std::vector<std::vector<Eigen::Vector2d>>& 
     for (const Edge& edge : edges)
       if (edge.a.x() <= x0 && edge.b.x() >= x1)
         spanning.emplace_back(yAt(edge, x0) + yAt(edge, x1), &edge);
-    std::sort(spanning.begin(), spanning.end(),
-              [](const auto& lhs, const auto& rhs) { return lhs.first < rhs.first; });
+    std::sort(spanning.begin(), spanning.end(), [](const auto& lhs, const auto& rhs) { return lhs.first < rhs.first; });
     for (std::size_t e = 0; e + 1 < spanning.size(); e += 2)
     {
       const Edge& low = *spanning[e].second;

@@ -2,12 +2,6 @@
 
 #include "loaders/gazebo/internal/sdf_source_files.h"
 
-#include "loaders/internal/loaders_internal.h"
-#include "map_builder/loaders/model_loader.h"
-
-#include <sdf/Filesystem.hh>
-#include <sdf/parser.hh>
-
 #include <stdlib.h>
 
 #include <algorithm>
@@ -16,7 +10,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sdf/Filesystem.hh>
+#include <sdf/parser.hh>
 #include <sstream>
+
+#include "loaders/internal/loaders_internal.h"
+#include "map_builder/loaders/model_loader.h"
 
 namespace map_builder::core
 {
@@ -53,10 +52,7 @@ bool parseNumber(const std::string& text, double& value)
 
 }  // namespace
 
-SdfSourceFiles::SdfSourceFiles(const std::string& world, const GazeboPaths& paths)
-  : world_(world), paths_(paths)
-{
-}
+SdfSourceFiles::SdfSourceFiles(const std::string& world, const GazeboPaths& paths) : world_(world), paths_(paths) {}
 
 SdfSourceFiles::~SdfSourceFiles()
 {
@@ -101,8 +97,8 @@ SdfSourceFiles::SourceFile& SdfSourceFiles::read(const std::string& path, std::v
     std::string target = paths_.resolve(uri, fs::path(path).parent_path().string(), searched);
     if (target.empty())
       throw modelLoadError(world_, (path == normalPath(world_) ? std::string() : path + " ") + "line " +
-                                       std::to_string(elements[std::size_t(elements[e].parent)].line) + ": <include> uri '" + uri +
-                                       "' cannot be resolved (" + searched + ")");
+                                       std::to_string(elements[std::size_t(elements[e].parent)].line) +
+                                       ": <include> uri '" + uri + "' cannot be resolved (" + searched + ")");
     if (sdf::filesystem::is_directory(target))
       target = sdf::getModelFilePath(target);
     if (!target.empty() && isSdfFile(target) && fs::is_regular_file(target))
@@ -257,8 +253,10 @@ std::vector<std::string> SdfSourceFiles::leniencyNotes() const
     // The world's own lines without its name (the warning starts with it), another file's with its path.
     std::string note = path == normalPath(world_) ? "" : path + ":";
     for (std::size_t l = 0; l < leniencies.size() && l < MAX_LISTED; ++l)
-      note += std::string(l ? ", " : note.empty() ? "" : " ") + "line " + std::to_string(leniencies[l].line) + ": " +
-              leniencies[l].what;
+      note += std::string(l              ? ", "
+                          : note.empty() ? ""
+                                         : " ") +
+              "line " + std::to_string(leniencies[l].line) + ": " + leniencies[l].what;
     if (leniencies.size() > MAX_LISTED)
       note += " and " + std::to_string(leniencies.size() - MAX_LISTED) + " more";
     notes.push_back(note);

@@ -5,13 +5,13 @@
 
 #include "loaders/gazebo/internal/sdf_tolerance.h"
 
-#include "loaders/internal/loaders_internal.h"
-#include "map_builder/util/text.h"
-
 #include <filesystem>
 #include <iterator>
 #include <set>
 #include <vector>
+
+#include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -200,8 +200,8 @@ std::string faultPlace(const std::string& file, const std::optional<int>& line, 
 {
   namespace fs = std::filesystem;
   std::error_code error;
-  const bool is_world = file.empty() || fs::absolute(file, error).lexically_normal() ==
-                                            fs::absolute(world, error).lexically_normal();
+  const bool is_world =
+      file.empty() || fs::absolute(file, error).lexically_normal() == fs::absolute(world, error).lexically_normal();
   const std::string where = is_world ? "" : file;
   if (!line)
     return where;

@@ -13,7 +13,10 @@ namespace detail
 {
 namespace
 {
-bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+bool isSpace(char c)
+{
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n';
+}
 
 /// Name characters as XML allows them (ASCII part) and any byte of a UTF-8 sequence.
 bool isNameChar(char c)
@@ -52,7 +55,10 @@ private:
     pos_ = to;
   }
 
-  bool startsWith(const char* prefix) const { return text_.compare(pos_, std::char_traits<char>::length(prefix), prefix) == 0; }
+  bool startsWith(const char* prefix) const
+  {
+    return text_.compare(pos_, std::char_traits<char>::length(prefix), prefix) == 0;
+  }
 
   /// Skips to just after `terminator`; false when it never comes.
   bool skipPast(const char* terminator)
@@ -97,7 +103,8 @@ private:
     {
       TinyXmlLeniency leniency;
       leniency.line = line;
-      leniency.what = "XML declaration after " + std::string(open_.empty() ? "a comment or element" : "an element start");
+      leniency.what =
+          "XML declaration after " + std::string(open_.empty() ? "a comment or element" : "an element start");
       leniency.edit = XmlEdit{ begin, pos_ - begin, "" };
       scan_.leniencies.push_back(leniency);
     }
@@ -290,9 +297,9 @@ std::string applyXmlEdits(const std::string& text, std::vector<XmlEdit> edits)
       continue;  // overlaps an earlier edit (an element dropped around another edit): the outer one wins
     out.append(text, done, edit.offset - done);
     out += edit.replacement;
-    out.append(std::size_t(std::count(text.begin() + long(edit.offset), text.begin() + long(edit.offset + edit.length),
-                                      '\n')),
-               '\n');
+    out.append(
+        std::size_t(std::count(text.begin() + long(edit.offset), text.begin() + long(edit.offset + edit.length), '\n')),
+        '\n');
     done = edit.offset + edit.length;
   }
   out.append(text, done, std::string::npos);

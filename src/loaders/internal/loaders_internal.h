@@ -5,12 +5,12 @@
 // before the user's placement is applied, and throws ModelLoadError through modelLoadError() for
 // anything it cannot read.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/triangle_mesh.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
 
 struct aiMesh;
 
@@ -19,7 +19,10 @@ namespace map_builder::core
 namespace detail
 {
 /// How the loaders' messages name things and print numbers: 'name', and 9 significant digits.
-inline std::string quoted(const std::string& text) { return "'" + text + "'"; }
+inline std::string quoted(const std::string& text)
+{
+  return "'" + text + "'";
+}
 std::string number(double value);
 
 /// The error every loader throws: `Cannot load model "<path>": <reason>`.

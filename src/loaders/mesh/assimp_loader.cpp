@@ -1,12 +1,7 @@
 // Mesh files through assimp: how their axes and units become map coordinates (readMeshScene(),
 // the one place for it), the whole file, and its parts as Gazebo names them (SDF <submesh>).
 
-#include "loaders/internal/loaders_internal.h"
-#include "loaders/mesh/internal/collada_leniency.h"
-#include "map_builder/util/text.h"
-
 #include <assimp/DefaultIOSystem.h>
-#include <assimp/Importer.hpp>
 #include <assimp/MemoryIOWrapper.h>
 #include <assimp/commonMetaData.h>
 #include <assimp/config.h>
@@ -15,6 +10,7 @@
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cctype>
 #include <cstdint>
 #include <cstdio>
@@ -25,6 +21,10 @@
 #include <set>
 #include <string>
 #include <utility>
+
+#include "loaders/internal/loaders_internal.h"
+#include "loaders/mesh/internal/collada_leniency.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -46,9 +46,15 @@ std::string lowerExtension(const std::string& path)
   return toLower(path.substr(dot + 1));
 }
 
-bool isCollada(const std::string& ext) { return ext == "dae" || ext == "zae"; }
+bool isCollada(const std::string& ext)
+{
+  return ext == "dae" || ext == "zae";
+}
 
-bool isGltf(const std::string& ext) { return ext == "gltf" || ext == "glb"; }
+bool isGltf(const std::string& ext)
+{
+  return ext == "gltf" || ext == "glb";
+}
 
 Eigen::Affine3d toEigen(const aiMatrix4x4& m)
 {
@@ -225,8 +231,8 @@ void colladaParts(const aiScene& scene, const aiNode& node, const Eigen::Affine3
 {
   const Eigen::Affine3d world = parent * toEigen(node.mTransformation);
   const std::string name = node.mName.C_Str();
-  if (&node != scene.mRootNode && name.compare(0, std::char_traits<char>::length(COLLADA_AUTO_NAME),
-                                               COLLADA_AUTO_NAME) != 0)
+  if (&node != scene.mRootNode &&
+      name.compare(0, std::char_traits<char>::length(COLLADA_AUTO_NAME), COLLADA_AUTO_NAME) != 0)
     current = name;
   for (unsigned int c = 0; c < node.mNumChildren; ++c)
     colladaParts(scene, *node.mChildren[c], world, current, parts);
@@ -336,8 +342,8 @@ TriangleMesh MeshParts::submesh(const std::string& path, const std::string& name
     for (const std::string& n : names)
       if (!n.empty())
         available += (available.empty() ? "'" : ", '") + n + "'";
-    throw modelLoadError(path, "it has no submesh '" + name + "' with triangles (names: " +
-                                   (available.empty() ? "none" : available) + ")");
+    throw modelLoadError(path, "it has no submesh '" + name +
+                                   "' with triangles (names: " + (available.empty() ? "none" : available) + ")");
   }
   if (center)
   {

@@ -13,7 +13,10 @@ namespace detail
 {
 namespace
 {
-bool isXmlSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+bool isXmlSpace(char c)
+{
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n';
+}
 
 bool blank(const std::string& text, std::size_t begin, std::size_t end)
 {

@@ -18,13 +18,6 @@
 
 #include "loaders/urdf/internal/urdf_loader.h"
 
-#include "loaders/internal/loaders_internal.h"
-#include "map_builder/util/errors.h"
-#include "map_builder/util/subprocess.h"
-#include "map_builder/util/text.h"
-#include "loaders/gazebo/internal/sdf_loader.h"
-#include "loaders/gazebo/internal/sdf_parsing.h"
-
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -38,6 +31,13 @@
 #include <sstream>
 #include <thread>
 #include <vector>
+
+#include "loaders/gazebo/internal/sdf_loader.h"
+#include "loaders/gazebo/internal/sdf_parsing.h"
+#include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/errors.h"
+#include "map_builder/util/subprocess.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -160,9 +160,9 @@ public:
     // urdfdom drops some malformed elements with an error and still returns a model: that would
     // change the geometry, so any error refuses the file.
     if (!robot || !robot->getRoot() || !errors.empty())
-      throw modelLoadError(path_, std::string(xacro ? "the URDF that xacro wrote" : "it") +
-                                      " is not a URDF urdfdom can read: " +
-                                      (errors.empty() ? "no reason given" : errors));
+      throw modelLoadError(path_,
+                           std::string(xacro ? "the URDF that xacro wrote" : "it") +
+                               " is not a URDF urdfdom can read: " + (errors.empty() ? "no reason given" : errors));
     if (!warnings.empty())
       model_.warnings.push_back(path_ + ": urdfdom: " + warnings);
     model_.format = std::string(xacro ? "URDF from xacro" : "URDF") + " (urdfdom), " +
@@ -220,8 +220,9 @@ private:
       for (std::size_t c = 0; c < link.collision_array.size(); ++c)
       {
         const urdf::Collision& collision = *link.collision_array[c];
-        addGeometry(collision.geometry, pose * toEigen(collision.origin),
-                    where + " collision " + (collision.name.empty() ? "#" + std::to_string(c + 1) : quoted(collision.name)));
+        addGeometry(
+            collision.geometry, pose * toEigen(collision.origin),
+            where + " collision " + (collision.name.empty() ? "#" + std::to_string(c + 1) : quoted(collision.name)));
       }
     }
     else
@@ -356,7 +357,8 @@ std::string expandXacro(const std::string& path)
                                    (search_path.empty() ? std::string("PATH is empty") : "PATH=" + search_path) +
                                    "); install xacro (a ROS distribution's xacro package puts it on PATH; Debian 12 "
                                    "packages none; pip's xacro expands files without $(find ...)) or expand the file "
-                                   "first: xacro " + file + " > " + urdf);
+                                   "first: xacro " +
+                                   file + " > " + urdf);
   }
 
   SubprocessOptions run;

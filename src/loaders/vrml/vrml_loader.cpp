@@ -1,12 +1,13 @@
 // VRML97 back end of loadModel(): Coin3D parses the file (PROTO, EXTERNPROTO, Inline, DEF/USE)
 // and tessellates every shape; a callback action collects the triangles in world space.
 
-#include "loaders/internal/loaders_internal.h"
-
+#include <Inventor/SbString.h>
 #include <Inventor/SoDB.h>
 #include <Inventor/SoInput.h>
+#include <Inventor/SoPath.h>
 #include <Inventor/SoPrimitiveVertex.h>
-#include <Inventor/SbString.h>
+#include <Inventor/VRMLnodes/SoVRMLGroup.h>
+#include <Inventor/VRMLnodes/SoVRMLInline.h>
 #include <Inventor/actions/SoCallbackAction.h>
 #include <Inventor/actions/SoSearchAction.h>
 #include <Inventor/errors/SoDebugError.h>
@@ -17,24 +18,22 @@
 #include <Inventor/nodes/SoComplexity.h>
 #include <Inventor/nodes/SoSeparator.h>
 #include <Inventor/nodes/SoShape.h>
-#include <Inventor/SoPath.h>
-#include <Inventor/VRMLnodes/SoVRMLGroup.h>
-#include <Inventor/VRMLnodes/SoVRMLInline.h>
-
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <map>
-#include <set>
-#include <cctype>
 #include <iterator>
+#include <map>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
+
+#include "loaders/internal/loaders_internal.h"
 
 namespace map_builder::core
 {
@@ -178,10 +177,7 @@ public:
   CoinReadState(const CoinReadState&) = delete;
   CoinReadState& operator=(const CoinReadState&) = delete;
 
-  const std::vector<std::string>& savedDirectories() const
-  {
-    return saved_;
-  }
+  const std::vector<std::string>& savedDirectories() const { return saved_; }
 
 private:
   SbBool read_inline_as_file_;
@@ -246,14 +242,9 @@ struct ReadGuard
 class GuardedInput : public SoInput
 {
 public:
-  explicit GuardedInput(ReadGuard& guard) : guard_(guard)
-  {
-  }
+  explicit GuardedInput(ReadGuard& guard) : guard_(guard) {}
 
-  ~GuardedInput() override
-  {
-    guard_.open_files.resize(guard_.open_files.size() - entries_);
-  }
+  ~GuardedInput() override { guard_.open_files.resize(guard_.open_files.size() - entries_); }
 
   GuardedInput(const GuardedInput&) = delete;
   GuardedInput& operator=(const GuardedInput&) = delete;
@@ -340,7 +331,7 @@ void collectTriangle(void* data, SoCallbackAction* action, const SoPrimitiveVert
   auto* mesh = static_cast<TriangleMesh*>(data);
   // Coin hands over object-space vertices and a row-vector model matrix (p' = p * M).
   const SbMatrix& m = action->getModelMatrix();
-  const SoPrimitiveVertex* vertices[3] = {v1, v2, v3};
+  const SoPrimitiveVertex* vertices[3] = { v1, v2, v3 };
   Triangle triangle;
   for (int v = 0; v < 3; ++v)
   {
@@ -418,8 +409,7 @@ std::string recursiveProtoChain(const std::string& text)
     else if (std::isalpha(static_cast<unsigned char>(c)) || c == '_')
     {
       const std::size_t start = i;
-      while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' ||
-                                 text[i] == '-'))
+      while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' || text[i] == '-'))
         ++i;
       tokens.push_back(text.substr(start, i - start));
     }
@@ -450,7 +440,8 @@ std::string recursiveProtoChain(const std::string& text)
   // Depth-first search for a cycle among the PROTOs.
   std::map<std::string, int> state;  // 1 on the path, 2 done
   std::vector<std::string> path;
-  std::function<bool(const std::string&)> visit = [&](const std::string& name) {
+  std::function<bool(const std::string&)> visit = [&](const std::string& name)
+  {
     state[name] = 1;
     path.push_back(name);
     for (const std::string& used : uses[name])
@@ -493,7 +484,8 @@ SoVRMLGroup* parseVrmlFile(const std::string& file, ReadGuard& guard, const std:
   if (!input.isValidFile())
   {
     throw modelLoadError(model_path, withCoinDetail(context + "not a VRML file (no valid header such as "
-                                                              "\"#VRML V2.0 utf8\")", capture));
+                                                              "\"#VRML V2.0 utf8\")",
+                                                    capture));
   }
   {
     std::ifstream in(file, std::ios::binary);
@@ -535,8 +527,8 @@ void readInlines(SoNode* node, const std::string& file, ReadGuard& guard, const 
       continue;
     }
     const std::string url = inline_node->url[0].getString();
-    const std::string context = "cannot read the Inline url \"" + url + "\" (resolved relative to the including file " +
-                                file + "): ";
+    const std::string context =
+        "cannot read the Inline url \"" + url + "\" (resolved relative to the including file " + file + "): ";
     const std::string found = findInlineFile(url, guard, coin_dirs);
     if (found.empty())
     {

@@ -5,15 +5,15 @@
 // states go in; the levels between are reduced from them as OcTree::updateInnerOccupancy() and
 // prune() would leave them, and the nodes above the cubes are written in OctoMap's depth-first order.
 
-#include "octomap/internal/node_states.h"
-#include "octomap/internal/node_writer.h"
-#include "octomap/internal/octomap_blocks.h"
-
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <utility>
 #include <vector>
+
+#include "octomap/internal/node_states.h"
+#include "octomap/internal/node_writer.h"
+#include "octomap/internal/octomap_blocks.h"
 
 namespace map_builder::core
 {

@@ -4,11 +4,11 @@
 // centre, and which cells each key holds. Shared by the mask plane (which reads the cells of each
 // key), the serialisation and the tiled build (which plans its tiles in keys).
 
-#include "map_builder/geometry/grid_spec.h"
-
 #include <octomap/OcTree.h>
 
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
 
 namespace map_builder::core
 {

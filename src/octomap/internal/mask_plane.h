@@ -4,13 +4,13 @@
 // box once, row by row, into one occupancy bit mask per 2^3 key block; the tile builder reduces the
 // levels above from it and the node writer takes the leaves' values from it.
 
-#include "octomap/internal/key_lattice.h"
-#include "octomap/internal/octomap_blocks.h"
-
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <vector>
+
+#include "octomap/internal/key_lattice.h"
+#include "octomap/internal/octomap_blocks.h"
 
 namespace map_builder::core
 {
@@ -25,8 +25,8 @@ constexpr std::uint64_t PARALLEL_MIN_CELLS = std::uint64_t(1) << 18;
  */
 struct MaskPlane
 {
-  int lo[3] = { 0, 0, 0 };  // first block per axis
-  int n[3] = { 0, 0, 0 };   // blocks per axis
+  int lo[3] = { 0, 0, 0 };                // first block per axis
+  int n[3] = { 0, 0, 0 };                 // blocks per axis
   std::unique_ptr<std::uint8_t[]> masks;  // every mask is written, so never zeroed first
   /// Per axis and block (relative to lo): bit 0 when its low key holds cells of the box, bit 1 the high one.
   std::vector<std::uint8_t> sides[3];

@@ -6,14 +6,14 @@
 // include/octomap/OccupancyOcTreeBase.hxx and OcTreeBaseImpl.hxx write them. The tile builder and the
 // cube tree walk the tree and call it. Header only: it runs once per node, inlined into their walks.
 
-#include "octomap/internal/key_lattice.h"
-#include "octomap/internal/node_states.h"
-#include "octomap/internal/octomap_blocks.h"
-
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <vector>
+
+#include "octomap/internal/key_lattice.h"
+#include "octomap/internal/node_states.h"
+#include "octomap/internal/octomap_blocks.h"
 
 namespace map_builder::core
 {

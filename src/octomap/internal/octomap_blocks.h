@@ -5,18 +5,17 @@
 // grid at a time, then the blocks' subtrees joined under the root). What it is built on has headers
 // of its own: the key lattice, the node states and the memory the streams are written into.
 
-#include "map_builder/octomap/octomap_conversion.h"
-
-#include "octomap/internal/key_lattice.h"
-#include "octomap/internal/node_states.h"
-#include "octomap/internal/payload_memory.h"
-
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <utility>
 #include <vector>
+
+#include "map_builder/octomap/octomap_conversion.h"
+#include "octomap/internal/key_lattice.h"
+#include "octomap/internal/node_states.h"
+#include "octomap/internal/payload_memory.h"
 
 namespace map_builder::core
 {

@@ -3,11 +3,11 @@
 // The memory the serialised streams are written into (not installed): the payload's streams, sized
 // once and exactly, and the tiled build's per-tile bytes, given back to the system as each is copied.
 
-#include "map_builder/geometry/headroom_array.h"
-
 #include <cstddef>
 #include <cstdint>
 #include <utility>
+
+#include "map_builder/geometry/headroom_array.h"
 
 namespace map_builder::core
 {

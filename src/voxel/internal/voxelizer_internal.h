@@ -2,12 +2,12 @@
 
 // Private helpers of the voxelisers (not installed): the cell layout and the exact triangle rasteriser.
 
-#include "map_builder/geometry/grid_spec.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <cstdint>
 #include <functional>
 #include <vector>
+
+#include "map_builder/geometry/grid_spec.h"
+#include "map_builder/geometry/triangle_mesh.h"
 
 namespace map_builder::core
 {

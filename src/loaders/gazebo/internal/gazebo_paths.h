@@ -4,19 +4,20 @@
 // names. Read gazebo-classic gazebo/common/SystemPaths.cc (FindFileURI, FindFile: the model paths,
 // GAZEBO_RESOURCE_PATH with its "models", "media/models" and "Media/models" suffixes) and
 // gazebo_ros src/gazebo_ros_paths_plugin.cpp (the `gazebo_ros` exports of the packages it appends
-// to those paths). The search order is written once, in GazeboPaths, and in doc/gazebo_worlds.md ("Where files are found").
+// to those paths). The search order is written once, in GazeboPaths, and in doc/gazebo_worlds.md ("Where files are
+// found").
 //
 // One decision differs on purpose: Gazebo also looks in its working directory (under roslaunch
 // that is ~/.ros), so what it finds would depend on where it was started; map_builder never does,
 // and relative URIs are looked up next to the SDF file that names them instead (as sdformat does).
-
-#include "loaders/internal/ros_packages.h"
 
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "loaders/internal/ros_packages.h"
 
 namespace map_builder::core
 {

@@ -31,14 +31,13 @@
 //   Gazebo sets to height 0 minus the 1 m thickness it gives the heightfield, i.e. z = pos.z - 1.
 //   The terrain is closed there: side walls along the four borders and a bottom at pos.z - 1.
 
-#include "map_builder/util/errors.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/triangle_mesh.h"
+#include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {
@@ -61,20 +60,20 @@ constexpr int MAX_HEIGHTMAP_SAMPLES = 2049;
 /// What one <heightmap> element says, lengths in metres.
 struct HeightmapParams
 {
-  std::string file;                         ///< the resolved <uri>
-  Eigen::Vector3d size{ 1.0, 1.0, 1.0 };    ///< <size>
-  bool size_given = false;                  ///< <size> is in the file (a DEM without it takes its own extent)
-  Eigen::Vector3d pos{ 0.0, 0.0, 0.0 };     ///< <pos>
+  std::string file;                       ///< the resolved <uri>
+  Eigen::Vector3d size{ 1.0, 1.0, 1.0 };  ///< <size>
+  bool size_given = false;                ///< <size> is in the file (a DEM without it takes its own extent)
+  Eigen::Vector3d pos{ 0.0, 0.0, 0.0 };   ///< <pos>
   unsigned int sampling = DEFAULT_HEIGHTMAP_SAMPLING;  ///< <sampling>: a power of two
 };
 
 /// The vertex heights of a terrain as Gazebo's HeightmapShape::Init computes them (before ODE adds pos.z).
 struct HeightmapGrid
 {
-  int samples = 0;                          ///< N, vertices per side
-  Eigen::Vector3d size{ 0.0, 0.0, 0.0 };    ///< extent along x and y, and the z size used [m]
-  std::vector<float> heights;               ///< heights[row * N + col] [m]; row 0 holds the image's top row
-  std::string source;                       ///< what was read, e.g. "PNG, 8-bit grey, 129 x 129"
+  int samples = 0;                        ///< N, vertices per side
+  Eigen::Vector3d size{ 0.0, 0.0, 0.0 };  ///< extent along x and y, and the z size used [m]
+  std::vector<float> heights;             ///< heights[row * N + col] [m]; row 0 holds the image's top row
+  std::string source;                     ///< what was read, e.g. "PNG, 8-bit grey, 129 x 129"
 
   float height(int col, int row) const { return heights[std::size_t(row) * std::size_t(samples) + std::size_t(col)]; }
 };
@@ -112,10 +111,10 @@ TriangleMesh placedHeightmap(const HeightmapParams& params, const Eigen::Affine3
 /// A square raster, row 0 first (the image's top row), with what Gazebo derives from it.
 struct HeightmapRaster
 {
-  int side = 0;                  ///< width = height, in pixels
-  std::vector<double> values;    ///< values[row * side + col]: pixel / 255 or / 65535, or elevation [m]
-  double max_elevation = 0.0;    ///< Gazebo's HeightmapData::GetMaxElevation()
-  double min_elevation = 0.0;    ///< DEMs: Dem::GetMinElevation(); 0 for images
+  int side = 0;                ///< width = height, in pixels
+  std::vector<double> values;  ///< values[row * side + col]: pixel / 255 or / 65535, or elevation [m]
+  double max_elevation = 0.0;  ///< Gazebo's HeightmapData::GetMaxElevation()
+  double min_elevation = 0.0;  ///< DEMs: Dem::GetMinElevation(); 0 for images
   bool is_dem = false;
   Eigen::Vector2d extent{ 0.0, 0.0 };  ///< DEMs: width and height on the WGS84 sphere [m]
   std::string source;

@@ -3,11 +3,11 @@
 // Private to src/loaders: the errors sdformat 12 reports once it has read an SDF world, decided by
 // the tolerance table (sdf_tolerance.h) and told to the user with the file, model and link.
 
-#include "map_builder/loaders/model_loader.h"
-#include "loaders/gazebo/internal/sdf_parsing.h"
-
 #include <string>
 #include <vector>
+
+#include "loaders/gazebo/internal/sdf_parsing.h"
+#include "map_builder/loaders/model_loader.h"
 
 namespace map_builder::core
 {

@@ -4,13 +4,12 @@
 // SDF's analytic shapes. Shapes are built in their own frame (SDF conventions: centred on the
 // origin, round shapes about the z axis) with vertices on the true surface (inscribed).
 
-#include "map_builder/loaders/model_loader.h"
-#include "map_builder/geometry/triangle_mesh.h"
-
 #include <Eigen/Core>
-
 #include <string>
 #include <vector>
+
+#include "map_builder/geometry/triangle_mesh.h"
+#include "map_builder/loaders/model_loader.h"
 
 namespace map_builder::core
 {

@@ -4,19 +4,19 @@
 // configuration and the console_bridge it logs through are process-wide, so callers hold
 // sdformatMutex() for the whole load (parsing and reading the DOM).
 
-#include "loaders/gazebo/internal/gazebo_paths.h"
-#include "loaders/gazebo/internal/sdf_tolerance.h"
-
 #include <console_bridge/console.h>
-#include <sdf/sdf.hh>
 
 #include <cstddef>
 #include <map>
 #include <mutex>
+#include <sdf/sdf.hh>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "loaders/gazebo/internal/gazebo_paths.h"
+#include "loaders/gazebo/internal/sdf_tolerance.h"
 
 namespace map_builder::core
 {

@@ -9,14 +9,14 @@
 // one Gazebo's folders do not hold is refused before sdformat could find it elsewhere (in the
 // working directory).
 
-#include "loaders/gazebo/internal/gazebo_paths.h"
-#include "loaders/gazebo/internal/xml_text.h"
-
 #include <map>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
+
+#include "loaders/gazebo/internal/gazebo_paths.h"
+#include "loaders/gazebo/internal/xml_text.h"
 
 namespace map_builder::core
 {

@@ -1,16 +1,16 @@
 #pragma once
 
-// Private to src/loaders: what an SDF load does with each fault sdformat 12 reports, and with a mesh
-// it cannot load — refuse the world, or map it with a warning — decided once, in one table (sdf_tolerance.cpp, mirrored in
-// the "What is tolerated" table of doc/gazebo_worlds.md). The rule: the map holds the collision geometry Gazebo
-// 11 simulates; a fault that leaves that geometry unknown is an error, any other a warning.
-
-#include "map_builder/loaders/model_loader.h"
-
-#include <sdf/Error.hh>
+// Private to src/loaders: what an SDF load does with each fault sdformat 12 reports, and with a
+// mesh it cannot load — refuse the world, or map it with a warning — decided once, in one table
+// (sdf_tolerance.cpp, mirrored in the "What is tolerated" table of doc/gazebo_worlds.md). The rule:
+// the map holds the collision geometry Gazebo 11 simulates; a fault that leaves that geometry
+// unknown is an error, any other a warning.
 
 #include <optional>
+#include <sdf/Error.hh>
 #include <string>
+
+#include "map_builder/loaders/model_loader.h"
 
 namespace map_builder::core
 {
@@ -19,24 +19,24 @@ namespace detail
 /// The faults the table decides, one per row.
 enum class SdfFault
 {
-  MALFORMED_XML,        ///< XML tinyxml2 cannot read, beyond the TinyXML leniencies
-  TINYXML_LENIENCY,     ///< an XML declaration after a comment, an unquoted attribute value
-  VALUE_IN_GEOMETRY,    ///< a value sdformat cannot read or that breaks its range, where it shapes or places geometry
-  VALUE_ELSEWHERE,      ///< the same anywhere else (friction, sensor noise, camera clip, light, ...)
-  INCLUDE_UNRESOLVED,   ///< an <include> whose URI resolves to nothing, or to a file that cannot be read
-  PLACEMENT,            ///< an <include> that cannot be placed or merged as written
-  PARSE_OTHER,          ///< any other fault that stops sdformat building the world
-  GEOMETRY_INVALID,     ///< an element fault inside a mapped <geometry> found when sdformat builds its objects
-  INERTIA,              ///< LINK_INERTIA_INVALID
-  JOINT,                ///< a joint's parent or child that is not a frame of the model
-  FRAME_GRAPH,          ///< frame and pose graph faults (attached_to, relative_to, canonical link)
-  NAMES,                ///< reserved or duplicate names
-  MODEL_WITHOUT_LINK,   ///< a non-static model with no link
-  ELEMENT_ELSEWHERE,    ///< element and attribute faults outside geometry: materials, sensors, plugins, physics, lights
-  DEPRECATED,           ///< deprecated elements, attributes and versions
-  MESH_MISSING,         ///< a mesh file that cannot be found (GazeboPaths) or read
-  SUBMESH_MISSING,      ///< a <submesh> the mesh file does not have
-  UNKNOWN,              ///< an error code this table does not know
+  MALFORMED_XML,       ///< XML tinyxml2 cannot read, beyond the TinyXML leniencies
+  TINYXML_LENIENCY,    ///< an XML declaration after a comment, an unquoted attribute value
+  VALUE_IN_GEOMETRY,   ///< a value sdformat cannot read or that breaks its range, where it shapes or places geometry
+  VALUE_ELSEWHERE,     ///< the same anywhere else (friction, sensor noise, camera clip, light, ...)
+  INCLUDE_UNRESOLVED,  ///< an <include> whose URI resolves to nothing, or to a file that cannot be read
+  PLACEMENT,           ///< an <include> that cannot be placed or merged as written
+  PARSE_OTHER,         ///< any other fault that stops sdformat building the world
+  GEOMETRY_INVALID,    ///< an element fault inside a mapped <geometry> found when sdformat builds its objects
+  INERTIA,             ///< LINK_INERTIA_INVALID
+  JOINT,               ///< a joint's parent or child that is not a frame of the model
+  FRAME_GRAPH,         ///< frame and pose graph faults (attached_to, relative_to, canonical link)
+  NAMES,               ///< reserved or duplicate names
+  MODEL_WITHOUT_LINK,  ///< a non-static model with no link
+  ELEMENT_ELSEWHERE,   ///< element and attribute faults outside geometry: materials, sensors, plugins, physics, lights
+  DEPRECATED,          ///< deprecated elements, attributes and versions
+  MESH_MISSING,        ///< a mesh file that cannot be found (GazeboPaths) or read
+  SUBMESH_MISSING,     ///< a <submesh> the mesh file does not have
+  UNKNOWN,             ///< an error code this table does not know
 };
 
 enum class Tolerance

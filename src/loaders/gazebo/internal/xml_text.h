@@ -17,12 +17,12 @@ namespace detail
 struct XmlElementSpan
 {
   std::string name;
-  int parent = -1;                  ///< index in XmlScan::elements, -1 at the top
-  int line = 0;                     ///< line of its '<' (1-based), as tinyxml2 reports it
-  std::size_t begin = 0;            ///< offset of '<'
-  std::size_t end = 0;              ///< offset just after its end tag (or '/>')
-  std::size_t content_begin = 0;    ///< just after the start tag's '>'
-  std::size_t content_end = 0;      ///< offset of the end tag's '<' (== content_begin when empty)
+  int parent = -1;                ///< index in XmlScan::elements, -1 at the top
+  int line = 0;                   ///< line of its '<' (1-based), as tinyxml2 reports it
+  std::size_t begin = 0;          ///< offset of '<'
+  std::size_t end = 0;            ///< offset just after its end tag (or '/>')
+  std::size_t content_begin = 0;  ///< just after the start tag's '>'
+  std::size_t content_end = 0;    ///< offset of the end tag's '<' (== content_begin when empty)
   bool has_children = false;
 };
 

@@ -2,9 +2,9 @@
 
 // Private to src/loaders (and its tests): the URDF back end of loadModel() and the xacro expansion.
 
-#include "map_builder/loaders/model_loader.h"
-
 #include <string>
+
+#include "map_builder/loaders/model_loader.h"
 
 namespace map_builder::core
 {
