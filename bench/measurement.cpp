@@ -165,7 +165,7 @@ void measureDenseStages(const MeasureSettings& settings, const Case& c, CaseResu
       [&]()
       {
         return mr::serializeOccupiedCellsMarkers(
-                   mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mr::gridZKeys(spec)), spec, header)
+                   mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mb::gridZKeys(spec)), spec, header)
             .bytes;
       });
 }

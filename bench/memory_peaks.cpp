@@ -118,7 +118,7 @@ std::string stagesReport(const mb::TriangleMesh& mesh, const mb::GridSpec& spec,
   const ros::SerializedMessage full = mr::serializeOctomap(payload, false, header).bytes;
   report += stageLine("msg_octomap", baseline);
   const ros::SerializedMessage markers =
-      mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mr::gridZKeys(spec)),
+      mr::serializeOccupiedCellsMarkers(mb::OccupiedCubes(payload, NODE_CONFIG.max_marker_cubes, mb::gridZKeys(spec)),
                                         spec, header)
           .bytes;
   report += stageLine("msg_markers", baseline);
