@@ -5,13 +5,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <limits>
 #include <sstream>
 
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 
 namespace map_builder::bench
 {
@@ -208,9 +208,7 @@ mb::GridSpec genericGrid(const Eigen::AlignedBox3d& bounds, double g)
 
 std::string formatCell(double g)
 {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(g < 0.01 ? 3 : 2) << g;
-  return out.str();
+  return core::formatFixed(g, g < 0.01 ? 3 : 2);
 }
 
 // ------------------------------------------------------------------------------------------ terrain

@@ -8,7 +8,6 @@
 #include <cstring>
 #include <filesystem>
 #include <initializer_list>
-#include <iomanip>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -22,9 +21,10 @@
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/ros/msg_conversions.h"
 #include "map_builder/ros/serialized_messages.h"
+#include "map_builder/util/number_format.h"
+#include "map_builder/util/subprocess.h"
 #include "map_builder/voxel/voxelizer.h"
 #include "peak_rss.h"
-#include "subprocess.h"
 
 namespace map_builder::bench
 {
@@ -49,8 +49,9 @@ namespace
 std::string specArgument(const mb::GridSpec& spec)
 {
   std::ostringstream out;
-  out << std::setprecision(17) << spec.origin_x << ',' << spec.origin_y << ',' << spec.origin_z << ',' << spec.grid_size
-      << ',' << spec.grid_number_x << ',' << spec.grid_number_y << ',' << spec.grid_number_z_hi << ','
+  out << core::formatFullPrecision(spec.origin_x) << ',' << core::formatFullPrecision(spec.origin_y) << ','
+      << core::formatFullPrecision(spec.origin_z) << ',' << core::formatFullPrecision(spec.grid_size) << ','
+      << spec.grid_number_x << ',' << spec.grid_number_y << ',' << spec.grid_number_z_hi << ','
       << spec.grid_number_z_lo;
   return out.str();
 }
@@ -74,24 +75,19 @@ bool parseSpecArgument(const std::string& text, mb::GridSpec& spec)
 /// The peak RSS above `baseline` so far, and the RSS above it now.
 std::string stageLine(const char* stage, double baseline)
 {
-  std::ostringstream line;
-  line << std::setprecision(17) << "STAGE " << stage << ' ' << procStatusBytes("VmHWM") - baseline << ' '
-       << procStatusBytes("VmRSS") - baseline << '\n';
-  return line.str();
+  return std::string("STAGE ") + stage + ' ' + core::formatFullPrecision(procStatusBytes("VmHWM") - baseline) + ' ' +
+         core::formatFullPrecision(procStatusBytes("VmRSS") - baseline) + '\n';
 }
 
 /// The peak of a child's run: "TAG baseline peak reset value..." on one line.
 std::string peakLine(const char* tag, double baseline, bool reset, std::initializer_list<double> values)
 {
-  std::ostringstream line;
-  line << std::setprecision(17) << tag << ' ' << baseline << ' '
-       << std::max(procStatusBytes("VmHWM"), procStatusBytes("VmRSS")) << ' ' << (reset ? 1 : 0);
+  std::string line = std::string(tag) + ' ' + core::formatFullPrecision(baseline) + ' ' +
+                     core::formatFullPrecision(std::max(procStatusBytes("VmHWM"), procStatusBytes("VmRSS"))) + ' ' +
+                     (reset ? "1" : "0");
   for (const double value : values)
-  {
-    line << ' ' << value;
-  }
-  line << '\n';
-  return line.str();
+    line += ' ' + core::formatFullPrecision(value);
+  return line + '\n';
 }
 
 /// The stages of the node's path one call at a time, everything kept alive ("stages" mode).
@@ -134,13 +130,19 @@ std::string stagesReport(const mb::TriangleMesh& mesh, const mb::GridSpec& spec,
 /// throws with the reason.
 std::string runChild(const Case& c, int threads, const std::string& mode)
 {
-  const ChildOutput child = runThisExecutable(
-      { "map_builder_bench", "--memory-child", c.source, specArgument(c.spec), std::to_string(threads), mode });
+  // This executable again, its stdout (the report lines) captured, its stderr the bench's own.
+  core::SubprocessOptions options;
+  options.stdin_mode = core::ChildStream::INHERIT;
+  options.stderr_mode = core::ChildStream::INHERIT;
+  const core::SubprocessResult child = core::runSubprocess(
+      "/proc/self/exe",
+      { "map_builder_bench", "--memory-child", c.source, specArgument(c.spec), std::to_string(threads), mode },
+      options);
   if (!child.succeeded())
   {
     throw std::runtime_error("the memory child process failed (wait status " + std::to_string(child.wait_status) + ")");
   }
-  return child.output;
+  return child.out;
 }
 
 /// Parses "TAG baseline peak reset values..." from a child's output into `peak` and `values`.

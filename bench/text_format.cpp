@@ -1,32 +1,20 @@
 #include "text_format.h"
 
 #include <cmath>
-#include <iomanip>
-#include <sstream>
+
+#include "map_builder/util/number_format.h"
 
 namespace map_builder::bench
 {
 std::string formatSeconds(double s)
 {
-  std::ostringstream out;
-  out << std::fixed;
   if (s <= 0.0)
-  {
-    out << "-";
-  }
-  else if (s < 1e-3)
-  {
-    out << std::setprecision(1) << s * 1e6 << " us";
-  }
-  else if (s < 1.0)
-  {
-    out << std::setprecision(s < 0.1 ? 2 : 1) << s * 1e3 << " ms";
-  }
-  else
-  {
-    out << std::setprecision(s < 100.0 ? 2 : 0) << s << " s";
-  }
-  return out.str();
+    return "-";
+  if (s < 1e-3)
+    return core::formatFixed(s * 1e6, 1) + " us";
+  if (s < 1.0)
+    return core::formatFixed(s * 1e3, s < 0.1 ? 2 : 1) + " ms";
+  return core::formatFixed(s, s < 100.0 ? 2 : 0) + " s";
 }
 
 std::string formatTiming(const Timing& timing)
@@ -40,25 +28,13 @@ std::string formatTiming(const Timing& timing)
 
 std::string formatCount(double n)
 {
-  std::ostringstream out;
-  out << std::fixed;
   if (n >= 1e9)
-  {
-    out << std::setprecision(2) << n / 1e9 << "G";
-  }
-  else if (n >= 1e6)
-  {
-    out << std::setprecision(n >= 1e8 ? 0 : 1) << n / 1e6 << "M";
-  }
-  else if (n >= 1e4)
-  {
-    out << std::setprecision(0) << n / 1e3 << "k";
-  }
-  else
-  {
-    out << std::setprecision(0) << n;
-  }
-  return out.str();
+    return core::formatFixed(n / 1e9, 2) + "G";
+  if (n >= 1e6)
+    return core::formatFixed(n / 1e6, n >= 1e8 ? 0 : 1) + "M";
+  if (n >= 1e4)
+    return core::formatFixed(n / 1e3, 0) + "k";
+  return core::formatFixed(n, 0);
 }
 
 std::string formatRatio(double ratio)
@@ -67,16 +43,12 @@ std::string formatRatio(double ratio)
   {
     return "-";
   }
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(ratio >= 100.0 ? 0 : ratio >= 10.0 ? 1 : 2) << ratio << "x";
-  return out.str();
+  return core::formatFixed(ratio, ratio >= 100.0 ? 0 : ratio >= 10.0 ? 1 : 2) + "x";
 }
 
 std::string formatMiB(double bytes)
 {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(bytes < 10.0 * MIB ? 2 : 1) << bytes / MIB;
-  return out.str();
+  return core::formatFixed(bytes / MIB, bytes < 10.0 * MIB ? 2 : 1);
 }
 
 std::string percent(double part, double whole)
@@ -85,9 +57,7 @@ std::string percent(double part, double whole)
   {
     return "-";
   }
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(0) << 100.0 * part / whole << "%";
-  return out.str();
+  return core::formatFixed(100.0 * part / whole, 0) + "%";
 }
 
 std::string cellsPerSecond(std::uint64_t cells, const Timing& timing)
@@ -97,9 +67,7 @@ std::string cellsPerSecond(std::uint64_t cells, const Timing& timing)
 
 std::string fixedText(double value, int digits)
 {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(digits) << value;
-  return out.str();
+  return core::formatFixed(value, digits);
 }
 
 std::string nanoseconds(double seconds, std::uint64_t cells)

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "map_builder/build/map_building.h"
+#include "map_builder/util/timing.h"
 
 namespace map_builder::bench
 {
@@ -18,11 +19,8 @@ constexpr double LONG_RUN_S = 10.0;
 constexpr double SHORT_STAGE_S = 0.02;
 constexpr int MAX_SHORT_RUNS = 200;
 
-/// The bench's only reading of the clock: every timed figure goes through it.
-inline double secondsSince(Clock::time_point start)
-{
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
+/// The bench's only reading of the clock (every timed figure goes through it): the core's.
+using core::secondsSince;
 
 struct Timing
 {
