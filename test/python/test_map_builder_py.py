@@ -231,7 +231,9 @@ def test_archive_round_trip_and_refusals(tmp_path):
 
 def test_build_releases_the_gil(tmp_path):
     cube = mb.load(unit_cube(tmp_path / "cube.obj"))
-    spec = mb.GridSpec(-0.0137, -0.0137, -0.0137, 0.004, 260, 260, 260, 0)  # 17.6M cells
+    # 125M cells on one thread: a tenth of a second or more on any machine, so a main thread that
+    # sleeps 1 ms a tick ticks dozens of times while the GIL is free, and not at all if it were held.
+    spec = mb.GridSpec(-0.0011, -0.0011, -0.0011, 0.0021, 500, 500, 500, 0)
     done = threading.Event()
     result = {}
 
@@ -249,4 +251,4 @@ def test_build_releases_the_gil(tmp_path):
     worker.join()
     elapsed = time.monotonic() - start
     assert result["maps"].occupied_3d > 0
-    assert elapsed > 0.05 and ticks > 10, (elapsed, ticks)
+    assert ticks > 10, (elapsed, ticks)
