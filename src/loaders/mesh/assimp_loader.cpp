@@ -67,10 +67,18 @@ Eigen::Affine3d toEigen(const aiMatrix4x4& m)
 std::string colladaText(const std::string& path, const std::string& ext)
 {
   std::ifstream file(path, std::ios::binary);
-  std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  if (ext != "dae" && toLower(text.substr(0, 4096)).find("<collada") == std::string::npos)
-    return "";
-  return text;
+  if (ext != "dae")
+  {
+    // Only the head decides, so an STL or PLY of any size is not read a second time here.
+    std::string head(4096, '\0');
+    file.read(&head[0], std::streamsize(head.size()));
+    head.resize(std::size_t(file.gcount()));
+    if (toLower(head).find("<collada") == std::string::npos)
+      return "";
+    file.clear();
+    file.seekg(0);
+  }
+  return std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
 }
 
 /**
