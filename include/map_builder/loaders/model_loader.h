@@ -47,7 +47,25 @@ struct ModelLoadOptions
    * the fault concerns, with a warning, as Gazebo simulates it.
    */
   bool strict_world = false;
+  /**
+   * Keep the model files of a world's <include>s parsed for later loads in this process (as long
+   * as a file's text and the model search folders stay the same), so that a batch of worlds
+   * sharing their models parses each once. Off by default: a node loads one world and should
+   * not hold its parse; releaseKeptModelFiles() frees what was kept.
+   */
+  bool keep_parsed_model_files = false;
+  /**
+   * Let sdformat read every <include> inside the world, as Root::Load() does. By default the
+   * loader reads each model file an <include> names once, on its own, and places its model
+   * itself wherever that is provably what sdformat would do (doc/gazebo_worlds.md, "How a world
+   * is read"); the result is the same, many times faster. This is the reference the tests and
+   * the bench compare that with.
+   */
+  bool read_includes_in_world = false;
 };
+
+/// Frees the model files kept by loads with ModelLoadOptions::keep_parsed_model_files.
+void releaseKeptModelFiles();
 
 /**
  * Loads one model file into map-frame triangles.

@@ -31,12 +31,14 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sdf/sdf.hh>
 #include <sstream>
 
 #include "loaders/gazebo/internal/gazebo_paths.h"
 #include "loaders/gazebo/internal/heightmap.h"
 #include "loaders/gazebo/internal/sdf_diagnostics.h"
+#include "loaders/gazebo/internal/sdf_includes.h"
 #include "loaders/gazebo/internal/sdf_parsing.h"
 #include "loaders/gazebo/internal/sdf_tolerance.h"
 #include "loaders/internal/loaders_internal.h"
@@ -145,13 +147,19 @@ public:
     , model_(model)
     , exclude_(options.exclude_models)
     , paths_(world_dir_)
+    , model_files_(options.keep_parsed_model_files)
   {
   }
 
   void read()
   {
     const Clock::time_point start = Clock::now();
-    parseSdfFile(path_, paths_, parsed_);
+    if (options_.read_includes_in_world)
+      parseSdfFile(path_, paths_, parsed_);
+    else
+      parseSdfFile(path_, paths_, parsed_,
+                   [this](const SdfSourceFiles& sources)
+                   { return detachIncludes(sources, paths_, model_files_, detached_); });
     for (const ParsedSdf::Fault& fault : parsed_.faults)
       tolerateSdfFault(fault.fault, path_, fault.what, options_, model_);
     reviewSdfErrors(parsed_, path_, options_, model_);
@@ -172,9 +180,9 @@ public:
       const sdf::ElementPtr state = world.Element() ? world.Element()->FindElement("state") : nullptr;
       if (state)
         readStateModels(state, state_.models);
-      for (const auto& [child, in_graph] :
-           models_of(world.Element(), [&world](const std::string& name) { return world.ModelByName(name); }))
-        addModel(*child, in_graph, Eigen::Affine3d::Identity(), "", state_.models, models);
+      addModelsOf(
+          world.Element(), [&world](const std::string& name) { return world.ModelByName(name); }, true,
+          Eigen::Affine3d::Identity(), "", state_.models, models);
     }
     else if (root.Model() != nullptr)
     {
@@ -210,9 +218,12 @@ public:
       throw modelLoadError(path_, reason);
     }
     const double walk_seconds = secondsSince(walk);
-    model_.stages.push_back({ "parse", parse_seconds,
-                              "sdformat " SDF_VERSION_FULL ", " + std::to_string(parsed_.files) + " SDF file" +
-                                  (parsed_.files == 1 ? "" : "s") });
+    std::string parse_detail = "sdformat " SDF_VERSION_FULL ", " + std::to_string(parsed_.files) + " SDF file" +
+                               (parsed_.files == 1 ? "" : "s");
+    if (!detached_.includes.empty())
+      parse_detail += ", " + std::to_string(detached_.includes.size()) + " of " +
+                      std::to_string(detached_.world_includes) + " includes placed by map_builder";
+    model_.stages.push_back({ "parse", parse_seconds, parse_detail });
     model_.stages.push_back(
         { "meshes", mesh_seconds_, std::to_string(mesh_files_) + " mesh file" + (mesh_files_ == 1 ? "" : "s") });
     model_.stages.push_back({ "triangles", std::max(0.0, walk_seconds - mesh_seconds_),
@@ -262,28 +273,29 @@ private:
    * the model's pose in (the world, or the parent model); `is_root` when the pose is already in it.
    */
   void addModel(const sdf::Model& model, bool in_graph, const Eigen::Affine3d& parent, const std::string& scope,
-                const std::map<std::string, StatePoses>& states, std::size_t& count, bool is_root = false)
+                const std::map<std::string, StatePoses>& states, std::size_t& count, bool is_root = false,
+                const std::string& name_in_world = "", const std::optional<Eigen::Affine3d>& pose_in_parent = {})
   {
-    const std::string scoped = scope.empty() ? model.Name() : scope + "::" + model.Name();
-    if (exclude_.matches(model.Name(), scoped))
+    const std::string& name = name_in_world.empty() ? model.Name() : name_in_world;
+    const std::string scoped = scope.empty() ? name : scope + "::" + name;
+    if (exclude_.matches(name, scoped))
     {
       model_.excluded_models.push_back(scoped);
       return;
     }
     ++count;
     const std::string where = "model " + quoted(scoped);
-    const auto state_it = states.find(model.Name());
+    const auto state_it = states.find(name);
     const StatePoses* state = state_it == states.end() ? nullptr : &state_it->second;
     const Eigen::Vector3d shape_scale = state != nullptr ? state->scale : Eigen::Vector3d::Ones();
-    if (!shape_scale.allFinite() || (shape_scale.array() <= 0.0).any())
-      failAt(path_, where,
-             "its <state> scale (" + number(shape_scale.x()) + ", " + number(shape_scale.y()) + ", " +
-                 number(shape_scale.z()) + ") must be finite and > 0");
+    checkStateScale(state, where);
 
     const Eigen::Affine3d model_pose =
         state != nullptr && state->has_pose
             ? state->pose
-            : (is_root ? parent : parent * resolve(model.SemanticPose(), model.RawPose(), in_graph, where));
+            : (is_root ? parent
+                       : parent * (pose_in_parent ? *pose_in_parent
+                                                  : resolve(model.SemanticPose(), model.RawPose(), in_graph, where)));
     const auto links = everyChild<sdf::Link>(
         model.Element(), "link", [&model](const std::string& name) { return model.LinkByName(name); },
         [](sdf::Link& link, const sdf::ElementPtr& element) { link.Load(element); }, standalone_links_);
@@ -328,10 +340,82 @@ private:
       }
     }
     static const std::map<std::string, StatePoses> NO_STATES;
-    for (const auto& [nested, nested_in_graph] :
-         models_of(model.Element(), [&model](const std::string& name) { return model.ModelByName(name); }))
-      addModel(*nested, in_graph && nested_in_graph, model_pose, scoped, state == nullptr ? NO_STATES : state->models,
-               count);
+    addModelsOf(
+        model.Element(), [&model](const std::string& name) { return model.ModelByName(name); }, in_graph, model_pose,
+        scoped, state == nullptr ? NO_STATES : state->models, count);
+  }
+
+  /**
+   * Adds the models of `parent` (the world or a model, `scope` its scoped name) in file order:
+   * those sdformat read, and those of the <include>s placed here (sdf_includes.h), each as
+   * sdformat places an included model: the include's pose, else the file's, relative to the parent.
+   */
+  template <typename ByName>
+  void addModelsOf(const sdf::ElementPtr& parent, const ByName& by_name, bool in_graph, const Eigen::Affine3d& pose,
+                   const std::string& scope, const std::map<std::string, StatePoses>& states, std::size_t& count)
+  {
+    const auto read = models_of(parent, by_name);
+    std::vector<int> order(read.size(), -1);
+    const auto group = detached_.groups.find(scope);
+    if (group != detached_.groups.end())
+    {
+      if (group->second.sdformat_models == read.size())
+      {
+        order = group->second.order;
+      }
+      else
+      {
+        // sdformat left out a model it reported: its models first, then the placed ones.
+        for (int entry : group->second.order)
+          if (entry >= 0)
+            order.push_back(entry);
+      }
+    }
+    std::size_t next = 0;
+    for (int entry : order)
+    {
+      if (entry < 0)
+      {
+        addModel(*read[next].first, in_graph && read[next].second, pose, scope, states, count);
+        ++next;
+        continue;
+      }
+      const DetachedInclude& include = detached_.includes[std::size_t(entry)];
+      const sdf::Model& model = *include.parsed->root.Model();
+      const Eigen::Affine3d own_pose = toEigen(include.pose ? *include.pose : model.RawPose());
+      if (!include.wrapper)
+      {
+        addModel(model, in_graph, pose, scope, states, count, false, include.name, own_pose);
+        continue;
+      }
+      // The model around it, which has no links and no other model: what addModel() does for such a model.
+      const std::string& name = include.wrapper->name;
+      const std::string scoped = scope.empty() ? name : scope + "::" + name;
+      if (exclude_.matches(name, scoped))
+      {
+        model_.excluded_models.push_back(scoped);
+        continue;
+      }
+      ++count;
+      const auto state_it = states.find(name);
+      const StatePoses* state = state_it == states.end() ? nullptr : &state_it->second;
+      checkStateScale(state, "model " + quoted(scoped));
+      const Eigen::Affine3d wrapper_pose =
+          state != nullptr && state->has_pose ? state->pose : pose * toEigen(include.wrapper->pose);
+      static const std::map<std::string, StatePoses> NO_STATES;
+      addModel(model, in_graph, wrapper_pose, scoped, state == nullptr ? NO_STATES : state->models, count, false,
+               include.name, own_pose);
+    }
+  }
+
+  /// A <state> scale must be finite and > 0 (the whole world is refused otherwise).
+  void checkStateScale(const StatePoses* state, const std::string& where) const
+  {
+    const Eigen::Vector3d shape_scale = state != nullptr ? state->scale : Eigen::Vector3d::Ones();
+    if (!shape_scale.allFinite() || (shape_scale.array() <= 0.0).any())
+      failAt(path_, where,
+             "its <state> scale (" + number(shape_scale.x()) + ", " + number(shape_scale.y()) + ", " +
+                 number(shape_scale.z()) + ") must be finite and > 0");
   }
 
   void addTriangles(TriangleMesh shape, const Eigen::Affine3d& pose)
@@ -622,6 +706,8 @@ private:
   };
   std::map<std::string, CachedMesh> meshes_;  ///< by file, submesh and centring, so each file is read once
   std::map<std::string, MeshParts> mesh_parts_;
+  ParsedModelFiles model_files_;
+  DetachedIncludes detached_;  ///< world-level includes placed here, not by sdformat
   ParsedSdf parsed_;
   // Children sdformat dropped as duplicates, loaded on their own (deques keep their addresses).
   std::deque<sdf::Model> standalone_models_;
@@ -643,4 +729,10 @@ void loadSdf(const std::string& path, const ModelLoadOptions& options, LoadedMod
 }
 
 }  // namespace detail
+
+void releaseKeptModelFiles()
+{
+  std::lock_guard<std::mutex> lock(detail::sdformatMutex());
+  detail::releaseKeptModelFiles();
+}
 }  // namespace map_builder::core

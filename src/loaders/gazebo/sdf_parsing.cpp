@@ -245,7 +245,57 @@ std::string valueReason(const std::string& console, const std::string& key)
   return "";
 }
 
+/**
+ * The root element a file is read into, as sdf::init() makes it but without copying the SDF
+ * description tree: the element descriptions are shared with one description built once. init()
+ * builds (or clones) the whole tree, a few thousand elements and parameters, for every file:
+ * about 45 ms, most of a model file's parse. Reading never changes a description (each element
+ * read is a Clone() of its description, and sdformat never Reset()s one), so sharing them gives
+ * the very elements init()'s copy gives.
+ */
+sdf::ElementPtr freshRootElement()
+{
+  static const sdf::SDFPtr described = []
+  {
+    sdf::SDFPtr sdf(new sdf::SDF());
+    sdf::init(sdf);
+    return sdf;
+  }();
+  const sdf::ElementPtr& description = described->Root();
+  sdf::ElementPtr root(new sdf::Element());
+  root->SetName(description->GetName());
+  root->SetRequired(description->GetRequired());
+  root->SetCopyChildren(description->GetCopyChildren());
+  root->SetDescription(description->GetDescription());
+  root->SetReferenceSDF(description->ReferenceSDF());
+  for (std::size_t a = 0; a < description->GetAttributeCount(); ++a)
+  {
+    const sdf::ParamPtr attribute = description->GetAttribute(a);
+    root->AddAttribute(attribute->GetKey(), attribute->GetTypeName(), attribute->GetDefaultAsString(),
+                       attribute->GetRequired(), attribute->GetDescription());
+  }
+  for (std::size_t e = 0; e < description->GetElementDescriptionCount(); ++e)
+    root->AddElementDescription(description->GetElementDescription(e));
+  return root;
+}
+
 }  // namespace
+
+sdf::Errors loadSdfRoot(sdf::Root& root, const std::string& file, const sdf::ParserConfig& config)
+{
+  // As Root::Load(file, config), which is readFile() into an init()ed SDF, then Root::Load(sdf, config).
+  sdf::Errors errors;
+  sdf::SDFPtr sdf(new sdf::SDF());
+  sdf->Root(freshRootElement());
+  if (!sdf::readFile(file, config, sdf, errors))
+  {
+    errors.push_back({ sdf::ErrorCode::FILE_READ, "Unable to read file:" + file });
+    return errors;
+  }
+  const sdf::Errors loaded = root.Load(sdf, config);
+  errors.insert(errors.end(), loaded.begin(), loaded.end());
+  return errors;
+}
 
 SdformatOutputCapture::SdformatOutputCapture()
   : console_(sdf::Console::Instance())
@@ -321,12 +371,18 @@ std::string ParsedSdf::original(const std::string& path) const
   return found == originals.end() ? path : found->second;
 }
 
-void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& parsed)
+void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& parsed,
+                  const std::function<std::map<int, std::string>(const SdfSourceFiles&)>& detach)
 {
   const std::string world_dir = fs::absolute(fs::path(path)).parent_path().string();
   const sdf::ParserConfig config = parserConfig(world_dir, paths);
   const GlobalParserConfig global(config);
   SdfSourceFiles sources(path, paths);
+  if (detach)
+  {
+    sources.prepare();
+    sources.detach(detach(sources));
+  }
   for (int round = 0;; ++round)
   {
     std::string top;
@@ -336,7 +392,7 @@ void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& 
       SdformatOutputCapture capture;
       top = sources.prepare();
       parsed.root = sdf::Root();
-      const sdf::Errors returned = parsed.root.Load(top, config);
+      const sdf::Errors returned = loadSdfRoot(parsed.root, top, config);
       console = sources.originalPaths(capture.console());
       for (const sdf::Errors& list : { capture.printedErrors(), returned })
         for (const sdf::Error& error : list)

@@ -87,6 +87,7 @@ SdfSourceFiles::SourceFile& SdfSourceFiles::read(const std::string& path, std::v
         elements[std::size_t(elements[e].parent)].name != "include")
       continue;
     Include include;
+    include.element = elements[e].parent;
     include.uri_begin = elements[e].content_begin;
     include.uri_end = elements[e].content_end;
     // A model folder is read as sdformat's resolveFileNameFromUri() reads it: its model.config names the SDF file.
@@ -118,7 +119,7 @@ bool SdfSourceFiles::needsCopy(const std::string& path, std::map<std::string, bo
   if (known != memo.end())
     return known->second;
   const SourceFile& file = files_.at(path);
-  bool needed = !file.scan.leniencies.empty() || !file.dropped.empty();
+  bool needed = !file.scan.leniencies.empty() || !file.dropped.empty() || (path == world() && !detached_.empty());
   for (const Include& include : file.includes)
     needed = (!include.target.empty() && needsCopy(include.target, memo)) || needed;
   memo[path] = needed;
@@ -159,6 +160,13 @@ void SdfSourceFiles::writeCopy(const std::string& path, std::map<std::string, bo
   for (const Include& include : file.includes)
     if (!include.target.empty() && needsCopy(include.target, memo))
       edits.push_back(XmlEdit{ include.uri_begin, include.uri_end - include.uri_begin, copyPath(include.target) });
+  if (path == world())
+    for (const auto& [e, replacement] : detached_)
+    {
+      // Replaced whole: applyXmlEdits() keeps its line ends, and an edit of its <uri> inside it gives way.
+      const XmlElementSpan& element = file.scan.elements.at(std::size_t(e));
+      edits.push_back(XmlEdit{ element.begin, element.end - element.begin, replacement });
+    }
   const std::string copy = copyPath(path);
   std::ofstream out(copy, std::ios::binary | std::ios::trunc);
   out << applyXmlEdits(file.text, edits);
@@ -204,6 +212,25 @@ std::size_t SdfSourceFiles::dropElements(const std::string& path, int line, cons
     }
   }
   return dropped;
+}
+
+std::string SdfSourceFiles::world() const
+{
+  return normalPath(world_);
+}
+
+std::vector<SdfSourceFiles::WorldInclude> SdfSourceFiles::worldIncludes() const
+{
+  std::vector<WorldInclude> includes;
+  for (const Include& include : files_.at(world()).includes)
+    includes.push_back(WorldInclude{ include.element, include.target });
+  return includes;
+}
+
+bool SdfSourceFiles::needsMoreThanItself(const std::string& path) const
+{
+  const SourceFile& file = files_.at(path);
+  return !file.includes.empty() || !file.scan.leniencies.empty() || !file.dropped.empty();
 }
 
 std::string SdfSourceFiles::shown(const std::string& source) const

@@ -7,15 +7,18 @@
 #include <console_bridge/console.h>
 
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <sdf/sdf.hh>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "loaders/gazebo/internal/gazebo_paths.h"
+#include "loaders/gazebo/internal/sdf_source_files.h"
 #include "loaders/gazebo/internal/sdf_tolerance.h"
 
 namespace map_builder::core
@@ -61,6 +64,13 @@ private:
 /// The first few errors as "file line N: message; ...; and K more".
 std::string describeErrors(const sdf::Errors& errors);
 
+/**
+ * Root::Load(file, config), read into a root whose element descriptions are shared with one
+ * built once instead of sdf::init()'s fresh copy of the whole description (most of the time a
+ * model file takes). Same errors, same DOM.
+ */
+sdf::Errors loadSdfRoot(sdf::Root& root, const std::string& file, const sdf::ParserConfig& config);
+
 /// What parseSdfFile() leaves for the DOM walk.
 struct ParsedSdf
 {
@@ -91,13 +101,16 @@ struct ParsedSdf
  * Parses `path` into `parsed`, resolving every <include> URI, nested ones too, through `paths`
  * (Gazebo's folders, never the working directory). Faults of the tolerance table (sdf_tolerance.h) that
  * stop sdformat reading are handled here: the TinyXML leniencies and values outside geometry are
- * tolerated (read from repaired copies, with a warning); the rest throw.
+ * tolerated (read from repaired copies, with a warning); the rest throw. `detach`, when given, is
+ * asked once the files are read which <include>s of the world sdformat is not to read
+ * (SdfSourceFiles::detach()): the caller places their models itself.
  * @throws ModelLoadError naming the file: an <include> that cannot be resolved (with its file,
  *         line and the folders searched), malformed XML (with tinyxml2's reason and line, and the
  *         file that is broken when it is an included one), a value in geometry sdformat cannot
  *         read, an include cycle, or any other sdformat error that leaves nothing to read.
  */
-void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& parsed);
+void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& parsed,
+                  const std::function<std::map<int, std::string>(const SdfSourceFiles&)>& detach = {});
 
 }  // namespace detail
 }  // namespace map_builder::core

@@ -67,6 +67,27 @@ public:
   std::map<std::string, std::string> copies() const;
   /// Number of SDF files read (the world and every file it includes).
   std::size_t fileCount() const { return files_.size(); }
+  /// An <include> of the world file itself, in file order.
+  struct WorldInclude
+  {
+    int element = -1;    ///< the <include> in scan(world())
+    std::string target;  ///< the SDF file it resolves to, "" when none or not SDF (a URDF)
+  };
+  std::vector<WorldInclude> worldIncludes() const;
+  /// The world file as the keys of text() and scan() name it (absolute, normalised).
+  std::string world() const;
+  /// The text and scan of a file read by prepare() (absolute, normalised path).
+  const std::string& text(const std::string& path) const { return files_.at(path).text; }
+  const XmlScan& scan(const std::string& path) const { return files_.at(path).scan; }
+  /// True when sdformat would read `path` from a repaired copy, or `path` includes other files.
+  bool needsMoreThanItself(const std::string& path) const;
+  /**
+   * <include>s of the world file (elements of scan(world())) sdformat is not to read: the next
+   * prepare() replaces each in a copy of the world by its text here ("" or a stand-in element),
+   * every line kept, for the caller to place the models they name itself.
+   */
+  void detach(const std::map<int, std::string>& includes) { detached_ = includes; }
+
   /// One line per file read with a TinyXML leniency: the file (not for the world itself), the lines and
   /// what was read as TinyXML reads it ("<file>: line 5: XML declaration after a comment, line 9: ...").
   std::vector<std::string> leniencyNotes() const;
@@ -74,6 +95,7 @@ public:
 private:
   struct Include
   {
+    int element = -1;                        ///< the <include> element
     std::size_t uri_begin = 0, uri_end = 0;  ///< the <uri> element's content
     std::string target;                      ///< the SDF file it resolves to, "" when none or not SDF
   };
@@ -96,6 +118,7 @@ private:
   const std::string world_;
   const GazeboPaths& paths_;
   std::map<std::string, SourceFile> files_;
+  std::map<int, std::string> detached_;  ///< <include>s of the world replaced, and their replacements
   std::string temp_dir_;
 };
 
