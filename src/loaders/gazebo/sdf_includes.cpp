@@ -59,7 +59,8 @@ std::string foldersKey(const GazeboPaths& paths)
   return key;
 }
 
-/// A leaf element's text as tinyxml2 gives it to sdformat (COLLAPSE_WHITESPACE): trimmed, runs of white space one space.
+/// A leaf element's text as tinyxml2 gives it to sdformat (COLLAPSE_WHITESPACE): trimmed, runs of white space one
+/// space.
 std::string collapsedText(const std::string& text, const XmlElementSpan& element)
 {
   std::string collapsed;
@@ -229,7 +230,8 @@ std::optional<ignition::math::Pose3d> readPose(const std::string& value)
 bool namedElsewhere(const std::string& text, const std::string& name,
                     const std::vector<std::pair<std::size_t, std::size_t>>& skip)
 {
-  const auto before_ok = [](char c) { return c == '>' || c == '"' || c == '\'' || std::isspace(static_cast<unsigned char>(c)); };
+  const auto before_ok = [](char c)
+  { return c == '>' || c == '"' || c == '\'' || std::isspace(static_cast<unsigned char>(c)); };
   const auto after_ok = [&text](std::size_t at)
   {
     if (at >= text.size())
@@ -414,8 +416,8 @@ std::map<int, std::string> detachIncludes(const SdfSourceFiles& sources, const G
     if (!scoped[p])
       continue;
     const bool is_world = scan.elements[p].name == "world";
-    const bool has_include = std::any_of(children[p].begin(), children[p].end(), [&scan](int c)
-                                         { return scan.elements[std::size_t(c)].name == "include"; });
+    const bool has_include = std::any_of(children[p].begin(), children[p].end(),
+                                         [&scan](int c) { return scan.elements[std::size_t(c)].name == "include"; });
     if ((!has_include && !is_world) || (!is_world && scope_count[*scoped[p]] != 1))
       continue;
 

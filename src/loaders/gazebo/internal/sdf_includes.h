@@ -11,14 +11,13 @@
 // sdformat inside the world, as before.
 
 #include <cstddef>
+#include <ignition/math/Pose3.hh>
 #include <map>
 #include <memory>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <ignition/math/Pose3.hh>
 
 #include "loaders/gazebo/internal/gazebo_paths.h"
 #include "loaders/gazebo/internal/sdf_parsing.h"
