@@ -31,6 +31,7 @@ from ._core import (  # noqa: F401  (the module's public names)
     ParameterError,
     check_fit_request,
     read_archive,
+    release_model_files,
     sanitize_model_name,
     write_archive,
 )
@@ -38,7 +39,7 @@ from . import _core
 
 __all__ = [
     "load", "build", "GridSpec", "Model", "Maps", "OccupiedCubes", "Archive", "read_archive", "write_archive",
-    "check_fit_request", "sanitize_model_name",
+    "check_fit_request", "sanitize_model_name", "release_model_files",
     "Error", "ModelLoadError", "GridSpecError", "ParameterError", "ArchiveError",
     "DEFAULT_MAX_CELLS", "DEFAULT_MAX_DENSE_CELLS",
 ]
@@ -59,11 +60,14 @@ def _entry(entry: SceneEntry):
 
 def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = (0, 0, 0, 0, 0, 0), scale: float = 1.0, *,
          exclude_models: Iterable[str] = (), geometry_source: str = "collision", strict_world: bool = False,
-         scene_name: str = "") -> Model:
+         scene_name: str = "", reuse_model_files: bool = True) -> Model:
     """Loads a model file as map_model (with pose and scale), or a composed scene as map_models.
 
     ``model`` is a file name or a list of entries ``file``, ``(file, pose)`` or ``(file, pose, scale)``.
     The options are the node's parameters of the same name. Load warnings are in ``Model.warnings``.
+    With ``reuse_model_files`` the model files a world includes stay parsed for the next loads in this
+    process (while their text and the model folders are the same): a batch of worlds that share their
+    models parses each once. ``release_model_files()`` frees them.
     Raises ModelLoadError with the core's message.
     """
     if isinstance(model, (str, bytes)) or hasattr(model, "__fspath__"):
@@ -72,7 +76,8 @@ def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = (0, 0, 0, 0, 0, 0
             raise ParameterError(f"model_pose: {len(entries[0][1])} values, expected 6 (x y z roll pitch yaw)")
     else:
         entries = [_entry(e) for e in model]
-    return _core._load(entries, list(exclude_models), geometry_source, bool(strict_world), scene_name)
+    return _core._load(entries, list(exclude_models), geometry_source, bool(strict_world), scene_name,
+                       bool(reuse_model_files))
 
 
 def build(model: Model, spec: GridSpec, *, fill_interior: bool = False, ground_clearance: float = 0.0,

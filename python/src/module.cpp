@@ -53,9 +53,11 @@ mb::ModelPlacement placementOf(const std::array<double, 6>& pose, double scale)
 
 /// A model file, or a composed scene of (file, pose, scale) entries, loaded as the CLI loads it.
 ModelPtr load(const std::vector<mb::SceneEntry>& entries, const std::vector<std::string>& exclude_models,
-              const std::string& geometry_source, bool strict_world, const std::string& scene_name)
+              const std::string& geometry_source, bool strict_world, const std::string& scene_name,
+              bool reuse_model_files)
 {
   mb::ModelLoadOptions options;
+  options.keep_parsed_model_files = reuse_model_files;
   options.exclude_models = exclude_models;
   options.geometry_source = mb::parseGeometrySource(geometry_source);
   options.strict_world = strict_world;
@@ -310,15 +312,24 @@ PYBIND11_MODULE(_core, m)
       "_load",
       [](const std::vector<std::tuple<std::string, std::array<double, 6>, double>>& entries,
          const std::vector<std::string>& exclude_models, const std::string& geometry_source, bool strict_world,
-         const std::string& scene_name)
+         const std::string& scene_name, bool reuse_model_files)
       {
         std::vector<mb::SceneEntry> scene;
         for (const auto& [file, pose, scale] : entries)
           scene.push_back({ file, placementOf(pose, scale) });
-        return load(scene, exclude_models, geometry_source, strict_world, scene_name);
+        return load(scene, exclude_models, geometry_source, strict_world, scene_name, reuse_model_files);
       },
       py::arg("entries"), py::arg("exclude_models"), py::arg("geometry_source"), py::arg("strict_world"),
-      py::arg("scene_name"));
+      py::arg("scene_name"), py::arg("reuse_model_files"));
+  m.def(
+      "release_model_files",
+      []
+      {
+        py::gil_scoped_release release;
+        mb::releaseKeptModelFiles();
+        mb::releaseFreedMemory();
+      },
+      "Frees the model files load() kept for later loads (reuse_model_files).");
 
   py::class_<PyMaps, std::shared_ptr<PyMaps>>(m, "Maps", "Every map of one grid, as set_grid publishes them.")
       .def_property_readonly("spec", [](const PyMaps& p) { return p.maps.gridSpec(); })

@@ -252,3 +252,49 @@ def test_build_releases_the_gil(tmp_path):
     elapsed = time.monotonic() - start
     assert result["maps"].occupied_3d > 0
     assert ticks > 10, (elapsed, ticks)
+
+
+def _variant_world(models, seed):
+    """A world of wrapped includes (as the AWS RoboMaker worlds write them), each model moved by `seed`."""
+    rng = np.random.default_rng(seed)
+    body = ""
+    for i, name in enumerate(models * 2):
+        x, y, yaw = rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3.1, 3.1)
+        body += (f"<model name='{name}_{i}'><include><uri>model://{name}</uri></include>"
+                 f"<pose frame=''>{x!r} {y!r} 0 0 0 {yaw!r}</pose></model>\n")
+    return f"<?xml version='1.0'?>\n<sdf version='1.6'><world name='w'>{body}</world></sdf>\n"
+
+
+def test_a_batch_of_worlds_reuses_their_model_files(tmp_path, monkeypatch):
+    models = tmp_path / "models"
+    for name, size in (("crate", "1 1 1"), ("shelf", "0.4 2 1.8"), ("post", "0.1 0.1 2")):
+        (models / name).mkdir(parents=True)
+        (models / name / "model.config").write_text(
+            f"<?xml version='1.0'?><model><name>{name}</name><sdf version='1.6'>model.sdf</sdf></model>")
+        (models / name / "model.sdf").write_text(
+            f"<?xml version='1.0'?><sdf version='1.6'><model name='{name}'><pose>0 0 0.5 0 0 0</pose>"
+            f"<link name='l'><collision name='c'><geometry><box><size>{size}</size></box></geometry></collision>"
+            "</link></model></sdf>")
+    monkeypatch.setenv("GAZEBO_MODEL_PATH", str(models))
+    names = ["crate", "shelf", "post"]
+    worlds = []
+    for seed in range(4):
+        worlds.append(tmp_path / f"v{seed}.world")
+        worlds[-1].write_text(_variant_world(names, seed))
+    spec = mb.GridSpec(-5, -5, 0, 0.1, 100, 100, 25, 0)
+    try:
+        for world in worlds:
+            reused = mb.load(str(world))
+            fresh = mb.load(str(world), reuse_model_files=False)
+            assert "6 of 6 includes placed by map_builder" in reused.timing_summary()
+            assert reused.triangle_count == fresh.triangle_count == 6 * 12
+            assert reused.bounds == fresh.bounds
+            assert np.array_equal(mb.build(reused, spec).map_2d, mb.build(fresh, spec).map_2d)
+        # An edited model file is read again: the crates grow to 3 m.
+        (models / "crate" / "model.sdf").write_text(
+            (models / "crate" / "model.sdf").read_text().replace("<size>1 1 1</size>", "<size>1 1 3</size>"))
+        grown = mb.load(str(worlds[0]))
+        assert grown.bounds[1][2] == pytest.approx(2.0)
+        assert grown.bounds == mb.load(str(worlds[0]), reuse_model_files=False).bounds
+    finally:
+        mb.release_model_files()
