@@ -12,8 +12,8 @@
 #include <filesystem>
 
 #include "io/internal/archive_codec.h"
-#include "io/internal/atomic_file.h"
 #include "map_builder/io/probability_archive.h"
+#include "map_builder/util/atomic_file.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/util/text.h"
 
@@ -73,9 +73,9 @@ struct FileDescriptor
 };
 
 /// An AtomicFile failure of writeArchive() in the archive's words; `unnamed` is what messages call an unnamed file.
-ArchiveError archiveWriteError(const detail::AtomicFileError& e, const std::string& unnamed)
+ArchiveError archiveWriteError(const AtomicFileError& e, const std::string& unnamed)
 {
-  using Step = detail::AtomicFileError::Step;
+  using Step = AtomicFileError::Step;
   const std::string file = e.file().empty() ? unnamed : e.file();
   const char* what = e.step() == Step::CREATE_TEMPORARY ? "cannot create a temporary file"
                      : e.step() == Step::WRITE          ? "write failed"
@@ -122,7 +122,7 @@ std::string writeArchive(const std::string& directory, const ProbabilityArchive&
   try
   {
     // Never over an existing archive: the file takes the first free name of stem, stem_1, stem_2, ...
-    detail::AtomicFile file = detail::AtomicFile::creating(dir, stem_name);
+    AtomicFile file = AtomicFile::creating(dir, stem_name);
     file.write(detail::encodeHeader(archive));
     std::vector<unsigned char> buffer(8 * std::min(CHUNK_VALUES, archive.probability.size()));
     for (std::size_t first = 0; first < archive.probability.size(); first += CHUNK_VALUES)
@@ -142,7 +142,7 @@ std::string writeArchive(const std::string& directory, const ProbabilityArchive&
         return target;
     }
   }
-  catch (const detail::AtomicFileError& e)
+  catch (const AtomicFileError& e)
   {
     throw archiveWriteError(e, unnamed);
   }

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstdint>
 
-#include "io/internal/atomic_file.h"
 #include "map_builder/io/map_files.h"
+#include "map_builder/util/atomic_file.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/util/number_format.h"
 
@@ -49,7 +49,7 @@ private:
 class BufferedSink
 {
 public:
-  explicit BufferedSink(detail::AtomicFile& file, std::size_t capacity = std::size_t(1) << 20) : file_(file)
+  explicit BufferedSink(AtomicFile& file, std::size_t capacity = std::size_t(1) << 20) : file_(file)
   {
     buffer_.reserve(capacity);
   }
@@ -66,7 +66,7 @@ public:
   }
 
 private:
-  detail::AtomicFile& file_;
+  AtomicFile& file_;
   std::string buffer_;
 };
 }  // namespace
@@ -93,9 +93,9 @@ void writeBinvox(const std::string& path, const DenseGrid& grid)
                              std::to_string(dim) + "\ntranslate " + formatRoundTrip(min.x()) + " " +
                              formatRoundTrip(min.y()) + " " + formatRoundTrip(min.z()) + "\nscale " +
                              formatRoundTrip(double(dim) * spec.grid_size) + "\ndata\n";
-  detail::writeFileAtomically(
+  writeFileAtomically(
       path,
-      [&](detail::AtomicFile& file)
+      [&](AtomicFile& file)
       {
         file.write(header);
         BufferedSink out(file);

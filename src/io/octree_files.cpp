@@ -2,10 +2,10 @@
 
 #include <sstream>
 
-#include "io/internal/atomic_file.h"
 #include "io/internal/map_files_internal.h"
 #include "map_builder/io/map_files.h"
 #include "map_builder/octomap/octree_stream.h"
+#include "map_builder/util/atomic_file.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/util/number_format.h"
 
@@ -50,23 +50,23 @@ void writeOctomapFile(const std::string& path, const octomap::OcTree& tree, bool
     tree.writeData(stream);
   if (!stream)
     throw MapBuilderError("cannot write " + path + ": OctoMap failed to serialise the tree");
-  detail::writeFileAtomically(path, stream.str());
+  writeFileAtomically(path, stream.str());
 }
 
 void writeOctomapFile(const std::string& path, const OctomapPayload& payload, bool binary)
 {
   detail::checkOctomapPayload(path, payload, binary);
-  detail::writeFileAtomically(
-      path,
-      [&](detail::AtomicFile& file)
-      {
-        file.write(octomapHeader(binary, OCTOMAP_TREE_ID, payload.node_count, payload.resolution));
-        const PayloadBytes& data = binary ? payload.binary : payload.full;
-        if (binary || !data.empty())
-          file.write(data.data(), data.size());
-        else
-          expandFullStream(payload, [&](const std::int8_t* piece, std::size_t size) { file.write(piece, size); });
-      });
+  writeFileAtomically(path,
+                      [&](AtomicFile& file)
+                      {
+                        file.write(octomapHeader(binary, OCTOMAP_TREE_ID, payload.node_count, payload.resolution));
+                        const PayloadBytes& data = binary ? payload.binary : payload.full;
+                        if (binary || !data.empty())
+                          file.write(data.data(), data.size());
+                        else
+                          expandFullStream(
+                              payload, [&](const std::int8_t* piece, std::size_t size) { file.write(piece, size); });
+                      });
 }
 
 }  // namespace map_builder::core

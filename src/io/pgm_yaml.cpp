@@ -4,9 +4,9 @@
 #include <cctype>
 #include <cstdio>
 
-#include "io/internal/atomic_file.h"
 #include "io/internal/map_files_internal.h"
 #include "map_builder/io/map_files.h"
+#include "map_builder/util/atomic_file.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/util/number_format.h"
 #include "map_builder/util/text.h"
@@ -66,22 +66,22 @@ std::vector<std::string> writeMapServerFiles(const std::string& base, const Grid
                            formatRoundTrip(spec.origin_x) + ", " + formatRoundTrip(spec.origin_y) +
                            ", 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n\n";
 
-  detail::writeFileAtomically(base + ".pgm",
-                              [&](detail::AtomicFile& file)
-                              {
-                                file.write(pgm_header);
-                                // Image rows run from the top (highest y) down, as map_saver writes them.
-                                std::string line(std::size_t(width), '\0');
-                                for (int row = 0; row < height; ++row)
-                                {
-                                  const std::size_t j = std::size_t(height - 1 - row);
-                                  for (int i = 0; i < width; ++i)
-                                    line[std::size_t(i)] =
-                                        char(detail::mapPixel(map2d[std::size_t(i) + std::size_t(width) * j]));
-                                  file.write(line);
-                                }
-                              });
-  detail::writeFileAtomically(base + ".yaml", yaml);
+  writeFileAtomically(base + ".pgm",
+                      [&](AtomicFile& file)
+                      {
+                        file.write(pgm_header);
+                        // Image rows run from the top (highest y) down, as map_saver writes them.
+                        std::string line(std::size_t(width), '\0');
+                        for (int row = 0; row < height; ++row)
+                        {
+                          const std::size_t j = std::size_t(height - 1 - row);
+                          for (int i = 0; i < width; ++i)
+                            line[std::size_t(i)] =
+                                char(detail::mapPixel(map2d[std::size_t(i) + std::size_t(width) * j]));
+                          file.write(line);
+                        }
+                      });
+  writeFileAtomically(base + ".yaml", yaml);
   return { base + ".pgm", base + ".yaml" };
 }
 

@@ -6,9 +6,9 @@
 #include <algorithm>
 #include <cstring>
 
-#include "io/internal/atomic_file.h"
 #include "io/internal/map_files_internal.h"
 #include "map_builder/io/map_files.h"
+#include "map_builder/util/atomic_file.h"
 #include "map_builder/util/errors.h"
 
 namespace map_builder::core
@@ -88,7 +88,7 @@ void writePng(const std::string& path, const GridSpec& spec, const std::vector<s
   for (std::size_t offset = 0; offset < compressed.size(); offset += IDAT_SIZE)
     appendPngChunk(png, "IDAT", compressed.data() + offset, std::min(IDAT_SIZE, compressed.size() - offset));
   appendPngChunk(png, "IEND", nullptr, 0);
-  detail::writeFileAtomically(path, png);
+  writeFileAtomically(path, png);
 }
 
 }  // namespace map_builder::core

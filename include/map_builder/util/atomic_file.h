@@ -1,6 +1,6 @@
 #pragma once
 
-// Private to src/io: the one atomic file writer under every map file and the probability archive.
+// The one atomic file writer: under every map file, the probability archive and the load cache.
 
 #include <cstddef>
 #include <functional>
@@ -9,8 +9,6 @@
 #include "map_builder/util/errors.h"
 
 namespace map_builder::core
-{
-namespace detail
 {
 /// A step of an AtomicFile that failed, with errno, for the caller to word in its own messages.
 class AtomicFileError : public MapBuilderError
@@ -108,5 +106,4 @@ private:
 void writeFileAtomically(const std::string& path, const std::function<void(AtomicFile&)>& produce);
 void writeFileAtomically(const std::string& path, const std::string& bytes);
 
-}  // namespace detail
 }  // namespace map_builder::core

@@ -1,4 +1,4 @@
-#include "io/internal/atomic_file.h"
+#include "map_builder/util/atomic_file.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -16,8 +16,6 @@
 #include "map_builder/util/text.h"
 
 namespace map_builder::core
-{
-namespace detail
 {
 namespace
 {
@@ -228,5 +226,4 @@ void writeFileAtomically(const std::string& path, const std::string& bytes)
   writeFileAtomically(path, [&](AtomicFile& file) { file.write(bytes); });
 }
 
-}  // namespace detail
 }  // namespace map_builder::core
