@@ -11,6 +11,7 @@
 
 #include "loaders/gazebo/internal/gazebo_paths.h"
 #include "loaders/gazebo/internal/sdf_loader.h"
+#include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
 #include "loaders/urdf/internal/urdf_loader.h"
 #include "map_builder/util/text.h"
@@ -124,6 +125,7 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
   const Clock::time_point start = Clock::now();
   checkPlacement(path, placement);
   const std::string head = checkFileAndReadHead(path);
+  detail::recordFileRead(path);
 
   LoadedModel model;
   model.path = path;

@@ -8,6 +8,7 @@
 
 #include "loaders/gazebo/internal/fuel_cache.h"
 #include "loaders/gazebo/internal/sdf_loader.h"
+#include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
 #include "map_builder/util/text.h"
 
@@ -179,6 +180,42 @@ GazeboPaths::GazeboPaths(const std::string& world_dir)
   for (const RosPackage* package : packages_->in_order)
     for (const std::string& dir : package->gazebo_media_paths)
       addUnique(resource_dirs_, dir);
+  // The exports above are folders of the search: the manifests that name them are read for it.
+  for (const RosPackage* package : packages_->in_order)
+    if (!package->gazebo_model_paths.empty() || !package->gazebo_media_paths.empty())
+      recordFileRead(package->dir + "/package.xml");
+  snapshotFolders();
+}
+
+GazeboPaths::GazeboPaths(const GazeboFolders& folders)
+  : world_dir_(folders.world_dir), model_dirs_(folders.model_dirs), resource_dirs_(folders.resource_dirs)
+{
+  auto packages = std::make_shared<RosPackages>();
+  for (const auto& [name, dir] : folders.packages)
+  {
+    RosPackage& package = packages->by_name[name];
+    package.name = name;
+    package.dir = dir;
+  }
+  for (const auto& entry : packages->by_name)
+    packages->in_order.push_back(&entry.second);
+  packages_ = packages;
+  for (const std::string& dir : folders.fuel_cache_dirs)
+    fuel_cache_dirs_.emplace_back(dir);
+  snapshotFolders();
+}
+
+void GazeboPaths::snapshotFolders()
+{
+  auto folders = std::make_shared<GazeboFolders>();
+  folders->world_dir = world_dir_;
+  folders->model_dirs = model_dirs_;
+  folders->resource_dirs = resource_dirs_;
+  for (const auto& entry : packages_->by_name)
+    folders->packages.emplace_back(entry.first, entry.second.dir);
+  for (const fs::path& dir : fuel_cache_dirs_)
+    folders->fuel_cache_dirs.push_back(dir.string());
+  folders_ = folders;
 }
 
 std::string GazeboPaths::findResource(const std::string& name, std::string& searched) const
@@ -198,6 +235,16 @@ std::string GazeboPaths::findResource(const std::string& name, std::string& sear
 }
 
 std::string GazeboPaths::resolve(const std::string& uri, const std::string& file_dir, std::string& searched) const
+{
+  const std::string found = lookUp(uri, file_dir, searched);
+  recordResolution({ folders_, uri, file_dir, found, found.empty() ? searched : "" });
+  // What the caller reads next: a file, or a model folder through its model.config (as sdformat and Gazebo do).
+  if (!found.empty())
+    recordFileRead(isDirectory(found) ? found + "/model.config" : found);
+  return found;
+}
+
+std::string GazeboPaths::lookUp(const std::string& uri, const std::string& file_dir, std::string& searched) const
 {
   searched.clear();
   std::vector<fs::path> tried;

@@ -12,6 +12,7 @@
 #include <mutex>
 
 #include "loaders/gazebo/internal/heightmap.h"
+#include "loaders/internal/load_inputs.h"
 
 namespace map_builder::core
 {
@@ -58,11 +59,17 @@ using Dataset = std::unique_ptr<GDALDataset, DatasetCloser>;
 Dataset openDataset(const std::string& file)
 {
   registerGdalDrivers();
+  recordFileRead(file);
   Dataset dataset(static_cast<GDALDataset*>(GDALOpen(file.c_str(), GA_ReadOnly)));
   if (!dataset)
     throw HeightmapError("GDAL cannot read '" + file + "'" + QuietGdal::reason() +
                          " (Gazebo 11 opens heightmaps with GDAL: PNG or JPEG images, or a DEM in any raster format "
                          "GDAL reads, such as GeoTIFF)");
+  // A DEM may come with files beside it (world file, .prj, .aux.xml) that place or scale it.
+  char** files = dataset->GetFileList();
+  for (char** name = files; name != nullptr && *name != nullptr; ++name)
+    recordFileRead(*name);
+  CSLDestroy(files);
   return dataset;
 }
 

@@ -7,6 +7,7 @@
 #include <mutex>
 
 #include "loaders/gazebo/internal/heightmap.h"
+#include "loaders/internal/load_inputs.h"
 
 namespace map_builder::core
 {
@@ -89,6 +90,7 @@ HeightmapRaster readHeightmapImage(const std::string& file)
                          "' is a PNG or JPEG file without a .png, .jpg or .jpeg name; Gazebo 11 chooses its image "
                          "loader by the name and cannot read it");
   freeimage_message.clear();
+  recordFileRead(file);
   const std::unique_ptr<FIBITMAP, BitmapDeleter> bitmap(FreeImage_Load(format, file.c_str(), 0));
   if (!bitmap || !FreeImage_HasPixels(bitmap.get()))
     throw HeightmapError("cannot read the image '" + file + "'" +

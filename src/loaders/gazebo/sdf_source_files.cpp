@@ -14,6 +14,7 @@
 #include <sdf/parser.hh>
 #include <sstream>
 
+#include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
 #include "map_builder/loaders/model_loader.h"
 
@@ -101,6 +102,7 @@ SdfSourceFiles::SourceFile& SdfSourceFiles::read(const std::string& path, std::v
                                        ": <include> uri '" + uri + "' cannot be resolved (" + searched + ")");
     if (sdf::filesystem::is_directory(target))
       target = sdf::getModelFilePath(target);
+    recordFileRead(target);  // for the load cache: every file below is read as an include's target
     if (!target.empty() && isSdfFile(target) && fs::is_regular_file(target))
     {
       include.target = normalPath(target);

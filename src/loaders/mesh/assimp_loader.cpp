@@ -22,6 +22,7 @@
 #include <string>
 #include <utility>
 
+#include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
 #include "loaders/mesh/internal/collada_leniency.h"
 #include "map_builder/util/text.h"
@@ -118,18 +119,26 @@ void checkColladaIndexLists(const std::string& path, const std::string& text)
 }
 
 /**
- * Serves one file from memory (a COLLADA file relaxed by relaxColladaForAssimp()) and every other
- * through the default file system, so assimp still sees the real path: its extension picks the
- * importer, and relative references resolve from the real folder.
+ * assimp's file system with two additions: every file an importer opens is recorded for the load
+ * cache (a glTF's .bin buffers, an OBJ's .mtl, ...), and one file may be served from memory (a
+ * COLLADA file relaxed by relaxColladaForAssimp()) while assimp still sees the real path, so that
+ * its extension picks the importer and relative references resolve from the real folder.
  */
-class OneFileInMemory : public Assimp::DefaultIOSystem
+class RecordingIOSystem : public Assimp::DefaultIOSystem
 {
 public:
-  OneFileInMemory(std::string path, std::string bytes) : path_(std::move(path)), bytes_(std::move(bytes)) {}
-  bool Exists(const char* file) const override { return path_ == file || DefaultIOSystem::Exists(file); }
+  RecordingIOSystem() = default;
+  RecordingIOSystem(std::string path, std::string bytes) : path_(std::move(path)), bytes_(std::move(bytes)) {}
+  bool Exists(const char* file) const override
+  {
+    return (!path_.empty() && path_ == file) || DefaultIOSystem::Exists(file);
+  }
   Assimp::IOStream* Open(const char* file, const char* mode = "rb") override
   {
-    if (path_ == file && std::strchr(mode, 'w') == nullptr && std::strchr(mode, 'a') == nullptr)
+    const bool reading = std::strchr(mode, 'w') == nullptr && std::strchr(mode, 'a') == nullptr;
+    if (reading)
+      recordFileRead(file);
+    if (reading && !path_.empty() && path_ == file)
       return new Assimp::MemoryIOStream(reinterpret_cast<const std::uint8_t*>(bytes_.data()), bytes_.size(), false);
     return DefaultIOSystem::Open(file, mode);
   }
@@ -186,16 +195,19 @@ void readMeshScene(const std::string& path, MeshScene& mesh)
 {
   const std::string ext = lowerExtension(path);
   const std::string collada = colladaText(path, ext);
+  std::string relaxed;
+  bool relax = false;
   if (!collada.empty())
   {
     checkColladaIndexLists(path, collada);
     // Text Gazebo 11's ColladaLoader reads and assimp refuses, none of it geometry
     // (collada_leniency.h); a file that needs no rewrite is read by assimp itself, untouched.
-    std::string relaxed;
     std::vector<ColladaRelaxation> applied;
-    if (relaxColladaForAssimp(collada, relaxed, applied))
-      mesh.importer.SetIOHandler(new OneFileInMemory(path, std::move(relaxed)));  // the importer owns it
+    relax = relaxColladaForAssimp(collada, relaxed, applied);
   }
+  recordFileRead(path);
+  // The importer owns its IO system.
+  mesh.importer.SetIOHandler(relax ? new RecordingIOSystem(path, std::move(relaxed)) : new RecordingIOSystem());
   mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);
   try

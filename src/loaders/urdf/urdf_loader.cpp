@@ -34,6 +34,7 @@
 
 #include "loaders/gazebo/internal/sdf_loader.h"
 #include "loaders/gazebo/internal/sdf_parsing.h"
+#include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/util/subprocess.h"
@@ -344,6 +345,9 @@ private:
 
 std::string expandXacro(const std::string& path)
 {
+  // xacro reads what its includes, $(find), $(env), $(arg) and Python expressions name: a list
+  // map_builder cannot know, so its output is never taken from the load cache.
+  recordUncacheable("xacro reads files and settings map_builder cannot list");
   std::string search_path;
   const std::string xacro = findOnPath("xacro", search_path);
   const std::string file = fs::absolute(fs::path(path)).lexically_normal().string();

@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
 
 namespace map_builder::core
@@ -256,6 +257,7 @@ public:
       return FALSE;
     }
     guard_.open_files.push_back(canonicalName(getCurFileName()));
+    recordFileRead(getCurFileName());
     ++entries_;
     return TRUE;
   }
@@ -278,6 +280,7 @@ public:
       return FALSE;
     }
     guard_.open_files.push_back(canonicalName(getCurFileName()));
+    recordFileRead(getCurFileName());  // an EXTERNPROTO file
     ++guard_.files_read;
     ++entries_;
     return TRUE;
@@ -356,15 +359,21 @@ std::string withCoinDetail(const std::string& reason, const CoinErrorCapture& ca
 std::string findInlineFile(const std::string& url, const ReadGuard& guard, const std::vector<std::string>& coin_dirs)
 {
   namespace fs = std::filesystem;
-  std::error_code error;
+  // Every candidate is recorded for the load cache: one that is missing must stay missing.
+  auto exists = [](const fs::path& candidate)
+  {
+    recordFileRead(candidate.string());
+    std::error_code error;
+    return fs::exists(candidate, error);
+  };
   if (fs::path(url).is_absolute())
   {
-    return fs::exists(url, error) ? url : "";
+    return exists(url) ? url : "";
   }
   for (auto file = guard.open_files.rbegin(); file != guard.open_files.rend(); ++file)
   {
     const fs::path candidate = fs::path(*file).parent_path() / url;
-    if (fs::exists(candidate, error))
+    if (exists(candidate))
     {
       return candidate.string();
     }
@@ -372,7 +381,7 @@ std::string findInlineFile(const std::string& url, const ReadGuard& guard, const
   for (const std::string& dir : coin_dirs)
   {
     const fs::path candidate = dir.empty() ? fs::path(url) : fs::path(dir) / url;
-    if (fs::exists(candidate, error))
+    if (exists(candidate))
     {
       return candidate.string();
     }

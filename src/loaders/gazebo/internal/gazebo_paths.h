@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "loaders/internal/ros_packages.h"
@@ -31,6 +32,26 @@ namespace detail
  * removed at exit; "" if it cannot be created.
  */
 const std::string& standInModelDir();
+
+/**
+ * The folders a GazeboPaths searches, as it found them: what the load cache keeps so that it can make
+ * a load's lookups again without reading the environment or crawling ROS_PACKAGE_PATH.
+ */
+struct GazeboFolders
+{
+  std::string world_dir;
+  std::vector<std::string> model_dirs;
+  std::vector<std::string> resource_dirs;
+  /// Every package on ROS_PACKAGE_PATH: name and folder, by name.
+  std::vector<std::pair<std::string, std::string>> packages;
+  std::vector<std::string> fuel_cache_dirs;
+
+  bool operator==(const GazeboFolders& other) const
+  {
+    return world_dir == other.world_dir && model_dirs == other.model_dirs && resource_dirs == other.resource_dirs &&
+           packages == other.packages && fuel_cache_dirs == other.fuel_cache_dirs;
+  }
+};
 
 /**
  * Where Gazebo looks, read from the environment when constructed:
@@ -51,12 +72,17 @@ const std::string& standInModelDir();
  *
  * http:// and https:// Fuel URIs (a model, a world or a file of either): in the Fuel cache
  * folders of fuelCacheRoots() (fuel_cache.h), as gz-fuel-tools finds them; nothing is downloaded.
+ *
+ * Every resolve() is recorded for the load cache (load_inputs.h), with the folders searched and,
+ * for a file found, its content; so are the package.xml files whose gazebo_ros exports add folders.
  */
 class GazeboPaths
 {
 public:
   /// `world_dir`: the folder of the world file ("" for a world name lookup).
   explicit GazeboPaths(const std::string& world_dir);
+  /// The folders `folders` lists, as an earlier GazeboPaths found them (folders()).
+  explicit GazeboPaths(const GazeboFolders& folders);
 
   /// Folders of steps 1 to 6 above, in order, each once.
   const std::vector<std::string>& modelDirs() const { return model_dirs_; }
@@ -66,6 +92,8 @@ public:
   const RosPackages& packages() const { return *packages_; }
   /// The Fuel cache folders, in search order (fuelCacheRoots()).
   const std::vector<std::filesystem::path>& fuelCacheDirs() const { return fuel_cache_dirs_; }
+  /// Every folder above, for GazeboPaths(const GazeboFolders&).
+  const std::shared_ptr<const GazeboFolders>& folders() const { return folders_; }
 
   /**
    * Resolves a mesh or include URI to an existing path: `model://NAME/rest` (also written
@@ -82,11 +110,15 @@ public:
   std::string findResource(const std::string& name, std::string& searched) const;
 
 private:
+  std::string lookUp(const std::string& uri, const std::string& file_dir, std::string& searched) const;
+  void snapshotFolders();
+
   std::string world_dir_;
   std::vector<std::string> model_dirs_;
   std::vector<std::string> resource_dirs_;
   std::shared_ptr<const RosPackages> packages_;
   std::vector<std::filesystem::path> fuel_cache_dirs_;
+  std::shared_ptr<const GazeboFolders> folders_;
 };
 
 }  // namespace detail
