@@ -35,6 +35,12 @@ if(NOT FREEIMAGE_INCLUDE_DIR OR NOT FREEIMAGE_LIBRARY)
   message(FATAL_ERROR "FreeImage not found (Debian package libfreeimage-dev)")
 endif()
 find_package(tinyxml2 REQUIRED)
+# The load cache's content hashes: XXH3-128 (Debian package libxxhash-dev).
+find_path(XXHASH_INCLUDE_DIR xxhash.h)
+find_library(XXHASH_LIBRARY xxhash)
+if(NOT XXHASH_INCLUDE_DIR OR NOT XXHASH_LIBRARY)
+  message(FATAL_ERROR "xxHash not found (Debian package libxxhash-dev)")
+endif()
 
 set(MB_ROS_COMPONENTS roscpp nodelet pluginlib roslib std_msgs geometry_msgs nav_msgs visualization_msgs
     octomap_msgs message_generation)
@@ -84,8 +90,8 @@ file(GLOB_RECURSE MB_LOADERS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src
 mb_core_library(map_builder_loaders ${MB_LOADERS_SOURCES} src/map_builder_config.cpp)
 target_link_libraries(map_builder_loaders PUBLIC map_builder_maps
   PRIVATE assimp::assimp Coin::Coin sdformat12::sdformat12 console_bridge::console_bridge
-  urdfdom::urdfdom_model GDAL::GDAL ${FREEIMAGE_LIBRARY} tinyxml2::tinyxml2)
-target_include_directories(map_builder_loaders SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
+  urdfdom::urdfdom_model GDAL::GDAL ${FREEIMAGE_LIBRARY} tinyxml2::tinyxml2 ${XXHASH_LIBRARY} ${CMAKE_DL_LIBS})
+target_include_directories(map_builder_loaders SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
 
 # The FCL reference voxeliser: linked by the tests and the benchmark only, never installed. Static, so
 # the installed benchmark carries it rather than needing a library the install space lacks.

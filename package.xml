@@ -36,6 +36,8 @@
   <depend>gdal</depend>
   <depend>freeimage</depend>
   <depend>tinyxml2</depend>
+  <!-- the load cache's content hashes (XXH3-128) -->
+  <depend>libxxhash-dev</depend>
 
   <build_depend>message_generation</build_depend>
   <!-- map_builder_bench writes its JSON report with nlohmann-json (header-only) -->

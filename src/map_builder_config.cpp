@@ -56,6 +56,7 @@ void MapBuilderConfig::validate() const
   for (std::size_t p = 0; p < model_options.exclude_models.size(); ++p)
     if (model_options.exclude_models[p].empty())
       refuse("exclude_models[" + std::to_string(p) + "]", "\"\"", "must be a model name or glob pattern");
+  load_cache.validate();
   if (probability_data_file.empty())
     refuse("probability_data_file", "\"\"", "must name a directory or a .map file");
   if (frame_id.empty())

@@ -6,6 +6,7 @@
 
 #include "map_builder/build/grid_fitting.h"
 #include "map_builder/geometry/grid_spec.h"
+#include "map_builder/loaders/load_cache.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/loaders/scene.h"
 
@@ -25,6 +26,7 @@ struct MapBuilderConfig
   /// map_model, model_pose and model_scale must keep their defaults. Files as given (unresolved).
   std::vector<SceneEntry> map_models;
   ModelLoadOptions model_options;  ///< `exclude_models` and `geometry_source`
+  LoadCacheSettings load_cache;    ///< `load_cache`, `load_cache_dir` and `load_cache_max_mb`
   /// The archive's model name (`scene_name`); empty means the first file's stem.
   std::string scene_name;
   std::string probability_data_file = "MapData/";

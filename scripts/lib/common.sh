@@ -14,7 +14,7 @@ MB_APT_PACKAGES=(
   librostest-dev python3-rostest python3-rosservice python3-rostopic python3-roslaunch rosbash
   python3-yaml python3-nav-msgs python3-geometry-msgs python3-visualization-msgs python3-std-msgs
   liboctomap-dev octomap-tools libfcl-dev libassimp-dev libcoin-dev libsdformat-dev liburdfdom-dev libtinyxml2-dev libeigen3-dev libgtest-dev
-  libgdal-dev libfreeimage-dev nlohmann-json3-dev
+  libgdal-dev libfreeimage-dev libxxhash-dev nlohmann-json3-dev
   pybind11-dev python3-dev python3-numpy python3-pytest clang-format
 )
 

@@ -8,13 +8,13 @@
 namespace map_builder::core
 {
 LoadedModel loadScene(const std::vector<SceneEntry>& entries, const ModelLoadOptions& options,
-                      const std::string& scene_name)
+                      const std::string& scene_name, const LoadCacheSettings& cache)
 {
   if (entries.empty())
     throw ModelLoadError("Cannot load the scene: map_models lists no file");
   if (entries.size() == 1)
   {
-    LoadedModel model = loadModel(entries[0].file, entries[0].placement, options);
+    LoadedModel model = loadModelCached(entries[0].file, entries[0].placement, options, cache);
     if (!scene_name.empty())
       model.name = scene_name;
     return model;
@@ -28,7 +28,7 @@ LoadedModel loadScene(const std::vector<SceneEntry>& entries, const ModelLoadOpt
     LoadedModel part;
     try
     {
-      part = loadModel(entries[e].file, entries[e].placement, options);
+      part = loadModelCached(entries[e].file, entries[e].placement, options, cache);
     }
     catch (const ModelLoadError& error)
     {

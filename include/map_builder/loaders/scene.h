@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "map_builder/loaders/load_cache.h"
 #include "map_builder/loaders/model_loader.h"
 
 namespace map_builder::core
@@ -15,9 +16,10 @@ struct SceneEntry
 };
 
 /**
- * Loads a composed scene: every entry through loadModel() with its own placement and the shared
- * `options` (exclude_models and geometry_source apply to the SDF entries), concatenated in order.
- * A single entry is exactly loadModel(entry.file, entry.placement, options).
+ * Loads a composed scene: every entry through loadModelCached() with its own placement, the shared
+ * `options` (exclude_models and geometry_source apply to the SDF entries) and `cache` (each entry
+ * is an entry of the load cache of its own), concatenated in order. A single entry is exactly
+ * loadModelCached(entry.file, entry.placement, options, cache).
  *
  * The result's `name` (the archive's model name) is `scene_name` when non-empty, else the first
  * entry's stem (modelNameFromPath()); `path` and `format` list the entries; `planes`,
@@ -28,6 +30,6 @@ struct SceneEntry
  *         `map_models[<index>]: ` (scenes of several entries only).
  */
 LoadedModel loadScene(const std::vector<SceneEntry>& entries, const ModelLoadOptions& options = ModelLoadOptions(),
-                      const std::string& scene_name = "");
+                      const std::string& scene_name = "", const LoadCacheSettings& cache = LoadCacheSettings::off());
 
 }  // namespace map_builder::core
