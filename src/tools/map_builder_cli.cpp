@@ -81,6 +81,10 @@ const char* const USAGE =
     "  --max-dense-cells N           larger grids are built tile by tile, without the dense grid\n"
     "                                (no .binvox, no --fill-interior; default 268435456)\n"
     "  --threads N                   voxeliser threads, 0 = one per core (default 0)\n"
+    "  --no-load-cache               read every file of the model, keep nothing (load_cache: false)\n"
+    "  --load-cache-dir DIR          the load cache's folder (default $XDG_CACHE_HOME/map_builder/load_cache,\n"
+    "                                else $ROS_HOME/map_builder/load_cache, else ~/.cache/map_builder/load_cache)\n"
+    "  --load-cache-max-mb N         the load cache's size; least recently used entries go first (default 1024)\n"
     "  --verbose                     list every load warning (by default they are counted)\n"
     "  --load-only                   only load the model: print its summary, load time and warnings\n"
     "                                (no --grid, no --out; exit 0 loaded, 1 refused)\n"
@@ -257,6 +261,13 @@ Options parseArguments(const std::vector<std::string>& args)
           std::uint64_t(parseInteger(option, "", values(1, "a number")[0], 1, std::numeric_limits<long long>::max()));
     else if (option == "--threads")
       options.config.threads = int(parseInteger(option, "", values(1, "a number")[0], 0, 4096));
+    else if (option == "--no-load-cache")
+      options.config.load_cache.enabled = false;
+    else if (option == "--load-cache-dir")
+      options.config.load_cache.directory = values(1, "a directory")[0];
+    else if (option == "--load-cache-max-mb")
+      options.config.load_cache.max_mb = std::uint64_t(
+          parseInteger(option, "", values(1, "a number")[0], 1, (long long)map_builder::core::MAX_LOAD_CACHE_MAX_MB));
     else if (option == "--quiet")
       options.quiet = true;
     else if (option == "--verbose")
@@ -387,7 +398,7 @@ int loadOnly(const Options& options)
   try
   {
     model = map_builder::core::loadScene(options.config.sceneEntries(), options.config.model_options,
-                                         options.config.scene_name);
+                                         options.config.scene_name, options.config.load_cache);
   }
   catch (const MapBuilderError& e)
   {
@@ -420,7 +431,8 @@ int run(const Options& options)
   map_builder::core::LoadedModel model;
   try
   {
-    model = map_builder::core::loadScene(config.sceneEntries(), config.model_options, config.scene_name);
+    model =
+        map_builder::core::loadScene(config.sceneEntries(), config.model_options, config.scene_name, config.load_cache);
   }
   catch (const MapBuilderError& e)
   {
