@@ -282,6 +282,10 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
   config.max_marker_cubes =
       std::uint64_t(readInteger(private_nh, "max_marker_cubes", (long long)config.max_marker_cubes, 1, 1LL << 40));
   config.threads = int(readInteger(private_nh, "threads", config.threads, 0, 1024));
+  read(private_nh, "load_cache", config.load_cache.enabled);
+  read(private_nh, "load_cache_dir", config.load_cache.directory);
+  config.load_cache.max_mb =
+      readInteger(private_nh, "load_cache_max_mb", config.load_cache.max_mb, 1, core::MAX_LOAD_CACHE_MAX_MB);
   readInitialGrid(private_nh, config);
   config.validate();
   return config;

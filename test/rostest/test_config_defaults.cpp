@@ -36,6 +36,10 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   EXPECT_EQ(loaded.max_marker_cubes, defaults.max_marker_cubes);
   EXPECT_EQ(loaded.threads, defaults.threads);
   EXPECT_EQ(loaded.has_initial_grid, defaults.has_initial_grid);
+  EXPECT_EQ(loaded.load_cache.enabled, defaults.load_cache.enabled);
+  EXPECT_TRUE(loaded.load_cache.enabled);
+  EXPECT_EQ(loaded.load_cache.directory, defaults.load_cache.directory);
+  EXPECT_EQ(loaded.load_cache.max_mb, defaults.load_cache.max_mb);
 
   // Every parameter of doc/contract.md section 7 but the optional initial_grid is listed in the file.
   const std::set<std::string> known = { "map_model",
@@ -56,7 +60,10 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
                                         "max_dense_cells",
                                         "publish_markers",
                                         "max_marker_cubes",
-                                        "threads" };
+                                        "threads",
+                                        "load_cache",
+                                        "load_cache_dir",
+                                        "load_cache_max_mb" };
   for (const std::string& name : known)
     EXPECT_TRUE(pnh.hasParam(name)) << name << " is missing from config/map_builder.yaml";
   std::vector<std::string> all;
@@ -105,6 +112,23 @@ TEST(MapBuilderConfigFile, InvalidParametersAreNamed)
     EXPECT_NE(std::string(e.what()).find("max_marker_cubes"), std::string::npos) << e.what();
   }
   nh.deleteParam("max_marker_cubes");
+  nh.setParam("load_cache_max_mb", 0);
+  try
+  {
+    map_builder::loadConfig(nh);
+    FAIL() << "load_cache_max_mb = 0 was accepted";
+  }
+  catch (const map_builder::core::ParameterError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("~load_cache_max_mb"), std::string::npos) << e.what();
+  }
+  nh.deleteParam("load_cache_max_mb");
+  nh.setParam("load_cache", "off");  // a string, not a bool
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+  nh.deleteParam("load_cache");
+  nh.setParam("load_cache_dir", 3);
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+  nh.deleteParam("load_cache_dir");
   nh.setParam("exclude_models", "robot");  // a string, not a list
   EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
   nh.deleteParam("exclude_models");
