@@ -17,6 +17,7 @@ the same model and grid (doc/contract.md section 9).
 from typing import Iterable, Optional, Sequence, Tuple, Union
 
 from ._core import (  # noqa: F401  (the module's public names)
+    DEFAULT_LOAD_CACHE_MAX_MB,
     DEFAULT_MAX_CELLS,
     DEFAULT_MAX_DENSE_CELLS,
     Archive,
@@ -30,6 +31,7 @@ from ._core import (  # noqa: F401  (the module's public names)
     OccupiedCubes,
     ParameterError,
     check_fit_request,
+    default_load_cache_dir,
     read_archive,
     sanitize_model_name,
     write_archive,
@@ -38,9 +40,9 @@ from . import _core
 
 __all__ = [
     "load", "build", "GridSpec", "Model", "Maps", "OccupiedCubes", "Archive", "read_archive", "write_archive",
-    "check_fit_request", "sanitize_model_name",
+    "check_fit_request", "sanitize_model_name", "default_load_cache_dir",
     "Error", "ModelLoadError", "GridSpecError", "ParameterError", "ArchiveError",
-    "DEFAULT_MAX_CELLS", "DEFAULT_MAX_DENSE_CELLS",
+    "DEFAULT_MAX_CELLS", "DEFAULT_MAX_DENSE_CELLS", "DEFAULT_LOAD_CACHE_MAX_MB",
 ]
 
 Pose = Sequence[float]
@@ -59,12 +61,15 @@ def _entry(entry: SceneEntry):
 
 def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = (0, 0, 0, 0, 0, 0), scale: float = 1.0, *,
          exclude_models: Iterable[str] = (), geometry_source: str = "collision", strict_world: bool = False,
-         scene_name: str = "") -> Model:
+         scene_name: str = "", load_cache: bool = True, load_cache_dir: str = "",
+         load_cache_max_mb: int = DEFAULT_LOAD_CACHE_MAX_MB) -> Model:
     """Loads a model file as map_model (with pose and scale), or a composed scene as map_models.
 
     ``model`` is a file name or a list of entries ``file``, ``(file, pose)`` or ``(file, pose, scale)``.
     The options are the node's parameters of the same name. Load warnings are in ``Model.warnings``.
-    Raises ModelLoadError with the core's message.
+    With ``load_cache`` (the default, as for the node and the CLI) a model whose files are all
+    unchanged comes from the load cache in ``load_cache_dir`` (empty: ``default_load_cache_dir()``);
+    ``Model.timing_summary()`` says whether it did. Raises ModelLoadError with the core's message.
     """
     if isinstance(model, (str, bytes)) or hasattr(model, "__fspath__"):
         entries = [(str(model), tuple(float(v) for v in pose), float(scale))]
@@ -72,7 +77,8 @@ def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = (0, 0, 0, 0, 0, 0
             raise ParameterError(f"model_pose: {len(entries[0][1])} values, expected 6 (x y z roll pitch yaw)")
     else:
         entries = [_entry(e) for e in model]
-    return _core._load(entries, list(exclude_models), geometry_source, bool(strict_world), scene_name)
+    return _core._load(entries, list(exclude_models), geometry_source, bool(strict_world), scene_name,
+                       bool(load_cache), str(load_cache_dir), int(load_cache_max_mb))
 
 
 def build(model: Model, spec: GridSpec, *, fill_interior: bool = False, ground_clearance: float = 0.0,

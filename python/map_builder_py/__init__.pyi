@@ -4,6 +4,7 @@ import numpy as np
 import numpy.typing as npt
 
 DEFAULT_MAX_CELLS: int
+DEFAULT_LOAD_CACHE_MAX_MB: int
 DEFAULT_MAX_DENSE_CELLS: int
 
 class Error(RuntimeError): ...
@@ -106,7 +107,9 @@ SceneEntry = Union[str, Tuple[str, Pose], Tuple[str, Pose, float]]
 
 def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = ..., scale: float = ..., *,
          exclude_models: Iterable[str] = ..., geometry_source: str = ..., strict_world: bool = ...,
-         scene_name: str = ...) -> Model: ...
+         scene_name: str = ..., load_cache: bool = ..., load_cache_dir: str = ...,
+         load_cache_max_mb: int = ...) -> Model: ...
+def default_load_cache_dir() -> str: ...
 def build(model: Model, spec: GridSpec, *, fill_interior: bool = ..., ground_clearance: float = ...,
           projection_max_height: float = ..., threads: int = ..., max_cells: int = ...,
           max_dense_cells: int = ...) -> Maps: ...

@@ -21,6 +21,7 @@
 #include "map_builder/build/map_building.h"
 #include "map_builder/io/map_files.h"
 #include "map_builder/io/probability_archive.h"
+#include "map_builder/loaders/load_cache.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/loaders/scene.h"
 #include "map_builder/octomap/occupied_cubes.h"
@@ -53,8 +54,10 @@ mb::ModelPlacement placementOf(const std::array<double, 6>& pose, double scale)
 
 /// A model file, or a composed scene of (file, pose, scale) entries, loaded as the CLI loads it.
 ModelPtr load(const std::vector<mb::SceneEntry>& entries, const std::vector<std::string>& exclude_models,
-              const std::string& geometry_source, bool strict_world, const std::string& scene_name)
+              const std::string& geometry_source, bool strict_world, const std::string& scene_name,
+              const mb::LoadCacheSettings& cache)
 {
+  cache.validate();
   mb::ModelLoadOptions options;
   options.exclude_models = exclude_models;
   options.geometry_source = mb::parseGeometrySource(geometry_source);
@@ -63,7 +66,7 @@ ModelPtr load(const std::vector<mb::SceneEntry>& entries, const std::vector<std:
   for (mb::SceneEntry& entry : resolved)
     entry.file = mb::resolveModelFileName(entry.file);
   py::gil_scoped_release release;
-  auto model = std::make_shared<mb::LoadedModel>(mb::loadScene(resolved, options, scene_name));
+  auto model = std::make_shared<mb::LoadedModel>(mb::loadScene(resolved, options, scene_name, cache));
   mb::releaseFreedMemory();
   return model;
 }
@@ -310,15 +313,23 @@ PYBIND11_MODULE(_core, m)
       "_load",
       [](const std::vector<std::tuple<std::string, std::array<double, 6>, double>>& entries,
          const std::vector<std::string>& exclude_models, const std::string& geometry_source, bool strict_world,
-         const std::string& scene_name)
+         const std::string& scene_name, bool load_cache, const std::string& load_cache_dir,
+         std::int64_t load_cache_max_mb)
       {
         std::vector<mb::SceneEntry> scene;
         for (const auto& [file, pose, scale] : entries)
           scene.push_back({ file, placementOf(pose, scale) });
-        return load(scene, exclude_models, geometry_source, strict_world, scene_name);
+        mb::LoadCacheSettings cache;
+        cache.enabled = load_cache;
+        cache.directory = load_cache_dir;
+        cache.max_mb = load_cache_max_mb;
+        return load(scene, exclude_models, geometry_source, strict_world, scene_name, cache);
       },
       py::arg("entries"), py::arg("exclude_models"), py::arg("geometry_source"), py::arg("strict_world"),
-      py::arg("scene_name"));
+      py::arg("scene_name"), py::arg("load_cache"), py::arg("load_cache_dir"), py::arg("load_cache_max_mb"));
+  m.def(
+      "default_load_cache_dir", &mb::defaultLoadCacheDirectory,
+      "The load cache's folder when load_cache_dir is empty (\"\" when XDG_CACHE_HOME, ROS_HOME and HOME are unset).");
 
   py::class_<PyMaps, std::shared_ptr<PyMaps>>(m, "Maps", "Every map of one grid, as set_grid publishes them.")
       .def_property_readonly("spec", [](const PyMaps& p) { return p.maps.gridSpec(); })
@@ -399,6 +410,7 @@ PYBIND11_MODULE(_core, m)
 
   m.attr("DEFAULT_MAX_CELLS") = mb::DEFAULT_MAX_CELLS;
   m.attr("DEFAULT_MAX_DENSE_CELLS") = mb::DEFAULT_MAX_DENSE_CELLS;
+  m.attr("DEFAULT_LOAD_CACHE_MAX_MB") = mb::DEFAULT_LOAD_CACHE_MAX_MB;
 
   py::class_<mb::ProbabilityArchive, std::shared_ptr<mb::ProbabilityArchive>>(
       m, "Archive", "One .map probability archive (doc/contract.md section 5).")

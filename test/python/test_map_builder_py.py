@@ -35,6 +35,18 @@ def unit_cube(path):
 CUBE_GRID = mb.GridSpec(-0.125, -0.125, -0.125, 0.25, 5, 5, 5, 0)
 
 
+@pytest.fixture(scope="module", autouse=True)
+def private_cache_home(tmp_path_factory):
+    """mb.load() goes through the load cache: into a folder of this test run, never the user's ~/.cache."""
+    previous = os.environ.get("XDG_CACHE_HOME")
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("cache_home"))
+    yield
+    if previous is None:
+        del os.environ["XDG_CACHE_HOME"]
+    else:
+        os.environ["XDG_CACHE_HOME"] = previous
+
+
 @pytest.fixture(scope="module")
 def sample():
     return mb.load(str(SAMPLE))
@@ -204,6 +216,25 @@ def test_errors_carry_the_core_messages(sample, tmp_path):
         mb.load(str(SAMPLE), geometry_source="both")
     with pytest.raises(mb.Error, match="basename"):
         mb.build(sample, CUBE_GRID).write(str(tmp_path), "a/b")
+
+
+def test_load_cache_keywords(tmp_path):
+    cube = unit_cube(tmp_path / "cube.obj")
+    folder = tmp_path / "cache"
+    first = mb.load(cube, load_cache_dir=str(folder))
+    assert "cache" in first.timing_summary() and "miss: no entry; stored" in first.timing_summary()
+    again = mb.load(cube, load_cache_dir=str(folder))
+    assert "hit: 1 file unchanged" in again.timing_summary()
+    assert (again.triangle_count, again.bounds, again.warnings, again.format) == \
+        (first.triangle_count, first.bounds, first.warnings, first.format)
+    assert "cache" not in mb.load(cube, load_cache=False).timing_summary()
+    # Without a folder of its own the cache lives below XDG_CACHE_HOME (this test run's).
+    assert mb.default_load_cache_dir() == os.environ["XDG_CACHE_HOME"] + "/map_builder/load_cache"
+    pathlib.Path(cube).write_text(pathlib.Path(cube).read_text().replace("v 1 1 1", "v 1 1 2"))
+    edited = mb.load(cube, load_cache_dir=str(folder))
+    assert "changed" in edited.timing_summary() and edited.bounds[1][2] == 2.0
+    with pytest.raises(mb.ParameterError, match="load_cache_max_mb"):
+        mb.load(cube, load_cache_max_mb=0)
 
 
 def test_archive_round_trip_and_refusals(tmp_path):

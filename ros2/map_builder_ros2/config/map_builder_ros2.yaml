@@ -53,6 +53,14 @@ map_builder_ros2:
     max_marker_cubes: 500000
     # Worker threads for voxelisation; 0 means one per core.
     threads: 0
+    # Keep loaded models in the load cache and load a world again from it while every file it read
+    # is unchanged (doc/costs.md, "The load cache"); false reads every file on every start.
+    load_cache: true
+    # The cache's folder; empty: $XDG_CACHE_HOME/map_builder/load_cache, else
+    # $ROS_HOME/map_builder/load_cache, else ~/.cache/map_builder/load_cache.
+    load_cache_dir: ""
+    # The cache's size in MiB; beyond it the least recently used entries are removed.
+    load_cache_max_mb: 1024
     # Build this grid right after start-up (same fields as set_grid). Unset by default, e.g.:
     # initial_grid: {origin_x: -0.1, origin_y: -0.1, origin_z: 0.02, grid_size: 0.05,
     #                grid_number_x: 164, grid_number_y: 124, grid_number_z_hi: 24, grid_number_z_lo: 3}

@@ -139,7 +139,8 @@ class MapBuilderNode(Node):
         try:
             model = mb.load(self.scene, exclude_models=config.exclude_models,
                             geometry_source=config.geometry_source, strict_world=config.strict_world,
-                            scene_name=config.scene_name)
+                            scene_name=config.scene_name, load_cache=config.load_cache,
+                            load_cache_dir=config.load_cache_dir, load_cache_max_mb=config.load_cache_max_mb)
             log.info("loaded " + model.summary())
             log.info(model.timing_summary())
             for warning in model.warnings:

@@ -61,6 +61,9 @@ class Config:
     publish_markers: bool = True
     max_marker_cubes: int = 500000
     threads: int = 0
+    load_cache: bool = True
+    load_cache_dir: str = ""
+    load_cache_max_mb: int = mb.DEFAULT_LOAD_CACHE_MAX_MB
     # None, a GridSpec, or a dict of Model.fit's keyword arguments ({"grid_size": g, "margin": m, ...}).
     initial_grid: Any = None
 
@@ -73,7 +76,9 @@ PARAMETERS = (
     ("frame_id", "string"), ("fill_interior", "bool"), ("ground_clearance", "double"),
     ("projection_max_height", "double"), ("max_cells", "count"), ("max_dense_cells", "count"),
     ("publish_markers", "bool"), ("max_marker_cubes", "count"), ("threads", "threads"),
+    ("load_cache", "bool"), ("load_cache_dir", "string"), ("load_cache_max_mb", "cache_size"),
 )
+LOAD_CACHE_MAX_MB_LIMIT = 1 << 20  # the core's MAX_LOAD_CACHE_MAX_MB
 NAMES = tuple(name for name, _ in PARAMETERS) + ("initial_grid",)
 
 
@@ -298,6 +303,8 @@ def declare_and_read(node) -> Config:
             value = read_integer(name, value, 1, INT_LIMIT)
         elif kind == "threads":
             value = read_integer(name, value, 0, 1024)
+        elif kind == "cache_size":
+            value = read_integer(name, value, 1, LOAD_CACHE_MAX_MB_LIMIT)
         elif kind == "pose":
             value = read_pose(name, value)
         elif kind == "string_list":
