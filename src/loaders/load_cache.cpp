@@ -44,11 +44,16 @@ constexpr std::chrono::hours STALE_TEMPORARY_AGE{ 1 };
 constexpr std::uint64_t MIB = std::uint64_t(1) << 20;
 
 /// The environment variables the loaders' lookups read (gazebo_paths.cpp, fuel_cache.cpp, ros_packages.cpp).
-const char* const KEY_VARIABLES[] = { "HOME",          "GAZEBO_MODEL_PATH",  "GAZEBO_RESOURCE_PATH", "SDF_PATH",
-                                      "ROS_PACKAGE_PATH", "GZ_FUEL_CACHE_PATH", "IGN_FUEL_CACHE_PATH" };
+const char* const KEY_VARIABLES[] = { "HOME",
+                                      "GAZEBO_MODEL_PATH",
+                                      "GAZEBO_RESOURCE_PATH",
+                                      "SDF_PATH",
+                                      "ROS_PACKAGE_PATH",
+                                      "GZ_FUEL_CACHE_PATH",
+                                      "IGN_FUEL_CACHE_PATH" };
 
 /// The libraries whose parsing decides a loaded model, besides map_builder's own (matched by file name).
-const char* const PARSER_LIBRARIES[] = { "libsdformat", "libassimp",      "libCoin",    "libgdal",
+const char* const PARSER_LIBRARIES[] = { "libsdformat",  "libassimp",        "libCoin",    "libgdal",
                                          "libfreeimage", "liburdfdom_model", "libtinyxml", "libignition-math" };
 
 std::string hex(const unsigned char* bytes, std::size_t size)
@@ -384,7 +389,7 @@ LoadedModel loadModelCached(const std::string& path, const ModelPlacement& place
     addCacheStage(model, 0.0, "off: no folder for it (XDG_CACHE_HOME, ROS_HOME and HOME are unset)");
     return model;
   }
-  const std::uint64_t max_bytes = std::min(cache.max_mb, MAX_LOAD_CACHE_MAX_MB) * MIB;
+  const std::uint64_t max_bytes = std::uint64_t(std::clamp(cache.max_mb, std::int64_t(1), MAX_LOAD_CACHE_MAX_MB)) * MIB;
   const std::string key = cacheKey(path, placement, options);
   const std::string entry = (fs::path(dir) / (hex(detail::hashBytes(key.data(), key.size())) + ENTRY_SUFFIX)).string();
 

@@ -90,7 +90,9 @@ GazeboFolders getFolders(ByteReader& in)
 
 std::string describeDigest(const FileDigest& digest)
 {
-  return digest.kind == FileDigest::Kind::MISSING ? "missing" : digest.kind == FileDigest::Kind::FILE ? "a file" : "no file";
+  return digest.kind == FileDigest::Kind::MISSING ? "missing"
+         : digest.kind == FileDigest::Kind::FILE  ? "a file"
+                                                  : "no file";
 }
 }  // namespace
 
@@ -165,7 +167,8 @@ std::string manifestOf(const LoadInputs& inputs, const std::string& stand_in_dir
       ++index;
     if (index == manifest.folders.size())
       manifest.folders.push_back(*resolution.folders);
-    manifest.resolutions.push_back({ index, resolution.uri, resolution.file_dir, resolution.found, resolution.searched });
+    manifest.resolutions.push_back(
+        { index, resolution.uri, resolution.file_dir, resolution.found, resolution.searched });
   }
   return "";
 }

@@ -266,8 +266,8 @@ Options parseArguments(const std::vector<std::string>& args)
     else if (option == "--load-cache-dir")
       options.config.load_cache.directory = values(1, "a directory")[0];
     else if (option == "--load-cache-max-mb")
-      options.config.load_cache.max_mb = std::uint64_t(
-          parseInteger(option, "", values(1, "a number")[0], 1, (long long)map_builder::core::MAX_LOAD_CACHE_MAX_MB));
+      options.config.load_cache.max_mb =
+          parseInteger(option, "", values(1, "a number")[0], 1, map_builder::core::MAX_LOAD_CACHE_MAX_MB);
     else if (option == "--quiet")
       options.quiet = true;
     else if (option == "--verbose")

@@ -13,9 +13,9 @@
 namespace map_builder::core
 {
 /// The default of `load_cache_max_mb`.
-constexpr std::uint64_t DEFAULT_LOAD_CACHE_MAX_MB = 1024;
+constexpr std::int64_t DEFAULT_LOAD_CACHE_MAX_MB = 1024;
 /// The largest `load_cache_max_mb` accepted (1 TiB).
-constexpr std::uint64_t MAX_LOAD_CACHE_MAX_MB = std::uint64_t(1) << 20;
+constexpr std::int64_t MAX_LOAD_CACHE_MAX_MB = std::int64_t(1) << 20;
 
 /// The parameters `load_cache`, `load_cache_dir` and `load_cache_max_mb` (doc/contract.md section 7).
 struct LoadCacheSettings
@@ -24,7 +24,7 @@ struct LoadCacheSettings
   /// The folder of the entries; "" is defaultLoadCacheDirectory().
   std::string directory;
   /// Entries beyond this many MiB together are evicted, least recently used first.
-  std::uint64_t max_mb = DEFAULT_LOAD_CACHE_MAX_MB;
+  std::int64_t max_mb = DEFAULT_LOAD_CACHE_MAX_MB;  ///< signed, so that a negative value is refused, not wrapped
 
   /// No cache: every load reads its files (what the tests and the benchmark's first loads use).
   static LoadCacheSettings off();

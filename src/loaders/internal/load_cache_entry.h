@@ -83,8 +83,7 @@ std::string manifestOf(const LoadInputs& inputs, const std::string& stand_in_dir
  * every one holds. `stand_in_dir` is this process's standInModelDir(). `files_checked` counts the
  * files digested.
  */
-std::string firstChange(const LoadCacheManifest& manifest, const std::string& stand_in_dir,
-                        std::size_t& files_checked);
+std::string firstChange(const LoadCacheManifest& manifest, const std::string& stand_in_dir, std::size_t& files_checked);
 
 /// `text` with every `from` replaced by `to` (the stand-in folder of another process by this one's).
 std::string replaceAll(std::string text, const std::string& from, const std::string& to);
