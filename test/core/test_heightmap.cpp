@@ -22,6 +22,7 @@
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/voxel/voxelizer.h"
+#include "png_test_image.h"
 #include "test_helpers.h"
 
 namespace map_builder::core
@@ -31,62 +32,11 @@ namespace
 namespace fs = std::filesystem;
 using detail::HeightmapGrid;
 using detail::HeightmapParams;
+using test::writeGrey8;
+using test::writePng;
 const double PI = 3.14159265358979323846;
 
 // ------------------------------------------------------------------------- fixture writers
-
-void appendBigEndian(std::string& out, std::uint32_t value, int bytes)
-{
-  for (int b = bytes - 1; b >= 0; --b)
-    out += char((value >> (8 * b)) & 0xff);
-}
-
-std::string pngChunk(const std::string& type, const std::string& data)
-{
-  std::string chunk;
-  appendBigEndian(chunk, std::uint32_t(data.size()), 4);
-  const std::string body = type + data;
-  chunk += body;
-  appendBigEndian(chunk, std::uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(body.data()), uInt(body.size()))), 4);
-  return chunk;
-}
-
-/**
- * A PNG (no gamma chunk, filter 0 on every row) of `width` x `height` pixels: colour type 0 (grey)
- * or 2 (RGB), `depth` 8 or 16 bits; `samples` are the channel values, rows top first.
- */
-void writePng(const std::string& path, int width, int height, int depth, int color_type,
-              const std::vector<std::uint32_t>& samples)
-{
-  const int channels = color_type == 2 ? 3 : 1;
-  ASSERT_EQ(samples.size(), std::size_t(width * height * channels));
-  std::string raw;
-  for (int row = 0; row < height; ++row)
-  {
-    raw += char(0);
-    for (int s = 0; s < width * channels; ++s)
-      appendBigEndian(raw, samples[std::size_t(row * width * channels + s)], depth / 8);
-  }
-  uLongf packed_size = compressBound(uLong(raw.size()));
-  std::string packed(packed_size, '\0');
-  ASSERT_EQ(compress(reinterpret_cast<Bytef*>(&packed[0]), &packed_size, reinterpret_cast<const Bytef*>(raw.data()),
-                     uLong(raw.size())),
-            Z_OK);
-  packed.resize(packed_size);
-  std::string header;
-  appendBigEndian(header, std::uint32_t(width), 4);
-  appendBigEndian(header, std::uint32_t(height), 4);
-  header += char(depth);
-  header += char(color_type);
-  header += std::string(3, '\0');  // deflate, adaptive filtering, no interlace
-  std::ofstream(path, std::ios::binary) << std::string("\x89PNG\r\n\x1a\n", 8) << pngChunk("IHDR", header)
-                                        << pngChunk("IDAT", packed) << pngChunk("IEND", "");
-}
-
-void writeGrey8(const std::string& path, int side, const std::vector<std::uint32_t>& values)
-{
-  writePng(path, side, side, 8, 0, values);
-}
 
 /// A grey JPEG of one value written by FreeImage at its best quality.
 void writeUniformJpeg(const std::string& path, int side, int value)
