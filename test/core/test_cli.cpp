@@ -277,6 +277,8 @@ TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
     { with(boxArgs(), { "--model-pose", "0", "0", "0", "0", "pi", "0" }), 2, { "pitch", "pi" } },
     { with(boxArgs(), { "--max-cells", "71" }), 2, { "max_cells", "71" } },
     { with(boxArgs(), { "--max-dense-cells", "0" }), 2, { "--max-dense-cells", "0" } },
+    { with(boxArgs(), { "--load-cache-max-mb", "0" }), 2, { "--load-cache-max-mb", "0" } },
+    { with(boxArgs(), { "--load-cache-dir" }), 2, { "--load-cache-dir", "a directory" } },
     { with(boxArgs(), { "--max-dense-cells", "47", "--fill-interior" }),
       2,
       { "max_dense_cells = 47", "fill_interior" } },
@@ -377,8 +379,11 @@ TEST_F(Cli, SdformatFaultsGazeboToleratesAreCountedListedOrRefused)
   const std::string world = std::string(MAP_BUILDER_SOURCE_DIR) + "/test/data/sdf/tolerance/invalid_inertia.world";
   // Grid: x cells [-0.27 + 0.5 i, ...] (i = 0..4 overlap [0, 2]), y cells [1.03 + 0.5 j, ...]
   // (j = 0..2 overlap [1.5, 2.5]), one z layer [0.01, 0.51] holding the top face: 15 of 24 cells.
-  const std::vector<std::string> grid = { "--model", world, "--grid", "-0.27", "1.03",  "0.01",           "0.5",
-                                          "6",       "4",   "1",      "0",     "--out", dir_ + "/inertia" };
+  // Without the load cache, so that the --load-only below reads the world and shows its stages.
+  const std::vector<std::string> grid = {
+    "--model", world, "--grid", "-0.27",           "1.03",           "0.01", "0.5", "6", "4",
+    "1",       "0",   "--out",  dir_ + "/inertia", "--no-load-cache"
+  };
   const CliRun built = run(grid);
   ASSERT_EQ(built.status, 0) << built.err;
   EXPECT_NE(built.out.find("2D 15 of 24 cells"), std::string::npos) << built.out;
@@ -404,6 +409,38 @@ TEST_F(Cli, SdformatFaultsGazeboToleratesAreCountedListedOrRefused)
   const CliRun misused = run({ "--load-only", "--model", world, "--out", dir_ + "/x" });
   EXPECT_EQ(misused.status, 2) << misused.err;
   EXPECT_NE(misused.err.find("--load-only"), std::string::npos) << misused.err;
+}
+
+TEST_F(Cli, LoadsThroughTheLoadCacheUnlessTurnedOff)
+{
+  const std::string cache = dir_ + "/cache";
+  const std::vector<std::string> load = { "--load-only", "--model", model_, "--load-cache-dir", cache };
+  const CliRun first = run(load);
+  ASSERT_EQ(first.status, 0) << first.err;
+  EXPECT_NE(first.out.find("parse "), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find(", cache "), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("(miss: no entry; stored "), std::string::npos) << first.out;
+  const CliRun second = run(load);
+  ASSERT_EQ(second.status, 0) << second.err;
+  EXPECT_NE(second.out.find(": cache "), std::string::npos) << second.out;
+  EXPECT_NE(second.out.find("(hit: 1 file unchanged)"), std::string::npos) << second.out;
+  EXPECT_EQ(second.out.substr(0, second.out.find('\n')), first.out.substr(0, first.out.find('\n')));
+
+  // A build reads the model from the cache too, and its maps are those of an uncached load.
+  const CliRun cached_build = run(boxArgs({ "--load-cache-dir", cache }));
+  ASSERT_EQ(cached_build.status, 0) << cached_build.err;
+  EXPECT_NE(cached_build.out.find("(hit: "), std::string::npos) << cached_build.out;
+  const std::string cached_pgm = readBytes(dir_ + "/maps/box.pgm");
+  const CliRun uncached_build = run(boxArgs({ "--no-load-cache" }));
+  ASSERT_EQ(uncached_build.status, 0) << uncached_build.err;
+  EXPECT_EQ(uncached_build.out.find("cache "), std::string::npos) << uncached_build.out;
+  EXPECT_EQ(readBytes(dir_ + "/maps/box.pgm"), cached_pgm);
+
+  // Off: nothing looked up, nothing kept, no folder made.
+  const CliRun off = run({ "--load-only", "--model", model_, "--no-load-cache", "--load-cache-dir", dir_ + "/unused" });
+  ASSERT_EQ(off.status, 0) << off.err;
+  EXPECT_EQ(off.out.find("cache "), std::string::npos) << off.out;
+  EXPECT_FALSE(fs::exists(dir_ + "/unused"));
 }
 
 }  // namespace
