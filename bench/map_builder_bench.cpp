@@ -1,9 +1,9 @@
 // map_builder_bench: times the FCL reference and the fast voxeliser, the 2D projection, the OctoMap
 // build, the message serialisation and the whole set_grid path on real models, checks the fast
-// voxeliser against the reference, and compares every figure with the performance targets
-// (doc/benchmark.md). No roscore needed. The cases live in cases.cpp; the measurement in
-// measurement.cpp (timing.h, reference_check.cpp, memory_peaks.cpp in child processes, build_paths.cpp);
-// the report in text_report.cpp, targets.cpp, json_report.cpp and case_export.cpp.
+// voxeliser against the reference, times loading real worlds with and without the load cache, and
+// compares every figure with the performance targets (doc/benchmark.md). No roscore needed. The cases live in
+// cases.cpp; the measurement in measurement.cpp (timing.h, reference_check.cpp, memory_peaks.cpp in child processes,
+// build_paths.cpp, load_timing.cpp); the report in text_report.cpp, targets.cpp, json_report.cpp and case_export.cpp.
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +18,7 @@
 #include "case_export.h"
 #include "cases.h"
 #include "json_report.h"
+#include "load_timing.h"
 #include "map_builder/build/map_building.h"
 #include "map_builder/voxel/voxelizer.h"
 #include "measurement.h"
@@ -56,6 +57,9 @@ const char* const USAGE =
     "  --json FILE         also write every figure as JSON\n"
     "  --export-mesh DIR   write each case's triangles (<case>.ply), grid (<case>.json), fast\n"
     "                      occupancy (<case>.occ, one byte per cell) and cases.json into DIR\n"
+    "  --load-world FILE [PATH]  also time loading a real world (repeatable): without the load cache,\n"
+    "                      into an empty one and from it; PATH is its GAZEBO_MODEL_PATH\n"
+    "  --loads-only        time only the --load-world loads (no voxelisation cases)\n"
     "  --check             exit 1 when a measured target fails or the voxelisers disagree\n"
     "  --help              this text\n";
 
@@ -65,6 +69,8 @@ struct Settings
   MeasureSettings measure;
   std::string json_path;
   std::string export_dir;
+  std::vector<WorldToLoad> worlds;
+  bool loads_only = false;
   bool runs_given = false;
   bool check = false;
 };
@@ -192,6 +198,23 @@ int main(int argc, char** argv)
     {
       settings.measure.fast_only = true;
     }
+    else if (arg == "--load-world")
+    {
+      WorldToLoad world;
+      if (!value(world.file))
+      {
+        return usageError("--load-world needs a world file");
+      }
+      if (n + 1 < args.size() && args[n + 1].rfind("--", 0) != 0)
+      {
+        world.gazebo_model_path = args[++n];
+      }
+      settings.worlds.push_back(world);
+    }
+    else if (arg == "--loads-only")
+    {
+      settings.loads_only = true;
+    }
     else if (arg == "--check")
     {
       settings.check = true;
@@ -213,7 +236,7 @@ int main(int argc, char** argv)
   measure.resolved_threads =
       measure.threads > 0 ? measure.threads : std::max(1, int(std::thread::hardware_concurrency()));
   settings.cases.repo = findRepo(repo_given);
-  if (!isRepo(settings.cases.repo) && settings.cases.models.empty())
+  if (!isRepo(settings.cases.repo) && settings.cases.models.empty() && !settings.loads_only)
   {
     return usageError("no map_builder checkout at '" + settings.cases.repo + "' (" + SAMPLE_WORLD +
                       " missing): pass --repo DIR or set MAP_BUILDER_REPO");
@@ -231,7 +254,7 @@ int main(int argc, char** argv)
   std::vector<CaseResult> results;
   std::vector<std::string> manifest;
   bool failed = false;
-  for (const Case& c : selectCases(settings.cases))
+  for (const Case& c : settings.loads_only ? std::vector<Case>() : selectCases(settings.cases))
   {
     CaseResult r;
     r.c = c;
@@ -269,13 +292,25 @@ int main(int argc, char** argv)
     results.push_back(r);
   }
 
+  std::vector<WorldLoad> loads;
+  for (const WorldToLoad& world : settings.worlds)
+  {
+    loads.push_back(measureWorldLoad(world, measure.runs));
+  }
+
   printPreamble(std::cout, results, measure.resolved_threads, measure.runs);
-  printTables(std::cout, results, measure.resolved_threads, measure.fast_only);
+  if (!settings.loads_only)
+  {
+    printTables(std::cout, results, measure.resolved_threads, measure.fast_only);
+  }
+  printWorldLoads(std::cout, loads);
 
   std::vector<TargetLine> targets;
   if (!measure.fast_only)
   {
-    targets = evaluateTargets(results);
+    targets = settings.loads_only ? std::vector<TargetLine>() : evaluateTargets(results);
+    const std::vector<TargetLine> load_targets = worldLoadTargets(loads);
+    targets.insert(targets.end(), load_targets.begin(), load_targets.end());
     printTargets(std::cout, targets);
     for (const TargetLine& t : targets)
     {

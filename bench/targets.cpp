@@ -330,4 +330,21 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
   return lines;
 }
 
+std::vector<TargetLine> worldLoadTargets(const std::vector<WorldLoad>& loads)
+{
+  std::vector<TargetLine> lines;
+  for (const WorldLoad& load : loads)
+  {
+    TargetLine line;
+    line.name = "cached load of " + load.world.file + " within " + formatSeconds(CACHED_LOAD_TARGET_S);
+    line.status = load.passes() ? "PASS" : "FAIL";
+    line.detail = !load.error.empty() ? load.error
+                                      : "cached " + formatTiming(load.cached) + " (" + load.cached_outcome +
+                                            "), first " + formatTiming(load.first) +
+                                            (load.same_model ? ", the same model" : ", ANOTHER MODEL than uncached");
+    lines.push_back(line);
+  }
+  return lines;
+}
+
 }  // namespace map_builder::bench

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "load_timing.h"
 #include "measurement.h"
 
 namespace map_builder::bench
@@ -37,5 +38,9 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results);
 /// The measured case of `source` (HOUSE_SOURCE, TERRAIN_SOURCE, a file) at cell size `cell` whose
 /// set_grid path was timed, as the targets compare against it; null when there is none.
 const CaseResult* findSource(const std::vector<CaseResult>& results, const char* source, double cell);
+
+/// One line per world of `--load-world`: loaded again through the load cache within CACHED_LOAD_TARGET_S,
+/// with the uncached load's model.
+std::vector<TargetLine> worldLoadTargets(const std::vector<WorldLoad>& loads);
 
 }  // namespace map_builder::bench

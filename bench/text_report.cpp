@@ -253,6 +253,30 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
                      "payloads; then the sizes of the grid and the messages)");
 }
 
+void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads)
+{
+  if (loads.empty())
+    return;
+  Table table({ "world", "triangles", "warnings", "first (no cache)", "first into the cache", "cached",
+                "cached / first", "files checked" });
+  for (const WorldLoad& load : loads)
+  {
+    if (!load.error.empty())
+    {
+      table.add({ load.world.file, "not measured: " + load.error });
+      continue;
+    }
+    table.add({ load.world.file, formatCount(double(load.triangles)), std::to_string(load.warnings),
+                formatTiming(load.first), formatTiming(load.stored), formatTiming(load.cached),
+                formatRatio(load.cached.median() / load.first.median()), std::to_string(load.files) });
+  }
+  table.print(out, "Loading real worlds (loadModel() as the node loads them; cached: the load cache's hits, target " +
+                       formatSeconds(CACHED_LOAD_TARGET_S) + ")");
+  for (const WorldLoad& load : loads)
+    if (!load.world.gazebo_model_path.empty())
+      out << "  " << load.world.file << ": GAZEBO_MODEL_PATH=" << load.world.gazebo_model_path << "\n";
+}
+
 void printTargets(std::ostream& out, const std::vector<TargetLine>& targets)
 {
   out << "\nTargets\n";

@@ -5,6 +5,7 @@
 #include <ostream>
 #include <vector>
 
+#include "load_timing.h"
 #include "measurement.h"
 #include "targets.h"
 
@@ -15,6 +16,9 @@ void printPreamble(std::ostream& out, const std::vector<CaseResult>& results, in
 
 /// The voxelisation, stage, set_grid path and memory tables of the measured cases.
 void printTables(std::ostream& out, const std::vector<CaseResult>& results, int threads, bool fast_only);
+
+/// The loads of the --load-world worlds: without the load cache, into an empty one, and from it.
+void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads);
 
 /// Every target with its status and the figures that decide it.
 void printTargets(std::ostream& out, const std::vector<TargetLine>& targets);

@@ -1,0 +1,114 @@
+#include "load_timing.h"
+
+#include <stdlib.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <optional>
+
+#include "cases.h"
+#include "map_builder/loaders/load_cache.h"
+#include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/errors.h"
+
+namespace map_builder::bench
+{
+namespace mb = map_builder::core;
+namespace
+{
+namespace fs = std::filesystem;
+
+/// GAZEBO_MODEL_PATH set for one world's loads and restored after.
+class ModelPathForWorld
+{
+public:
+  explicit ModelPathForWorld(const std::string& value)
+  {
+    if (value.empty())
+      return;
+    if (const char* old = std::getenv("GAZEBO_MODEL_PATH"))
+      old_ = std::string(old);
+    setenv("GAZEBO_MODEL_PATH", value.c_str(), 1);
+    set_ = true;
+  }
+  ~ModelPathForWorld()
+  {
+    if (!set_)
+      return;
+    if (old_)
+      setenv("GAZEBO_MODEL_PATH", old_->c_str(), 1);
+    else
+      unsetenv("GAZEBO_MODEL_PATH");
+  }
+  ModelPathForWorld(const ModelPathForWorld&) = delete;
+  ModelPathForWorld& operator=(const ModelPathForWorld&) = delete;
+
+private:
+  std::optional<std::string> old_;
+  bool set_ = false;
+};
+
+std::string cacheOutcome(const mb::LoadedModel& model)
+{
+  for (const mb::LoadStage& stage : model.stages)
+    if (stage.name == "cache")
+      return stage.detail;
+  return "";
+}
+
+bool sameModel(const mb::LoadedModel& a, const mb::LoadedModel& b)
+{
+  return a.mesh.size() == b.mesh.size() &&
+         std::memcmp(a.mesh.triangles.data(), b.mesh.triangles.data(), a.mesh.size() * sizeof(mb::Triangle)) == 0 &&
+         a.planes.size() == b.planes.size() && a.warnings == b.warnings && a.excluded_models == b.excluded_models &&
+         a.format == b.format;
+}
+}  // namespace
+
+WorldLoad measureWorldLoad(const WorldToLoad& world, int runs)
+{
+  WorldLoad result;
+  result.world = world;
+  const ModelPathForWorld model_path(world.gazebo_model_path);
+  std::string folder = (fs::temp_directory_path() / "map_builder_bench_load_cache_XXXXXX").string();
+  if (mkdtemp(&folder[0]) == nullptr)
+  {
+    result.error = "cannot create a folder for the load cache";
+    return result;
+  }
+  mb::LoadCacheSettings cache;
+  cache.directory = folder;
+  try
+  {
+    progress("loading " + world.file + " without the load cache");
+    mb::LoadedModel uncached;
+    result.first = timeRuns(runs, [&]() { uncached = mb::loadModel(world.file); });
+    result.triangles = uncached.mesh.size();
+    result.warnings = uncached.warnings.size();
+    progress("loading " + world.file + " through an empty load cache, then from it");
+    mb::LoadedModel through;
+    result.stored = timeRuns(1, [&]() { through = mb::loadModelCached(world.file, {}, {}, cache); });
+    result.same_model = true;
+    result.cached = timeRuns(runs,
+                             [&]()
+                             {
+                               through = mb::loadModelCached(world.file, {}, {}, cache);
+                               result.same_model = result.same_model && sameModel(through, uncached);
+                             });
+    result.cached_outcome = cacheOutcome(through);
+    if (result.cached_outcome.compare(0, 5, "hit: ") != 0)
+      result.error = "a load through the cache did not hit: " + result.cached_outcome;
+    else
+      result.files = std::size_t(std::strtoul(result.cached_outcome.c_str() + 5, nullptr, 10));
+  }
+  catch (const mb::MapBuilderError& e)
+  {
+    result.error = e.what();
+  }
+  std::error_code ignored;
+  fs::remove_all(folder, ignored);
+  return result;
+}
+
+}  // namespace map_builder::bench

@@ -1,0 +1,46 @@
+#pragma once
+// map_builder_bench's loads of real worlds: each loaded as the node loads it, without the load
+// cache and then through a fresh one (its first load stores the entry, every later one hits).
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "timing.h"
+
+namespace map_builder::bench
+{
+/// The load cache's target for a world loaded again (issue: repeat loads within 0.2 s).
+constexpr double CACHED_LOAD_TARGET_S = 0.2;
+
+/// One world to load (`--load-world FILE [GAZEBO_MODEL_PATH]`).
+struct WorldToLoad
+{
+  std::string file;
+  std::string gazebo_model_path;  ///< "" keeps the environment's
+};
+
+/// How long one world takes to load.
+struct WorldLoad
+{
+  WorldToLoad world;
+  std::size_t triangles = 0;  ///< of the uncached load
+  std::size_t warnings = 0;   ///< of the uncached load
+  std::size_t files = 0;      ///< files the cache checks on a hit
+  Timing first;           ///< loadModel(), no cache
+  Timing stored;          ///< the first load through an empty cache: the load, the files' hashes, the store
+  Timing cached;          ///< every later load through it: all hits
+  std::string cached_outcome;  ///< the last hit's cache stage ("hit: 189 files unchanged")
+  bool same_model = false;     ///< the hits gave the uncached load's triangles, planes and warnings
+  std::string error;           ///< why the world was not measured
+
+  bool passes() const
+  {
+    return error.empty() && same_model && cached.measured() && cached.median() <= CACHED_LOAD_TARGET_S;
+  }
+};
+
+/// Loads `world` `runs` times without the cache, once into an empty one and `runs` times from it.
+WorldLoad measureWorldLoad(const WorldToLoad& world, int runs);
+
+}  // namespace map_builder::bench
