@@ -60,9 +60,9 @@ void expectSameModel(const LoadedModel& cached, const LoadedModel& loaded)
   EXPECT_EQ(cached.excluded_models, loaded.excluded_models);
   EXPECT_EQ(cached.warnings, loaded.warnings);
   ASSERT_EQ(cached.mesh.size(), loaded.mesh.size());
-  EXPECT_EQ(std::memcmp(cached.mesh.triangles.data(), loaded.mesh.triangles.data(),
-                        loaded.mesh.size() * sizeof(Triangle)),
-            0);
+  EXPECT_EQ(
+      std::memcmp(cached.mesh.triangles.data(), loaded.mesh.triangles.data(), loaded.mesh.size() * sizeof(Triangle)),
+      0);
   ASSERT_EQ(cached.planes.size(), loaded.planes.size());
   for (std::size_t p = 0; p < loaded.planes.size(); ++p)
   {
@@ -166,6 +166,8 @@ protected:
   }
 
   const test::TempDir temp_{ "map_builder_load_cache" };
+  // A home of the test's own: the Fuel configuration and ~/.gazebo/models the lookups read are its.
+  const test::ScopedEnv home_{ "HOME", temp_.file("home") };
   // The lookups search temp/first before temp/models: a model put into first/ later shadows one in models/.
   const test::ScopedEnv model_path_{ "GAZEBO_MODEL_PATH", temp_.file("first") + ":" + temp_.file("models") };
   const std::string world_ = temp_.file("world/test_world.world");
@@ -182,8 +184,9 @@ TEST_F(LoadCache, HitGivesTheTrianglesPlanesAndWarningsOfAnUncachedLoad)
   EXPECT_TRUE(endsWith(entries()[0], ".load")) << entries()[0];
 
   const LoadedModel hit = expectHit(world_);
-  // The world, the included model.config and model.sdf, and the mesh.
-  EXPECT_NE(cacheOutcome(hit).find("4 files unchanged"), std::string::npos) << cacheOutcome(hit);
+  // The world, the included model.config and model.sdf, the mesh, and the two Fuel configuration
+  // files of ~/.gz/fuel, missing (and to stay so: one would move the Fuel cache).
+  EXPECT_NE(cacheOutcome(hit).find("6 files unchanged"), std::string::npos) << cacheOutcome(hit);
   EXPECT_NE(hit.timingSummary().find("cache "), std::string::npos) << hit.timingSummary();
 
   // Warnings come back as they were: a model whose mesh no model folder holds.
@@ -219,8 +222,8 @@ TEST_F(LoadCache, AnEditOfAnIncludedModelSdfMisses)
   // The crate's triangles are smaller now.
   const LoadedModel after = load(world_);
   ASSERT_EQ(after.mesh.size(), before.mesh.size());
-  EXPECT_NE(std::memcmp(after.mesh.triangles.data(), before.mesh.triangles.data(), before.mesh.size() * sizeof(Triangle)),
-            0);
+  EXPECT_NE(
+      std::memcmp(after.mesh.triangles.data(), before.mesh.triangles.data(), before.mesh.size() * sizeof(Triangle)), 0);
 }
 
 TEST_F(LoadCache, AnEditOfAModelConfigMisses)
@@ -255,8 +258,8 @@ TEST_F(LoadCache, AnEditOfAHeightmapImageMisses)
   // The new heights: the terrain's top surface moved.
   const LoadedModel after = load(world);
   ASSERT_EQ(after.mesh.size(), before.mesh.size());
-  EXPECT_NE(std::memcmp(after.mesh.triangles.data(), before.mesh.triangles.data(), before.mesh.size() * sizeof(Triangle)),
-            0);
+  EXPECT_NE(
+      std::memcmp(after.mesh.triangles.data(), before.mesh.triangles.data(), before.mesh.size() * sizeof(Triangle)), 0);
 }
 
 TEST_F(LoadCache, AModelFolderThatShadowsTheOneFoundMisses)
@@ -494,11 +497,13 @@ TEST_F(LoadCache, EveryRecordingAliveHearsEveryRead)
   {
     const detail::LoadInputsRecording inner;
     loadModel(world_);
-    EXPECT_EQ(inner.inputs().files.size(), 4u);
+    EXPECT_EQ(inner.inputs().files.size(), 6u);
     EXPECT_FALSE(inner.inputs().resolutions.empty());
   }
   const detail::LoadInputs heard = outer.inputs();
-  EXPECT_EQ(heard.files.size(), 4u);
+  EXPECT_EQ(heard.files.size(), 6u);
+  EXPECT_TRUE(heard.files.count(temp_.file("home/.gz/fuel/config.yaml")));
+  EXPECT_FALSE(heard.files.at(temp_.file("home/.gz/fuel/config.yaml")).exists);
   EXPECT_TRUE(heard.files.count(world_));
   EXPECT_TRUE(heard.files.count(temp_.file("models/sdf_test_crate/model.config")));
   EXPECT_TRUE(heard.files.count(temp_.file("models/sdf_test_crate/model.sdf")));
@@ -607,8 +612,8 @@ TEST_F(LoadCache, ProcessesStoringOneEntryAtOnceLeaveItWhole)
   // The warning lists the model folders, the stand-ins' among them, which every process makes for itself.
   const std::string world = temp_.file("world/missing_model.world");
   writeText(world, MISSING_MODEL_WORLD);
-  const std::vector<std::string> args = { "--load-only", "--verbose", "--model", world, "--load-cache-dir",
-                                          settings_.directory };
+  const std::vector<std::string> args = { "--load-only", "--verbose",        "--model",
+                                          world,         "--load-cache-dir", settings_.directory };
   const std::string logs = temp_.file("logs");
   fs::create_directories(logs);
   std::vector<std::string> entries_seen;

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <utility>
 
+#include "loaders/internal/load_inputs.h"
 #include "map_builder/util/errors.h"
 
 namespace map_builder::core
@@ -302,6 +303,7 @@ std::string configCachePath(const fs::path& cache)
 {
   for (const char* name : { "config.yaml", "config.yml" })
   {
+    recordFileRead((cache / name).string());  // it moves the cache folder: an input of every lookup
     std::ifstream in(cache / name);
     if (!in)
       continue;
