@@ -24,12 +24,12 @@ struct WorldToLoad
 struct WorldLoad
 {
   WorldToLoad world;
-  std::size_t triangles = 0;  ///< of the uncached load
-  std::size_t warnings = 0;   ///< of the uncached load
-  std::size_t files = 0;      ///< files the cache checks on a hit
-  Timing first;           ///< loadModel(), no cache
-  Timing stored;          ///< the first load through an empty cache: the load, the files' hashes, the store
-  Timing cached;          ///< every later load through it: all hits
+  std::size_t triangles = 0;   ///< of the uncached load
+  std::size_t warnings = 0;    ///< of the uncached load
+  std::size_t files = 0;       ///< files the cache checks on a hit
+  Timing first;                ///< loadModel(), no cache
+  Timing stored;               ///< the first load through an empty cache: the load, the files' hashes, the store
+  Timing cached;               ///< every later load through it: all hits
   std::string cached_outcome;  ///< the last hit's cache stage ("hit: 189 files unchanged")
   bool same_model = false;     ///< the hits gave the uncached load's triangles, planes and warnings
   std::string error;           ///< why the world was not measured

@@ -33,7 +33,7 @@ inline std::string pngChunk(const std::string& type, const std::string& data)
  * or 2 (RGB), `depth` 8 or 16 bits; `samples` are the channel values, rows top first.
  */
 inline void writePng(const std::string& path, int width, int height, int depth, int color_type,
-              const std::vector<std::uint32_t>& samples)
+                     const std::vector<std::uint32_t>& samples)
 {
   const int channels = color_type == 2 ? 3 : 1;
   ASSERT_EQ(samples.size(), std::size_t(width * height * channels));
