@@ -258,7 +258,7 @@ void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads)
   if (loads.empty())
     return;
   Table table({ "world", "triangles", "warnings", "first (no cache)", "first into the cache", "cached",
-                "cached / first", "files checked" });
+                "first / cached", "files checked" });
   for (const WorldLoad& load : loads)
   {
     if (!load.error.empty())
@@ -268,7 +268,7 @@ void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads)
     }
     table.add({ load.world.file, formatCount(double(load.triangles)), std::to_string(load.warnings),
                 formatTiming(load.first), formatTiming(load.stored), formatTiming(load.cached),
-                formatRatio(load.cached.median() / load.first.median()), std::to_string(load.files) });
+                formatRatio(load.first.median() / load.cached.median()), std::to_string(load.files) });
   }
   table.print(out, "Loading real worlds (loadModel() as the node loads them; cached: the load cache's hits, target " +
                        formatSeconds(CACHED_LOAD_TARGET_S) + ")");
