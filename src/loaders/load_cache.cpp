@@ -168,7 +168,9 @@ const std::string& buildIdentity()
   return identity;
 }
 
-/// Everything besides the files that decides loadModel(path, placement, options), as bytes.
+/// Everything besides the files that decides loadModel(path, placement, options), as bytes. A new
+/// ModelLoadOptions field that can change the model joins it (one that only changes how fast it
+/// loads need not).
 std::string cacheKey(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
 {
   std::string key;
