@@ -14,6 +14,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <optional>
 #include <vector>
@@ -258,7 +259,7 @@ std::optional<LoadedModel> lookUp(const std::string& path, const std::string& ke
       warning = detail::replaceAll(warning, entry.manifest.stand_in_dir, stand_in);
     return model;
   }
-  catch (const MapBuilderError& e)
+  catch (const std::exception& e)  // the core's refusals, and bad_alloc: an entry never fails a load
   {
     miss = std::string("the entry is not usable: ") + e.what();
     return std::nullopt;
@@ -424,12 +425,20 @@ LoadedModel loadModelCached(const std::string& path, const ModelPlacement& place
     outcome = "bypassed: " + inputs.uncacheable.front();
   else
   {
-    detail::LoadCacheManifest manifest;
-    const std::string stand_in = inputs.resolutions.empty() ? "" : detail::standInModelDir();
-    const std::string unkept = detail::manifestOf(inputs, stand_in, manifest);
-    outcome += "; " + (unkept.empty()
-                           ? store(dir, entry, detail::encodeEntry(key, manifest, encodeLoadedModel(model)), max_bytes)
-                           : "not stored: " + unkept);
+    try
+    {
+      detail::LoadCacheManifest manifest;
+      const std::string stand_in = inputs.resolutions.empty() ? "" : detail::standInModelDir();
+      const std::string unkept = detail::manifestOf(inputs, stand_in, manifest);
+      if (!unkept.empty())
+        outcome += "; not stored: " + unkept;
+      else
+        outcome += "; " + store(dir, entry, detail::encodeEntry(key, manifest, encodeLoadedModel(model)), max_bytes);
+    }
+    catch (const std::exception& e)  // out of memory for the entry's bytes: the model itself is loaded
+    {
+      outcome += std::string("; not stored: ") + e.what();
+    }
   }
   addCacheStage(model, lookup_seconds + secondsSince(stored), outcome);
   return model;
