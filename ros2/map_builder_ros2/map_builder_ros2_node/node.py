@@ -217,10 +217,10 @@ class MapBuilderNode(Node):
                             projection_max_height=config.projection_max_height, threads=config.threads,
                             max_cells=config.max_cells, max_dense_cells=config.max_dense_cells)
             grid_msg = conversions.to_occupancy_grid(maps, header)
-            # The large messages go out serialised: their arrays are copied once.
-            octomap_binary = conversions.serialize_octomap(maps, True, header)
-            octomap_full = conversions.serialize_octomap(maps, False, header)
-            grid_3d = None if maps.tiled else conversions.serialize_grid_3d(maps, header)
+            # The large messages hold the core's buffers: publish() copies each once into its C message.
+            octomap_binary = conversions.octomap_to_publish(maps, True, header)
+            octomap_full = conversions.octomap_to_publish(maps, False, header)
+            grid_3d = None if maps.tiled else conversions.grid_3d_to_publish(maps, header)
             offset = conversions.to_map_offset(spec, header)
             markers = self._markers(maps, header) if self._markers_pub is not None else None
             # No archive holds a tiled grid (map_output refuses them).

@@ -167,3 +167,48 @@ def test_a_byte_array_appended_to_the_serialised_message(size):
     spliced = deserialize_message(conversions.serialized_ending_with(msg, "data", values), Octomap)
     msg.data = conversions.typed_array("b", values)
     assert spliced == msg
+
+
+@pytest.mark.parametrize("binary", [True, False])
+def test_a_published_octomap_holds_the_core_payload(maps, binary):
+    """octomap_to_publish(): no copy in Python (the message's field is the core's buffer), and what
+    rclpy publishes is to_octomap()'s message (compared read back: rclpy leaves CDR's padding bytes
+    as they happen to be)."""
+    payload = maps.octomap_binary if binary else maps.octomap_full
+    msg = conversions.octomap_to_publish(maps, binary, HEADER)
+    assert isinstance(msg, Octomap)
+    assert np.shares_memory(msg.data, payload)
+    assert round_trip(msg) == conversions.to_octomap(maps, binary, HEADER)
+    assert deserialize_message(serialize_message(msg), Octomap).data.tobytes() == payload.tobytes()
+
+
+def test_a_published_grid_3d_holds_the_core_grid(maps):
+    msg = conversions.grid_3d_to_publish(maps, HEADER)
+    assert isinstance(msg, Grid3D)
+    assert np.shares_memory(msg.data, maps.grid_3d)
+    assert round_trip(msg) == conversions.to_grid_3d(maps, HEADER)
+    assert round_trip(msg).data.tobytes() == maps.grid_3d.tobytes()
+
+    class Tiled:
+        grid_3d = None
+
+    assert conversions.grid_3d_to_publish(Tiled, HEADER) is None
+
+
+def test_a_message_class_without_the_slot_is_serialised_instead(maps, monkeypatch):
+    """holding_array() only takes a field the generated class keeps in its slot `_<field>`; where it
+    cannot, octomap_to_publish() and grid_3d_to_publish() give the serialised bytes."""
+
+    class Plain:
+        __slots__ = ("data",)
+
+    assert conversions.holding_array(Plain(), "data", maps.octomap_binary) is None
+    assert conversions.holding_array(Octomap(), "data", np.zeros((2, 3), np.int8)) is None
+    assert conversions.holding_array(Octomap(), "data", np.zeros(3, np.float32)) is None
+    monkeypatch.setattr(conversions, "holding_array", lambda msg, field, values: None)
+    serialised = conversions.octomap_to_publish(maps, False, HEADER)
+    assert isinstance(serialised, bytes)
+    assert deserialize_message(serialised, Octomap) == conversions.to_octomap(maps, False, HEADER)
+    serialised = conversions.grid_3d_to_publish(maps, HEADER)
+    assert isinstance(serialised, bytes)
+    assert deserialize_message(serialised, Grid3D) == conversions.to_grid_3d(maps, HEADER)
