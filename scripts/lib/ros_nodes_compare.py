@@ -349,6 +349,15 @@ class Child:
     def alive(self):
         return self.process.poll() is None
 
+    def cpu_seconds(self):
+        """User + system CPU time of the process so far, its ended threads' included (/proc)."""
+        try:
+            with open("/proc/%d/stat" % self.process.pid) as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            return float("nan")
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
     def stop(self):
         if self.process.poll() is None:
             self.process.send_signal(signal.SIGINT)
@@ -522,16 +531,19 @@ def run(options):
             first1["seconds"], first2["seconds"], first1["message"]))
         equal = late_subscriber_check(ros1_client, ros2_client, first1, first2, work, timeout, "first build")
 
-        say("set_grid round trips, %d rounds, interleaved (seconds; build = the node's build_seconds):" %
-            options.rounds)
+        say("set_grid round trips, %d rounds, interleaved (seconds; build = the node's build_seconds); load "
+            "average %.2f:" % (options.rounds, os.getloadavg()[0]))
         say("  %5s %10s %10s %10s %10s %8s" % ("round", "ROS 1", "build", "ROS 2", "build", "ROS2/1"))
         times = {"ROS 1": [], "ROS 2": []}
         builds = {"ROS 1": [], "ROS 2": []}
+        cpu = {"ROS 1": 0.0, "ROS 2": 0.0}
         last = {}
         for r in range(options.rounds):
-            order = (("ROS 1", ros1_client), ("ROS 2", ros2_client))
-            for side, client in (order if r % 2 == 0 else order[::-1]):
+            order = (("ROS 1", ros1_client, ros1_node), ("ROS 2", ros2_client, ros2_node))
+            for side, client, node in (order if r % 2 == 0 else order[::-1]):
+                before = node.cpu_seconds()
                 answer = client.request(cmd="set_grid", grid=grid, timeout=timeout)
+                cpu[side] += node.cpu_seconds() - before
                 if not answer["success"]:
                     raise Failure("%s set_grid failed: %s" % (side, answer["message"]))
                 times[side].append(answer["seconds"])
@@ -547,6 +559,10 @@ def run(options):
         say("  median %9.4f %10.4f %10.4f %10.4f %7.2fx  (median of the rounds' ratios %.2fx; of build_seconds "
             "%.2fx)" % (median["ROS 1"], median_build["ROS 1"], median["ROS 2"], median_build["ROS 2"], ratio,
                         statistics.median(round_ratios), median_build["ROS 2"] / median_build["ROS 1"]))
+        say("  CPU time of the node process per set_grid (all its threads, in 1/%d s ticks): ROS 1 %.4f s, ROS 2 "
+            "%.4f s, %.2fx; load average %.2f" % (
+                os.sysconf("SC_CLK_TCK"), cpu["ROS 1"] / options.rounds, cpu["ROS 2"] / options.rounds,
+                cpu["ROS 2"] / cpu["ROS 1"] if cpu["ROS 1"] else float("nan"), os.getloadavg()[0]))
         ratio_ok = ratio <= options.max_ratio
         say("set_grid ROS 2 / ROS 1 (medians of the round trips): %.2fx, target at most %.2fx: %s" % (
             ratio, options.max_ratio, "PASS" if ratio_ok else "FAIL"))
