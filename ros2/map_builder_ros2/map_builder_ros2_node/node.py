@@ -11,15 +11,29 @@ Threading, as in src/ros/map_builder_server.cpp:
 - set_grid, fit_grid, map_output and save_map share one mutually exclusive callback group and the
   build lock (`_build_lock`, also held by the initial_grid build): they run one at a time, in the
   order they arrive. A set_grid that comes while the model is loading waits for the load.
+- The builds of set_grid and fit_grid run on one long-lived thread of their own (`_builds`), the
+  callback waiting for them, whichever executor thread it runs on; that thread never takes the
+  build lock. A build allocates tens of MB that live only until published (rclpy's C copies of
+  octomap_full and grid_3d, the markers' centres and bytes). glibc's malloc serves each thread
+  from an arena of its own, so on the thread of the last build, and with the freed memory kept
+  (keep_freed_heap(), called by main()), they land on pages already mapped; on whichever
+  executor thread comes next, or returned to the system after each build, every 4 KiB page costs
+  a page fault. On the bench's house at 0.05 m (10.2M cells) the node spent about 70 ms of CPU
+  per set_grid that way, 45 ms with both.
 - static_map and octomap_binary (the service) run in a group of their own and answer at once from
   `_published`, the last complete build, which a build replaces with one assignment after
   publishing.
 """
 
+import ctypes
+import ctypes.util
 import os
+import platform
+import queue
 import sys
 import threading
 import time
+from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Optional
 
@@ -71,6 +85,61 @@ class BuildResult:
                      "build_seconds"):
             setattr(response, name, getattr(self, name))
         return response
+
+
+class BuildThread:
+    """One daemon thread running the functions given to it one after another (see the module's
+    docstring for why the builds run on one thread)."""
+
+    def __init__(self, name: str):
+        self._jobs = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._serve, name=name, daemon=True)
+        self._thread.start()
+
+    def _serve(self):
+        while True:
+            future, function, args = self._jobs.get()
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                future.set_result(function(*args))
+            except BaseException as error:  # noqa: BLE001 (the caller's result() raises it)
+                future.set_exception(error)
+
+    def submit(self, function, *args) -> Future:
+        future = Future()
+        self._jobs.put((future, function, args))
+        return future
+
+    def run(self, function, *args):
+        """function(*args) on the thread; its result, or its exception raised here."""
+        return self.submit(function, *args).result()
+
+
+# glibc's mallopt() parameters (malloc.h) and the values keep_freed_heap() sets.
+M_TRIM_THRESHOLD = -1
+M_MMAP_THRESHOLD = -3
+KEPT_FREED_HEAP_BYTES = 64 << 20
+MAPPED_ALLOCATION_BYTES = 32 << 20  # glibc's largest M_MMAP_THRESHOLD on 64-bit systems
+
+
+def keep_freed_heap() -> bool:
+    """Has glibc's malloc keep up to 64 MiB of freed memory at the top of an arena for the next
+    allocations (M_TRIM_THRESHOLD) and serve blocks below 32 MiB from its arenas (M_MMAP_THRESHOLD),
+    so that each build reuses the pages of the last one (see the module's docstring). By default
+    the thresholds follow the largest block freed so far and a build's temporaries are returned to
+    the system now and then. Blocks of 32 MiB and more (grids of tens of millions of cells) are
+    still mapped and unmapped on their own, and map_builder_py trims every arena after loading a
+    model. False, changing nothing, where the C library is not glibc."""
+    if sys.platform != "linux" or platform.libc_ver()[0] != "glibc":
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        # Setting either disables glibc's dynamic thresholds: both are set.
+        return bool(libc.mallopt(M_MMAP_THRESHOLD, MAPPED_ALLOCATION_BYTES)) and \
+            bool(libc.mallopt(M_TRIM_THRESHOLD, KEPT_FREED_HEAP_BYTES))
+    except (OSError, AttributeError):
+        return False
 
 
 def number_text(value: float) -> str:
@@ -128,6 +197,7 @@ class MapBuilderNode(Node):
         self.create_service(GetMap, "static_map", self._on_static_map, callback_group=read_group)
         self.create_service(GetOctomap, "octomap_binary", self._on_get_octomap, callback_group=read_group)
 
+        self._builds = BuildThread("map_builder_build")
         self._worker = threading.Thread(target=self._start_up, name="map_builder_start_up", daemon=True)
         self._worker.start()
 
@@ -329,7 +399,7 @@ class MapBuilderNode(Node):
 
     def _on_set_grid(self, request, response):
         with self._build_lock:
-            result = self._build_and_publish(conversions.grid_values(request))
+            result = self._builds.run(self._build_and_publish, conversions.grid_values(request))
         if not result.success:
             self.get_logger().warn("set_grid refused: " + result.message)
         return result.fill(response)
@@ -349,7 +419,7 @@ class MapBuilderNode(Node):
                 response.cells = spec.cell_count
                 response.message = summary
                 if request.build:
-                    built = self._build_and_publish(spec)
+                    built = self._builds.run(self._build_and_publish, spec)
                     response.success = built.success
                     response.message += "; " + built.message
                     response.occupied_cells_3d = built.occupied_cells_3d
@@ -451,6 +521,7 @@ class MapBuilderNode(Node):
 
 
 def main(args=None) -> int:
+    keep_freed_heap()
     rclpy.init(args=args if args is not None else sys.argv)
     try:
         node = MapBuilderNode()

@@ -349,3 +349,31 @@ def test_latest_archive_reuse_and_a_tiled_grid(client, tmp_path):
         assert not refused.success and "built tile by tile" in refused.message
     finally:
         assert process.stop() == 0, process.log()
+
+
+def test_builds_run_on_one_thread_of_their_own():
+    """BuildThread: every function on the same thread (not the caller's), results and exceptions
+    handed back to the caller (the node's set_grid and fit_grid builds go through it)."""
+    import threading
+
+    from map_builder_ros2_node.node import BuildThread
+
+    builds = BuildThread("test_build_thread")
+    threads = {builds.run(threading.get_ident) for _ in range(5)}
+    assert len(threads) == 1 and threading.get_ident() not in threads
+    assert builds.run(sum, [1, 2, 3]) == 6
+    with pytest.raises(ValueError):
+        builds.run(int, "not a number")
+    assert builds.run(threading.get_ident) in threads  # still serving after an exception
+
+
+def test_freed_heap_is_kept_on_glibc():
+    """keep_freed_heap() (main() calls it): mallopt accepts both thresholds where glibc is the C
+    library, and nothing is tried elsewhere."""
+    import platform
+    import sys
+
+    from map_builder_ros2_node.node import keep_freed_heap
+
+    glibc = sys.platform == "linux" and platform.libc_ver()[0] == "glibc"
+    assert keep_freed_heap() is glibc
