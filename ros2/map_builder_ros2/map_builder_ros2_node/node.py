@@ -20,6 +20,9 @@ Threading, as in src/ros/map_builder_server.cpp:
   executor thread comes next, or returned to the system after each build, every 4 KiB page costs
   a page fault. On the bench's house at 0.05 m (10.2M cells) the node spent about 70 ms of CPU
   per set_grid that way, 45 ms with both.
+- Within a build, the marker cubes are read from the OctoMap on a third thread (`_markers_thread`)
+  while the build thread publishes the other maps, as the ROS 1 node computes its markers while it
+  projects the 2D map.
 - static_map and octomap_binary (the service) run in a group of their own and answer at once from
   `_published`, the last complete build, which a build replaces with one assignment after
   publishing.
@@ -198,6 +201,7 @@ class MapBuilderNode(Node):
         self.create_service(GetOctomap, "octomap_binary", self._on_get_octomap, callback_group=read_group)
 
         self._builds = BuildThread("map_builder_build")
+        self._markers_thread = BuildThread("map_builder_markers") if self.config.publish_markers else None
         self._worker = threading.Thread(target=self._start_up, name="map_builder_start_up", daemon=True)
         self._worker.start()
 
@@ -262,8 +266,10 @@ class MapBuilderNode(Node):
     def _build_and_publish(self, values) -> BuildResult:
         """Builds every map of the grid `values` (a GridSpec or the eight values) and publishes them.
 
-        Everything that can fail happens before the first publish, so a refused or failed request
-        leaves the published maps as they were. Called with the build lock held.
+        Everything a request can be refused for, and the build itself, happens before the first
+        publish, so a refused or failed request leaves the published maps as they were; only running
+        out of memory while the messages are written and published (the marker cubes are computed
+        meanwhile, on the markers thread) can stop part way. Called with the build lock held.
         """
         start = time.monotonic()
         result = BuildResult()
@@ -286,13 +292,16 @@ class MapBuilderNode(Node):
                             ground_clearance=config.ground_clearance,
                             projection_max_height=config.projection_max_height, threads=config.threads,
                             max_cells=config.max_cells, max_dense_cells=config.max_dense_cells)
+            # The marker cubes are read from the OctoMap on a thread of their own (occupied_cubes
+            # releases the GIL) while this one writes and publishes the other messages.
+            cubes = (self._markers_thread.submit(maps.occupied_cubes, config.max_marker_cubes)
+                     if self._markers_pub is not None else None)
             grid_msg = conversions.to_occupancy_grid(maps, header)
             # The large messages hold the core's buffers: publish() copies each once into its C message.
             octomap_binary = conversions.octomap_to_publish(maps, True, header)
             octomap_full = conversions.octomap_to_publish(maps, False, header)
             grid_3d = None if maps.tiled else conversions.grid_3d_to_publish(maps, header)
             offset = conversions.to_map_offset(spec, header)
-            markers = self._markers(maps, header) if self._markers_pub is not None else None
             # No archive holds a tiled grid (map_output refuses them).
             probability = None if maps.tiled else self._find_reusable_archive(
                 spec, mb.sanitize_model_name(model.name), header)
@@ -305,8 +314,8 @@ class MapBuilderNode(Node):
             if grid_3d is not None:
                 self._grid_3d_pub.publish(grid_3d)
             self._map_offset_pub.publish(offset)
-            if markers is not None:
-                self._markers_pub.publish(markers)  # already serialised
+            if cubes is not None:
+                self._markers_pub.publish(self._markers(maps, cubes.result(), header))  # already serialised
             if probability is not None:
                 self._probability_pub.publish(probability)
             self._published = Published(maps=maps, header=header, map=grid_msg)
@@ -340,9 +349,8 @@ class MapBuilderNode(Node):
             result.message = str(error)
         return result
 
-    def _markers(self, maps, header) -> bytes:
-        """occupied_cells_vis_array, serialised, from the OctoMap's occupied leaves."""
-        cubes = maps.occupied_cubes(self.config.max_marker_cubes)
+    def _markers(self, maps, cubes, header) -> bytes:
+        """occupied_cells_vis_array, serialised, from the cubes of the OctoMap's occupied leaves."""
         if cubes.min_level > 0:
             self.get_logger().info(
                 "occupied_cells_vis_array: %d occupied OctoMap leaves merged into %d cubes of at least %s m to fit "

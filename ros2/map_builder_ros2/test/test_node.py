@@ -313,6 +313,19 @@ def test_markers_reach_a_late_subscriber(node, client, built, sample_maps):
     assert markers.markers[1].header == client.latest(OccupancyGrid, node.name("map")).header
 
 
+def test_without_markers(client, tmp_path):
+    """publish_markers: false: no occupied_cells_vis_array (and no markers thread); the rest as ever."""
+    process = NodeProcess(tmp_path / "node", "no_markers", {"map_model": str(SAMPLE), "publish_markers": False})
+    try:
+        response = client.call(SetGrid, process.name("set_grid"), set_grid_request())
+        assert response.success, response.message
+        assert len(client.latest(OccupancyGrid, process.name("map")).data) == 164 * 124
+        assert client.node.count_publishers(process.name("occupied_cells_vis_array")) == 0
+        assert client.node.count_publishers(process.name("octomap_full")) == 1
+    finally:
+        assert process.stop() == 0, process.log()
+
+
 def test_latest_archive_reuse_and_a_tiled_grid(client, tmp_path):
     """reuse_latest_archive in a directory: the newest matching archive (equal times: the later name)
     is reused; a grid over max_dense_cells is built tile by tile, without grid_3d, with the same map."""
