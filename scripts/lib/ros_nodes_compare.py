@@ -28,6 +28,7 @@ import argparse
 import hashlib
 import json
 import os
+import shutil
 import signal
 import socket
 import statistics
@@ -39,17 +40,14 @@ import time
 THIS_FILE = os.path.abspath(__file__)
 GRID_FIELDS = ("origin_x", "origin_y", "origin_z", "grid_size",
                "grid_number_x", "grid_number_y", "grid_number_z_hi", "grid_number_z_lo")
-# The topics compared, with their message type (ROS 1 package/Type; ROS 2 package.msg.Type).
-TOPICS = (("map", "nav_msgs", "OccupancyGrid"),
-          ("octomap_binary", "octomap_msgs", "Octomap"),
-          ("octomap_full", "octomap_msgs", "Octomap"),
-          ("grid_3d", None, "Grid3D"))  # None: map_builder on ROS 1, map_builder_ros2 on ROS 2
-# Variables of a ROS environment: none of the caller's reach a child, each side sets its own.
-ROS_VARIABLES = ("PYTHONPATH", "PYTHONHOME", "LD_LIBRARY_PATH", "CMAKE_PREFIX_PATH", "AMENT_PREFIX_PATH",
-                 "PKG_CONFIG_PATH", "VIRTUAL_ENV", "RMW_IMPLEMENTATION", "ROS_PACKAGE_PATH", "ROS_MASTER_URI",
-                 "ROS_HOSTNAME", "ROS_IP", "ROS_DOMAIN_ID", "ROS_DISTRO", "ROS_VERSION", "ROS_ROOT", "ROS_ETC_DIR",
-                 "ROS_PYTHON_VERSION", "ROS_LOCALHOST_ONLY", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_LOG_DIR",
-                 "ROS_HOME", "ROSLISP_PACKAGE_DIRECTORIES", "COLCON_PREFIX_PATH")
+# The topics compared and their message types (nav_msgs, octomap_msgs; Grid3D is map_builder's on
+# ROS 1, map_builder_ros2's on ROS 2).
+TOPICS = (("map", "OccupancyGrid"), ("octomap_binary", "Octomap"), ("octomap_full", "Octomap"),
+          ("grid_3d", "Grid3D"))
+# Variables of a ROS or Python environment: none of the caller's reach a child (nor does any
+# ROS* variable), each side sets its own.
+ENVIRONMENT_VARIABLES = ("PYTHONPATH", "PYTHONHOME", "LD_LIBRARY_PATH", "CMAKE_PREFIX_PATH", "AMENT_PREFIX_PATH",
+                         "PKG_CONFIG_PATH", "VIRTUAL_ENV", "RMW_IMPLEMENTATION", "COLCON_PREFIX_PATH")
 
 
 def say(text):
@@ -84,8 +82,8 @@ def write_array(directory, side, topic, data: bytes):
     return path
 
 
-def map_answer(directory, side, topic, fields, stamp, data: bytes):
-    return dict(topic=topic, fields=fields, stamp=stamp, size=len(data),
+def map_answer(directory, side, topic, fields, data: bytes):
+    return dict(topic=topic, fields=fields, size=len(data),
                 sha256=hashlib.sha256(data).hexdigest(), file=write_array(directory, side, topic, data))
 
 
@@ -165,7 +163,7 @@ def ros1_client(options):
                                 occupied_2d=response.occupied_cells_2d)
             elif what == "maps":
                 answers = []
-                for topic, package, type_name in TOPICS:
+                for topic, type_name in TOPICS:
                     received = []
                     arrived = threading.Event()
 
@@ -182,8 +180,7 @@ def ros1_client(options):
                     msg = received[0]
                     data = msg.data  # a NumPy array (numpy_msg), or bytes for a uint8[]
                     data = bytes(data) if isinstance(data, (bytes, bytearray)) else data.tobytes()
-                    answers.append(map_answer(command["dir"], "ros1", topic, FIELDS[type_name](msg),
-                                              msg.header.stamp.to_sec(), data))
+                    answers.append(map_answer(command["dir"], "ros1", topic, FIELDS[type_name](msg), data))
                 protocol.answer(ok=True, maps=answers)
             elif what == "quit":
                 protocol.answer(ok=True)
@@ -265,7 +262,7 @@ def ros2_client(options):
                                 occupied_2d=response.occupied_cells_2d)
             elif what == "maps":
                 answers = []
-                for topic, package, type_name in TOPICS:
+                for topic, type_name in TOPICS:
                     received = []
                     # Created now, after the publication: only the transient-local history can deliver.
                     subscription = node.create_subscription(types[type_name], ns + "/" + topic, received.append,
@@ -275,8 +272,7 @@ def ros2_client(options):
                     if not got:
                         raise RuntimeError("no message on %s within %s s" % (topic, command["timeout"]))
                     msg = received[0]
-                    stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-                    answers.append(map_answer(command["dir"], "ros2", topic, FIELDS[type_name](msg), stamp,
+                    answers.append(map_answer(command["dir"], "ros2", topic, FIELDS[type_name](msg),
                                               bytes(memoryview(msg.data).cast("B"))))
                 protocol.answer(ok=True, maps=answers)
             elif what == "quit":
@@ -299,7 +295,7 @@ class Failure(Exception):
 
 def base_environment():
     """The caller's environment without anything of ROS 1, ROS 2 or a venv; Debian's tools first."""
-    env = {k: v for k, v in os.environ.items() if k not in ROS_VARIABLES and not k.startswith("ROS")}
+    env = {k: v for k, v in os.environ.items() if k not in ENVIRONMENT_VARIABLES and not k.startswith("ROS")}
     env["PATH"] = "/usr/bin:/bin:/usr/sbin:/sbin:" + os.environ.get("PATH", "")
     return env
 
@@ -580,7 +576,7 @@ def run(options):
 
     say("maps: %s" % ("EQUAL byte for byte" if equal else "DIFFERENT"))
     if equal and not options.keep and not options.work_dir:
-        subprocess.run(["rm", "-rf", work], check=False)
+        shutil.rmtree(work, ignore_errors=True)
     elif not options.work_dir:
         say("kept %s" % work)
     if not equal:
