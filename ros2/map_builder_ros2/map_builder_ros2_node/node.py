@@ -11,15 +11,32 @@ Threading, as in src/ros/map_builder_server.cpp:
 - set_grid, fit_grid, map_output and save_map share one mutually exclusive callback group and the
   build lock (`_build_lock`, also held by the initial_grid build): they run one at a time, in the
   order they arrive. A set_grid that comes while the model is loading waits for the load.
+- The builds of set_grid and fit_grid run on one long-lived thread of their own (`_builds`), the
+  callback waiting for them, whichever executor thread it runs on; that thread never takes the
+  build lock. A build allocates tens of MB that live only until published (rclpy's C copies of
+  octomap_full and grid_3d, the markers' centres and bytes). glibc's malloc serves each thread
+  from an arena of its own, so on the thread of the last build, and with the freed memory kept
+  (keep_freed_heap(), called by main()), they land on pages already mapped; on whichever
+  executor thread comes next, or returned to the system after each build, every 4 KiB page costs
+  a page fault. On the bench's house at 0.05 m (10.2M cells) the node spent about 70 ms of CPU
+  per set_grid that way, 45 ms with both.
+- Within a build, the marker cubes are read from the OctoMap on a third thread (`_markers_thread`)
+  while the build thread publishes the other maps, as the ROS 1 node computes its markers while it
+  projects the 2D map.
 - static_map and octomap_binary (the service) run in a group of their own and answer at once from
   `_published`, the last complete build, which a build replaces with one assignment after
   publishing.
 """
 
+import ctypes
+import ctypes.util
 import os
+import platform
+import queue
 import sys
 import threading
 import time
+from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Optional
 
@@ -71,6 +88,61 @@ class BuildResult:
                      "build_seconds"):
             setattr(response, name, getattr(self, name))
         return response
+
+
+class BuildThread:
+    """One daemon thread running the functions given to it one after another (see the module's
+    docstring for why the builds run on one thread)."""
+
+    def __init__(self, name: str):
+        self._jobs = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._serve, name=name, daemon=True)
+        self._thread.start()
+
+    def _serve(self):
+        while True:
+            future, function, args = self._jobs.get()
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                future.set_result(function(*args))
+            except BaseException as error:  # noqa: BLE001 (the caller's result() raises it)
+                future.set_exception(error)
+
+    def submit(self, function, *args) -> Future:
+        future = Future()
+        self._jobs.put((future, function, args))
+        return future
+
+    def run(self, function, *args):
+        """function(*args) on the thread; its result, or its exception raised here."""
+        return self.submit(function, *args).result()
+
+
+# glibc's mallopt() parameters (malloc.h) and the values keep_freed_heap() sets.
+M_TRIM_THRESHOLD = -1
+M_MMAP_THRESHOLD = -3
+KEPT_FREED_HEAP_BYTES = 64 << 20
+MAPPED_ALLOCATION_BYTES = 32 << 20  # glibc's largest M_MMAP_THRESHOLD on 64-bit systems
+
+
+def keep_freed_heap() -> bool:
+    """Has glibc's malloc keep up to 64 MiB of freed memory at the top of an arena for the next
+    allocations (M_TRIM_THRESHOLD) and serve blocks below 32 MiB from its arenas (M_MMAP_THRESHOLD),
+    so that each build reuses the pages of the last one (see the module's docstring). By default
+    the thresholds follow the largest block freed so far and a build's temporaries are returned to
+    the system now and then. Blocks of 32 MiB and more (grids of tens of millions of cells) are
+    still mapped and unmapped on their own, and map_builder_py trims every arena after loading a
+    model. False, changing nothing, where the C library is not glibc."""
+    if sys.platform != "linux" or platform.libc_ver()[0] != "glibc":
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        # Setting either disables glibc's dynamic thresholds: both are set.
+        return bool(libc.mallopt(M_MMAP_THRESHOLD, MAPPED_ALLOCATION_BYTES)) and \
+            bool(libc.mallopt(M_TRIM_THRESHOLD, KEPT_FREED_HEAP_BYTES))
+    except (OSError, AttributeError):
+        return False
 
 
 def number_text(value: float) -> str:
@@ -128,6 +200,8 @@ class MapBuilderNode(Node):
         self.create_service(GetMap, "static_map", self._on_static_map, callback_group=read_group)
         self.create_service(GetOctomap, "octomap_binary", self._on_get_octomap, callback_group=read_group)
 
+        self._builds = BuildThread("map_builder_build")
+        self._markers_thread = BuildThread("map_builder_markers") if self.config.publish_markers else None
         self._worker = threading.Thread(target=self._start_up, name="map_builder_start_up", daemon=True)
         self._worker.start()
 
@@ -193,8 +267,10 @@ class MapBuilderNode(Node):
     def _build_and_publish(self, values) -> BuildResult:
         """Builds every map of the grid `values` (a GridSpec or the eight values) and publishes them.
 
-        Everything that can fail happens before the first publish, so a refused or failed request
-        leaves the published maps as they were. Called with the build lock held.
+        Everything a request can be refused for, and the build itself, happens before the first
+        publish, so a refused or failed request leaves the published maps as they were; only running
+        out of memory while the messages are written and published (the marker cubes are computed
+        meanwhile, on the markers thread) can stop part way. Called with the build lock held.
         """
         start = time.monotonic()
         result = BuildResult()
@@ -217,13 +293,16 @@ class MapBuilderNode(Node):
                             ground_clearance=config.ground_clearance,
                             projection_max_height=config.projection_max_height, threads=config.threads,
                             max_cells=config.max_cells, max_dense_cells=config.max_dense_cells)
+            # The marker cubes are read from the OctoMap on a thread of their own (occupied_cubes
+            # releases the GIL) while this one writes and publishes the other messages.
+            cubes = (self._markers_thread.submit(maps.occupied_cubes, config.max_marker_cubes)
+                     if self._markers_pub is not None else None)
             grid_msg = conversions.to_occupancy_grid(maps, header)
-            # The large messages go out serialised: their arrays are copied once.
-            octomap_binary = conversions.serialize_octomap(maps, True, header)
-            octomap_full = conversions.serialize_octomap(maps, False, header)
-            grid_3d = None if maps.tiled else conversions.serialize_grid_3d(maps, header)
+            # The large messages hold the core's buffers: publish() copies each once into its C message.
+            octomap_binary = conversions.octomap_to_publish(maps, True, header)
+            octomap_full = conversions.octomap_to_publish(maps, False, header)
+            grid_3d = None if maps.tiled else conversions.grid_3d_to_publish(maps, header)
             offset = conversions.to_map_offset(spec, header)
-            markers = self._markers(maps, header) if self._markers_pub is not None else None
             # No archive holds a tiled grid (map_output refuses them).
             probability = None if maps.tiled else self._find_reusable_archive(
                 spec, mb.sanitize_model_name(model.name), header)
@@ -236,8 +315,8 @@ class MapBuilderNode(Node):
             if grid_3d is not None:
                 self._grid_3d_pub.publish(grid_3d)
             self._map_offset_pub.publish(offset)
-            if markers is not None:
-                self._markers_pub.publish(markers)  # already serialised
+            if cubes is not None:
+                self._markers_pub.publish(self._markers(maps, cubes.result(), header))  # already serialised
             if probability is not None:
                 self._probability_pub.publish(probability)
             self._published = Published(maps=maps, header=header, map=grid_msg)
@@ -271,9 +350,8 @@ class MapBuilderNode(Node):
             result.message = str(error)
         return result
 
-    def _markers(self, maps, header) -> bytes:
-        """occupied_cells_vis_array, serialised, from the OctoMap's occupied leaves."""
-        cubes = maps.occupied_cubes(self.config.max_marker_cubes)
+    def _markers(self, maps, cubes, header) -> bytes:
+        """occupied_cells_vis_array, serialised, from the cubes of the OctoMap's occupied leaves."""
         if cubes.min_level > 0:
             self.get_logger().info(
                 "occupied_cells_vis_array: %d occupied OctoMap leaves merged into %d cubes of at least %s m to fit "
@@ -330,7 +408,7 @@ class MapBuilderNode(Node):
 
     def _on_set_grid(self, request, response):
         with self._build_lock:
-            result = self._build_and_publish(conversions.grid_values(request))
+            result = self._builds.run(self._build_and_publish, conversions.grid_values(request))
         if not result.success:
             self.get_logger().warn("set_grid refused: " + result.message)
         return result.fill(response)
@@ -350,7 +428,7 @@ class MapBuilderNode(Node):
                 response.cells = spec.cell_count
                 response.message = summary
                 if request.build:
-                    built = self._build_and_publish(spec)
+                    built = self._builds.run(self._build_and_publish, spec)
                     response.success = built.success
                     response.message += "; " + built.message
                     response.occupied_cells_3d = built.occupied_cells_3d
@@ -452,6 +530,7 @@ class MapBuilderNode(Node):
 
 
 def main(args=None) -> int:
+    keep_freed_heap()
     rclpy.init(args=args if args is not None else sys.argv)
     try:
         node = MapBuilderNode()
