@@ -81,9 +81,18 @@ WorldLoad measureWorldLoad(const WorldToLoad& world, int runs)
   cache.directory = folder;
   try
   {
+    progress("loading " + world.file + " with sdformat reading every include, without the load cache");
+    mb::ModelLoadOptions sdformat_alone;
+    sdformat_alone.read_includes_in_world = true;
+    mb::LoadedModel reference;
+    result.before = timeRuns(runs, [&]() { reference = mb::loadModel(world.file, {}, sdformat_alone); });
+    result.before_stages = reference.timingSummary();
     progress("loading " + world.file + " without the load cache");
     mb::LoadedModel uncached;
     result.first = timeRuns(runs, [&]() { uncached = mb::loadModel(world.file); });
+    result.first_stages = uncached.timingSummary();
+    if (!sameModel(reference, uncached))
+      result.error = "the load with placed includes differs from sdformat reading every include";
     result.triangles = uncached.mesh.size();
     result.warnings = uncached.warnings.size();
     progress("loading " + world.file + " through an empty load cache, then from it");
@@ -97,9 +106,11 @@ WorldLoad measureWorldLoad(const WorldToLoad& world, int runs)
                                result.same_model = result.same_model && sameModel(through, uncached);
                              });
     result.cached_outcome = cacheOutcome(through);
-    if (result.cached_outcome.compare(0, 5, "hit: ") != 0)
+    result.cached_stages = through.timingSummary();
+    const bool hit = result.cached_outcome.compare(0, 5, "hit: ") == 0;
+    if (!hit && result.error.empty())
       result.error = "a load through the cache did not hit: " + result.cached_outcome;
-    else
+    if (hit)
       result.files = std::size_t(std::strtoul(result.cached_outcome.c_str() + 5, nullptr, 10));
   }
   catch (const mb::MapBuilderError& e)

@@ -27,7 +27,11 @@ struct WorldLoad
   std::size_t triangles = 0;   ///< of the uncached load
   std::size_t warnings = 0;    ///< of the uncached load
   std::size_t files = 0;       ///< files the cache checks on a hit
+  Timing before;               ///< sdformat reading every <include> in the world (read_includes_in_world), no cache
   Timing first;                ///< loadModel(), no cache
+  std::string before_stages;   ///< the last such load's timingSummary()
+  std::string first_stages;    ///< the last uncached load's timingSummary()
+  std::string cached_stages;   ///< the last hit's timingSummary()
   Timing stored;               ///< the first load through an empty cache: the load, the files' hashes, the store
   Timing cached;               ///< every later load through it: all hits
   std::string cached_outcome;  ///< the last hit's cache stage ("hit: 189 files unchanged")
@@ -40,7 +44,8 @@ struct WorldLoad
   }
 };
 
-/// Loads `world` `runs` times without the cache, once into an empty one and `runs` times from it.
+/// Loads `world` `runs` times as sdformat alone reads it and without the cache, once into an empty
+/// cache and `runs` times from it.
 WorldLoad measureWorldLoad(const WorldToLoad& world, int runs);
 
 }  // namespace map_builder::bench

@@ -257,8 +257,8 @@ void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads)
 {
   if (loads.empty())
     return;
-  Table table({ "world", "triangles", "warnings", "first (no cache)", "first into the cache", "cached",
-                "first / cached", "files checked" });
+  Table table({ "world", "triangles", "warnings", "before (sdformat reads every include)", "first (no cache)",
+                "before / first", "first into the cache", "cached", "first / cached", "files checked" });
   for (const WorldLoad& load : loads)
   {
     if (!load.error.empty())
@@ -267,14 +267,22 @@ void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads)
       continue;
     }
     table.add({ load.world.file, formatCount(double(load.triangles)), std::to_string(load.warnings),
-                formatTiming(load.first), formatTiming(load.stored), formatTiming(load.cached),
-                formatRatio(load.first.median() / load.cached.median()), std::to_string(load.files) });
+                formatTiming(load.before), formatTiming(load.first),
+                formatRatio(load.before.median() / load.first.median()), formatTiming(load.stored),
+                formatTiming(load.cached), formatRatio(load.first.median() / load.cached.median()),
+                std::to_string(load.files) });
   }
   table.print(out, "Loading real worlds (loadModel() as the node loads them; cached: the load cache's hits, target " +
                        formatSeconds(CACHED_LOAD_TARGET_S) + ")");
   for (const WorldLoad& load : loads)
+  {
     if (!load.world.gazebo_model_path.empty())
       out << "  " << load.world.file << ": GAZEBO_MODEL_PATH=" << load.world.gazebo_model_path << "\n";
+    if (!load.error.empty())
+      continue;
+    out << "    before: " << load.before_stages << "\n    first:  " << load.first_stages
+        << "\n    cached: " << load.cached_stages << "\n";
+  }
 }
 
 void printTargets(std::ostream& out, const std::vector<TargetLine>& targets)
