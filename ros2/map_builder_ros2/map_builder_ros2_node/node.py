@@ -546,11 +546,14 @@ def main(args=None) -> int:
         pass
     finally:
         executor.shutdown(timeout_sec=10)
-        # After a Ctrl-C (SIGINT shuts the context down) destroying the node's services could crash
-        # rclpy now and then (a segmentation fault in Service.destroy): the process ends instead.
-        if rclpy.ok():
-            node.destroy_node()
+        # Destroying the node's services can crash rclpy now and then (a segmentation fault in
+        # Service.destroy, seen after a Ctrl-C whether or not the context was already shut down), and
+        # so can the handles' finalizers at interpreter exit: the context is shut down, which ends
+        # every DDS entity, and the process ends without Python's teardown.
         rclpy.try_shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
     return 0
 
 
