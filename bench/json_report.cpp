@@ -189,6 +189,24 @@ Json caseJson(const CaseResult& r)
     json["setgrid"] = timingJson(r.setgrid);
     json["setgrid_stages_median_s"] = stages;
     json["setgrid_over_fast_voxelize"] = jsonNumber(r.setgridOverVoxelize());
+    Json floor = Json::object();
+    Json buffers = Json::array();
+    for (const FloorBuffer& buffer : r.floor.buffers)
+    {
+      Json b = Json::object();
+      b["buffer"] = buffer.name;
+      b["bytes"] = std::uint64_t(buffer.bytes);
+      b["memcpy_fresh_pages"] = timingJson(buffer.copy);
+      b["memcpy_resident_pages"] = timingJson(buffer.copy_hot);
+      buffers.push_back(b);
+    }
+    floor["buffers"] = buffers;
+    floor["bytes"] = jsonNumber(r.floor.bytes());
+    floor["seconds"] = jsonNumber(r.floor.seconds());
+    floor["bandwidth_bytes_per_s"] = jsonNumber(r.floor.bandwidth());
+    floor["resident_pages_seconds"] = jsonNumber(r.floor.hotSeconds());
+    json["memory_floor"] = floor;
+    json["setgrid_over_memory_floor"] = jsonNumber(r.setgridOverFloor());
   }
   const MemoryResult& m = r.memory;
   if (m.node.measured || !m.node.error.empty() || m.cli.measured || !m.cli.error.empty())

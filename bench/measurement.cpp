@@ -20,6 +20,7 @@
 #include "map_builder/ros/serialized_messages.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/voxel/voxelizer.h"
+#include "memory_floor.h"
 #include "reference_check.h"
 
 namespace map_builder::bench
@@ -203,17 +204,35 @@ CaseResult measureCase(const MeasureSettings& settings, const Case& c)
   std::optional<PublishedBytes> last;
   try
   {
-    result.setgrid = timeRuns(
-        settings.runs,
-        [&]()
-        {
-          last = runSetGrid(mesh, spec, settings.threads);
-          voxelize_s.push_back(last->messages.maps->voxelize_seconds);
-          project_s.push_back(last->messages.maps->project_seconds);
-          octomap_s.push_back(last->messages.maps->octomap_seconds);
-          messages_s.push_back(last->messages.messages_seconds);
-        },
-        [&]() { last.reset(); });
+    // Each set_grid run is followed by one copy of each of its buffers into fresh pages (the memory
+    // floor), so that both see the same load on this shared machine. timeRuns()' rules, run by run.
+    double total = 0.0;
+    for (int r = 0; r < settings.runs || (settings.runs > 1 && total < SHORT_STAGE_S && r < MAX_SHORT_RUNS); ++r)
+    {
+      const Timing run = timeRuns(
+          1,
+          [&]()
+          {
+            last = runSetGrid(mesh, spec, settings.threads);
+            voxelize_s.push_back(last->messages.maps->voxelize_seconds);
+            project_s.push_back(last->messages.maps->project_seconds);
+            octomap_s.push_back(last->messages.maps->octomap_seconds);
+            messages_s.push_back(last->messages.messages_seconds);
+          },
+          [&]() { last.reset(); });
+      result.setgrid.seconds.push_back(run.seconds.front());
+      total += run.seconds.front();
+      if (r == 0)
+      {
+        result.floor = floorBuffers(*last);
+      }
+      timeFloorCopies(result.floor, settings.threads);
+      if (r == 0 && settings.runs > 1 && run.seconds.front() > LONG_RUN_S)
+      {
+        result.setgrid.single_long_run = true;
+        break;
+      }
+    }
   }
   catch (const mb::MapBuilderError& e)
   {

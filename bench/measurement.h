@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cases.h"
+#include "memory_floor.h"
 #include "memory_peaks.h"
 #include "timing.h"
 
@@ -67,6 +68,9 @@ struct CaseResult
   unsigned marker_min_level = 0;
 
   Timing setgrid;
+  /// The buffers the set_grid path writes and keeps or publishes, each copied into fresh pages after
+  /// each set_grid run (memory_floor.h).
+  MemoryFloor floor;
   // Medians of each set_grid stage over the set_grid runs.
   double stage_voxelize = 0.0, stage_project = 0.0, stage_octomap = 0.0, stage_messages = 0.0;
 
@@ -75,6 +79,8 @@ struct CaseResult
   std::uint64_t mismatches() const { return fast_only + reference_only; }
   double speedup() const { return fast.measured() && fast.median() > 0.0 ? reference_s / fast.median() : 0.0; }
   double setgridOverVoxelize() const { return fast.median() > 0.0 ? setgrid.median() / fast.median() : 0.0; }
+  /// The set_grid path against its memory floor; 0 when not measured.
+  double setgridOverFloor() const { return floor.measured() ? setgrid.median() / floor.seconds() : 0.0; }
   double octomapSpeedup() const
   {
     return octomap.median() > 0.0 && octomap_update_node.measured() ? octomap_update_node.median() / octomap.median()

@@ -157,6 +157,21 @@ std::vector<TargetLine> evaluateTargets(const std::vector<CaseResult>& results)
     lines.push_back(line);
   }
   {
+    TargetLine line{ "house at 0.05 m: set_grid <= 3x its memory floor", "n/a", "needs --house" };
+    if (const CaseResult* house = findSource(results, HOUSE_SOURCE, LINEARITY_COARSE_M))
+    {
+      if (house->floor.measured())
+      {
+        const double ratio = house->setgridOverFloor();
+        line.status = ratio <= TARGET_SETGRID_OVER_FLOOR ? "PASS" : "FAIL";
+        line.detail = formatRatio(ratio) + " (set_grid " + formatSeconds(house->setgrid.median()) + ", floor " +
+                      formatSeconds(house->floor.seconds()) + ": " + formatMiB(house->floor.bytes()) + " MiB at " +
+                      fixedText(house->floor.bandwidth() * 1e-9, 2) + " GB/s)";
+      }
+    }
+    lines.push_back(line);
+  }
+  {
     TargetLine line{ "OctoMap build >= 20x faster than updateNode per cell (bytes equal)", "n/a",
                      "no case with >= 1M cells" };
     double worst = 0.0;

@@ -20,6 +20,8 @@ constexpr double TARGET_PER_CELL_GROWTH = 1.0;
 /// The house at 0.02 m: its OctoMap stage and its whole set_grid against the fast voxelisation.
 constexpr double TARGET_FINE_OCTOMAP_OVER_VOXELIZE = 2.0;
 constexpr double TARGET_FINE_SETGRID_OVER_VOXELIZE = 4.0;
+/// The house at 0.05 m: its set_grid path against its memory floor (memory_floor.h).
+constexpr double TARGET_SETGRID_OVER_FLOOR = 3.0;
 /// The terrain's peak RSS through the node and the CLI.
 constexpr double TARGET_TERRAIN_PEAK_BYTES = 2e9;
 constexpr double LINEARITY_COARSE_M = 0.05;

@@ -147,8 +147,8 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
                    " cells); markers = OccupiedCubes and the marker array from the binary payload; cubes of "
                    "the occupied leaves; msg = every message publish() sends)");
 
-  Table path(
-      { "case", "cells", "set_grid", "setgrid/vox", "octo/vox", "ns/cell", "voxelise", "2D", "octomap", "messages" });
+  Table path({ "case", "cells", "set_grid", "setgrid/vox", "octo/vox", "floor MiB", "floor", "floor GB/s",
+               "setgrid/floor", "resident", "ns/cell", "voxelise", "2D", "octomap", "messages" });
   for (const CaseResult& r : results)
   {
     if (!r.skipped.empty() || !r.setgrid.measured())
@@ -159,14 +159,20 @@ void printTables(std::ostream& out, const std::vector<CaseResult>& results, int 
     const double vox = r.voxelizeSeconds();
     path.add({ r.c.id, formatCount(double(r.cells)), formatTiming(r.setgrid),
                formatRatio(vox > 0.0 ? r.setgrid.median() / vox : 0.0),
-               formatRatio(vox > 0.0 ? r.stage_octomap / vox : 0.0), nanoseconds(r.setgrid.median(), r.cells),
-               percent(r.stage_voxelize, total), percent(r.stage_project, total), percent(r.stage_octomap, total),
-               percent(r.stage_messages, total) });
+               formatRatio(vox > 0.0 ? r.stage_octomap / vox : 0.0), formatMiB(r.floor.bytes()),
+               formatSeconds(r.floor.seconds()), fixedText(r.floor.bandwidth() * 1e-9, 2),
+               formatRatio(r.setgridOverFloor()), formatSeconds(r.floor.hotSeconds()),
+               nanoseconds(r.setgrid.median(), r.cells), percent(r.stage_voxelize, total),
+               percent(r.stage_project, total), percent(r.stage_octomap, total), percent(r.stage_messages, total) });
   }
   path.print(out,
              "set_grid path (the node's buildSetGridMessages() + the bytes publish() sends for every topic; "
              "setgrid/vox and octo/vox = set_grid and its OctoMap stage against the fast voxelisation (a "
-             "large case: its own voxelise stage); ns/cell = set_grid time per cell; stage shares of the "
+             "large case: its own voxelise stage); floor = the bytes the path writes and publishes or keeps (the "
+             "grid, the OctoMap payloads, the markers, the serialised messages, the 2D maps) and the time memcpy "
+             "takes to write them into fresh pages, buffer by buffer, after each set_grid run; setgrid/floor = "
+             "set_grid / floor; resident = the same copies into pages already written, for comparison; ns/cell = "
+             "set_grid time per cell; stage shares of the "
              "stages' summed times (OctoMap, 2D and the messages run side by side))");
 
   const CaseResult* house = findSource(results, HOUSE_SOURCE, 0.05);
