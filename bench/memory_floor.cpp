@@ -59,8 +59,8 @@ MemoryFloor floorBuffers(const PublishedBytes& published)
       floor.buffers.push_back({ name, bytes, {}, {} });
     }
   };
-  // publish()'s order (runSetGrid()): map, map_metadata, octomap_binary, octomap_full, grid_3d, map_offset,
-  // markers; the in-place messages are their maps' buffers, counted once.
+  // Every message publish() sends (runSetGrid()), the in-place ones (grid_3d, the OctoMaps, the markers)
+  // being their maps' own buffers, counted once; then the 2D maps the output keeps.
   add("grid_3d", m.grid_3d.bytes.num_bytes);
   add("octomap_full", m.octomap_full.bytes.num_bytes);
   add("octomap_binary", m.octomap_binary.bytes.num_bytes);
