@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 
 #include "map_builder/util/number_format.h"
 
@@ -22,6 +23,38 @@ std::string number(double value)
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason)
 {
   return ModelLoadError("Cannot load model \"" + path + "\": " + reason);
+}
+
+std::string notARegularFile(const std::string& path)
+{
+  namespace fs = std::filesystem;
+  std::error_code error;
+  const fs::file_status status = fs::status(path, error);
+  switch (status.type())
+  {
+    case fs::file_type::regular:
+      return "";
+    case fs::file_type::not_found:
+      return "the file does not exist";
+    case fs::file_type::directory:
+      return "it is a directory, not a file";
+    case fs::file_type::fifo:
+      return "it is a FIFO (named pipe), not a regular file: it is not read";
+    case fs::file_type::socket:
+      return "it is a socket, not a regular file: it is not read";
+    case fs::file_type::character:
+    case fs::file_type::block:
+      return "it is a device, not a regular file: it is not read";
+    default:
+      return error ? "it cannot be examined: " + error.message() : "it is not a regular file: it is not read";
+  }
+}
+
+void requireRegularFile(const std::string& path)
+{
+  const std::string reason = notARegularFile(path);
+  if (!reason.empty())
+    throw modelLoadError(path, reason);
 }
 
 void failAt(const std::string& path, const std::string& where, const std::string& reason)

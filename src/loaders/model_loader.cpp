@@ -40,7 +40,7 @@ std::string checkFileAndReadHead(const std::string& path)
   }
   if (!fs::is_regular_file(status))
   {
-    throw detail::modelLoadError(path, "it is not a regular file");
+    throw detail::modelLoadError(path, detail::notARegularFile(path));
   }
   std::ifstream file(path, std::ios::binary);
   if (!file)

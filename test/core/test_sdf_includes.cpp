@@ -71,7 +71,8 @@ LoadedModel expectSameAsSdformat(const std::string& path, ModelLoadOptions optio
   std::size_t differing = 0;
   if (reference.mesh.size() == placed.mesh.size())
     for (std::size_t t = 0; t < placed.mesh.size(); ++t)
-      differing += std::memcmp(reference.mesh.triangles[t].data(), placed.mesh.triangles[t].data(), sizeof(Triangle)) != 0;
+      differing +=
+          std::memcmp(reference.mesh.triangles[t].data(), placed.mesh.triangles[t].data(), sizeof(Triangle)) != 0;
   EXPECT_EQ(differing, 0u) << path << ": triangles not bit for bit the same";
   EXPECT_EQ(reference.planes.size(), placed.planes.size());
   for (std::size_t p = 0; p < std::min(reference.planes.size(), placed.planes.size()); ++p)
@@ -99,8 +100,8 @@ class PlacedIncludes : public SdfFiles
 protected:
   void SetUp() override
   {
-    model("crate", "1.6", "<model name=\"crate\"><pose>0 0 0.5 0 0 0.2</pose>" + boxLink("link", "0 0 0 0 0 0", "1 1 1") +
-                              "</model>");
+    model("crate", "1.6",
+          "<model name=\"crate\"><pose>0 0 0.5 0 0 0.2</pose>" + boxLink("link", "0 0 0 0 0 0", "1 1 1") + "</model>");
     // Frames and relative_to inside the model file are the file's own business.
     model("table", "1.7",
           "<model name=\"table\"><frame name=\"top\"><pose>0 0 0.7 0 0 0</pose></frame>" +
@@ -116,19 +117,18 @@ protected:
     model("wobbly", "1.6",
           "<model name=\"wobbly\"><link name=\"l\"><inertial><mass>-1</mass></inertial><collision name=\"c\">"
           "<geometry><sphere><radius>0.2</radius></sphere></geometry></collision></link></model>");
-    model("holder", "1.6", "<model name=\"holder\">" + boxLink("l", "0 0 0 0 0 0", "0.2 0.2 0.2") +
-                               "<include><uri>model://crate</uri><pose>0 0 1 0 0 0</pose></include></model>");
-    model("sunlight", "1.6",
-          "<light type=\"directional\" name=\"sunlight\"><direction>0 0 -1</direction></light>");
+    model("holder", "1.6",
+          "<model name=\"holder\">" + boxLink("l", "0 0 0 0 0 0", "0.2 0.2 0.2") +
+              "<include><uri>model://crate</uri><pose>0 0 1 0 0 0</pose></include></model>");
+    model("sunlight", "1.6", "<light type=\"directional\" name=\"sunlight\"><direction>0 0 -1</direction></light>");
   }
 
   void model(const std::string& name, const std::string& version, const std::string& body)
   {
-    write("models/" + name + "/model.config",
-          "<?xml version=\"1.0\"?>\n<model><name>" + name + "</name><sdf version=\"" + version +
-              "\">model.sdf</sdf></model>\n");
-    write("models/" + name + "/model.sdf", "<?xml version=\"1.0\"?>\n<sdf version=\"" + version + "\">\n" + body +
-                                               "\n</sdf>\n");
+    write("models/" + name + "/model.config", "<?xml version=\"1.0\"?>\n<model><name>" + name +
+                                                  "</name><sdf version=\"" + version + "\">model.sdf</sdf></model>\n");
+    write("models/" + name + "/model.sdf",
+          "<?xml version=\"1.0\"?>\n<sdf version=\"" + version + "\">\n" + body + "\n</sdf>\n");
   }
 
   const ScopedEnv model_path_{ "GAZEBO_MODEL_PATH", dir_ + "/models" };
@@ -217,8 +217,8 @@ TEST_F(PlacedIncludes, ModelFilesAreKeptAcrossLoadsOnlyWhileTheirTextIsTheSame)
   EXPECT_EQ(first.mesh.size(), again.mesh.size());
 
   // A crate twice as tall: the kept parse must not be used.
-  model("crate", "1.6", "<model name=\"crate\"><pose>0 0 0.5 0 0 0.2</pose>" + boxLink("link", "0 0 0 0 0 0", "1 1 2") +
-                            "</model>");
+  model("crate", "1.6",
+        "<model name=\"crate\"><pose>0 0 0.5 0 0 0.2</pose>" + boxLink("link", "0 0 0 0 0 0", "1 1 2") + "</model>");
   const LoadedModel edited = expectSameAsSdformat(world, keep);
   EXPECT_GT(edited.mesh.bounds().max().z(), first.mesh.bounds().max().z());
   releaseKeptModelFiles();

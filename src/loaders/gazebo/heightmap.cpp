@@ -43,6 +43,7 @@ void addQuad(TriangleMesh& mesh, const Eigen::Vector3d& a, const Eigen::Vector3d
 HeightmapGrid loadHeightmapGrid(const HeightmapParams& params)
 {
   checkParams(params);
+  requireRegularFile(params.file);  // before GDAL opens it to tell an image from a DEM
   const HeightmapRaster raster =
       isHeightmapImage(params.file) ? readHeightmapImage(params.file) : readHeightmapDem(params.file);
 

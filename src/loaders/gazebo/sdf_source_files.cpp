@@ -93,16 +93,25 @@ SdfSourceFiles::SourceFile& SdfSourceFiles::read(const std::string& path, std::v
     include.uri_end = elements[e].content_end;
     // A model folder is read as sdformat's resolveFileNameFromUri() reads it: its model.config names the SDF file.
     const std::string uri = elementText(file.text, elements[e]);
+    const std::string place = (path == normalPath(world_) ? std::string() : path + " ") + "line " +
+                              std::to_string(elements[std::size_t(elements[e].parent)].line) + ": <include>";
+    // sdformat 12 reads an empty <uri> as a null string and throws std::logic_error.
     if (uri.empty())
-      continue;  // sdformat's own error
+      throw modelLoadError(world_, place + " has an empty <uri>");
     std::string searched;
     std::string target = paths_.resolve(uri, fs::path(path).parent_path().string(), searched);
     if (target.empty())
-      throw modelLoadError(world_, (path == normalPath(world_) ? std::string() : path + " ") + "line " +
-                                       std::to_string(elements[std::size_t(elements[e].parent)].line) +
-                                       ": <include> uri '" + uri + "' cannot be resolved (" + searched + ")");
+      throw modelLoadError(world_, place + " uri '" + uri + "' cannot be resolved (" + searched + ")");
+    const fs::path config = fs::path(target) / "model.config";
+    if (fs::is_directory(target) && fs::exists(config) && !notARegularFile(config.string()).empty())
+      throw modelLoadError(world_, place + " uri '" + uri + "' names the model folder " + target + " whose " +
+                                       "model.config " + notARegularFile(config.string()).substr(3));
     if (sdf::filesystem::is_directory(target))
       target = sdf::getModelFilePath(target);
+    // sdformat would open it and wait for a writer (a FIFO) or read without end (a device).
+    const std::string not_a_file = target.empty() ? "" : notARegularFile(target);
+    if (!not_a_file.empty() && !fs::is_directory(target))
+      throw modelLoadError(world_, place + " uri '" + uri + "' names " + target + ": " + not_a_file);
     recordFileRead(target);  // for the load cache: every file below is read as an include's target
     if (!target.empty() && isSdfFile(target) && fs::is_regular_file(target))
     {

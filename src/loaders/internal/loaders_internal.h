@@ -28,6 +28,16 @@ std::string number(double value);
 /// The error every loader throws: `Cannot load model "<path>": <reason>`.
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason);
 
+/**
+ * Why `path` is not a file a parser may open ("" when it is a regular file): checked by type,
+ * before anything opens it, since opening a FIFO blocks until a writer comes and a device may
+ * never end. Symbolic links are followed.
+ */
+std::string notARegularFile(const std::string& path);
+
+/// Throws modelLoadError(path, notARegularFile(path)) unless `path` is a regular file.
+void requireRegularFile(const std::string& path);
+
 /// A fault at one element of a file: throws modelLoadError(path, "<where>: <reason>").
 [[noreturn]] void failAt(const std::string& path, const std::string& where, const std::string& reason);
 

@@ -193,6 +193,7 @@ struct MeshScene
  */
 void readMeshScene(const std::string& path, MeshScene& mesh)
 {
+  requireRegularFile(path);
   const std::string ext = lowerExtension(path);
   const std::string collada = colladaText(path, ext);
   std::string relaxed;
