@@ -126,8 +126,9 @@ TEST_F(HostileFiles, AFifoMeshIsLeftOutWithAWarning)
 TEST_F(HostileFiles, AFifoHeightmapIsRefused)
 {
   fifo("terrain.png");
-  const std::string world = writeWorld(
-      "w.world", "<model name=\"t\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><heightmap>"
+  const std::string world =
+      writeWorld("w.world",
+                 "<model name=\"t\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><heightmap>"
                  "<uri>terrain.png</uri><size>10 10 2</size></heightmap></geometry></collision></link></model>");
   const std::string outcome = loadInChild(world);
   EXPECT_NE(outcome.find("it is a FIFO"), std::string::npos) << outcome;
@@ -136,8 +137,8 @@ TEST_F(HostileFiles, AFifoHeightmapIsRefused)
 
 TEST_F(HostileFiles, AnEmptyIncludeUriIsRefusedWithItsLine)
 {
-  const std::string world = writeWorld("w.world", boxModel("floor", "0 0 0 0 0 0", "4 4 0.1") +
-                                                      "<include>\n<uri></uri>\n</include>");
+  const std::string world =
+      writeWorld("w.world", boxModel("floor", "0 0 0 0 0 0", "4 4 0.1") + "<include>\n<uri></uri>\n</include>");
   const std::string outcome = loadInChild(world);
   EXPECT_NE(outcome.find("error: Cannot load model \"" + world + "\": line 5: <include> has an empty <uri>"),
             std::string::npos)
