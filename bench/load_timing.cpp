@@ -11,6 +11,8 @@
 #include "map_builder/loaders/load_cache.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
+#include "map_builder/util/subprocess.h"
 
 namespace map_builder::bench
 {
@@ -64,6 +66,33 @@ bool sameModel(const mb::LoadedModel& a, const mb::LoadedModel& b)
          a.planes.size() == b.planes.size() && a.warnings == b.warnings && a.excluded_models == b.excluded_models &&
          a.format == b.format;
 }
+/// map_builder_cli beside this program (both are built into one folder), "" when it is not there.
+std::string cliBesideBench()
+{
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  const fs::path cli = self.parent_path() / "map_builder_cli";
+  return !error && fs::exists(cli) ? cli.string() : "";
+}
+
+/// Times map_builder_cli from `world` to every map file, `runs` processes, each into `out`.
+Timing timeCli(const std::string& cli, const std::string& world, const std::vector<std::string>& cache_args,
+               const std::string& out, int runs, std::string& error)
+{
+  std::vector<std::string> argv = { cli, "--quiet", "--model", world, "--fit", core::formatRoundTrip(CLI_GRID_SIZE_M) };
+  for (const std::string& arg :
+       { std::string("--z-range"), core::formatRoundTrip(CLI_Z_MIN_M), core::formatRoundTrip(CLI_Z_MAX_M),
+         std::string("--out"), out, std::string("--basename"), std::string("world") })
+    argv.push_back(arg);
+  argv.insert(argv.end(), cache_args.begin(), cache_args.end());
+  return timeRuns(runs,
+                  [&]()
+                  {
+                    const core::SubprocessResult run = core::runSubprocess(cli, argv);
+                    if (!run.succeeded() && error.empty())
+                      error = "map_builder_cli ended with " + run.describeEnd();
+                  });
+}
 }  // namespace
 
 WorldLoad measureWorldLoad(const WorldToLoad& world, int runs)
@@ -116,6 +145,18 @@ WorldLoad measureWorldLoad(const WorldToLoad& world, int runs)
   catch (const mb::MapBuilderError& e)
   {
     result.error = e.what();
+  }
+  const std::string cli = cliBesideBench();
+  if (cli.empty())
+    result.cli_error = "no map_builder_cli beside map_builder_bench";
+  else if (result.error.empty())
+  {
+    progress("map_builder_cli from " + world.file + " to every map file, without and through the load cache");
+    const std::string out = folder + "/maps";
+    const std::string cli_cache = folder + "/cli_cache";
+    result.cli_first = timeCli(cli, world.file, { "--no-load-cache" }, out, runs, result.cli_error);
+    timeCli(cli, world.file, { "--load-cache-dir", cli_cache }, out, 1, result.cli_error);  // fills the cache
+    result.cli_cached = timeCli(cli, world.file, { "--load-cache-dir", cli_cache }, out, runs, result.cli_error);
   }
   std::error_code ignored;
   fs::remove_all(folder, ignored);

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "map_builder/build/map_building.h"
+#include "map_builder/util/number_format.h"
 #include "text_format.h"
 
 namespace map_builder::bench
@@ -264,7 +265,8 @@ void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads)
   if (loads.empty())
     return;
   Table table({ "world", "triangles", "warnings", "before (sdformat reads every include)", "first (no cache)",
-                "before / first", "first into the cache", "cached", "first / cached", "files checked" });
+                "before / first", "first into the cache", "cached", "first / cached", "files checked", "CLI end to end",
+                "CLI end to end, cached" });
   for (const WorldLoad& load : loads)
   {
     if (!load.error.empty())
@@ -276,10 +278,15 @@ void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads)
                 formatTiming(load.before), formatTiming(load.first),
                 formatRatio(load.before.median() / load.first.median()), formatTiming(load.stored),
                 formatTiming(load.cached), formatRatio(load.first.median() / load.cached.median()),
-                std::to_string(load.files) });
+                std::to_string(load.files),
+                load.cli_error.empty() ? formatTiming(load.cli_first) : "not run: " + load.cli_error,
+                load.cli_error.empty() ? formatTiming(load.cli_cached) : "" });
   }
   table.print(out, "Loading real worlds (loadModel() as the node loads them; cached: the load cache's hits, target " +
-                       formatSeconds(CACHED_LOAD_TARGET_S) + ")");
+                       formatSeconds(CACHED_LOAD_TARGET_S) + "; CLI end to end: a map_builder_cli process from the " +
+                       "world to every map file, --fit " + core::formatRoundTrip(CLI_GRID_SIZE_M) + " --z-range " +
+                       core::formatRoundTrip(CLI_Z_MIN_M) + " " + core::formatRoundTrip(CLI_Z_MAX_M) +
+                       ", without the load cache and through one it filled)");
   for (const WorldLoad& load : loads)
   {
     if (!load.world.gazebo_model_path.empty())
