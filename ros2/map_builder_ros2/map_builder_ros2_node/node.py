@@ -50,6 +50,7 @@ from octomap_msgs.msg import Octomap
 from octomap_msgs.srv import GetOctomap
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
@@ -88,6 +89,58 @@ class BuildResult:
                      "build_seconds"):
             setattr(response, name, getattr(self, name))
         return response
+
+
+try:
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy_impl
+except ImportError:  # an rclpy without it: every message goes through rclpy's logger
+    _rclpy_impl = None
+
+
+class NodeLogger:
+    """The node's rclpy logger, with plain messages written straight to rcutils.
+
+    rclpy's logger finds the caller of every message with inspect.getframeinfo(), which reads the
+    caller's source line and resolves its path: about 0.7 ms a message here, three messages a
+    set_grid. A message without filters (throttle_duration_sec, once, skip_first) is written by the
+    same rcutils call, with the caller's function, file and line read from its frame; one with
+    filters goes through rclpy's logger.
+    """
+
+    def __init__(self, logger):
+        self._logger = logger
+        self._write = getattr(_rclpy_impl, "rclpy_logging_rcutils_log", None)
+
+    @property
+    def name(self):
+        return self._logger.name
+
+    def _log(self, severity, message, filters):
+        if filters or self._write is None:
+            return self._logger.log(message, severity, **filters)
+        if not self._logger.is_enabled_for(severity):
+            return False
+        caller = sys._getframe(2)
+        self._write(severity, self._logger.name, message, caller.f_code.co_name,
+                    os.path.abspath(caller.f_code.co_filename), caller.f_lineno)
+        return True
+
+    def debug(self, message, **filters):
+        return self._log(LoggingSeverity.DEBUG, message, filters)
+
+    def info(self, message, **filters):
+        return self._log(LoggingSeverity.INFO, message, filters)
+
+    def warn(self, message, **filters):
+        return self._log(LoggingSeverity.WARN, message, filters)
+
+    warning = warn
+
+    def error(self, message, **filters):
+        return self._log(LoggingSeverity.ERROR, message, filters)
+
+    def fatal(self, message, **filters):
+        return self._log(LoggingSeverity.FATAL, message, filters)
 
 
 class BuildThread:
@@ -160,6 +213,7 @@ class MapBuilderNode(Node):
 
     def __init__(self, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
+        self._node_logger = NodeLogger(super().get_logger())
         log = self.get_logger()
         self.config = params.declare_and_read(self)
         for name in params.unknown_parameters(self):
@@ -207,6 +261,11 @@ class MapBuilderNode(Node):
 
     # --- start-up -------------------------------------------------------------------------------
 
+
+    def get_logger(self):
+        """The node's logger (NodeLogger: rclpy's, cheaper per message)."""
+        logger = getattr(self, "_node_logger", None)
+        return logger if logger is not None else super().get_logger()
     def _start_up(self):
         log = self.get_logger()
         config = self.config
