@@ -74,6 +74,40 @@ class Protocol:
         self.out.write(json.dumps(fields) + "\n")
         self.out.flush()
 
+    def serve(self, handlers):
+        """Answers every command with handlers[cmd](command), the answer's fields; "quit" ends."""
+        for command in self.commands():
+            try:
+                what = command["cmd"]
+                if what == "quit":
+                    self.answer(ok=True)
+                    return
+                if what not in handlers:
+                    raise ValueError("unknown command %r" % what)
+                self.answer(ok=True, **handlers[what](command))
+            except Exception as error:  # noqa: BLE001 (the driver reports it)
+                self.answer(ok=False, error="%s: %s" % (type(error).__name__, error))
+
+
+def fit_grid_request(request, command):
+    """`request` (a FitGrid request of either ROS) with the command's optional bounds set."""
+    for name in ("z_min", "z_max", "origin_z"):
+        if command.get(name) is not None:
+            setattr(request, "has_" + name, True)
+            setattr(request, name, float(command[name]))
+    return request
+
+
+def fit_grid_answer(response):
+    return dict(success=response.success, message=response.message,
+                grid=[getattr(response.grid, name) for name in GRID_FIELDS])
+
+
+def set_grid_answer(response, seconds):
+    return dict(success=response.success, message=response.message, seconds=seconds,
+                build_seconds=response.build_seconds, occupied_3d=response.occupied_cells_3d,
+                occupied_2d=response.occupied_cells_2d)
+
 
 def write_array(directory, side, topic, data: bytes):
     path = os.path.join(directory, "%s_%s.bin" % (side, topic))
@@ -136,59 +170,45 @@ def ros1_client(options):
             proxies[name] = rospy.ServiceProxy(ns + "/" + name, srv_type, persistent=True)
         return proxies[name]
 
-    for command in protocol.commands():
-        try:
-            what = command["cmd"]
-            if what == "set_params":
-                for name, value in command["params"].items():
-                    rospy.set_param(command["node"] + "/" + name, value)
-                protocol.answer(ok=True)
-            elif what == "fit_grid":
-                request = FitGridRequest(grid_size=command["grid_size"], margin=command["margin"])
-                for name in ("z_min", "z_max", "origin_z"):
-                    if command.get(name) is not None:
-                        setattr(request, "has_" + name, True)
-                        setattr(request, name, command[name])
-                response = proxy("fit_grid", FitGrid, command["timeout"])(request)
-                protocol.answer(ok=True, success=response.success, message=response.message,
-                                grid=[getattr(response.grid, name) for name in GRID_FIELDS])
-            elif what == "set_grid":
-                request = SetGridRequest(**dict(zip(GRID_FIELDS, command["grid"])))
-                call = proxy("set_grid", SetGrid, command["timeout"])
-                start = time.monotonic()
-                response = call(request)
-                seconds = time.monotonic() - start
-                protocol.answer(ok=True, success=response.success, message=response.message, seconds=seconds,
-                                build_seconds=response.build_seconds, occupied_3d=response.occupied_cells_3d,
-                                occupied_2d=response.occupied_cells_2d)
-            elif what == "maps":
-                answers = []
-                for topic, type_name in TOPICS:
-                    received = []
-                    arrived = threading.Event()
+    def set_params(command):
+        for name, value in command["params"].items():
+            rospy.set_param(command["node"] + "/" + name, value)
+        return {}
 
-                    def on_message(msg, received=received, arrived=arrived):
-                        received.append(msg)
-                        arrived.set()
+    def fit_grid(command):
+        request = fit_grid_request(FitGridRequest(grid_size=command["grid_size"], margin=command["margin"]), command)
+        return fit_grid_answer(proxy("fit_grid", FitGrid, command["timeout"])(request))
 
-                    # Subscribed now, after the publication: only a latched message can arrive.
-                    subscriber = rospy.Subscriber(ns + "/" + topic, numpy_msg(types[type_name]), on_message)
-                    got = arrived.wait(command["timeout"])
-                    subscriber.unregister()
-                    if not got:
-                        raise RuntimeError("no message on %s within %s s" % (topic, command["timeout"]))
-                    msg = received[0]
-                    data = msg.data  # a NumPy array (numpy_msg), or bytes for a uint8[]
-                    data = bytes(data) if isinstance(data, (bytes, bytearray)) else data.tobytes()
-                    answers.append(map_answer(command["dir"], "ros1", topic, FIELDS[type_name](msg), data))
-                protocol.answer(ok=True, maps=answers)
-            elif what == "quit":
-                protocol.answer(ok=True)
-                break
-            else:
-                raise ValueError("unknown command %r" % what)
-        except Exception as error:  # noqa: BLE001 (the driver reports it)
-            protocol.answer(ok=False, error="%s: %s" % (type(error).__name__, error))
+    def set_grid(command):
+        request = SetGridRequest(**dict(zip(GRID_FIELDS, command["grid"])))
+        call = proxy("set_grid", SetGrid, command["timeout"])
+        start = time.monotonic()
+        response = call(request)
+        return set_grid_answer(response, time.monotonic() - start)
+
+    def maps(command):
+        answers = []
+        for topic, type_name in TOPICS:
+            received = []
+            arrived = threading.Event()
+
+            def on_message(msg, received=received, arrived=arrived):
+                received.append(msg)
+                arrived.set()
+
+            # Subscribed now, after the publication: only a latched message can arrive.
+            subscriber = rospy.Subscriber(ns + "/" + topic, numpy_msg(types[type_name]), on_message)
+            got = arrived.wait(command["timeout"])
+            subscriber.unregister()
+            if not got:
+                raise RuntimeError("no message on %s within %s s" % (topic, command["timeout"]))
+            msg = received[0]
+            data = msg.data  # a NumPy array (numpy_msg), or bytes for a uint8[]
+            data = bytes(data) if isinstance(data, (bytes, bytearray)) else data.tobytes()
+            answers.append(map_answer(command["dir"], "ros1", topic, FIELDS[type_name](msg), data))
+        return dict(maps=answers)
+
+    protocol.serve(dict(set_params=set_params, fit_grid=fit_grid, set_grid=set_grid, maps=maps))
     rospy.signal_shutdown("done")
 
 
@@ -241,47 +261,32 @@ def ros2_client(options):
             client.remove_pending_request(future)
         raise RuntimeError("no answer from %s/%s (3 requests of %s s each)" % (ns, name, timeout))
 
-    for command in protocol.commands():
-        try:
-            what = command["cmd"]
-            if what == "fit_grid":
-                request = FitGrid.Request(grid_size=float(command["grid_size"]), margin=float(command["margin"]))
-                for name in ("z_min", "z_max", "origin_z"):
-                    if command.get(name) is not None:
-                        setattr(request, "has_" + name, True)
-                        setattr(request, name, float(command[name]))
-                response, _ = call("fit_grid", FitGrid, request, command["timeout"])
-                protocol.answer(ok=True, success=response.success, message=response.message,
-                                grid=[getattr(response.grid, name) for name in GRID_FIELDS])
-            elif what == "set_grid":
-                values = command["grid"]
-                request = SetGrid.Request(**dict(zip(GRID_FIELDS, [float(v) for v in values[:4]] + values[4:])))
-                response, seconds = call("set_grid", SetGrid, request, command["timeout"])
-                protocol.answer(ok=True, success=response.success, message=response.message, seconds=seconds,
-                                build_seconds=response.build_seconds, occupied_3d=response.occupied_cells_3d,
-                                occupied_2d=response.occupied_cells_2d)
-            elif what == "maps":
-                answers = []
-                for topic, type_name in TOPICS:
-                    received = []
-                    # Created now, after the publication: only the transient-local history can deliver.
-                    subscription = node.create_subscription(types[type_name], ns + "/" + topic, received.append,
-                                                            latched)
-                    got = spin_until(lambda: received, command["timeout"])
-                    node.destroy_subscription(subscription)
-                    if not got:
-                        raise RuntimeError("no message on %s within %s s" % (topic, command["timeout"]))
-                    msg = received[0]
-                    answers.append(map_answer(command["dir"], "ros2", topic, FIELDS[type_name](msg),
-                                              bytes(memoryview(msg.data).cast("B"))))
-                protocol.answer(ok=True, maps=answers)
-            elif what == "quit":
-                protocol.answer(ok=True)
-                break
-            else:
-                raise ValueError("unknown command %r" % what)
-        except Exception as error:  # noqa: BLE001 (the driver reports it)
-            protocol.answer(ok=False, error="%s: %s" % (type(error).__name__, error))
+    def fit_grid(command):
+        request = fit_grid_request(
+            FitGrid.Request(grid_size=float(command["grid_size"]), margin=float(command["margin"])), command)
+        return fit_grid_answer(call("fit_grid", FitGrid, request, command["timeout"])[0])
+
+    def set_grid(command):
+        values = command["grid"]
+        request = SetGrid.Request(**dict(zip(GRID_FIELDS, [float(v) for v in values[:4]] + values[4:])))
+        return set_grid_answer(*call("set_grid", SetGrid, request, command["timeout"]))
+
+    def maps(command):
+        answers = []
+        for topic, type_name in TOPICS:
+            received = []
+            # Created now, after the publication: only the transient-local history can deliver.
+            subscription = node.create_subscription(types[type_name], ns + "/" + topic, received.append, latched)
+            got = spin_until(lambda: received, command["timeout"])
+            node.destroy_subscription(subscription)
+            if not got:
+                raise RuntimeError("no message on %s within %s s" % (topic, command["timeout"]))
+            msg = received[0]
+            answers.append(map_answer(command["dir"], "ros2", topic, FIELDS[type_name](msg),
+                                      bytes(memoryview(msg.data).cast("B"))))
+        return dict(maps=answers)
+
+    protocol.serve(dict(fit_grid=fit_grid, set_grid=set_grid, maps=maps))
     executor.shutdown()
     node.destroy_node()
     rclpy.try_shutdown()
