@@ -19,8 +19,10 @@ namespace
 {
 namespace fs = std::filesystem;
 
-/// How many model files a process keeps across loads; the oldest used goes first.
-constexpr std::size_t MAX_KEPT_FILES = 512;
+/// How many model files a process keeps across loads; the oldest used goes first. A parsed file
+/// holds its elements' copies of the SDF description, about 2.5 MB each (the AWS hospital's 72:
+/// 180 MB), so this bounds the kept parses to about 640 MB.
+constexpr std::size_t MAX_KEPT_FILES = 256;
 
 struct KeptFile
 {
