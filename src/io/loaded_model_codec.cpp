@@ -90,8 +90,11 @@ LoadedModel decodeLoadedModel(const void* data, std::size_t size, const std::str
   const std::size_t triangles = in.count("triangles", TRIANGLE_BYTES);
   model.mesh.triangles.resize(triangles);
   if (LITTLE_ENDIAN_HOST)
-    std::memcpy(static_cast<void*>(model.mesh.triangles.data()), in.bytes("triangles", triangles * TRIANGLE_BYTES),
-                triangles * TRIANGLE_BYTES);
+  {
+    const void* stored = in.bytes("triangles", triangles * TRIANGLE_BYTES);
+    if (triangles > 0)  // an empty vector's data() may be null, which memcpy must not get
+      std::memcpy(static_cast<void*>(model.mesh.triangles.data()), stored, triangles * TRIANGLE_BYTES);
+  }
   else
     for (Triangle& triangle : model.mesh.triangles)
       for (Eigen::Vector3d& vertex : triangle)
