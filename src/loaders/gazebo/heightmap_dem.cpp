@@ -13,7 +13,6 @@
 
 #include "loaders/gazebo/internal/heightmap.h"
 #include "loaders/internal/load_inputs.h"
-#include "loaders/internal/loaders_internal.h"
 
 namespace map_builder::core
 {
@@ -120,7 +119,6 @@ bool isHeightmapImage(const std::string& file)
 
 HeightmapRaster readHeightmapDem(const std::string& file)
 {
-  requireRegularFile(file);
   QuietGdal quiet;
   const Dataset dataset = openDataset(file);
   const std::string driver = dataset->GetDriver() != nullptr ? dataset->GetDriver()->GetDescription() : "?";

@@ -8,7 +8,6 @@
 
 #include "loaders/gazebo/internal/heightmap.h"
 #include "loaders/internal/load_inputs.h"
-#include "loaders/internal/loaders_internal.h"
 
 namespace map_builder::core
 {
@@ -81,7 +80,6 @@ std::string pixelType(FIBITMAP* bitmap)
 
 HeightmapRaster readHeightmapImage(const std::string& file)
 {
-  requireRegularFile(file);
   static std::once_flag once;
   std::call_once(once, [] { FreeImage_SetOutputMessage(keepFreeImageMessage); });
 

@@ -313,7 +313,10 @@ std::shared_ptr<const ParsedSdf> ParsedModelFiles::get(const std::string& file, 
   const auto known = parsed_.find(file);
   if (known != parsed_.end())
     return known->second;
-  const std::string key = file + '\n' + foldersKey(paths);
+  // Only a kept parse needs its key; the search folders are the same for the whole load.
+  if (keep_ && folders_key_.empty())
+    folders_key_ = foldersKey(paths);
+  const std::string key = keep_ ? file + '\n' + folders_key_ : std::string();
   std::map<std::string, KeptFile>& kept = keptFiles();
   const auto kept_entry = keep_ ? kept.find(key) : kept.end();
   std::shared_ptr<const ParsedSdf> parsed;
@@ -374,14 +377,14 @@ std::map<int, std::string> detachIncludes(const SdfSourceFiles& sources, const G
   // Scoped names of the first world ("") and of the models under it through models only.
   std::vector<std::optional<std::string>> scoped(count);
   std::map<std::string, int> scope_count;
-  bool world_seen = false;
+  int world = -1;  // the first <world>
   for (std::size_t e = 0; e < count; ++e)
   {
     const XmlElementSpan& element = scan.elements[e];
     const int parent = element.parent;
-    if (element.name == "world" && !world_seen && parent >= 0 && scan.elements[std::size_t(parent)].name == "sdf")
+    if (element.name == "world" && world < 0 && parent >= 0 && scan.elements[std::size_t(parent)].name == "sdf")
     {
-      world_seen = true;
+      world = int(e);
       scoped[e] = std::string();
     }
     else if (element.name == "model" && parent >= 0 && scoped[std::size_t(parent)])
@@ -532,8 +535,7 @@ std::map<int, std::string> detachIncludes(const SdfSourceFiles& sources, const G
 
   // A world-level model that only wraps one placed include (with its <static> and <pose>) is
   // placed here too: sdformat then reads nothing of it.
-  const int world = std::find(scoped.begin(), scoped.end(), std::optional<std::string>(std::string())) - scoped.begin();
-  if (world < int(count) && parents.count(world))
+  if (world >= 0 && parents.count(world))
   {
     Parent& top = parents.at(world);
     for (std::size_t k = 0; k < top.group.order.size(); ++k)

@@ -102,12 +102,16 @@ SdfSourceFiles::SourceFile& SdfSourceFiles::read(const std::string& path, std::v
     std::string target = paths_.resolve(uri, fs::path(path).parent_path().string(), searched);
     if (target.empty())
       throw modelLoadError(world_, place + " uri '" + uri + "' cannot be resolved (" + searched + ")");
-    const fs::path config = fs::path(target) / "model.config";
-    if (fs::is_directory(target) && fs::exists(config) && !notARegularFile(config.string()).empty())
-      throw modelLoadError(world_, place + " uri '" + uri + "' names the model folder " + target + " whose " +
-                                       "model.config " + notARegularFile(config.string()).substr(3));
-    if (sdf::filesystem::is_directory(target))
+    if (fs::is_directory(target))
+    {
+      // getModelFilePath() opens the folder's model.config.
+      const std::string config = (fs::path(target) / "model.config").string();
+      const std::string config_fault = fs::exists(config) ? notARegularFile(config) : "";
+      if (!config_fault.empty())  // "it is a FIFO ...": said of the model.config
+        throw modelLoadError(world_, place + " uri '" + uri + "' names the model folder " + target +
+                                         " whose model.config " + config_fault.substr(3));
       target = sdf::getModelFilePath(target);
+    }
     // sdformat would open it and wait for a writer (a FIFO) or read without end (a device).
     const std::string not_a_file = target.empty() ? "" : notARegularFile(target);
     if (!not_a_file.empty() && !fs::is_directory(target))

@@ -77,6 +77,7 @@ public:
 
 private:
   bool keep_;
+  std::string folders_key_;  ///< foldersKey() of the load's search folders, once a file is kept
   std::map<std::string, std::shared_ptr<const ParsedSdf>> parsed_;
 };
 
