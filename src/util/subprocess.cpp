@@ -5,6 +5,7 @@
 #include <pthread.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <sstream>
+#include <thread>
 
 #include "map_builder/util/errors.h"
 
@@ -104,7 +106,11 @@ bool SubprocessResult::succeeded() const
 
 std::string SubprocessResult::describeEnd() const
 {
-  return exited() ? "exit status " + std::to_string(exitStatus()) : "signal " + std::to_string(WTERMSIG(wait_status));
+  if (exited())
+    return "exit status " + std::to_string(exitStatus());
+  const int signal = WTERMSIG(wait_status);
+  const char* abbreviation = sigabbrev_np(signal);
+  return "signal " + std::to_string(signal) + (abbreviation ? std::string(" (SIG") + abbreviation + ")" : "");
 }
 
 SubprocessResult runSubprocess(const std::string& program, const std::vector<std::string>& argv,
@@ -135,8 +141,16 @@ SubprocessResult runSubprocess(const std::string& program, const std::vector<std
     arg_pointers.push_back(arg.data());
   arg_pointers.push_back(nullptr);
 
+  posix_spawnattr_t attributes;
+  posix_spawnattr_init(&attributes);
+  if (options.own_process_group)
+  {
+    posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
+    posix_spawnattr_setpgroup(&attributes, 0);
+  }
   pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, program.c_str(), actions, nullptr, arg_pointers.data(), environ);
+  const int spawned = posix_spawn(&pid, program.c_str(), actions, &attributes, arg_pointers.data(), environ);
+  posix_spawnattr_destroy(&attributes);
   // The child holds its ends now; ours must go, or the reads below would never see the end of its output.
   Pipes::closeEnd(pipes.in[0]);
   Pipes::closeEnd(pipes.out[1]);
@@ -218,11 +232,37 @@ SubprocessResult runSubprocess(const std::string& program, const std::vector<std
   }
   for (int* end : ends)
     Pipes::closeEnd(*end);
+  const auto killChild = [&]() { ::kill(options.own_process_group ? -pid : pid, SIGKILL); };
+  rusage usage{};
+  bool reaped = false;
   if (result.timed_out || result.output_limit_exceeded)
-    ::kill(pid, SIGKILL);
-  while (waitpid(pid, &result.wait_status, 0) < 0 && errno == EINTR)
+    killChild();
+  else if (options.timeout_s > 0.0)
+  {
+    // Its output has ended, but it may still run: the time-out holds until it exits.
+    auto pause = std::chrono::milliseconds(1);
+    for (;;)
+    {
+      const pid_t done = wait4(pid, &result.wait_status, WNOHANG, &usage);
+      if (done == pid || (done < 0 && errno != EINTR))
+      {
+        reaped = done == pid;
+        break;
+      }
+      if (std::chrono::steady_clock::now() >= deadline)
+      {
+        result.timed_out = true;
+        killChild();
+        break;
+      }
+      std::this_thread::sleep_for(pause);
+      pause = std::min(pause * 2, std::chrono::milliseconds(50));
+    }
+  }
+  while (!reaped && wait4(pid, &result.wait_status, 0, &usage) < 0 && errno == EINTR)
   {
   }
+  result.max_rss_kb = usage.ru_maxrss;
   return result;
 }
 

@@ -1,9 +1,12 @@
 // src/util: parallelFor, the text helpers, secondsSince and runSubprocess (through /bin/sh).
 
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -178,7 +181,7 @@ TEST(Subprocess, TimeOutAndOutputLimitKillTheChild)
   EXPECT_LT(secondsSince(start), 10.0);
   EXPECT_TRUE(slow.timed_out);
   EXPECT_FALSE(slow.succeeded());
-  EXPECT_EQ(slow.describeEnd(), "signal 9");
+  EXPECT_EQ(slow.describeEnd(), "signal 9 (SIGKILL)");
 
   SubprocessOptions limited;
   limited.output_limit = 1000;
@@ -186,6 +189,57 @@ TEST(Subprocess, TimeOutAndOutputLimitKillTheChild)
   EXPECT_TRUE(endless.output_limit_exceeded);
   EXPECT_EQ(endless.out.size(), 1000u);
   EXPECT_FALSE(endless.succeeded());
+}
+
+TEST(Subprocess, TheTimeOutHoldsAfterTheChildClosesItsOutput)
+{
+  SubprocessOptions options;
+  options.timeout_s = 0.3;
+  const auto start = std::chrono::steady_clock::now();
+  const SubprocessResult result =
+      runSubprocess(shell(), { "sh", "-c", "exec >/dev/null 2>&1; exec sleep 30" }, options);
+  EXPECT_LT(secondsSince(start), 10.0);
+  EXPECT_TRUE(result.timed_out);
+  EXPECT_EQ(result.describeEnd(), "signal 9 (SIGKILL)");
+}
+
+TEST(Subprocess, AKilledGroupTakesTheChildsOwnChildrenWithIt)
+{
+  // The child starts a grandchild that holds the output pipe open and writes its pid; the group
+  // kill must end it too, or it would outlive the time-out.
+  const std::string pid_file = testing::TempDir() + "/map_builder_grandchild.pid";
+  std::remove(pid_file.c_str());
+  SubprocessOptions options;
+  options.timeout_s = 0.5;
+  options.own_process_group = true;
+  const std::string script = "sleep 60 & echo $! > '" + pid_file + "'; wait";
+  const auto start = std::chrono::steady_clock::now();
+  const SubprocessResult result = runSubprocess(shell(), { "sh", "-c", script }, options);
+  EXPECT_LT(secondsSince(start), 10.0);
+  EXPECT_TRUE(result.timed_out);
+  std::ifstream in(pid_file);
+  long grandchild = 0;
+  ASSERT_TRUE(in >> grandchild);
+  // Killed, and reaped by init in a moment: poll until it is gone.
+  bool gone = false;
+  for (int tries = 0; tries < 200 && !gone; ++tries)
+  {
+    gone = ::kill(pid_t(grandchild), 0) != 0;
+    if (!gone)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(gone) << "the grandchild " << grandchild << " outlived the group kill";
+  std::remove(pid_file.c_str());
+}
+
+TEST(Subprocess, TheChildsPeakMemoryIsReported)
+{
+  // A shell that holds about 40 MiB: its peak resident memory must show at least that.
+  const SubprocessResult result =
+      runSubprocess(shell(), { "sh", "-c", "x=$(head -c 41943040 /dev/zero | tr '\\0' a); echo ${#x}" });
+  ASSERT_TRUE(result.succeeded()) << result.describeEnd();
+  EXPECT_EQ(result.out, "41943040\n");
+  EXPECT_GE(result.max_rss_kb, 40 * 1024);
 }
 
 TEST(Subprocess, AProgramThatCannotStartThrows)

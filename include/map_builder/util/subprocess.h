@@ -21,8 +21,11 @@ struct SubprocessOptions
   std::string input;  ///< the child's whole standard input when stdin_mode is PIPE
   ChildStream stderr_mode = ChildStream::PIPE;
   std::string working_directory;  ///< "" keeps this process's
-  double timeout_s = 0.0;         ///< > 0: the child is killed (SIGKILL) once it has run this long
+  double timeout_s = 0.0;         ///< > 0: the child is killed (SIGKILL) once it has run this long, exited or not
   std::size_t output_limit = 0;   ///< > 0: the child is killed once stdout or stderr holds more bytes than this
+  /// The child leads a process group of its own, and a kill (time-out, output limit) ends the whole group:
+  /// what it started itself dies with it rather than living on, holding its pipes open.
+  bool own_process_group = false;
 };
 
 /// What a finished child left.
@@ -33,6 +36,7 @@ struct SubprocessResult
   int wait_status = 0;  ///< as waitpid() gives it
   bool timed_out = false;
   bool output_limit_exceeded = false;
+  long max_rss_kb = 0;  ///< its peak resident memory [KiB] (getrusage's ru_maxrss)
 
   /// Whether it exited by itself (not killed by a signal, a time-out or the limit included).
   bool exited() const;
@@ -40,7 +44,7 @@ struct SubprocessResult
   int exitStatus() const;
   /// Whether it exited with status 0 within the time and the output limit.
   bool succeeded() const;
-  /// "exit status N" or "signal N" (a time-out and the output limit are SIGKILL).
+  /// "exit status N" or "signal N (SIGSEGV)" (a time-out and the output limit are SIGKILL).
   std::string describeEnd() const;
 };
 
