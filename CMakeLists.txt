@@ -98,19 +98,23 @@ target_include_directories(map_builder_loaders SYSTEM PRIVATE ${FREEIMAGE_INCLUD
 mb_core_library(map_builder_reference STATIC src/reference/fcl_voxelizer.cpp)
 target_link_libraries(map_builder_reference PUBLIC map_builder_maps PRIVATE fcl)
 
+# Tools that need no roscore, and the load worker every loading process starts.
+foreach(tool map_builder_archive map_builder_cli map_builder_load_worker)
+  add_executable(${tool} src/tools/${tool}.cpp)
+  target_link_libraries(${tool} map_builder_loaders)
+  install(TARGETS ${tool} RUNTIME DESTINATION ${MB_BIN_DESTINATION})
+endforeach()
+# Where findLoadWorker() looks after the folders beside the library and the program.
+target_compile_definitions(map_builder_loaders PRIVATE
+  MAP_BUILDER_LOAD_WORKER_INSTALLED="${CMAKE_INSTALL_PREFIX}/${MB_BIN_DESTINATION}/map_builder_load_worker"
+  MAP_BUILDER_LOAD_WORKER_BUILT="$<TARGET_FILE:map_builder_load_worker>")
+
 # The Python module (python/): off under the sanitizers, whose runtime an interpreter does not load.
 option(MAP_BUILDER_PYTHON "Build the Python module map_builder_py (Debian: pybind11-dev, python3-numpy)" ON)
 if(MAP_BUILDER_PYTHON AND NOT MAP_BUILDER_SANITIZE)
   set(MB_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/map_builder_py)
   add_subdirectory(python)
 endif()
-
-# Tools that need no roscore.
-foreach(tool map_builder_archive map_builder_cli)
-  add_executable(${tool} src/tools/${tool}.cpp)
-  target_link_libraries(${tool} map_builder_loaders)
-  install(TARGETS ${tool} RUNTIME DESTINATION ${MB_BIN_DESTINATION})
-endforeach()
 
 file(GLOB MB_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
 # The steering's shared/ folder lies beside the real checkout, not beside a workspace's package
@@ -159,6 +163,7 @@ if(NOT MAP_BUILDER_CORE_ONLY)
   if(CATKIN_ENABLE_TESTING)
     find_package(rostest REQUIRED)
     catkin_add_gtest(test_core ${MB_CORE_TESTS})
+    add_dependencies(test_core map_builder_load_worker)
     target_link_libraries(test_core map_builder_loaders map_builder_reference ZLIB::ZLIB GDAL::GDAL
       ${FREEIMAGE_LIBRARY} sdformat12::sdformat12)
     target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -196,5 +201,6 @@ else()
   target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_include_directories(test_core SYSTEM PRIVATE ${FREEIMAGE_INCLUDE_DIR})
   target_compile_definitions(test_core PRIVATE ${MB_TEST_DEFINITIONS})
+  add_dependencies(test_core map_builder_load_worker)
   add_test(NAME test_core COMMAND test_core)
 endif()

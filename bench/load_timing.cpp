@@ -9,6 +9,7 @@
 
 #include "cases.h"
 #include "map_builder/loaders/load_cache.h"
+#include "map_builder/loaders/load_worker.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/util/number_format.h"
@@ -50,6 +51,18 @@ private:
   std::optional<std::string> old_;
   bool set_ = false;
 };
+
+/// The peak the worker stage reports ("a process of its own: peak 310 MiB, ..."), 0 when none.
+double workerPeakMib(const mb::LoadedModel& model)
+{
+  for (const mb::LoadStage& stage : model.stages)
+    if (stage.name == "worker")
+    {
+      const std::size_t at = stage.detail.find("peak ");
+      return at == std::string::npos ? 0.0 : std::strtod(stage.detail.c_str() + at + 5, nullptr);
+    }
+  return 0.0;
+}
 
 std::string cacheOutcome(const mb::LoadedModel& model)
 {
@@ -134,6 +147,17 @@ WorldLoad measureWorldLoad(const WorldToLoad& world, int runs)
                                through = mb::loadModelCached(world.file, {}, {}, cache);
                                result.same_model = result.same_model && sameModel(through, uncached);
                              });
+    progress("loading " + world.file + " in a load worker, without and through the load cache");
+    mb::LoadedModel in_worker;
+    const std::vector<mb::SceneEntry> scene = { { world.file, {} } };
+    result.worker_first = timeRuns(
+        runs, [&]()
+        { in_worker = mb::loadSceneInWorker(scene, {}, "", mb::LoadCacheSettings::off(), mb::LoadWorkerSettings()); });
+    result.worker_same_model = sameModel(in_worker, uncached);
+    result.worker_peak_mib = workerPeakMib(in_worker);
+    result.worker_cached =
+        timeRuns(runs, [&]() { in_worker = mb::loadSceneInWorker(scene, {}, "", cache, mb::LoadWorkerSettings()); });
+    result.worker_same_model = result.worker_same_model && sameModel(in_worker, uncached);
     result.cached_outcome = cacheOutcome(through);
     result.cached_stages = through.timingSummary();
     const bool hit = result.cached_outcome.compare(0, 5, "hit: ") == 0;

@@ -42,14 +42,19 @@ struct WorldLoad
   /// map_builder_cli from the world to every map file (--fit CLI_GRID_SIZE_M), a process per run:
   /// without the load cache, and through a cache it filled itself
   Timing cli_first, cli_cached;
-  std::string cli_error;       ///< why the CLI was not timed
-  std::string cached_outcome;  ///< the last hit's cache stage ("hit: 189 files unchanged")
-  bool same_model = false;     ///< the hits gave the uncached load's triangles, planes and warnings
-  std::string error;           ///< why the world was not measured
+  std::string cli_error;  ///< why the CLI was not timed
+  /// loadSceneInWorker() as the nodes and the CLI load: without the cache, and through the filled one
+  Timing worker_first, worker_cached;
+  double worker_peak_mib = 0.0;    ///< the uncached worker's peak resident memory
+  bool worker_same_model = false;  ///< the worker gave the in-process load's triangles, planes and warnings
+  std::string cached_outcome;      ///< the last hit's cache stage ("hit: 189 files unchanged")
+  bool same_model = false;         ///< the hits gave the uncached load's triangles, planes and warnings
+  std::string error;               ///< why the world was not measured
 
   bool passes() const
   {
-    return error.empty() && same_model && cached.measured() && cached.median() <= CACHED_LOAD_TARGET_S;
+    return error.empty() && same_model && cached.measured() && cached.median() <= CACHED_LOAD_TARGET_S &&
+           worker_same_model && worker_cached.measured() && worker_cached.median() <= CACHED_LOAD_TARGET_S;
   }
 };
 

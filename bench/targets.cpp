@@ -353,10 +353,12 @@ std::vector<TargetLine> worldLoadTargets(const std::vector<WorldLoad>& loads)
     TargetLine line;
     line.name = "cached load of " + load.world.file + " within " + formatSeconds(CACHED_LOAD_TARGET_S);
     line.status = load.passes() ? "PASS" : "FAIL";
-    line.detail = !load.error.empty() ? load.error
-                                      : "cached " + formatTiming(load.cached) + " (" + load.cached_outcome +
-                                            "), first " + formatTiming(load.first) +
-                                            (load.same_model ? ", the same model" : ", ANOTHER MODEL than uncached");
+    line.detail = !load.error.empty()
+                      ? load.error
+                      : "cached " + formatTiming(load.cached) + " (" + load.cached_outcome + "), in a worker " +
+                            formatTiming(load.worker_cached) + ", first " + formatTiming(load.first) +
+                            (load.same_model ? ", the same model" : ", ANOTHER MODEL than uncached") +
+                            (load.worker_same_model ? "" : ", ANOTHER MODEL from the worker");
     lines.push_back(line);
   }
   return lines;

@@ -287,6 +287,17 @@ void printWorldLoads(std::ostream& out, const std::vector<WorldLoad>& loads)
                        "world to every map file, --fit " + core::formatRoundTrip(CLI_GRID_SIZE_M) + " --z-range " +
                        core::formatRoundTrip(CLI_Z_MIN_M) + " " + core::formatRoundTrip(CLI_Z_MAX_M) +
                        ", without the load cache and through one it filled)");
+  Table worker({ "world", "first, in this process", "first, in a worker", "worker / here", "cached, in this process",
+                 "cached, in a worker", "worker / here", "worker's peak RSS, MiB", "the same model" });
+  for (const WorldLoad& load : loads)
+    if (load.error.empty())
+      worker.add({ load.world.file, formatTiming(load.first), formatTiming(load.worker_first),
+                   formatRatio(load.worker_first.median() / load.first.median()), formatTiming(load.cached),
+                   formatTiming(load.worker_cached), formatRatio(load.worker_cached.median() / load.cached.median()),
+                   core::formatFixed(load.worker_peak_mib, 0), load.worker_same_model ? "yes" : "NO" });
+  worker.print(out,
+               "Loads in the worker (loadSceneInWorker(), as the nodes and the CLI load: a process per load, "
+               "the model handed back through a pipe)");
   for (const WorldLoad& load : loads)
   {
     if (!load.world.gazebo_model_path.empty())

@@ -54,6 +54,16 @@ load_cache: true
 load_cache_dir: ""
 # The cache's size in MiB; beyond it the least recently used entries are removed.
 load_cache_max_mb: 1024
+# Run the model parsers (sdformat, assimp, Coin3D, urdfdom, GDAL, FreeImage, xacro) in a worker
+# process, so that a file that crashes or hangs them, or makes them allocate without end, is a
+# clear error and never takes the node (and its nodelet manager) down (doc/robustness.md).
+load_in_worker: true
+# The worker's address space in MiB (its libraries alone take about 150).
+load_memory_limit_mb: 4096
+# The longest a load may take, in seconds (wall clock; CPU time: this times the cores).
+load_time_limit: 120.0
+# The largest model the worker may hand back, in MiB (72 bytes a triangle).
+load_output_limit_mb: 2048
 # Build this grid right after start-up (same fields as set_grid). Unset by default, e.g.:
 # initial_grid: {origin_x: -0.1, origin_y: -0.1, origin_z: 0.02, grid_size: 0.05,
 #                grid_number_x: 164, grid_number_y: 124, grid_number_z_hi: 24, grid_number_z_lo: 3}

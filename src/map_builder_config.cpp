@@ -57,6 +57,7 @@ void MapBuilderConfig::validate() const
     if (model_options.exclude_models[p].empty())
       refuse("exclude_models[" + std::to_string(p) + "]", "\"\"", "must be a model name or glob pattern");
   load_cache.validate();
+  load_worker.validate();
   if (probability_data_file.empty())
     refuse("probability_data_file", "\"\"", "must name a directory or a .map file");
   if (frame_id.empty())

@@ -7,6 +7,7 @@
 #include "map_builder/build/grid_fitting.h"
 #include "map_builder/geometry/grid_spec.h"
 #include "map_builder/loaders/load_cache.h"
+#include "map_builder/loaders/load_worker.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/loaders/scene.h"
 
@@ -27,6 +28,8 @@ struct MapBuilderConfig
   std::vector<SceneEntry> map_models;
   ModelLoadOptions model_options;  ///< `exclude_models` and `geometry_source`
   LoadCacheSettings load_cache;    ///< `load_cache`, `load_cache_dir` and `load_cache_max_mb`
+  /// `load_in_worker`, `load_memory_limit_mb`, `load_time_limit` and `load_output_limit_mb`
+  LoadWorkerSettings load_worker;
   /// The archive's model name (`scene_name`); empty means the first file's stem.
   std::string scene_name;
   std::string probability_data_file = "MapData/";

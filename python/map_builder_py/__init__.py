@@ -18,6 +18,9 @@ from typing import Iterable, Optional, Sequence, Tuple, Union
 
 from ._core import (  # noqa: F401  (the module's public names)
     DEFAULT_LOAD_CACHE_MAX_MB,
+    DEFAULT_LOAD_MEMORY_LIMIT_MB,
+    DEFAULT_LOAD_OUTPUT_LIMIT_MB,
+    DEFAULT_LOAD_TIME_LIMIT,
     DEFAULT_MAX_CELLS,
     DEFAULT_MAX_DENSE_CELLS,
     Archive,
@@ -44,6 +47,7 @@ __all__ = [
     "check_fit_request", "sanitize_model_name", "default_load_cache_dir", "release_model_files",
     "Error", "ModelLoadError", "GridSpecError", "ParameterError", "ArchiveError",
     "DEFAULT_MAX_CELLS", "DEFAULT_MAX_DENSE_CELLS", "DEFAULT_LOAD_CACHE_MAX_MB",
+    "DEFAULT_LOAD_MEMORY_LIMIT_MB", "DEFAULT_LOAD_TIME_LIMIT", "DEFAULT_LOAD_OUTPUT_LIMIT_MB",
 ]
 
 Pose = Sequence[float]
@@ -63,7 +67,10 @@ def _entry(entry: SceneEntry):
 def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = (0, 0, 0, 0, 0, 0), scale: float = 1.0, *,
          exclude_models: Iterable[str] = (), geometry_source: str = "collision", strict_world: bool = False,
          scene_name: str = "", load_cache: bool = True, load_cache_dir: str = "",
-         load_cache_max_mb: int = DEFAULT_LOAD_CACHE_MAX_MB, reuse_model_files: bool = True) -> Model:
+         load_cache_max_mb: int = DEFAULT_LOAD_CACHE_MAX_MB, reuse_model_files: bool = True,
+         load_in_worker: bool = True, load_memory_limit_mb: int = DEFAULT_LOAD_MEMORY_LIMIT_MB,
+         load_time_limit: float = DEFAULT_LOAD_TIME_LIMIT,
+         load_output_limit_mb: int = DEFAULT_LOAD_OUTPUT_LIMIT_MB) -> Model:
     """Loads a model file as map_model (with pose and scale), or a composed scene as map_models.
 
     ``model`` is a file name or a list of entries ``file``, ``(file, pose)`` or ``(file, pose, scale)``.
@@ -73,7 +80,13 @@ def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = (0, 0, 0, 0, 0, 0
     ``Model.timing_summary()`` says whether it did. With ``reuse_model_files`` the model files a world
     includes stay parsed for the next loads in this process (while their text and the model folders
     are the same): a batch of worlds that share their models parses each once.
-    ``release_model_files()`` frees them. Raises ModelLoadError with the core's message.
+    ``release_model_files()`` frees them.
+    Without ``reuse_model_files``, and with ``load_in_worker`` (the default, as for the nodes and
+    the CLI), the parsers run in a worker process with the ``load_memory_limit_mb``,
+    ``load_time_limit`` and ``load_output_limit_mb`` limits: a file that crashes or hangs them is a
+    ModelLoadError, never the end of this interpreter. Kept parses need this process, so with
+    ``reuse_model_files`` the parsers run here: pass ``reuse_model_files=False`` for files you do
+    not trust (doc/robustness.md). Raises ModelLoadError with the core's message.
     """
     if isinstance(model, (str, bytes)) or hasattr(model, "__fspath__"):
         entries = [(str(model), tuple(float(v) for v in pose), float(scale))]
@@ -82,7 +95,9 @@ def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = (0, 0, 0, 0, 0, 0
     else:
         entries = [_entry(e) for e in model]
     return _core._load(entries, list(exclude_models), geometry_source, bool(strict_world), scene_name,
-                       bool(load_cache), str(load_cache_dir), int(load_cache_max_mb), bool(reuse_model_files))
+                       bool(load_cache), str(load_cache_dir), int(load_cache_max_mb), bool(reuse_model_files),
+                       bool(load_in_worker), int(load_memory_limit_mb), float(load_time_limit),
+                       int(load_output_limit_mb))
 
 
 def build(model: Model, spec: GridSpec, *, fill_interior: bool = False, ground_clearance: float = 0.0,

@@ -5,6 +5,9 @@ import numpy.typing as npt
 
 DEFAULT_MAX_CELLS: int
 DEFAULT_LOAD_CACHE_MAX_MB: int
+DEFAULT_LOAD_MEMORY_LIMIT_MB: int
+DEFAULT_LOAD_TIME_LIMIT: float
+DEFAULT_LOAD_OUTPUT_LIMIT_MB: int
 DEFAULT_MAX_DENSE_CELLS: int
 
 class Error(RuntimeError): ...
@@ -108,7 +111,9 @@ SceneEntry = Union[str, Tuple[str, Pose], Tuple[str, Pose, float]]
 def load(model: Union[str, Sequence[SceneEntry]], pose: Pose = ..., scale: float = ..., *,
          exclude_models: Iterable[str] = ..., geometry_source: str = ..., strict_world: bool = ...,
          scene_name: str = ..., load_cache: bool = ..., load_cache_dir: str = ...,
-         load_cache_max_mb: int = ..., reuse_model_files: bool = ...) -> Model: ...
+         load_cache_max_mb: int = ..., reuse_model_files: bool = ..., load_in_worker: bool = ...,
+         load_memory_limit_mb: int = ..., load_time_limit: float = ...,
+         load_output_limit_mb: int = ...) -> Model: ...
 def default_load_cache_dir() -> str: ...
 def release_model_files() -> None: ...
 def build(model: Model, spec: GridSpec, *, fill_interior: bool = ..., ground_clearance: float = ...,

@@ -22,6 +22,7 @@
 #include "map_builder/io/map_files.h"
 #include "map_builder/io/probability_archive.h"
 #include "map_builder/loaders/load_cache.h"
+#include "map_builder/loaders/load_worker.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/loaders/scene.h"
 #include "map_builder/octomap/occupied_cubes.h"
@@ -55,9 +56,10 @@ mb::ModelPlacement placementOf(const std::array<double, 6>& pose, double scale)
 /// A model file, or a composed scene of (file, pose, scale) entries, loaded as the CLI loads it.
 ModelPtr load(const std::vector<mb::SceneEntry>& entries, const std::vector<std::string>& exclude_models,
               const std::string& geometry_source, bool strict_world, const std::string& scene_name,
-              const mb::LoadCacheSettings& cache, bool reuse_model_files)
+              const mb::LoadCacheSettings& cache, bool reuse_model_files, const mb::LoadWorkerSettings& worker)
 {
   cache.validate();
+  worker.validate();
   mb::ModelLoadOptions options;
   options.keep_parsed_model_files = reuse_model_files;
   options.exclude_models = exclude_models;
@@ -67,7 +69,7 @@ ModelPtr load(const std::vector<mb::SceneEntry>& entries, const std::vector<std:
   for (mb::SceneEntry& entry : resolved)
     entry.file = mb::resolveModelFileName(entry.file);
   py::gil_scoped_release release;
-  auto model = std::make_shared<mb::LoadedModel>(mb::loadScene(resolved, options, scene_name, cache));
+  auto model = std::make_shared<mb::LoadedModel>(mb::loadSceneInWorker(resolved, options, scene_name, cache, worker));
   mb::releaseFreedMemory();
   return model;
 }
@@ -315,7 +317,8 @@ PYBIND11_MODULE(_core, m)
       [](const std::vector<std::tuple<std::string, std::array<double, 6>, double>>& entries,
          const std::vector<std::string>& exclude_models, const std::string& geometry_source, bool strict_world,
          const std::string& scene_name, bool load_cache, const std::string& load_cache_dir,
-         std::int64_t load_cache_max_mb, bool reuse_model_files)
+         std::int64_t load_cache_max_mb, bool reuse_model_files, bool load_in_worker, std::int64_t load_memory_limit_mb,
+         double load_time_limit, std::int64_t load_output_limit_mb)
       {
         std::vector<mb::SceneEntry> scene;
         for (const auto& [file, pose, scale] : entries)
@@ -324,11 +327,17 @@ PYBIND11_MODULE(_core, m)
         cache.enabled = load_cache;
         cache.directory = load_cache_dir;
         cache.max_mb = load_cache_max_mb;
-        return load(scene, exclude_models, geometry_source, strict_world, scene_name, cache, reuse_model_files);
+        mb::LoadWorkerSettings worker;
+        worker.enabled = load_in_worker;
+        worker.memory_limit_mb = load_memory_limit_mb;
+        worker.time_limit_s = load_time_limit;
+        worker.output_limit_mb = load_output_limit_mb;
+        return load(scene, exclude_models, geometry_source, strict_world, scene_name, cache, reuse_model_files, worker);
       },
       py::arg("entries"), py::arg("exclude_models"), py::arg("geometry_source"), py::arg("strict_world"),
       py::arg("scene_name"), py::arg("load_cache"), py::arg("load_cache_dir"), py::arg("load_cache_max_mb"),
-      py::arg("reuse_model_files"));
+      py::arg("reuse_model_files"), py::arg("load_in_worker"), py::arg("load_memory_limit_mb"),
+      py::arg("load_time_limit"), py::arg("load_output_limit_mb"));
   m.def(
       "default_load_cache_dir", &mb::defaultLoadCacheDirectory,
       "The load cache's folder when load_cache_dir is empty (\"\" when XDG_CACHE_HOME, ROS_HOME and HOME are unset).");
@@ -422,6 +431,9 @@ PYBIND11_MODULE(_core, m)
   m.attr("DEFAULT_MAX_CELLS") = mb::DEFAULT_MAX_CELLS;
   m.attr("DEFAULT_MAX_DENSE_CELLS") = mb::DEFAULT_MAX_DENSE_CELLS;
   m.attr("DEFAULT_LOAD_CACHE_MAX_MB") = mb::DEFAULT_LOAD_CACHE_MAX_MB;
+  m.attr("DEFAULT_LOAD_MEMORY_LIMIT_MB") = mb::DEFAULT_LOAD_MEMORY_LIMIT_MB;
+  m.attr("DEFAULT_LOAD_TIME_LIMIT") = mb::DEFAULT_LOAD_TIME_LIMIT;
+  m.attr("DEFAULT_LOAD_OUTPUT_LIMIT_MB") = mb::DEFAULT_LOAD_OUTPUT_LIMIT_MB;
 
   py::class_<mb::ProbabilityArchive, std::shared_ptr<mb::ProbabilityArchive>>(
       m, "Archive", "One .map probability archive (doc/contract.md section 5).")

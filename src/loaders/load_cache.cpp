@@ -16,6 +16,7 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -126,7 +127,7 @@ bool holds(const dl_phdr_info& info, const void* address)
  * assimp, ... never reads an entry of the old one. An object without a build ID counts by its
  * bytes.
  */
-const std::string& buildIdentity()
+const std::string& ownBuildIdentity()
 {
   static const std::string identity = []
   {
@@ -167,6 +168,16 @@ const std::string& buildIdentity()
     return joined;
   }();
   return identity;
+}
+
+/// The load worker keys its entries as the process that started it does (setLoadCacheIdentity()).
+std::mutex identity_mutex;
+std::string identity_override;
+
+std::string buildIdentity()
+{
+  const std::lock_guard<std::mutex> lock(identity_mutex);
+  return identity_override.empty() ? ownBuildIdentity() : identity_override;
 }
 
 /// Everything besides the files that decides loadModel(path, placement, options), as bytes. A new
@@ -379,37 +390,88 @@ std::string defaultLoadCacheDirectory()
   return "";
 }
 
+namespace
+{
+/// Where a load's entry lives and, when it is trusted now, the model it holds.
+struct CacheLookup
+{
+  std::string dir;  ///< "" when there is no folder for the cache
+  std::uint64_t max_bytes = 0;
+  std::string key;
+  std::string entry;
+  std::optional<LoadedModel> hit;
+  std::string miss;  ///< why it missed
+};
+
+CacheLookup lookUpLoad(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options,
+                       const LoadCacheSettings& cache, Clock::time_point start)
+{
+  CacheLookup lookup;
+  lookup.dir = cache.directory.empty() ? defaultLoadCacheDirectory() : cache.directory;
+  if (lookup.dir.empty())
+    return lookup;
+  lookup.max_bytes = std::uint64_t(std::clamp(cache.max_mb, std::int64_t(1), MAX_LOAD_CACHE_MAX_MB)) * MIB;
+  lookup.key = cacheKey(path, placement, options);
+  lookup.entry =
+      (fs::path(lookup.dir) / (hex(detail::hashBytes(lookup.key.data(), lookup.key.size())) + ENTRY_SUFFIX)).string();
+  std::size_t files_checked = 0;
+  lookup.hit = lookUp(lookup.entry, lookup.key, lookup.max_bytes, files_checked, lookup.miss);
+  if (lookup.hit)
+  {
+    // Used now: the eviction removes the least recently used entries first.
+    ::utimensat(AT_FDCWD, lookup.entry.c_str(), nullptr, 0);
+    const double seconds = secondsSince(start);
+    lookup.hit->stages = { { "cache", seconds,
+                             "hit: " + std::to_string(files_checked) + " file" + (files_checked == 1 ? "" : "s") +
+                                 " unchanged" } };
+    lookup.hit->load_seconds = seconds;
+  }
+  return lookup;
+}
+}  // namespace
+
+namespace detail
+{
+std::string loadCacheIdentity()
+{
+  return buildIdentity();
+}
+
+void setLoadCacheIdentity(const std::string& identity)
+{
+  const std::lock_guard<std::mutex> lock(identity_mutex);
+  identity_override = identity;
+}
+}  // namespace detail
+
+std::optional<LoadedModel> loadFromCacheOnly(const std::string& path, const ModelPlacement& placement,
+                                             const ModelLoadOptions& options, const LoadCacheSettings& cache)
+{
+  if (!cache.enabled)
+    return std::nullopt;
+  return lookUpLoad(path, placement, options, cache, Clock::now()).hit;
+}
+
 LoadedModel loadModelCached(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options,
                             const LoadCacheSettings& cache)
 {
   if (!cache.enabled)
     return loadModel(path, placement, options);
   const Clock::time_point start = Clock::now();
-  const std::string dir = cache.directory.empty() ? defaultLoadCacheDirectory() : cache.directory;
-  if (dir.empty())
+  CacheLookup lookup = lookUpLoad(path, placement, options, cache, start);
+  if (lookup.dir.empty())
   {
     LoadedModel model = loadModel(path, placement, options);
     addCacheStage(model, 0.0, "off: no folder for it (XDG_CACHE_HOME, ROS_HOME and HOME are unset)");
     return model;
   }
-  const std::uint64_t max_bytes = std::uint64_t(std::clamp(cache.max_mb, std::int64_t(1), MAX_LOAD_CACHE_MAX_MB)) * MIB;
-  const std::string key = cacheKey(path, placement, options);
-  const std::string entry = (fs::path(dir) / (hex(detail::hashBytes(key.data(), key.size())) + ENTRY_SUFFIX)).string();
-
-  std::size_t files_checked = 0;
-  std::string miss;
-  std::optional<LoadedModel> hit = lookUp(entry, key, max_bytes, files_checked, miss);
-  if (hit)
-  {
-    // Used now: the eviction removes the least recently used entries first.
-    ::utimensat(AT_FDCWD, entry.c_str(), nullptr, 0);
-    const double seconds = secondsSince(start);
-    hit->stages = { { "cache", seconds,
-                      "hit: " + std::to_string(files_checked) + " file" + (files_checked == 1 ? "" : "s") +
-                          " unchanged" } };
-    hit->load_seconds = seconds;
-    return *std::move(hit);
-  }
+  if (lookup.hit)
+    return *std::move(lookup.hit);
+  const std::string& dir = lookup.dir;
+  const std::string& key = lookup.key;
+  const std::string& entry = lookup.entry;
+  const std::string& miss = lookup.miss;
+  const std::uint64_t max_bytes = lookup.max_bytes;
   const double lookup_seconds = secondsSince(start);
 
   LoadedModel model;

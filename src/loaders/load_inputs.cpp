@@ -73,8 +73,20 @@ LoadInputs LoadInputsRecording::inputs() const
   return inputs_;
 }
 
+namespace
+{
+std::atomic<FileReadObserver> file_read_observer{ nullptr };
+}  // namespace
+
+void setFileReadObserver(FileReadObserver observer)
+{
+  file_read_observer = observer;
+}
+
 void recordFileRead(const std::string& path)
 {
+  if (const FileReadObserver observer = file_read_observer.load(); observer != nullptr && !path.empty())
+    observer(path);
   if (recording_count == 0 || path.empty())
     return;
   const std::string normal = normalPath(path);

@@ -1,20 +1,24 @@
 #include "map_builder/loaders/scene.h"
 
 #include <algorithm>
+#include <functional>
 #include <string>
 
+#include "loaders/internal/scene_assembly.h"
 #include "map_builder/util/errors.h"
 
 namespace map_builder::core
 {
-LoadedModel loadScene(const std::vector<SceneEntry>& entries, const ModelLoadOptions& options,
-                      const std::string& scene_name, const LoadCacheSettings& cache)
+namespace detail
+{
+LoadedModel assembleScene(const std::vector<SceneEntry>& entries, const std::string& scene_name,
+                          const std::function<LoadedModel(const SceneEntry&)>& load_entry)
 {
   if (entries.empty())
     throw ModelLoadError("Cannot load the scene: map_models lists no file");
   if (entries.size() == 1)
   {
-    LoadedModel model = loadModelCached(entries[0].file, entries[0].placement, options, cache);
+    LoadedModel model = load_entry(entries[0]);
     if (!scene_name.empty())
       model.name = scene_name;
     return model;
@@ -28,7 +32,7 @@ LoadedModel loadScene(const std::vector<SceneEntry>& entries, const ModelLoadOpt
     LoadedModel part;
     try
     {
-      part = loadModelCached(entries[e].file, entries[e].placement, options, cache);
+      part = load_entry(entries[e]);
     }
     catch (const ModelLoadError& error)
     {
@@ -56,6 +60,15 @@ LoadedModel loadScene(const std::vector<SceneEntry>& entries, const ModelLoadOpt
   }
   scene.degenerate_triangles = scene.mesh.degenerateCount();
   return scene;
+}
+}  // namespace detail
+
+LoadedModel loadScene(const std::vector<SceneEntry>& entries, const ModelLoadOptions& options,
+                      const std::string& scene_name, const LoadCacheSettings& cache)
+{
+  return detail::assembleScene(entries, scene_name,
+                               [&](const SceneEntry& entry)
+                               { return loadModelCached(entry.file, entry.placement, options, cache); });
 }
 
 }  // namespace map_builder::core

@@ -99,8 +99,8 @@ void MapBuilderServer::startUp()
   std::string error;
   try
   {
-    model = std::make_shared<const core::LoadedModel>(
-        core::loadScene(scene_, config_.model_options, config_.scene_name, config_.load_cache));
+    model = std::make_shared<const core::LoadedModel>(core::loadSceneInWorker(
+        scene_, config_.model_options, config_.scene_name, config_.load_cache, config_.load_worker));
     core::releaseFreedMemory();
     ROS_INFO_STREAM("map_builder: loaded " << model->summary());
     ROS_INFO_STREAM("map_builder: " << model->timingSummary());

@@ -286,6 +286,12 @@ core::MapBuilderConfig loadConfig(const ros::NodeHandle& private_nh)
   read(private_nh, "load_cache_dir", config.load_cache.directory);
   config.load_cache.max_mb =
       readInteger(private_nh, "load_cache_max_mb", config.load_cache.max_mb, 1, core::MAX_LOAD_CACHE_MAX_MB);
+  read(private_nh, "load_in_worker", config.load_worker.enabled);
+  config.load_worker.memory_limit_mb =
+      readInteger(private_nh, "load_memory_limit_mb", config.load_worker.memory_limit_mb, 256, core::MAX_LOAD_LIMIT_MB);
+  read(private_nh, "load_time_limit", config.load_worker.time_limit_s);
+  config.load_worker.output_limit_mb =
+      readInteger(private_nh, "load_output_limit_mb", config.load_worker.output_limit_mb, 1, core::MAX_LOAD_LIMIT_MB);
   readInitialGrid(private_nh, config);
   config.validate();
   return config;

@@ -23,6 +23,7 @@
 #include "map_builder/build/grid_fitting.h"
 #include "map_builder/build/map_building.h"
 #include "map_builder/io/map_files.h"
+#include "map_builder/loaders/load_worker.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/loaders/scene.h"
 #include "map_builder/map_builder_config.h"
@@ -85,6 +86,10 @@ const char* const USAGE =
     "  --load-cache-dir DIR          the load cache's folder (default: map_builder/load_cache in\n"
     "                                $XDG_CACHE_HOME, else in $ROS_HOME, else in ~/.cache)\n"
     "  --load-cache-max-mb N         the load cache's size in MiB, least recently used out first (default 1024)\n"
+    "  --no-load-worker              run the model parsers in this process (load_in_worker: false)\n"
+    "  --load-memory-limit-mb N      the load worker's address space in MiB (default 4096)\n"
+    "  --load-time-limit S           the longest a load may take [s] (default 120)\n"
+    "  --load-output-limit-mb N      the largest model the load worker may hand back, in MiB (default 2048)\n"
     "  --verbose                     list every load warning (by default they are counted)\n"
     "  --load-only                   only load the model: print its summary, load time and warnings\n"
     "                                (no --grid, no --out; exit 0 loaded, 1 refused)\n"
@@ -268,6 +273,16 @@ Options parseArguments(const std::vector<std::string>& args)
     else if (option == "--load-cache-max-mb")
       options.config.load_cache.max_mb =
           parseInteger(option, "", values(1, "a number")[0], 1, map_builder::core::MAX_LOAD_CACHE_MAX_MB);
+    else if (option == "--no-load-worker")
+      options.config.load_worker.enabled = false;
+    else if (option == "--load-memory-limit-mb")
+      options.config.load_worker.memory_limit_mb =
+          parseInteger(option, "", values(1, "a number")[0], 256, map_builder::core::MAX_LOAD_LIMIT_MB);
+    else if (option == "--load-time-limit")
+      options.config.load_worker.time_limit_s = parseDouble(option, "", values(1, "a number")[0]);
+    else if (option == "--load-output-limit-mb")
+      options.config.load_worker.output_limit_mb =
+          parseInteger(option, "", values(1, "a number")[0], 1, map_builder::core::MAX_LOAD_LIMIT_MB);
     else if (option == "--quiet")
       options.quiet = true;
     else if (option == "--verbose")
@@ -397,8 +412,9 @@ int loadOnly(const Options& options)
   map_builder::core::LoadedModel model;
   try
   {
-    model = map_builder::core::loadScene(options.config.sceneEntries(), options.config.model_options,
-                                         options.config.scene_name, options.config.load_cache);
+    model = map_builder::core::loadSceneInWorker(options.config.sceneEntries(), options.config.model_options,
+                                                 options.config.scene_name, options.config.load_cache,
+                                                 options.config.load_worker);
   }
   catch (const MapBuilderError& e)
   {
@@ -431,8 +447,8 @@ int run(const Options& options)
   map_builder::core::LoadedModel model;
   try
   {
-    model =
-        map_builder::core::loadScene(config.sceneEntries(), config.model_options, config.scene_name, config.load_cache);
+    model = map_builder::core::loadSceneInWorker(config.sceneEntries(), config.model_options, config.scene_name,
+                                                 config.load_cache, config.load_worker);
   }
   catch (const MapBuilderError& e)
   {

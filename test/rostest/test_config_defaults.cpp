@@ -40,6 +40,10 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
   EXPECT_TRUE(loaded.load_cache.enabled);
   EXPECT_EQ(loaded.load_cache.directory, defaults.load_cache.directory);
   EXPECT_EQ(loaded.load_cache.max_mb, defaults.load_cache.max_mb);
+  EXPECT_TRUE(loaded.load_worker.enabled);
+  EXPECT_EQ(loaded.load_worker.memory_limit_mb, defaults.load_worker.memory_limit_mb);
+  EXPECT_EQ(loaded.load_worker.time_limit_s, defaults.load_worker.time_limit_s);
+  EXPECT_EQ(loaded.load_worker.output_limit_mb, defaults.load_worker.output_limit_mb);
 
   // Every parameter of doc/contract.md section 7 but the optional initial_grid is listed in the file.
   const std::set<std::string> known = { "map_model",
@@ -63,7 +67,11 @@ TEST(MapBuilderConfigFile, EqualsTheCompiledDefaults)
                                         "threads",
                                         "load_cache",
                                         "load_cache_dir",
-                                        "load_cache_max_mb" };
+                                        "load_cache_max_mb",
+                                        "load_in_worker",
+                                        "load_memory_limit_mb",
+                                        "load_time_limit",
+                                        "load_output_limit_mb" };
   for (const std::string& name : known)
     EXPECT_TRUE(pnh.hasParam(name)) << name << " is missing from config/map_builder.yaml";
   std::vector<std::string> all;
@@ -129,6 +137,31 @@ TEST(MapBuilderConfigFile, InvalidParametersAreNamed)
   nh.setParam("load_cache_dir", 3);
   EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
   nh.deleteParam("load_cache_dir");
+  nh.setParam("load_memory_limit_mb", 100);
+  try
+  {
+    map_builder::loadConfig(nh);
+    ADD_FAILURE() << "load_memory_limit_mb = 100 was accepted";
+  }
+  catch (const map_builder::core::ParameterError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("~load_memory_limit_mb"), std::string::npos) << e.what();
+  }
+  nh.deleteParam("load_memory_limit_mb");
+  nh.setParam("load_time_limit", 0.5);
+  try
+  {
+    map_builder::loadConfig(nh);
+    ADD_FAILURE() << "load_time_limit = 0.5 was accepted";
+  }
+  catch (const map_builder::core::ParameterError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("load_time_limit = 0.5"), std::string::npos) << e.what();
+  }
+  nh.deleteParam("load_time_limit");
+  nh.setParam("load_in_worker", "no");  // a string, not a bool
+  EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
+  nh.deleteParam("load_in_worker");
   nh.setParam("exclude_models", "robot");  // a string, not a list
   EXPECT_THROW(map_builder::loadConfig(nh), map_builder::core::ParameterError);
   nh.deleteParam("exclude_models");

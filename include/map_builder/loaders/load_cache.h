@@ -5,6 +5,7 @@
 // cannot see).
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "map_builder/geometry/loaded_model.h"
@@ -63,5 +64,14 @@ std::string defaultLoadCacheDirectory();
  */
 LoadedModel loadModelCached(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options,
                             const LoadCacheSettings& cache);
+
+/**
+ * What loadModelCached(path, placement, options, cache) returns when its entry is trusted now (a
+ * hit, with its single stage `cache`); nullopt for a miss, and with `cache.enabled` false. Nothing
+ * but the entry and the files it lists is read, and no parser runs: the load worker's parent takes
+ * hits from here without starting a worker.
+ */
+std::optional<LoadedModel> loadFromCacheOnly(const std::string& path, const ModelPlacement& placement,
+                                             const ModelLoadOptions& options, const LoadCacheSettings& cache);
 
 }  // namespace map_builder::core

@@ -273,7 +273,11 @@ class MapBuilderNode(Node):
             model = mb.load(self.scene, exclude_models=config.exclude_models,
                             geometry_source=config.geometry_source, strict_world=config.strict_world,
                             scene_name=config.scene_name, load_cache=config.load_cache,
-                            load_cache_dir=config.load_cache_dir, load_cache_max_mb=config.load_cache_max_mb)
+                            load_cache_dir=config.load_cache_dir, load_cache_max_mb=config.load_cache_max_mb,
+                            reuse_model_files=False, load_in_worker=config.load_in_worker,
+                            load_memory_limit_mb=config.load_memory_limit_mb,
+                            load_time_limit=config.load_time_limit,
+                            load_output_limit_mb=config.load_output_limit_mb)
             log.info("loaded " + model.summary())
             log.info(model.timing_summary())
             for warning in model.warnings:

@@ -64,6 +64,10 @@ class Config:
     load_cache: bool = True
     load_cache_dir: str = ""
     load_cache_max_mb: int = mb.DEFAULT_LOAD_CACHE_MAX_MB
+    load_in_worker: bool = True
+    load_memory_limit_mb: int = mb.DEFAULT_LOAD_MEMORY_LIMIT_MB
+    load_time_limit: float = mb.DEFAULT_LOAD_TIME_LIMIT
+    load_output_limit_mb: int = mb.DEFAULT_LOAD_OUTPUT_LIMIT_MB
     # None, a GridSpec, or a dict of Model.fit's keyword arguments ({"grid_size": g, "margin": m, ...}).
     initial_grid: Any = None
 
@@ -77,8 +81,12 @@ PARAMETERS = (
     ("projection_max_height", "double"), ("max_cells", "count"), ("max_dense_cells", "count"),
     ("publish_markers", "bool"), ("max_marker_cubes", "count"), ("threads", "threads"),
     ("load_cache", "bool"), ("load_cache_dir", "string"), ("load_cache_max_mb", "cache_size"),
+    ("load_in_worker", "bool"), ("load_memory_limit_mb", "memory_limit"), ("load_time_limit", "double"),
+    ("load_output_limit_mb", "output_limit"),
 )
 LOAD_CACHE_MAX_MB_LIMIT = 1 << 20  # the core's MAX_LOAD_CACHE_MAX_MB
+LOAD_LIMIT_MB_LIMIT = 1 << 20  # the core's MAX_LOAD_LIMIT_MB
+LOAD_TIME_LIMIT_LIMIT = 7 * 24 * 3600.0  # the core's MAX_LOAD_TIME_LIMIT
 NAMES = tuple(name for name, _ in PARAMETERS) + ("initial_grid",)
 
 
@@ -268,6 +276,9 @@ def validate(config: Config):
     if 0.0 < config.projection_max_height <= config.ground_clearance:
         refuse("projection_max_height", number_text(config.projection_max_height),
                "must be greater than ground_clearance = %s (or 0 for none)" % number_text(config.ground_clearance))
+    if not 1.0 <= config.load_time_limit <= LOAD_TIME_LIMIT_LIMIT:
+        raise ParameterError("invalid parameter load_time_limit = %s: must be 1 to %s seconds" %
+                             (number_text(config.load_time_limit), number_text(LOAD_TIME_LIMIT_LIMIT)))
     grid = config.initial_grid
     try:
         if isinstance(grid, dict):
@@ -305,6 +316,10 @@ def declare_and_read(node) -> Config:
             value = read_integer(name, value, 0, 1024)
         elif kind == "cache_size":
             value = read_integer(name, value, 1, LOAD_CACHE_MAX_MB_LIMIT)
+        elif kind == "memory_limit":
+            value = read_integer(name, value, 256, LOAD_LIMIT_MB_LIMIT)
+        elif kind == "output_limit":
+            value = read_integer(name, value, 1, LOAD_LIMIT_MB_LIMIT)
         elif kind == "pose":
             value = read_pose(name, value)
         elif kind == "string_list":

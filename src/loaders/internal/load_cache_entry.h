@@ -107,5 +107,14 @@ struct DecodedEntry
  */
 DecodedEntry decodeEntry(const std::string& bytes, const std::string& key);
 
+/**
+ * The build identity load cache keys hold: the build IDs of map_builder's loaders and of the parser
+ * libraries in this process. In a build whose loaders are linked statically, the load worker and the
+ * program that starts it are two objects of one build; the worker takes its parent's identity
+ * (setLoadCacheIdentity(), from the request), so that what one stores the other finds.
+ */
+std::string loadCacheIdentity();
+void setLoadCacheIdentity(const std::string& identity);
+
 }  // namespace detail
 }  // namespace map_builder::core

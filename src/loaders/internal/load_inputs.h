@@ -86,8 +86,14 @@ private:
   LoadInputs inputs_;
 };
 
-/// The loaders read (or tried to read) `path`: its content is part of the result.
+/// The loaders read (or tried to read) `path`: its content is part of the result. Reported before the read.
 void recordFileRead(const std::string& path);
+
+/// Called with every path recordFileRead() gets, on the thread that reads it.
+using FileReadObserver = void (*)(const std::string& path);
+/// The load worker's: it tells its parent which file it opened last, for the message if it dies in it.
+/// nullptr (the default) observes nothing.
+void setFileReadObserver(FileReadObserver observer);
 
 /// The loaders resolved a URI as `resolution` says: the lookup must give the same answer again.
 void recordResolution(const RecordedResolution& resolution);
