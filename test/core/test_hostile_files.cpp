@@ -132,6 +132,10 @@ TEST_F(HostileFiles, AFifoHeightmapIsRefused)
                  "<uri>terrain.png</uri><size>10 10 2</size></heightmap></geometry></collision></link></model>");
   const std::string outcome = loadInChild(world);
   EXPECT_NE(outcome.find("it is a FIFO"), std::string::npos) << outcome;
+  // Named in its world, as every other heightmap fault is.
+  EXPECT_NE(outcome.find("Cannot load model \"" + world + "\": model 't' link 'l' collision 'c': heightmap uri"),
+            std::string::npos)
+      << outcome;
   EXPECT_EQ(outcome.find("hung"), std::string::npos);
 }
 

@@ -43,7 +43,10 @@ void addQuad(TriangleMesh& mesh, const Eigen::Vector3d& a, const Eigen::Vector3d
 HeightmapGrid loadHeightmapGrid(const HeightmapParams& params)
 {
   checkParams(params);
-  requireRegularFile(params.file);  // before GDAL opens it to tell an image from a DEM
+  // Before GDAL opens it to tell an image from a DEM; a HeightmapError, which the SDF loader
+  // places in its world, model and collision.
+  if (const std::string reason = notARegularFile(params.file); !reason.empty())
+    throw HeightmapError("'" + params.file + "': " + reason);
   const HeightmapRaster raster =
       isHeightmapImage(params.file) ? readHeightmapImage(params.file) : readHeightmapDem(params.file);
 
