@@ -1,6 +1,6 @@
 // COLLADA read as Gazebo 11 reads it where assimp 5.2 is stricter about text that is not geometry
-// (collada_leniency.h gives the rules and the sources they follow). A one-pass tokenizer finds the
-// markup, the rules mark byte ranges to drop, and the rewrite copies everything else unchanged.
+// (collada_leniency.h gives the rules and the sources they follow). The markup is found in one pass
+// (collada_markup.h), the rules mark byte ranges to drop, and the rewrite copies everything else unchanged.
 
 #include "loaders/mesh/internal/collada_leniency.h"
 
@@ -13,128 +13,6 @@ namespace detail
 {
 namespace
 {
-bool isXmlSpace(char c)
-{
-  return c == ' ' || c == '\t' || c == '\r' || c == '\n';
-}
-
-bool blank(const std::string& text, std::size_t begin, std::size_t end)
-{
-  return std::all_of(text.begin() + long(begin), text.begin() + long(end), isXmlSpace);
-}
-
-/// One piece of markup: a start, end or empty-element tag, a comment, or anything else (<?..?>,
-/// <!DOCTYPE>, CDATA), with its byte range and line.
-struct Token
-{
-  enum Kind
-  {
-    OPEN,
-    CLOSE,
-    EMPTY,
-    COMMENT,
-    OTHER
-  } kind = OTHER;
-  std::size_t begin = 0, end = 0, line = 1;
-  std::string name;
-};
-
-/// The end of the construct opened at `from` by `opener`, up to and including `closer`.
-std::size_t endOf(const std::string& text, std::size_t from, const char* closer)
-{
-  const std::size_t at = text.find(closer, from);
-  return at == std::string::npos ? text.size() : at + std::char_traits<char>::length(closer);
-}
-
-std::vector<Token> tokenize(const std::string& text)
-{
-  std::vector<Token> tokens;
-  std::size_t line = 1, counted = 0;  // lines counted up to byte `counted`
-  for (std::size_t i = text.find('<'); i != std::string::npos; i = text.find('<', i))
-  {
-    line += std::size_t(std::count(text.begin() + long(counted), text.begin() + long(i), '\n'));
-    counted = i;
-    Token token;
-    token.begin = i;
-    token.line = line;
-    if (text.compare(i, 4, "<!--") == 0)
-    {
-      token.kind = Token::COMMENT;
-      token.end = endOf(text, i + 4, "-->");
-    }
-    else if (text.compare(i, 9, "<![CDATA[") == 0)
-      token.end = endOf(text, i + 9, "]]>");
-    else if (text.compare(i, 2, "<?") == 0 || text.compare(i, 2, "<!") == 0)
-      token.end = endOf(text, i + 2, ">");
-    else
-    {
-      const bool close = i + 1 < text.size() && text[i + 1] == '/';
-      std::size_t n = i + (close ? 2 : 1);
-      const std::size_t name_begin = n;
-      while (n < text.size() && !isXmlSpace(text[n]) && text[n] != '>' && text[n] != '/')
-        ++n;
-      token.name = text.substr(name_begin, n - name_begin);
-      char quote = 0;  // a quoted attribute value may hold '>'
-      std::size_t end = n;
-      for (; end < text.size(); ++end)
-      {
-        const char c = text[end];
-        if (quote)
-          quote = c == quote ? 0 : quote;
-        else if (c == '"' || c == '\'')
-          quote = c;
-        else if (c == '>')
-          break;
-      }
-      token.end = std::min(end + 1, text.size());
-      token.kind = close ? Token::CLOSE : (text[token.end - 2] == '/' ? Token::EMPTY : Token::OPEN);
-    }
-    tokens.push_back(token);
-    i = token.end;
-  }
-  return tokens;
-}
-
-/// The value of attribute `name` of a start tag, or "".
-std::string attribute(const std::string& text, const Token& token, const std::string& name)
-{
-  const std::string tag = text.substr(token.begin, token.end - token.begin);
-  for (std::size_t p = tag.find(name); p != std::string::npos; p = tag.find(name, p + 1))
-  {
-    std::size_t q = p + name.size();
-    if (p == 0 || !isXmlSpace(tag[p - 1]))
-      continue;
-    while (q < tag.size() && isXmlSpace(tag[q]))
-      ++q;
-    if (q >= tag.size() || tag[q] != '=')
-      continue;
-    for (++q; q < tag.size() && isXmlSpace(tag[q]);)
-      ++q;
-    if (q >= tag.size() || (tag[q] != '"' && tag[q] != '\''))
-      continue;
-    const std::size_t close = tag.find(tag[q], q + 1);
-    if (close != std::string::npos)
-      return tag.substr(q + 1, close - q - 1);
-  }
-  return "";
-}
-
-/// The index of the tag that closes tokens[open], or tokens.size().
-std::size_t matchingClose(const std::vector<Token>& tokens, std::size_t open)
-{
-  int depth = 0;
-  for (std::size_t k = open; k < tokens.size(); ++k)
-  {
-    if (tokens[k].name != tokens[open].name)
-      continue;
-    if (tokens[k].kind == Token::OPEN)
-      ++depth;
-    else if (tokens[k].kind == Token::CLOSE && --depth == 0)
-      return k;
-  }
-  return tokens.size();
-}
-
 /// Whether the <image> from tokens[open] to tokens[close] names a file or holds data.
 bool imageHasSource(const std::string& text, const std::vector<Token>& tokens, std::size_t open, std::size_t close)
 {
@@ -160,8 +38,13 @@ struct Cut
 
 bool relaxColladaForAssimp(const std::string& text, std::string& relaxed, std::vector<ColladaRelaxation>& applied)
 {
+  return relaxColladaForAssimp(text, tokenize(text), relaxed, applied);
+}
+
+bool relaxColladaForAssimp(const std::string& text, const std::vector<Token>& tokens, std::string& relaxed,
+                           std::vector<ColladaRelaxation>& applied)
+{
   relaxed.clear();
-  const std::vector<Token> tokens = tokenize(text);
   std::vector<Cut> cuts;
   std::vector<std::string> open_elements, node_names;
   // Per kind (camera, light): the instances of each node name, to drop when two nodes share one.

@@ -28,6 +28,8 @@
 #include <string>
 #include <vector>
 
+#include "loaders/mesh/internal/collada_markup.h"
+
 namespace map_builder::core
 {
 namespace detail
@@ -44,6 +46,10 @@ struct ColladaRelaxation
  * `relaxed` empty, when no rule applies (the usual case: assimp then reads the file itself).
  */
 bool relaxColladaForAssimp(const std::string& text, std::string& relaxed, std::vector<ColladaRelaxation>& applied);
+
+/// The same with the markup of `text` already found (tokenize(text)).
+bool relaxColladaForAssimp(const std::string& text, const std::vector<Token>& tokens, std::string& relaxed,
+                           std::vector<ColladaRelaxation>& applied);
 
 }  // namespace detail
 }  // namespace map_builder::core
