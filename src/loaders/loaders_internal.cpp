@@ -57,6 +57,12 @@ void requireRegularFile(const std::string& path)
     throw modelLoadError(path, reason);
 }
 
+std::string outOfMemory()
+{
+  return "ran out of memory while loading it (std::bad_alloc: a size or count it declares is larger than "
+         "this machine can hold, or the model is)";
+}
+
 void failAt(const std::string& path, const std::string& where, const std::string& reason)
 {
   throw modelLoadError(path, where + ": " + reason);

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -117,9 +119,8 @@ void checkCoordinates(const std::string& path, const TriangleMesh& mesh, const s
   }
 }
 
-}  // namespace
-
-LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
+LoadedModel loadModelUnguarded(const std::string& path, const ModelPlacement& placement,
+                               const ModelLoadOptions& options)
 {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = Clock::now();
@@ -176,6 +177,33 @@ LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, 
     triangles->seconds += placing;
   model.load_seconds = secondsSince(start);
   return model;
+}
+
+}  // namespace
+
+LoadedModel loadModel(const std::string& path, const ModelPlacement& placement, const ModelLoadOptions& options)
+{
+  // The loader's boundary: whatever a parser library throws leaves as a ModelLoadError naming the file.
+  try
+  {
+    return loadModelUnguarded(path, placement, options);
+  }
+  catch (const MapBuilderError&)
+  {
+    throw;
+  }
+  catch (const std::bad_alloc&)
+  {
+    throw detail::modelLoadError(path, detail::outOfMemory());
+  }
+  catch (const std::exception& e)
+  {
+    throw detail::modelLoadError(path, std::string("unexpected error: ") + e.what());
+  }
+  catch (...)
+  {
+    throw detail::modelLoadError(path, "unexpected error (an exception that is not a std::exception)");
+  }
 }
 
 std::string resolveModelFileName(const std::string& name)

@@ -103,7 +103,9 @@ void releaseKeptModelFiles();
  *         cannot be read, no geometry (no triangles and no planes), an invalid `placement` (scale
  *         not finite and > 0, pose not finite), or after placement a non-finite coordinate or one
  *         beyond +-1e9 m; for SDF also an unresolved URI, an unknown or unsupported geometry
- *         (naming the model), or no geometry left after `exclude_models`.
+ *         (naming the model), or no geometry left after `exclude_models`. Whatever a parser
+ *         library throws leaves as a ModelLoadError naming `path` too (std::bad_alloc as "ran out
+ *         of memory while loading it").
  */
 LoadedModel loadModel(const std::string& path, const ModelPlacement& placement = ModelPlacement(),
                       const ModelLoadOptions& options = ModelLoadOptions());

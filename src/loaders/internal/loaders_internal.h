@@ -38,6 +38,12 @@ std::string notARegularFile(const std::string& path);
 /// Throws modelLoadError(path, notARegularFile(path)) unless `path` is a regular file.
 void requireRegularFile(const std::string& path);
 
+/**
+ * The reason given for a std::bad_alloc during a load: the file is named by the message it goes
+ * into (modelLoadError()), so this says what ran out and the likely cause.
+ */
+std::string outOfMemory();
+
 /// A fault at one element of a file: throws modelLoadError(path, "<where>: <reason>").
 [[noreturn]] void failAt(const std::string& path, const std::string& where, const std::string& reason);
 

@@ -11,9 +11,7 @@
 
 #include <algorithm>
 #include <assimp/Importer.hpp>
-#include <cctype>
 #include <cstdint>
-#include <cstdio>
 #include <cstring>
 #include <exception>
 #include <fstream>
@@ -21,10 +19,13 @@
 #include <set>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
+#include "loaders/mesh/internal/collada_checks.h"
 #include "loaders/mesh/internal/collada_leniency.h"
+#include "loaders/mesh/internal/mesh_file_checks.h"
 #include "map_builder/util/text.h"
 
 namespace map_builder::core
@@ -83,42 +84,6 @@ std::string colladaText(const std::string& path, const std::string& ext)
 }
 
 /**
- * assimp 5.2's COLLADA reader never finishes a <p> index list that holds a character its integer
- * parser does not consume: it appends zeros until memory runs out (a 1.5 kB file took 5 GB within
- * a minute). Such a file is refused before assimp sees it. The check is conservative: between
- * <p> and </p> only digits, signs, blanks and line ends pass (no entity, comment or CDATA).
- */
-void checkColladaIndexLists(const std::string& path, const std::string& text)
-{
-  for (std::size_t tag = text.find("<p"); tag != std::string::npos; tag = text.find("<p", tag + 2))
-  {
-    const std::size_t after = tag + 2;
-    if (after >= text.size() || !(text[after] == '>' || std::isspace(static_cast<unsigned char>(text[after]))))
-    {
-      continue;  // <param>, <polylist>, ...
-    }
-    const std::size_t open_end = text.find('>', after);
-    if (open_end == std::string::npos || text[open_end - 1] == '/')
-    {
-      continue;
-    }
-    for (std::size_t i = open_end + 1; i < text.size() && text.compare(i, 3, "</p") != 0; ++i)
-    {
-      const unsigned char c = static_cast<unsigned char>(text[i]);
-      // Exactly what assimp's strtol10() and SkipSpacesAndLineEnd() step over.
-      if (!std::isdigit(c) && c != ' ' && c != '\t' && c != '\r' && c != '\n' && c != '-' && c != '+')
-      {
-        char shown[48];
-        std::snprintf(shown, sizeof(shown), std::isprint(c) ? "'%c'" : "byte 0x%02x", c);
-        throw modelLoadError(path, "COLLADA <p> index list at line " +
-                                       std::to_string(1 + std::count(text.begin(), text.begin() + long(i), '\n')) +
-                                       " holds " + shown + ": only integers are allowed there");
-      }
-    }
-  }
-}
-
-/**
  * assimp's file system with two additions: every file an importer opens is recorded for the load
  * cache (a glTF's .bin buffers, an OBJ's .mtl, ...), and one file may be served from memory (a
  * COLLADA file relaxed by relaxColladaForAssimp()) while assimp still sees the real path, so that
@@ -161,6 +126,50 @@ std::string importerName(const Assimp::Importer& importer, const aiScene& scene,
   return desc != nullptr && desc->mName != nullptr ? desc->mName : "unknown importer";
 }
 
+/**
+ * Every face index of every mesh of `scene` names one of its mesh's vertices, and every node's mesh
+ * one of the scene's meshes. aiProcess_ValidateDataStructure checks these too, but an importer
+ * that skips it (or a validation that lets one through) must not make map_builder read outside
+ * an array: the file is refused, naming the mesh, not skipped.
+ */
+void checkSceneIndices(const std::string& path, const aiScene& scene)
+{
+  for (unsigned int m = 0; m < scene.mNumMeshes; ++m)
+  {
+    const aiMesh* mesh = scene.mMeshes == nullptr ? nullptr : scene.mMeshes[m];
+    const std::string name = "mesh " + std::to_string(m) +
+                             (mesh != nullptr && mesh->mName.length > 0 ? " " + quoted(mesh->mName.C_Str()) : "");
+    if (mesh == nullptr)
+      throw modelLoadError(path, "assimp returned no data for " + name);
+    if ((mesh->mNumVertices > 0 && mesh->mVertices == nullptr) || (mesh->mNumFaces > 0 && mesh->mFaces == nullptr))
+      throw modelLoadError(path, "assimp returned " + name + " without its vertex or face array");
+    for (unsigned int f = 0; f < mesh->mNumFaces; ++f)
+    {
+      const aiFace& face = mesh->mFaces[f];
+      for (unsigned int i = 0; i < face.mNumIndices; ++i)
+        if (face.mIndices == nullptr || face.mIndices[i] >= mesh->mNumVertices)
+          throw modelLoadError(
+              path, name + " face " + std::to_string(f) + " has the vertex index " +
+                        (face.mIndices == nullptr ? std::string("(none)") : std::to_string(face.mIndices[i])) +
+                        ", but the mesh has " + std::to_string(mesh->mNumVertices) + " vertices");
+    }
+  }
+  std::vector<const aiNode*> todo{ scene.mRootNode };
+  while (!todo.empty())
+  {
+    const aiNode* node = todo.back();
+    todo.pop_back();
+    for (unsigned int n = 0; n < node->mNumMeshes; ++n)
+      if (node->mMeshes[n] >= scene.mNumMeshes)
+        throw modelLoadError(path, "node " + quoted(node->mName.C_Str()) + " refers to mesh " +
+                                       std::to_string(node->mMeshes[n]) + ", but the file has " +
+                                       std::to_string(scene.mNumMeshes) + " meshes");
+    for (unsigned int c = 0; c < node->mNumChildren; ++c)
+      if (node->mChildren[c] != nullptr)
+        todo.push_back(node->mChildren[c]);
+  }
+}
+
 /// A mesh file read by assimp, and the transform from its scene's root frame to map axes.
 struct MeshScene
 {
@@ -190,39 +199,74 @@ struct MeshScene
  * - Everything else (OBJ, STL, PLY, ...): as written, metres and Z up, as Gazebo's and rviz's loaders.
  *
  * No aiProcess_FindDegenerates: zero-area triangles still touch cells and are kept.
+ *
+ * Before assimp reads a file, the sizes it declares are checked against its bytes
+ * (mesh_file_checks.h, collada_checks.h), so that a hostile file is refused instead of exhausting
+ * memory or the stack; after, every face index is checked against its mesh's vertices. assimp's
+ * skeleton meshes are off (AI_CONFIG_IMPORT_NO_SKELETON_MESHES): for a file with nodes or bones
+ * but no mesh, assimp would otherwise make up pyramids along the node hierarchy, geometry the file
+ * does not hold. Gazebo classic's own ColladaLoader reads no geometry from such a file; rviz
+ * (src/rviz/mesh_loader.cpp, which leaves the option unset) would draw the pyramids, and the map
+ * follows Gazebo. assimp's MD5 importer ignores the option for an .md5anim without its mesh, so
+ * such a scene (its root is "<MD5_Hierarchy>") is refused as one without geometry.
  */
 void readMeshScene(const std::string& path, MeshScene& mesh)
 {
   requireRegularFile(path);
   const std::string ext = lowerExtension(path);
+  const MeshFileSizes sizes = checkMeshFileSizes(path, ext);
   const std::string collada = colladaText(path, ext);
-  std::string relaxed;
-  bool relax = false;
+  std::string served;
+  bool serve = false;
   if (!collada.empty())
   {
-    checkColladaIndexLists(path, collada);
+    const std::vector<Token> tokens = tokenize(collada);
+    checkColladaDocument(path, collada, tokens);
     // Text Gazebo 11's ColladaLoader reads and assimp refuses, none of it geometry
     // (collada_leniency.h); a file that needs no rewrite is read by assimp itself, untouched.
     std::vector<ColladaRelaxation> applied;
-    relax = relaxColladaForAssimp(collada, relaxed, applied);
+    serve = relaxColladaForAssimp(collada, tokens, served, applied);
+  }
+  else if (sizes.truncate)
+  {
+    // A binary STL with bytes after its last triangle: assimp is given its triangles only.
+    std::ifstream file(path, std::ios::binary);
+    served.resize(sizes.serve_bytes);
+    file.read(&served[0], std::streamsize(served.size()));
+    served.resize(std::size_t(file.gcount()));
+    serve = true;
   }
   recordFileRead(path);
   // The importer owns its IO system.
-  mesh.importer.SetIOHandler(relax ? new RecordingIOSystem(path, std::move(relaxed)) : new RecordingIOSystem());
+  mesh.importer.SetIOHandler(serve ? new RecordingIOSystem(path, std::move(served)) : new RecordingIOSystem());
   mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);
+  mesh.importer.SetPropertyBool(AI_CONFIG_IMPORT_NO_SKELETON_MESHES, true);
   try
   {
     mesh.scene = mesh.importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+  }
+  catch (const std::bad_alloc&)
+  {
+    throw modelLoadError(path, outOfMemory());
   }
   catch (const std::exception& e)
   {
     throw modelLoadError(path, std::string("assimp failed: ") + e.what());
   }
+  catch (...)
+  {
+    throw modelLoadError(path, "assimp failed with an exception that is not a std::exception");
+  }
   if (mesh.scene == nullptr)
     throw modelLoadError(path, std::string("assimp cannot read it: ") + mesh.importer.GetErrorString());
   if (mesh.scene->mRootNode == nullptr)
     throw modelLoadError(path, "assimp read no scene graph (no root node)");
+  if (std::strcmp(mesh.scene->mRootNode->mName.C_Str(), "<MD5_Hierarchy>") == 0)
+    throw modelLoadError(path,
+                         "it contains no geometry: an MD5 animation without its mesh (assimp would draw its "
+                         "skeleton as made-up pyramids)");
+  checkSceneIndices(path, *mesh.scene);
   mesh.format = "assimp: " + importerName(mesh.importer, *mesh.scene, ext);
   if (isGltf(ext))
   {
