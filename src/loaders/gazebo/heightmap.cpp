@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <new>
 #include <sstream>
 
 #include "loaders/internal/loaders_internal.h"
@@ -40,12 +41,41 @@ void addQuad(TriangleMesh& mesh, const Eigen::Vector3d& a, const Eigen::Vector3d
 }
 }  // namespace
 
+void checkHeightmapImageSize(const std::string& file, unsigned long width, unsigned long height)
+{
+  if (width > unsigned(MAX_HEIGHTMAP_SAMPLES) || height > unsigned(MAX_HEIGHTMAP_SAMPLES))
+    throw HeightmapError("the image '" + file + "' declares " + std::to_string(width) + " x " + std::to_string(height) +
+                         " pixels in its header, more than the " + std::to_string(MAX_HEIGHTMAP_SAMPLES) +
+                         " per side map_builder builds (Gazebo's heightmaps are 2^n + 1 pixels square, "
+                         "typically at most 1025 or 2049); its pixels are not decoded");
+}
+
+namespace
+{
+HeightmapRaster readRaster(const HeightmapParams& params)
+{
+  const HeightmapProbe probe = probeHeightmap(params.file);
+  if (!probe.image)
+    return readHeightmapDem(params.file);
+  // The image's size from its header (GDAL reads no pixel to open it), before FreeImage decodes it.
+  checkHeightmapImageSize(params.file, probe.width, probe.height);
+  return readHeightmapImage(params.file);
+}
+}  // namespace
+
 HeightmapGrid loadHeightmapGrid(const HeightmapParams& params)
 {
   checkParams(params);
   requireRegularFile(params.file);  // before GDAL opens it to tell an image from a DEM
-  const HeightmapRaster raster =
-      isHeightmapImage(params.file) ? readHeightmapImage(params.file) : readHeightmapDem(params.file);
+  HeightmapRaster raster;
+  try
+  {
+    raster = readRaster(params);
+  }
+  catch (const std::bad_alloc&)
+  {
+    throw HeightmapError("ran out of memory while reading the heightmap '" + params.file + "' (std::bad_alloc)");
+  }
 
   HeightmapGrid grid;
   grid.source = raster.source;

@@ -109,12 +109,21 @@ struct TransformDeleter
 };
 }  // namespace
 
-bool isHeightmapImage(const std::string& file)
+HeightmapProbe probeHeightmap(const std::string& file)
 {
   QuietGdal quiet;
   const Dataset dataset = openDataset(file);
   const std::string driver = dataset->GetDriver() != nullptr ? dataset->GetDriver()->GetDescription() : "";
-  return driver == "PNG" || driver == "JPEG";
+  HeightmapProbe probe;
+  probe.image = driver == "PNG" || driver == "JPEG";
+  probe.width = unsigned(std::max(0, dataset->GetRasterXSize()));
+  probe.height = unsigned(std::max(0, dataset->GetRasterYSize()));
+  return probe;
+}
+
+bool isHeightmapImage(const std::string& file)
+{
+  return probeHeightmap(file).image;
 }
 
 HeightmapRaster readHeightmapDem(const std::string& file)

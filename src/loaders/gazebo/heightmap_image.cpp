@@ -91,6 +91,15 @@ HeightmapRaster readHeightmapImage(const std::string& file)
                          "loader by the name and cannot read it");
   freeimage_message.clear();
   recordFileRead(file);
+  // The header alone first (FIF_LOAD_NOPIXELS), where the plugin can: FreeImage decodes the pixels
+  // into a buffer of the size the header declares, so a small file declaring 32769 x 32769 pixels
+  // would cost 1 GB (8-bit grey) to 8 GB (64-bit colour) before any check could refuse it.
+  if (FreeImage_FIFSupportsNoPixels(format))
+  {
+    const std::unique_ptr<FIBITMAP, BitmapDeleter> header(FreeImage_Load(format, file.c_str(), FIF_LOAD_NOPIXELS));
+    if (header)
+      checkHeightmapImageSize(file, FreeImage_GetWidth(header.get()), FreeImage_GetHeight(header.get()));
+  }
   const std::unique_ptr<FIBITMAP, BitmapDeleter> bitmap(FreeImage_Load(format, file.c_str(), 0));
   if (!bitmap || !FreeImage_HasPixels(bitmap.get()))
     throw HeightmapError("cannot read the image '" + file + "'" +

@@ -120,9 +120,28 @@ struct HeightmapRaster
   std::string source;
 };
 
+/// What GDAL says of a heightmap file when it opens it (from the header: no pixel is read).
+struct HeightmapProbe
+{
+  bool image = false;  ///< GDAL's PNG or JPEG driver reads it (Gazebo then loads it as an image)
+  unsigned int width = 0, height = 0;
+};
+
+/// GDAL's look at `file`. @throws HeightmapError when GDAL cannot open it at all.
+HeightmapProbe probeHeightmap(const std::string& file);
+
 /// True when GDAL reads `file` with its PNG or JPEG driver (Gazebo then loads it as an image).
 /// @throws HeightmapError when GDAL cannot open it at all.
 bool isHeightmapImage(const std::string& file);
+
+/**
+ * Refuses an image whose header declares more than MAX_HEIGHTMAP_SAMPLES pixels per side, before
+ * its pixels are decoded: at sampling 1 (the least) such an image gives more vertices per side than
+ * map_builder builds anyway, and decoding it first would cost width * height * (1 to 8) bytes for
+ * FreeImage and 8 bytes per pixel for the raster (a 1 MB PNG of 32769 x 32769 pixels: 9 GB).
+ * @throws HeightmapError naming the file and the declared size.
+ */
+void checkHeightmapImageSize(const std::string& file, unsigned long width, unsigned long height);
 
 /// An 8/16-bit image through FreeImage, as common::Image and ImageHeightmap see it.
 HeightmapRaster readHeightmapImage(const std::string& file);
