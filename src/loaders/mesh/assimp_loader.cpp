@@ -16,6 +16,7 @@
 #include <exception>
 #include <fstream>
 #include <iterator>
+#include <new>
 #include <set>
 #include <string>
 #include <utility>
@@ -259,7 +260,13 @@ void readMeshScene(const std::string& path, MeshScene& mesh)
     throw modelLoadError(path, "assimp failed with an exception that is not a std::exception");
   }
   if (mesh.scene == nullptr)
-    throw modelLoadError(path, std::string("assimp cannot read it: ") + mesh.importer.GetErrorString());
+  {
+    // Importer::ReadFile() catches every std::exception itself and keeps only its what().
+    const std::string error = mesh.importer.GetErrorString();
+    if (error == std::bad_alloc().what() || error == std::bad_array_new_length().what())
+      throw modelLoadError(path, outOfMemory());
+    throw modelLoadError(path, "assimp cannot read it: " + error);
+  }
   if (mesh.scene->mRootNode == nullptr)
     throw modelLoadError(path, "assimp read no scene graph (no root node)");
   if (std::strcmp(mesh.scene->mRootNode->mName.C_Str(), "<MD5_Hierarchy>") == 0)
