@@ -1,20 +1,30 @@
-// Files that are no files: a FIFO, a socket or a device named where a model, an included SDF file,
-// a model.config, a mesh or a heightmap is expected is refused by type before anything opens it
-// (opening a FIFO blocks until a writer comes); an <include> with an empty <uri> is refused with
-// its line (sdformat 12 throws std::logic_error on it). Each load runs in a child process with a
-// time limit, so a regression fails the test instead of hanging the suite.
+// Files that are no files, and files that lie about their sizes. A FIFO, a socket or a device named
+// where a model, an included SDF file, a model.config, a mesh or a heightmap is expected is refused
+// by type before anything opens it (opening a FIFO blocks until a writer comes); an <include> with
+// an empty <uri> is refused with its line (sdformat 12 throws std::logic_error on it). A mesh or
+// heightmap whose header declares more than its bytes hold (PLY, STL, GLB, COLLADA, PNG) is refused
+// with the declared count and the file's length before assimp or FreeImage allocates for it, and a
+// COLLADA node graph that never ends before assimp recurses into it. Each load runs in a child
+// process with a time limit and an address-space limit of 1 GiB above what the test process
+// already maps, so a regression fails the test (as "hung", a signal, or "ran out of memory")
+// instead of hanging the suite or swapping the machine.
 
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <string>
 
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/util/errors.h"
+#include "png_test_image.h"
 #include "sdf_test_helpers.h"
 #include "test_helpers.h"
 
@@ -22,22 +32,40 @@ namespace map_builder::core::test
 {
 namespace
 {
-/// What loading `path` ends with: "loaded: <warnings joined>" or "error: <message>", or "hung"
-/// when it takes over 20 s (the child is killed).
-std::string loadInChild(const std::string& path)
+/// The address space the child may add to what it already maps (so that sanitizer builds, which
+/// map terabytes of shadow memory up front, keep working).
+constexpr std::uint64_t CHILD_ADDRESS_SPACE = std::uint64_t(1) << 30;
+
+/// Bytes of address space this process maps now (/proc/self/statm, first field, in pages).
+std::uint64_t mappedBytes()
+{
+  std::ifstream statm("/proc/self/statm");
+  std::uint64_t pages = 0;
+  statm >> pages;
+  return pages * std::uint64_t(sysconf(_SC_PAGESIZE));
+}
+
+/// What loading `path` ends with: "loaded <N> triangles: <warnings joined>" or "error: <message>",
+/// "hung" when it takes over 20 s (the child is killed), or "killed by signal <N>". The child may
+/// map `headroom` bytes more than the parent, so an allocation sized by a lying header fails there
+/// (std::bad_alloc) instead of taking the machine's memory.
+std::string loadInChild(const std::string& path, std::uint64_t headroom = CHILD_ADDRESS_SPACE)
 {
   int fds[2];
   if (pipe(fds) != 0)
     return "pipe failed";
+  const std::uint64_t limit = mappedBytes() + headroom;
   const pid_t child = fork();
   if (child == 0)
   {
     close(fds[0]);
+    const rlimit address_space{ rlim_t(limit), rlim_t(limit) };
+    setrlimit(RLIMIT_AS, &address_space);
     std::string outcome;
     try
     {
       const LoadedModel model = loadModel(path);
-      outcome = "loaded:";
+      outcome = "loaded " + std::to_string(model.mesh.size()) + " triangles:";
       for (const std::string& warning : model.warnings)
         outcome += " " + warning;
     }
@@ -69,6 +97,8 @@ std::string loadInChild(const std::string& path)
   close(fds[0]);
   int status = 0;
   waitpid(child, &status, 0);
+  if (outcome.empty() && WIFSIGNALED(status))
+    return "killed by signal " + std::to_string(WTERMSIG(status));
   return outcome;
 }
 
@@ -118,7 +148,7 @@ TEST_F(HostileFiles, AFifoMeshIsLeftOutWithAWarning)
                      "<model name=\"m\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><mesh>"
                      "<uri>meshes/pipe.obj</uri></mesh></geometry></collision></link></model>");
   const std::string outcome = loadInChild(world);
-  EXPECT_EQ(outcome.rfind("loaded:", 0), 0u) << outcome;
+  EXPECT_EQ(outcome.rfind("loaded ", 0), 0u) << outcome;
   EXPECT_NE(outcome.find("mesh uri 'meshes/pipe.obj' cannot be read"), std::string::npos) << outcome;
   EXPECT_NE(outcome.find("it is a FIFO"), std::string::npos) << outcome;
 }
@@ -149,6 +179,336 @@ TEST_F(HostileFiles, ADeviceIsRefusedByType)
 {
   const std::string outcome = loadInChild("/dev/zero");
   EXPECT_NE(outcome.find("error: Cannot load model \"/dev/zero\": it is a device"), std::string::npos) << outcome;
+}
+
+// Meshes and images whose headers declare more than their bytes hold.
+
+std::string littleEndian32(std::uint32_t value)
+{
+  std::string out;
+  for (int b = 0; b < 4; ++b)
+    out += char((value >> (8 * b)) & 0xff);
+  return out;
+}
+
+std::string littleEndianFloat(float value)
+{
+  std::uint32_t bits;
+  std::memcpy(&bits, &value, 4);
+  return littleEndian32(bits);
+}
+
+/// `triangles` binary STL facets (normal, three vertices, attribute): facet k is (k,0,0) (k+1,0,0) (k,1,0).
+std::string stlFacets(int triangles)
+{
+  std::string out;
+  for (int k = 0; k < triangles; ++k)
+  {
+    for (float v : { 0.f, 0.f, 1.f, float(k), 0.f, 0.f, float(k + 1), 0.f, 0.f, float(k), 1.f, 0.f })
+      out += littleEndianFloat(v);
+    out += std::string(2, '\0');
+  }
+  return out;
+}
+
+/// The slots of a one-triangle COLLADA document that a test fills with a lie.
+struct Dae
+{
+  std::string array = R"(<float_array id="tri-array" count="9">0 0 0 1 0 0 0 1 0</float_array>)";
+  std::string accessor = R"(<accessor source="#tri-array" count="3" stride="3">)";
+  std::string triangles = R"(<triangles count="1">)";
+  std::string indices = "<p>0 1 2</p>";
+  std::string library_nodes;
+  std::string nodes = R"(<node id="tri-node" name="tri"><instance_geometry url="#tri"/></node>)";
+  bool geometry = true;
+};
+
+std::string daeDocument(const Dae& d)
+{
+  const std::string geometry =
+      R"(<library_geometries><geometry id="tri"><mesh><source id="tri-positions">)" + d.array + "<technique_common>" +
+      d.accessor +
+      R"(<param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor>
+      </technique_common></source><vertices id="tri-vertices"><input semantic="POSITION" source="#tri-positions"/></vertices>
+      )" +
+      d.triangles + R"(<input semantic="VERTEX" source="#tri-vertices" offset="0"/>)" + d.indices +
+      "</triangles></mesh></geometry></library_geometries>\n";
+  return R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  )" + (d.geometry ? geometry : std::string()) +
+         (d.library_nodes.empty() ? std::string() : "<library_nodes>" + d.library_nodes + "</library_nodes>\n") +
+         R"(<library_visual_scenes><visual_scene id="scene">)" + d.nodes + R"(</visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+)";
+}
+
+class HostileMeshes : public HostileFiles
+{
+protected:
+  /// `outcome` is the refusal of `path` and holds each of `fragments`.
+  static void expectRefused(const std::string& outcome, const std::string& path,
+                            std::initializer_list<std::string> fragments)
+  {
+    EXPECT_EQ(outcome.rfind("error: Cannot load model \"" + path + "\": ", 0), 0u) << outcome;
+    for (const std::string& fragment : fragments)
+      EXPECT_NE(outcome.find(fragment), std::string::npos) << "'" << fragment << "' not in: " << outcome;
+    EXPECT_EQ(outcome.find("memory"), std::string::npos) << "refused only after allocating: " << outcome;
+  }
+};
+
+TEST_F(HostileMeshes, APlyDeclaringTwoBillionVerticesIsRefusedNamingElementCountAndLength)
+{
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\nproperty float y\nproperty float z\n"
+      "end_header\n0 0 0\n";
+  const std::string path = write("big.ply", text);
+  expectRefused(loadInChild(path), path,
+                { "PLY element 'vertex'", "declares 2000000000 instances",
+                  "the file has " + std::to_string(text.size()) + " bytes" });
+}
+
+TEST_F(HostileMeshes, ABinaryPlyShorterThanItsElementsIsRefused)
+{
+  // 3 vertices of 3 floats (36 bytes) and 2 faces of at least 1 + 0 bytes: 38 bytes needed, 36 given.
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float "
+      "z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string data;
+  for (float v : { 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f })
+    data += littleEndianFloat(v);
+  const std::string path = write("short.ply", header + data);
+  expectRefused(loadInChild(path), path,
+                { "PLY element 'face'", "declares 2 instances", "only 36 bytes follow its header" });
+}
+
+TEST_F(HostileMeshes, ABinaryPlyListLongerThanTheFileIsRefused)
+{
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float "
+      "z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n";
+  std::string data;
+  for (float v : { 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f })
+    data += littleEndianFloat(v);
+  data += littleEndian32(2000000000) + littleEndian32(0) + littleEndian32(1) + littleEndian32(2);
+  const std::string path = write("list.ply", header + data);
+  expectRefused(loadInChild(path), path,
+                { "instance 0: its list 'vertex_indices' declares 2000000000 values of 4 bytes each",
+                  "only 12 bytes of the file are left" });
+}
+
+TEST_F(HostileMeshes, AnAsciiPlyListLongerThanItsLineIsRefused)
+{
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list int int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  const std::string huge = write("huge.ply", header + "4000000000 0 1 2\n");
+  expectRefused(loadInChild(huge), huge,
+                { "(line 13): its list 'vertex_indices' declares 4000000000 values", "its line holds only 3 more" });
+  const std::string negative = write("negative.ply", header + "-1 0 1 2\n");
+  expectRefused(loadInChild(negative), negative, { "declares a negative count" });
+}
+
+TEST_F(HostileMeshes, HonestPlyFilesStillLoad)
+{
+  // A unit square as one quad: 2 triangles after triangulation, ASCII and binary.
+  const std::string ascii = write("square.ply",
+                                  "ply\nformat ascii 1.0\ncomment square\nelement vertex 4\nproperty float x\n"
+                                  "property float y\nproperty float z\nelement face 1\nproperty list uchar int "
+                                  "vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
+  EXPECT_EQ(loadInChild(ascii), "loaded 2 triangles:");
+  std::string data;
+  for (float v : { 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f })
+    data += littleEndianFloat(v);
+  data += std::string(1, char(4)) + littleEndian32(0) + littleEndian32(1) + littleEndian32(2) + littleEndian32(3);
+  const std::string binary = write("square_bin.ply",
+                                   "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
+                                   "property float y\nproperty float z\nelement face 1\nproperty list uchar int "
+                                   "vertex_indices\nend_header\n" +
+                                       data);
+  EXPECT_EQ(loadInChild(binary), "loaded 2 triangles:");
+}
+
+TEST_F(HostileMeshes, ATruncatedBinaryStlIsRefusedWithWhatItNeeds)
+{
+  // The header declares 3 facets (84 + 150 bytes); 2 are there (184 bytes).
+  const std::string path = write("cut.stl", std::string(80, 'x') + littleEndian32(3) + stlFacets(2));
+  expectRefused(loadInChild(path), path,
+                { "declares 3 triangles, which need 84 + 50 * 3 = 234 bytes, but the file has 184 bytes" });
+}
+
+TEST_F(HostileMeshes, ABinaryStlWithBytesAfterItsFacetsLoadsItsFacetsAsGazeboAndRvizDo)
+{
+  const std::string plain =
+      write("long.stl", std::string(80, 'x') + littleEndian32(2) + stlFacets(2) + std::string(100, '\0'));
+  EXPECT_EQ(loadInChild(plain), "loaded 2 triangles:");
+  // A header that starts with "solid" (as some CAD exporters write) is still binary: its count has a zero byte.
+  std::string header = "solid exported";
+  header.resize(80, ' ');
+  const std::string solid = write("solid.stl", header + littleEndian32(3) + stlFacets(3) + "trailing junk");
+  EXPECT_EQ(loadInChild(solid), "loaded 3 triangles:");
+  const std::string exact = write("exact.stl", std::string(80, 'x') + littleEndian32(3) + stlFacets(3));
+  EXPECT_EQ(loadInChild(exact), "loaded 3 triangles:");
+  const std::string ascii = write("ascii.stl",
+                                  "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+                                  "endloop\nendfacet\nendsolid t\n");
+  EXPECT_EQ(loadInChild(ascii), "loaded 1 triangles:");
+}
+
+TEST_F(HostileMeshes, AGlbChunkOfFourGibibytesIsRefused)
+{
+  const std::string json = R"({"asset":{"version":"2.0"}})";
+  std::string body = littleEndian32(0xffffffffu) + "JSON" + json;
+  const std::string glb = "glTF" + littleEndian32(2) + littleEndian32(std::uint32_t(12 + body.size())) + body;
+  const std::string path = write("big.glb", glb);
+  expectRefused(loadInChild(path), path,
+                { "GLB chunk 0 ('JSON') at byte 12 declares 4294967295 bytes",
+                  "only " + std::to_string(json.size()) + " bytes follow its header",
+                  "the file has " + std::to_string(glb.size()) + " bytes" });
+  const std::string longer = write("long.glb", "glTF" + littleEndian32(2) + littleEndian32(1u << 31) + body);
+  expectRefused(loadInChild(longer), longer, { "its GLB header declares a length of 2147483648 bytes" });
+}
+
+TEST_F(HostileMeshes, TheColladaTemplateLoadsOneTriangle)
+{
+  // The documents below differ from this one only where they lie.
+  EXPECT_EQ(loadInChild(write("tri.dae", daeDocument(Dae()))), "loaded 1 triangles:");
+}
+
+TEST_F(HostileMeshes, AColladaArrayDeclaringTwoBillionValuesIsRefused)
+{
+  Dae d;
+  d.array = R"(<float_array id="tri-array" count="2000000000">0 0 0</float_array>)";
+  const std::string path = write("array.dae", daeDocument(d));
+  expectRefused(loadInChild(path), path,
+                { "COLLADA <float_array id='tri-array'> at line 4 declares count 2000000000 but holds 3 values" });
+}
+
+TEST_F(HostileMeshes, AColladaAccessorReadingPastItsArrayIsRefused)
+{
+  Dae d;
+  d.accessor = R"(<accessor source="#tri-array" count="4" stride="3">)";
+  d.indices = "<p>0 1 3</p>";
+  const std::string path = write("accessor.dae", daeDocument(d));
+  expectRefused(loadInChild(path), path,
+                { "<accessor> of source '#tri-array'", "reads up to value 12 of its array, which holds 9" });
+}
+
+TEST_F(HostileMeshes, AColladaPrimitiveCountBeyondTheFileIsRefused)
+{
+  Dae d;
+  d.triangles = R"(<triangles count="2000000000">)";
+  const std::string path = write("count.dae", daeDocument(d));
+  expectRefused(loadInChild(path), path, { "<triangles> at line", "declares 2000000000 primitives" });
+}
+
+TEST_F(HostileMeshes, AColladaIndexOutOfRangeIsRefused)
+{
+  Dae negative;
+  negative.indices = "<p>0 1 -1</p>";
+  const std::string minus = write("negative.dae", daeDocument(negative));
+  expectRefused(loadInChild(minus), minus, { "holds the negative index -1" });
+  Dae large;
+  large.indices = "<p>0 1 3</p>";
+  const std::string beyond = write("large.dae", daeDocument(large));
+  expectRefused(loadInChild(beyond), beyond, { "Invalid data index (3/3)" });
+}
+
+TEST_F(HostileMeshes, AColladaNodeInstancingItselfIsRefusedNamingIt)
+{
+  Dae d;
+  d.nodes = R"(<node id="loop" name="loop"><instance_geometry url="#tri"/><instance_node url="#loop"/></node>)";
+  const std::string path = write("self.dae", daeDocument(d));
+  expectRefused(loadInChild(path), path,
+                { "<instance_node url='#loop'>", "instances a node that contains it", "<node> 'loop'" });
+}
+
+TEST_F(HostileMeshes, AColladaInstanceCycleThroughTheLibraryIsRefused)
+{
+  Dae d;
+  d.library_nodes = R"(<node id="x" name="x"><instance_node url="#y"/></node>)"
+                    R"(<node id="y" name="y"><instance_geometry url="#tri"/><instance_node url="#x"/></node>)";
+  d.nodes = R"(<node id="top" name="top"><instance_node url="#x"/></node>)";
+  const std::string path = write("cycle.dae", daeDocument(d));
+  expectRefused(loadInChild(path), path, { "the cycle <node> 'x'", "-> <node> 'y'", "-> <node> 'x'" });
+}
+
+TEST_F(HostileMeshes, AColladaInstanceTreeOfHalfAMillionNodesIsRefused)
+{
+  // 18 library levels, each instancing the next twice: 2^19 - 1 nodes, 2^18 copies of one triangle.
+  Dae d;
+  for (int level = 0; level < 18; ++level)
+    d.library_nodes += "<node id=\"l" + std::to_string(level) + "\" name=\"l" + std::to_string(level) + "\">" +
+                       "<instance_node url=\"#l" + std::to_string(level + 1) + "\"/><instance_node url=\"#l" +
+                       std::to_string(level + 1) + "\"/></node>";
+  d.library_nodes += R"(<node id="l18" name="l18"><instance_geometry url="#tri"/></node>)";
+  d.nodes = R"(<node id="top" name="top"><instance_node url="#l0"/></node>)";
+  const std::string path = write("tree.dae", daeDocument(d));
+  expectRefused(loadInChild(path), path, { "expands through its <instance_node>s to", "more than the 100000" });
+}
+
+TEST_F(HostileMeshes, AColladaFileOfEmptyNodesHasNoGeometryInsteadOfSkeletonPyramids)
+{
+  Dae d;
+  d.geometry = false;
+  d.nodes = R"(<node id="a" name="a"><translate>1 0 0</translate><node id="b" name="b"><translate>0 1 0</translate>)"
+            R"(</node></node><node id="c" name="c"/>)";
+  const std::string path = write("empty.dae", daeDocument(d));
+  expectRefused(loadInChild(path), path, { "it contains no geometry" });
+}
+
+TEST_F(HostileMeshes, AHeightmapPngDeclaringAGigapixelIsRefusedBeforeDecoding)
+{
+  // An 8-bit grey PNG header of 32769 x 32769 pixels (1 GB decoded, 8.6 GB as doubles) over one
+  // compressed row: the file is a few hundred bytes.
+  std::string header;
+  appendBigEndian(header, 32769, 4);
+  appendBigEndian(header, 32769, 4);
+  header += std::string{ char(8), char(0), char(0), char(0), char(0) };
+  std::string row(32770, '\0');
+  uLongf packed_size = compressBound(uLong(row.size()));
+  std::string packed(packed_size, '\0');
+  ASSERT_EQ(compress(reinterpret_cast<Bytef*>(&packed[0]), &packed_size, reinterpret_cast<const Bytef*>(row.data()),
+                     uLong(row.size())),
+            Z_OK);
+  packed.resize(packed_size);
+  const std::string image = dir_ + "/giga.png";
+  std::ofstream(image, std::ios::binary) << std::string("\x89PNG\r\n\x1a\n", 8) << pngChunk("IHDR", header)
+                                         << pngChunk("IDAT", packed) << pngChunk("IEND", "");
+  const std::string world =
+      writeWorld("w.world",
+                 "<model name=\"t\"><static>true</static><link name=\"l\"><collision name=\"c\"><geometry><heightmap>"
+                 "<uri>giga.png</uri><size>10 10 2</size></heightmap></geometry></collision></link></model>");
+  const std::string outcome = loadInChild(world);
+  expectRefused(
+      outcome, world,
+      { "the image '" + image + "' declares 32769 x 32769 pixels in its header", "more than the 2049 per side" });
+}
+
+TEST_F(HostileMeshes, RunningOutOfMemoryIsALoadErrorNamingTheFile)
+{
+  // 200 000 vertices and 100 000 faces (about 5 MB of text) with 4 MB of address space to spare:
+  // assimp's buffers cannot all fit, and its std::bad_alloc must come out as the load error.
+  std::string obj;
+  for (int k = 0; k < 100000; ++k)
+    obj += "v " + std::to_string(k) + " 0 0\nv " + std::to_string(k) + " 1 0\n";
+  for (int k = 0; k + 2 < 200000; k += 2)
+    obj += "f " + std::to_string(k + 1) + " " + std::to_string(k + 2) + " " + std::to_string(k + 3) + "\n";
+  const std::string path = write("big.obj", obj);
+  EXPECT_EQ(loadInChild(path).rfind("loaded 99999 triangles", 0), 0u);
+  const std::string outcome = loadInChild(path, std::uint64_t(4) << 20);
+  EXPECT_EQ(outcome.rfind("error: Cannot load model \"" + path + "\": ran out of memory while loading it", 0), 0u)
+      << outcome;
+}
+
+TEST_F(HostileMeshes, AFaceIndexBeyondItsMeshIsRefused)
+{
+  // assimp's OBJ importer refuses it itself; for every importer the scene's indices are checked again.
+  const std::string path = write("index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n");
+  const std::string outcome = loadInChild(path);
+  EXPECT_EQ(outcome.rfind("error: Cannot load model \"" + path + "\": ", 0), 0u) << outcome;
+  EXPECT_NE(outcome.find("index out of range"), std::string::npos) << outcome;
 }
 
 }  // namespace

@@ -478,7 +478,8 @@ TEST(ModelLoaderErrors, GarbledVrml)
 
 TEST(ModelLoaderErrors, BinaryGarbageWithMeshExtension)
 {
-  expectLoadError(dataFile("garbage.stl"), { "assimp cannot read" });
+  // Not ASCII, so binary: its random facet count needs far more bytes than the file has.
+  expectLoadError(dataFile("garbage.stl"), { "its binary STL header declares", "but the file has 256 bytes" });
 }
 
 TEST(ModelLoaderErrors, VrmlWithoutSurfaces)
