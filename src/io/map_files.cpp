@@ -1,6 +1,6 @@
 // The file set of one build (writeAllMapFiles()): every file checked first, all written into a
-// staging folder, then moved into place together. Each format has its own file: pgm_yaml.cpp,
-// png_writer.cpp, binvox_writer.cpp, octree_files.cpp.
+// staging folder, then moved into place together, all or none (file_set.cpp). Each format has its own file:
+// pgm_yaml.cpp, png_writer.cpp, binvox_writer.cpp, octree_files.cpp.
 
 #include "map_builder/io/map_files.h"
 
@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <system_error>
 
+#include "io/internal/file_set.h"
 #include "io/internal/map_files_internal.h"
 #include "map_builder/build/map_building.h"
 #include "map_builder/util/errors.h"
@@ -69,22 +70,28 @@ std::vector<std::string> writeMapFiles(const std::string& directory, const std::
   if (!std::filesystem::is_directory(directory, error))
     throw MapBuilderError("output directory " + directory + " is not a directory");
 
-  // All files are written into a hidden staging folder beside their final place, then renamed
-  // into place only when every one is complete: a failure (a full disk, a file-size limit) leaves
-  // the directory as it was, including any earlier files of the same name.
-  const std::string folder = directory.back() == '/' ? directory : directory + "/";
-  std::string staging = folder + "." + basename + ".XXXXXX";
-  if (!mkdtemp(&staging[0]))
-    throw MapBuilderError("cannot write the " + basename + " map files in " + directory + ": " + std::strerror(errno));
-  const std::string base = staging + "/" + basename;
-  // Listed in this order; written so that the largest map, the grid, can go first.
+  // The set as doc/contract.md promises it: every file, or a failure that leaves the folder as it was.
   std::vector<std::string> names = { basename + ".pgm", basename + ".yaml", basename + ".bt", basename + ".ot" };
   const bool binvox = !maps.tiled && binvoxDimension(spec) <= MAX_BINVOX_DIM;
   if (binvox)
     names.push_back(basename + ".binvox");
   names.push_back(basename + ".png");
+  // Refused before anything is written (and again, under the lock, before anything is replaced).
+  for (const std::string& name : names)
+    detail::checkNotDirectory(directory, name);
+  if (!binvox)
+    detail::checkNotDirectory(directory, basename + ".binvox");
+
+  // All files are written into a hidden staging folder beside their final place (so that renaming
+  // them into it is atomic), and moved into place only when every one is complete.
+  const std::string folder = directory.back() == '/' ? directory : directory + "/";
+  std::string staging = folder + "." + basename + ".XXXXXX";
+  if (!mkdtemp(&staging[0]))
+    throw MapBuilderError("cannot write the " + basename + " map files in " + directory + ": " + std::strerror(errno));
+  const std::string base = staging + "/" + basename;
   try
   {
+    // Written so that the largest map, the grid, can go first.
     writeMapServerFiles(base, spec, maps.map2d);
     writePng(base + ".png", spec, maps.map2d);
     if (binvox)
@@ -95,26 +102,28 @@ std::vector<std::string> writeMapFiles(const std::string& directory, const std::
     if (release)
       release->octomap.full.clear();
     writeOctomapFile(base + ".bt", maps.octomap, true);
+    if (release)
+      *release = BuiltMaps();
   }
   catch (...)
   {
     std::filesystem::remove_all(staging, error);
     throw;
   }
+
+  // Moved in this order: a `.binvox` the set leaves out is no part of it, so an earlier build's goes
+  // first; the `.yaml`, which map_server opens first, goes last, so that whoever sees the new `.yaml`
+  // finds the rest of its set in place.
+  std::vector<detail::FileSetEntry> entries;
+  if (!binvox)
+    entries.push_back({ basename + ".binvox", "" });
+  for (const char* extension : { ".bt", ".ot", ".binvox", ".png", ".pgm", ".yaml" })
+    if (binvox || std::string(extension) != ".binvox")
+      entries.push_back({ basename + extension, base + extension });
+  detail::commitFileSet(directory, basename, staging, entries);
   std::vector<std::string> written;
   for (const std::string& name : names)
-  {
-    if (std::rename((staging + "/" + name).c_str(), (folder + name).c_str()) != 0)
-    {
-      const int rename_error = errno;
-      std::filesystem::remove_all(staging, error);
-      throw MapBuilderError("cannot move " + name + " into " + directory + ": " + std::strerror(rename_error));
-    }
     written.push_back(folder + name);
-  }
-  std::filesystem::remove(staging, error);
-  if (release)
-    *release = BuiltMaps();
   return written;
 }
 }  // namespace

@@ -79,9 +79,12 @@ void validateMapBasename(const std::string& basename);
 /**
  * Writes every map of one build into `directory` (created with its parents if missing):
  * `<basename>.pgm` + `.yaml` (map_server), `.bt` and `.ot` (OctoMap, from `maps.octomap`), `.binvox` (dense grid;
- * left out when binvoxDimension() > MAX_BINVOX_DIM or the maps were built in tiles) and `.png` (2D map). Everything is
- * checked before the first file is written; each file is written atomically, so a failure part-way leaves the files
- * already written complete and the failing one absent.
+ * left out when binvoxDimension() > MAX_BINVOX_DIM or the maps were built in tiles) and `.png` (2D map).
+ * All or nothing (doc/contract.md, `save_map`): everything is checked, then every file written to a hidden staging
+ * folder in `directory`, then, under the lock `<directory>/.<basename>.lock` (an flock(), the file removed again),
+ * the files are renamed into place; an earlier `<basename>.binvox` that the new set leaves out is removed with them.
+ * If any step fails, the files of the earlier set are put back as they were and nothing of the new set or the
+ * staging is left. Saves of one basename into one directory, from threads or processes, take their turns.
  * @returns the paths written, in that order.
  * @throws MapBuilderError naming the basename, the directory or the file, and the reason.
  */
@@ -90,8 +93,9 @@ std::vector<std::string> writeAllMapFiles(const std::string& directory, const st
 
 /**
  * writeAllMapFiles() for maps the caller needs no more (a command-line build): each map is freed as
- * soon as its last file is written — the dense grid after the `.binvox`, then the full payload — so
- * the memory held falls as the files are made. `maps` is left empty (after an exception, partly freed).
+ * soon as its last file is written — the dense grid after the `.binvox`, then the full payload, the
+ * rest once every file is staged (before the files are moved into place) — so the memory held falls
+ * as the files are made. `maps` is left empty (after an exception, partly freed).
  */
 std::vector<std::string> writeAllMapFiles(const std::string& directory, const std::string& basename, BuiltMaps&& maps);
 
