@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -130,6 +131,34 @@ TEST_F(Cli, GridsOverMaxDenseCellsAreBuiltInTiles)
   for (int j = 0; j < 4; ++j)
     for (int i = 0; i < 6; ++i)
       EXPECT_EQ(map[std::size_t(i + 6 * j)], boxCell(i, j, 1) || boxCell(i, j, 2)) << i << " " << j;
+}
+
+TEST_F(Cli, ASaveReplacesTheWholeSetOrNothing)
+{
+  // A tiled build over a dense one's files: the earlier .binvox is no part of the new set and goes.
+  ASSERT_EQ(run(boxArgs()).status, 0);
+  const CliRun tiled = run(boxArgs({ "--max-dense-cells", "47" }));
+  ASSERT_EQ(tiled.status, 0) << tiled.err;
+  const auto listing = [&]
+  {
+    std::map<std::string, std::string> files;
+    for (const auto& entry : fs::directory_iterator(dir_ + "/maps"))
+      files[entry.path().filename().string()] = entry.is_directory() ? "<dir>" : readBytes(entry.path().string());
+    return files;
+  };
+  std::map<std::string, std::string> before = listing();
+  std::vector<std::string> names;
+  for (const auto& file : before)
+    names.push_back(file.first);
+  EXPECT_EQ(names, (std::vector<std::string>{ "box.bt", "box.ot", "box.pgm", "box.png", "box.yaml" }));
+
+  // A directory where the dense build's .binvox goes: refused, naming it, and the tiled set stays.
+  fs::create_directory(dir_ + "/maps/box.binvox");
+  before["box.binvox"] = "<dir>";
+  const CliRun refused = run(boxArgs());
+  EXPECT_EQ(refused.status, 1);
+  EXPECT_EQ(refused.err, "map_builder_cli: cannot write " + dir_ + "/maps/box.binvox: it is a directory\n");
+  EXPECT_EQ(listing(), before);
 }
 
 TEST_F(Cli, HelpExitsZero)
