@@ -169,6 +169,17 @@ TEST_F(HostileFiles, AFifoHeightmapIsRefused)
   EXPECT_EQ(outcome.find("hung"), std::string::npos);
 }
 
+TEST_F(HostileFiles, AMaterialLibraryThatIsAFifoIsNotRead)
+{
+  // An OBJ's mtllib is opened by assimp itself: a FIFO there is a library it cannot open (a
+  // warning in its log), and the triangle loads as with a missing one.
+  fifo("pipe.mtl");
+  const std::string obj = dir_ + "/tri.obj";
+  std::ofstream(obj) << "mtllib pipe.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  const std::string outcome = loadInChild(obj);
+  EXPECT_EQ(outcome.rfind("loaded 1 triangles:", 0), 0u) << outcome;
+}
+
 TEST_F(HostileFiles, AnEmptyIncludeUriIsRefusedWithItsLine)
 {
   const std::string world =

@@ -237,6 +237,32 @@ def test_load_cache_keywords(tmp_path):
         mb.load(cube, load_cache_max_mb=0)
 
 
+def test_a_parser_that_crashes_is_an_error_and_the_interpreter_goes_on(tmp_path):
+    # Coin3D recurses once per nested Transform: 100 000 of them overflow its stack. In a load
+    # worker (reuse_model_files=False) that is a ModelLoadError naming the file and the signal.
+    deep = tmp_path / "deep.wrl"
+    deep.write_text("#VRML V2.0 utf8\n" + "Transform { children [ " * 100000 + "Shape { geometry Box { } }" +
+                    " ] }" * 100000)
+    with pytest.raises(mb.ModelLoadError, match=r"deep\.wrl.*the parser crashed \(signal 11 \(SIGSEGV\)\)"):
+        mb.load(str(deep), reuse_model_files=False, load_cache=False)
+    cube = unit_cube(tmp_path / "cube.obj")
+    worked = mb.load(cube, reuse_model_files=False, load_cache=False)
+    assert worked.triangle_count == 12 and "worker" in worked.timing_summary()
+    # Kept parses need this process: reuse_model_files (the default) loads here, as does load_in_worker=False.
+    assert "worker" not in mb.load(cube, load_cache=False).timing_summary()
+    assert "worker" not in mb.load(cube, reuse_model_files=False, load_in_worker=False,
+                                   load_cache=False).timing_summary()
+    with pytest.raises(mb.ParameterError, match="load_memory_limit_mb = 100"):
+        mb.load(cube, reuse_model_files=False, load_memory_limit_mb=100)
+    with pytest.raises(mb.ModelLoadError, match="load_time_limit = 1 s"):
+        # Three heightmap-sized loads cannot finish in a second: a 2049 x 2049 OBJ grid would be large to
+        # write, so the VRML ElevationGrid of 2000 x 2000 heights (8 million triangles) stands in.
+        grid = tmp_path / "grid.wrl"
+        grid.write_text("#VRML V2.0 utf8\nShape { geometry ElevationGrid { xDimension 2000 zDimension 2000 "
+                        "xSpacing 0.01 zSpacing 0.01 height [ " + "0 " * 4000000 + "] } }\n")
+        mb.load([str(grid)] * 3, reuse_model_files=False, load_cache=False, load_time_limit=1)
+
+
 def test_archive_round_trip_and_refusals(tmp_path):
     spec = mb.GridSpec(0.5, -1.0, 0.0, 0.1, 4, 3, 2, 1)
     values = np.linspace(0.0, 1.0, spec.cell_count).reshape(spec.shape)

@@ -97,7 +97,8 @@ public:
   RecordingIOSystem(std::string path, std::string bytes) : path_(std::move(path)), bytes_(std::move(bytes)) {}
   bool Exists(const char* file) const override
   {
-    return (!path_.empty() && path_ == file) || DefaultIOSystem::Exists(file);
+    // DefaultIOSystem::Exists() opens the file (fopen): a FIFO or a device there would block it.
+    return (!path_.empty() && path_ == file) || (notARegularFile(file).empty() && DefaultIOSystem::Exists(file));
   }
   Assimp::IOStream* Open(const char* file, const char* mode = "rb") override
   {
@@ -106,6 +107,10 @@ public:
       recordFileRead(file);
     if (reading && !path_.empty() && path_ == file)
       return new Assimp::MemoryIOStream(reinterpret_cast<const std::uint8_t*>(bytes_.data()), bytes_.size(), false);
+    // A file the mesh names (an OBJ's mtllib, a glTF buffer) that is a FIFO or a device would be
+    // read forever: it is one assimp cannot open, as a missing one.
+    if (reading && !notARegularFile(file).empty())
+      return nullptr;
     return DefaultIOSystem::Open(file, mode);
   }
   void Close(Assimp::IOStream* stream) override { delete stream; }
