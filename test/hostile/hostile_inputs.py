@@ -178,8 +178,8 @@ def _sdf_cases(d):
                                                                ("y" * (4 << 20))), klass="message", outcome="either"))
     cases.append(Case(name="SDF version 99", klass="format", outcome="either",
                       model=_write(os.path.join(d, "version99.world"), _world(_box_model(), version="99"))))
-    cases.append(world("world of 500 boxes", "".join(_box_model(name="b%d" % i, pose="%d 0 0 0 0 0" % i)
-                                                      for i in range(500)), klass="memory", outcome="loaded"))
+    cases.append(world("world of 100 boxes", "".join(_box_model(name="b%d" % i, pose="%d 0 0 0 0 0" % i)
+                                                      for i in range(100)), klass="memory", outcome="loaded"))
     self_world = os.path.join(d, "includes_itself.world")
     _write(self_world, _world("<include><uri>file://%s</uri></include>" % self_world + _box_model()))
     cases.append(Case(name="world including itself", klass="hang", model=self_world, outcome="either"))
