@@ -4,7 +4,8 @@
 // The request goes to the worker's standard input, the reply comes back on its standard output as
 // records: a tag byte, a length (u64) and the payload. `R` is a file the load opens (written before
 // it opens it, so that a worker that dies names the file it died in), `O` says an allocation failed,
-// and the last record is `M` (the packed model) or `E` (an error's kind and message).
+// `P` is its peak resident memory, and the last record is `M` (the packed model) or `E` (an error's
+// kind and message).
 
 #include "map_builder/loaders/load_worker.h"
 
@@ -21,6 +22,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -138,6 +140,7 @@ struct Reply
 {
   std::string last_file;  ///< the last `R`
   bool out_of_memory = false;
+  std::uint64_t peak_kib = 0;  ///< `P`
   bool has_model = false;
   LoadedModel model;
   bool has_error = false;
@@ -163,6 +166,8 @@ Reply readReply(const std::string& bytes, const std::string& source)
       reply.last_file.assign(payload, std::size_t(size));
     else if (tag == 'O')
       reply.out_of_memory = true;
+    else if (tag == 'P')
+      reply.peak_kib = ByteReader(payload, std::size_t(size), source).u64("peak memory");
     else if (tag == 'M')
     {
       reply.model = decodeLoadedModel(payload, std::size_t(size), source);
@@ -229,6 +234,23 @@ void onOutOfMemory()
   }
   std::set_new_handler(nullptr);  // the next failure throws std::bad_alloc at once
   throw std::bad_alloc();
+}
+
+/**
+ * This process's peak resident memory [KiB]: VmHWM, which counts this program only. (getrusage's
+ * ru_maxrss would also count the parent's memory, which posix_spawn's child shares until it execs.)
+ */
+std::uint64_t peakResidentKib()
+{
+  std::FILE* status = std::fopen("/proc/self/status", "r");
+  std::uint64_t kib = 0;
+  char line[256];
+  while (status != nullptr && std::fgets(line, sizeof(line), status) != nullptr)
+    if (std::strncmp(line, "VmHWM:", 6) == 0)
+      kib = std::strtoull(line + 6, nullptr, 10);
+  if (status != nullptr)
+    std::fclose(status);
+  return kib;
 }
 
 void sendError(ErrorKind kind, const std::string& message)
@@ -430,7 +452,7 @@ LoadedModel loadSceneInWorker(const std::vector<SceneEntry>& entries, const Mode
   {
     LoadedModel model = std::move(reply.model);
     model.stages.push_back({ "worker", seconds,
-                             "a process of its own: peak " + formatFixed(double(result.max_rss_kb) / 1024.0, 0) +
+                             "a process of its own: peak " + formatFixed(double(reply.peak_kib) / 1024.0, 0) +
                                  " MiB, " + formatFixed(double(result.out.size()) / double(1 << 20), 1) +
                                  " MiB handed back" });
     return model;
@@ -522,7 +544,11 @@ int runLoadWorker(int argc, char** argv)
     {
       const LoadedModel model = loadScene(request.entries, request.options, request.scene_name, request.cache);
       detail::setFileReadObserver(nullptr);
-      sendRecord('M', encodeLoadedModel(model));
+      std::string model_bytes = encodeLoadedModel(model);
+      std::string peak;
+      ByteWriter(peak).u64(peakResidentKib());
+      sendRecord('P', peak);
+      sendRecord('M', model_bytes);
     }
     catch (const ParameterError& error)
     {

@@ -36,7 +36,9 @@ struct SubprocessResult
   int wait_status = 0;  ///< as waitpid() gives it
   bool timed_out = false;
   bool output_limit_exceeded = false;
-  long max_rss_kb = 0;  ///< its peak resident memory [KiB] (getrusage's ru_maxrss)
+  /// its peak resident memory [KiB] (getrusage's ru_maxrss; posix_spawn's child shares this process's
+  /// memory until it execs, so the peak is at least this process's own at the start)
+  long max_rss_kb = 0;
 
   /// Whether it exited by itself (not killed by a signal, a time-out or the limit included).
   bool exited() const;
