@@ -55,17 +55,19 @@ class HostileBattery(unittest.TestCase):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def load_nodelet(self, name, case):
-        ns = "/" + name
-        rospy.set_param(ns + "/map_model", case.model)
-        rospy.set_param(ns + "/load_cache", False)
-        rospy.set_param(ns + "/load_memory_limit_mb", MEMORY_LIMIT_MB)
-        rospy.set_param(ns + "/load_time_limit", float(TIME_LIMIT_S))
-        rospy.set_param(ns + "/probability_data_file", os.path.join(self.tmp, name) + "/")
+        """`nodelet load` of map_builder in namespace /<name> (its services there, its parameters in
+        /<name>/map_builder); unloaded when the returned process gets SIGINT."""
+        private = "/%s/map_builder" % name
+        rospy.set_param(private + "/map_model", case.model)
+        rospy.set_param(private + "/load_cache", False)
+        rospy.set_param(private + "/load_memory_limit_mb", MEMORY_LIMIT_MB)
+        rospy.set_param(private + "/load_time_limit", float(TIME_LIMIT_S))
+        rospy.set_param(private + "/probability_data_file", os.path.join(self.tmp, name) + "/")
         for key, value in case.params.items():
-            rospy.set_param(ns + "/" + key, value)
+            rospy.set_param(private + "/" + key, value)
         log = open(os.path.join(self.tmp, name + ".log"), "wb")
-        return subprocess.Popen([NODELET, "load", "map_builder/MapBuilderNodelet", MANAGER, "__name:=" + name],
-                                stdout=log, stderr=subprocess.STDOUT)
+        return subprocess.Popen([NODELET, "load", "map_builder/MapBuilderNodelet", MANAGER, "__name:=map_builder",
+                                 "__ns:=/" + name], stdout=log, stderr=subprocess.STDOUT)
 
     def test_every_input_is_answered_and_the_manager_lives_on(self):
         rospy.wait_for_service("/healthy/set_grid", 60)
