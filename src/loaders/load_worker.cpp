@@ -528,8 +528,13 @@ int runLoadWorker(int argc, char** argv)
     if (parent != 0 && ::getppid() != pid_t(parent))
       return 3;
     setLimit(RLIMIT_CORE, 0, 0);  // a crash on a hostile file leaves no core file behind
+#ifndef __SANITIZE_ADDRESS__
     const rlim_t address_space = rlim_t(memory_limit_mb) << 20;
     setLimit(RLIMIT_AS, address_space, address_space);
+#else
+    // AddressSanitizer reserves terabytes of address space for its shadow memory: a sanitizer build
+    // bounds the worker's time and output only.
+#endif
     const rlim_t cpu = rlim_t(std::ceil(cpu_limit_s));
     setLimit(RLIMIT_CPU, cpu, cpu + 5);
     // Each malloc arena reserves 64 MiB of address space: one per thread would take a many-core

@@ -198,8 +198,16 @@ TEST_F(LoadWorkerTest, TheLoadCacheIsReadByTheWorker)
             first.mesh.size() + loadScene({ scene[1] }, {}, "", LoadCacheSettings::off()).mesh.size());
 }
 
+#ifdef __SANITIZE_ADDRESS__
+constexpr bool ADDRESS_SANITIZER = true;  // no address-space limit, and its own handler for SIGSEGV
+#else
+constexpr bool ADDRESS_SANITIZER = false;
+#endif
+
 TEST_F(LoadWorkerTest, OutOfMemoryIsAnErrorNamingTheLimit)
 {
+  if (ADDRESS_SANITIZER)
+    GTEST_SKIP() << "an AddressSanitizer build sets no address-space limit (its shadow memory needs terabytes)";
   // 2 * 1024^2 * 4 triangles = 8.4 million, 600 MB of them alone: beyond 512 MiB of address space.
   const std::string world = heightmapWorld(1025, 2);
   LoadWorkerSettings worker;
@@ -275,6 +283,8 @@ pid_t findWorker()
 
 TEST_F(LoadWorkerTest, AWorkerThatDiesIsAnErrorNamingTheSignalAndTheFile)
 {
+  if (ADDRESS_SANITIZER)
+    GTEST_SKIP() << "AddressSanitizer catches SIGSEGV itself and exits with a status instead";
   // What a parser's crash (or the kernel's out-of-memory killer) does to the worker, done from outside.
   const std::string world = heightmapWorld(1025, 2);
   LoadWorkerSettings worker;
