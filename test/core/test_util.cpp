@@ -114,6 +114,37 @@ TEST(Text, DirectoryAndFileNameOfAPath)
   EXPECT_EQ(fileNameOf("maps/"), "");
 }
 
+TEST(Text, ClippedQuotesAtMostTheBoundAndSaysTheSize)
+{
+  EXPECT_EQ(clipped("model://table"), "model://table");
+  const std::string longest(MAX_QUOTED_BYTES, 'a');
+  EXPECT_EQ(clipped(longest), longest);
+  // One byte more: the first 128 bytes and the full size.
+  EXPECT_EQ(clipped(longest + "b"), std::string(128, 'a') + "... (257 bytes)");
+  EXPECT_EQ(clipped(std::string(1 << 20, '7')), std::string(128, '7') + "... (1048576 bytes)");
+  // The cut never splits a UTF-8 sequence: "é" is 0xC3 0xA9, and byte 128 would be its second byte.
+  std::string utf8 = std::string(127, 'a');
+  for (int i = 0; i < 100; ++i)
+    utf8 += "\xC3\xA9";
+  EXPECT_EQ(clipped(utf8), std::string(127, 'a') + "... (327 bytes)");
+}
+
+TEST(Text, ClippedMessageCutsEachQuotedValueAndTheWhole)
+{
+  // sdformat's words for a value it cannot read quote the value whole.
+  const std::string value(600000, '9');
+  const std::string message = "Invalid argument. Unable to set value [" + value + "] for key [pose].";
+  EXPECT_EQ(clippedMessage(message),
+            "Invalid argument. Unable to set value [" + std::string(128, '9') + "... (600000 bytes)] for key [pose].");
+  EXPECT_EQ(clippedMessage("link 'a' is not unique."), "link 'a' is not unique.");
+  // Many short parts: the whole is cut after 1024 bytes.
+  std::string many;
+  for (int i = 0; i < 300; ++i)
+    many += "[x] ";
+  const std::string cut = clippedMessage(many);
+  EXPECT_EQ(cut, many.substr(0, 1024) + "... (1200 bytes)");
+}
+
 TEST(Timing, SecondsSinceCountsTheSteadyClock)
 {
   const auto start = std::chrono::steady_clock::now();
