@@ -274,18 +274,27 @@ void GridFitRequest::validate() const
 {
   auto refuse = [](const std::string& field, double value, const std::string& reason)
   { throw GridSpecError("cannot fit a grid: " + field + " = " + formatFullPrecision(value) + ": " + reason); };
-  if (!std::isfinite(grid_size) || !(grid_size > 0.0))
-    refuse("grid_size", grid_size, "must be a finite number greater than 0");
+  const std::string grid_size_fault = gridSizeFault(grid_size);
+  if (!grid_size_fault.empty())
+    refuse("grid_size", grid_size, grid_size_fault);
+  const std::string reach =
+      formatFullPrecision(MAX_FIT_DISTANCE_M) + " m, as far as a loaded model's coordinates may reach";
   if (!std::isfinite(margin_m) || margin_m < 0.0)
     refuse("margin", margin_m, "must be a finite number >= 0");
-  if (z_min && !std::isfinite(*z_min))
-    refuse("z_min", *z_min, "must be a finite number");
-  if (z_max && !std::isfinite(*z_max))
-    refuse("z_max", *z_max, "must be a finite number");
+  if (margin_m > MAX_FIT_DISTANCE_M)
+    refuse("margin", margin_m, "must be at most " + reach);
+  const std::pair<const char*, const std::optional<double>*> heights[] = { { "z_min", &z_min },
+                                                                           { "z_max", &z_max },
+                                                                           { "origin_z", &origin_z } };
+  for (const auto& [field, value] : heights)
+  {
+    if (*value && !std::isfinite(**value))
+      refuse(field, **value, "must be a finite number");
+    if (*value && std::abs(**value) > MAX_FIT_DISTANCE_M)
+      refuse(field, **value, "must be within +-" + reach);
+  }
   if (z_min && z_max && !(*z_min <= *z_max))
     refuse("z_max", *z_max, "must not be below z_min = " + formatFullPrecision(*z_min));
-  if (origin_z && !std::isfinite(*origin_z))
-    refuse("origin_z", *origin_z, "must be a finite number");
 }
 
 FittedGrid fitGrid(const LoadedModel& model, const GridFitRequest& request, double ground_clearance_m,

@@ -21,6 +21,19 @@ constexpr double OCTOMAP_KEY_HALF_RANGE = 32768.0;
 }
 }  // namespace
 
+std::string gridSizeFault(double grid_size)
+{
+  static_assert(MIN_GRID_SIZE_M == 1e-9 && MAX_GRID_SIZE_M == 1e9, "the message below gives the range");
+  if (!std::isfinite(grid_size))
+    return "must be a finite number";
+  if (!(grid_size > 0.0))
+    return "must be greater than 0";
+  if (grid_size < MIN_GRID_SIZE_M || grid_size > MAX_GRID_SIZE_M)
+    return "must be from 1e-9 to 1e9 m (a cell outside that is a unit or typing error, and the 2D map's resolution "
+           "and the OctoMap's coordinates are float32 numbers, where 1e300 is inf and 1e-300 is 0)";
+  return "";
+}
+
 std::uint64_t GridSpec::cellCount() const
 {
   if (grid_number_x < 0 || grid_number_y < 0 || nz() < 0)
@@ -79,8 +92,9 @@ void GridSpec::validate(std::uint64_t max_cells) const
   for (const auto& field : doubles)
     if (!std::isfinite(field.second))
       refuse(field.first, formatFullPrecision(field.second), "must be a finite number");
-  if (!(grid_size > 0.0))
-    refuse("grid_size", formatFullPrecision(grid_size), "must be greater than 0");
+  const std::string grid_size_fault = gridSizeFault(grid_size);
+  if (!grid_size_fault.empty())
+    refuse("grid_size", formatFullPrecision(grid_size), grid_size_fault);
   if (grid_number_x < 1)
     refuse("grid_number_x", std::to_string(grid_number_x), "must be at least 1");
   if (grid_number_y < 1)

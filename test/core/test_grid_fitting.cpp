@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <string>
 
@@ -12,6 +13,7 @@
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 #include "test_helpers.h"
 
 namespace map_builder::core
@@ -270,7 +272,7 @@ TEST(GridFitting, RefusalsNameTheFieldAndTheReason)
 {
   const LoadedModel model = boxModel(BOX_LO, BOX_HI);
   GridFitRequest r = request(0.0, 0.1);
-  EXPECT_NE(fitError(model, r).find("grid_size = 0: must be a finite number greater than 0"), std::string::npos);
+  EXPECT_NE(fitError(model, r).find("grid_size = 0: must be greater than 0"), std::string::npos) << fitError(model, r);
   r = request(0.1, -0.5);
   EXPECT_NE(fitError(model, r).find("margin = -0.5"), std::string::npos);
   r = request(0.1, 0.0);
@@ -289,6 +291,38 @@ TEST(GridFitting, RefusalsNameTheFieldAndTheReason)
   addFloor(planes_only, 0.0);
   EXPECT_NE(fitError(planes_only, request(0.1, 0.0)).find("no finite geometry (1 infinite plane(s)"),
             std::string::npos);
+}
+
+TEST(GridFitting, AbsurdCellsAndDistancesAreRefusedNamingTheField)
+{
+  // fit_grid {grid_size: 1e300} fitted one 1e300 m cell, whose float32 map resolution is inf.
+  const LoadedModel model = boxModel(BOX_LO, BOX_HI);
+  const std::string huge = fitError(model, request(1e300, 0.0));
+  EXPECT_EQ(huge.rfind("cannot fit a grid: grid_size = 1.0000000000000001e+300: must be from 1e-9 to 1e9 m", 0), 0u)
+      << huge;
+  EXPECT_NE(
+      fitError(model, request(1e-300, 0.0)).find("grid_size = " + formatFullPrecision(1e-300) + ": must be from 1e-9"),
+      std::string::npos);
+  EXPECT_NE(fitError(model, request(0.1, 1e300)).find("margin = 1.0000000000000001e+300: must be at most 1000000000 m"),
+            std::string::npos)
+      << fitError(model, request(0.1, 1e300));
+  GridFitRequest r = request(0.1, 0.0);
+  r.z_min = -1e300;
+  EXPECT_NE(fitError(model, r).find("z_min = -1.0000000000000001e+300: must be within +-1000000000 m"),
+            std::string::npos)
+      << fitError(model, r);
+  r = request(0.1, 0.0);
+  r.origin_z = 2e9;
+  EXPECT_NE(fitError(model, r).find("origin_z = 2000000000: must be within +-1000000000 m"), std::string::npos)
+      << fitError(model, r);
+  // The borders themselves are accepted.
+  r = request(MAX_GRID_SIZE_M, MAX_FIT_DISTANCE_M);
+  r.z_min = -MAX_FIT_DISTANCE_M;
+  r.z_max = MAX_FIT_DISTANCE_M;
+  EXPECT_NO_THROW(r.validate());
+  EXPECT_NO_THROW(request(MIN_GRID_SIZE_M, 0.0).validate());
+  EXPECT_THROW(request(std::nextafter(MAX_GRID_SIZE_M, 2e9), 0.0).validate(), GridSpecError);
+  EXPECT_THROW(request(std::nextafter(MIN_GRID_SIZE_M, 0.0), 0.0).validate(), GridSpecError);
 }
 
 TEST(GridFitting, TooFineACellNamesTheCountAndTheFinestThatFits)

@@ -4,6 +4,7 @@
 #include "map_builder/io/map_files.h"
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/number_format.h"
 #include "test_helpers.h"
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -190,6 +192,35 @@ TEST(MapBuilding, RefusesAnInvalidSpec)
   BuildOptions small;
   small.max_cells = 63;
   EXPECT_THROW(buildMaps(mesh, makeSpec(0, 0, 0, 0.1, 4, 4, 4, 0), small), GridSpecError);
+}
+
+TEST(MapBuilding, RefusesACellEdgeNoFloat32MapCanCarry)
+{
+  // set_grid with grid_size 1e300 passed every check (|centre| < 32768 * 1e300 = inf) and gave a
+  // 2D map of resolution inf; 1e-300 one of resolution 0.
+  for (const double g : { 1e300, 1e-300, std::nextafter(MAX_GRID_SIZE_M, 2e9), std::nextafter(MIN_GRID_SIZE_M, 0.0) })
+  {
+    try
+    {
+      makeSpec(0, 0, 0, g, 4, 4, 1, 0).validate();
+      ADD_FAILURE() << "grid_size " << g << " accepted";
+    }
+    catch (const GridSpecError& e)
+    {
+      EXPECT_EQ(std::string(e.what()).rfind(
+                    "invalid grid: grid_size = " + formatFullPrecision(g) + ": must be from 1e-9 to 1e9 m", 0),
+                0u)
+          << e.what();
+    }
+  }
+  // The borders are valid grids, every border finite.
+  for (const double g : { MIN_GRID_SIZE_M, MAX_GRID_SIZE_M })
+  {
+    const GridSpec spec = makeSpec(-2 * g, -2 * g, 0, g, 32767, 32767, 1, 1);
+    EXPECT_NO_THROW(spec.validate(std::uint64_t(1) << 32)) << g;
+    EXPECT_TRUE(gridMax(spec).allFinite() && gridMin(spec).allFinite()) << g;
+    EXPECT_TRUE(std::isfinite(float(g)) && float(g) > 0.0f) << g;
+  }
 }
 
 TEST(MapBuilding, OctomapFilesFromThePayloadEqualTheTreeRoute)

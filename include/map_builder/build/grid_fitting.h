@@ -10,11 +10,18 @@
 
 namespace map_builder::core
 {
+/**
+ * Farthest from 0 a fit's margin, z_min, z_max and origin_z may reach [m]: as far as a loaded
+ * model's coordinates may (loadModel() refuses any beyond +-1e9 m), so a value beyond it is a
+ * unit or typing error, refused naming it rather than blamed on the geometry.
+ */
+constexpr double MAX_FIT_DISTANCE_M = 1e9;
+
 /// What a fitted grid is asked for (`fit_grid`, `--fit`, `initial_grid: {fit: true, ...}`).
 struct GridFitRequest
 {
-  double grid_size = 0.0;  ///< cell edge g [m]; finite and > 0
-  double margin_m = 0.0;   ///< free space kept around the finite geometry on every side [m]; finite and >= 0
+  double grid_size = 0.0;  ///< cell edge g [m]; as GridSpec::grid_size (gridSizeFault())
+  double margin_m = 0.0;   ///< free space kept around the finite geometry on every side [m]; in [0, MAX_FIT_DISTANCE_M]
   /// Lowest z the grid must reach [m]; unset: the geometry's lowest point minus the margin.
   std::optional<double> z_min;
   /// Highest z the grid must reach [m]; unset: the geometry's highest point plus the margin.
@@ -22,7 +29,8 @@ struct GridFitRequest
   /// The grid's origin_z [m], a multiple of grid_size; unset: from the ground plane (see fitGrid()).
   std::optional<double> origin_z;
 
-  /// Checks every field. @throws GridSpecError naming the field, its value and the reason.
+  /// Checks every field (z values within +-MAX_FIT_DISTANCE_M). @throws GridSpecError naming the field, its value and
+  /// the reason.
   void validate() const;
 };
 

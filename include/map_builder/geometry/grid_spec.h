@@ -19,6 +19,16 @@ constexpr std::uint64_t DEFAULT_MAX_CELLS = 500000000ULL;
 constexpr std::uint64_t DEFAULT_MAX_DENSE_CELLS = std::uint64_t(1) << 28;
 
 /**
+ * Smallest and largest cell edge accepted [m]. A cell edge outside them is a unit or typing error
+ * (a loaded model's coordinates reach at most +-1e9 m), and within them the numbers a grid gives
+ * its users in float32 stay finite, non-zero and precise: the 2D map's resolution
+ * (nav_msgs/MapMetaData, as map_server reads the YAML), where a grid_size of 1e300 becomes inf and
+ * one of 1e-300 becomes 0, and the OctoMap's coordinates (octomap::point3d), which reach 32768 g.
+ */
+constexpr double MIN_GRID_SIZE_M = 1e-9;
+constexpr double MAX_GRID_SIZE_M = 1e9;
+
+/**
  * The eight SetGrid values of doc/contract.md section 1.
  *
  * Cell (i, j, k), 0 <= i < nx, 0 <= j < ny, 0 <= k < nz(), is the closed box
@@ -57,12 +67,20 @@ struct GridSpec
   std::string firstDifference(const GridSpec& other) const;
 
   /**
-   * Checks doc/contract.md section 1: finite doubles, g > 0, NX >= 1, NY >= 1, HI >= 0, LO >= 0, NZ >= 1,
-   * cellCount() <= max_cells, every cell centre inside OctoMap's key range (|c| < 32768 g).
+   * Checks doc/contract.md section 1: finite doubles, g > 0 within [MIN_GRID_SIZE_M, MAX_GRID_SIZE_M], NX >= 1, NY >=
+   * 1, HI >= 0, LO >= 0, NZ >= 1, cellCount() <= max_cells, every cell centre inside OctoMap's key range (|c| < 32768
+   * g).
    * @throws GridSpecError naming the field, its value and the reason.
    */
   void validate(std::uint64_t max_cells = DEFAULT_MAX_CELLS) const;
 };
+
+/**
+ * Why `grid_size` is no cell edge a grid may have: "must be a finite number", "must be greater
+ * than 0", or outside [MIN_GRID_SIZE_M, MAX_GRID_SIZE_M]; "" when it is one. GridSpec::validate()
+ * and GridFitRequest::validate() both ask it.
+ */
+std::string gridSizeFault(double grid_size);
 
 /// Linear index i + NX*(j + NY*k) of doc/contract.md section 1 (x fastest, then y, then z).
 inline std::size_t cellIndex(const GridSpec& spec, int i, int j, int k)
