@@ -3,11 +3,13 @@
 
 #include "loaders/internal/loaders_internal.h"
 
+#include <cxxabi.h>
 #include <fnmatch.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <typeinfo>
 
 #include "map_builder/util/number_format.h"
 
@@ -22,7 +24,17 @@ std::string number(double value)
 
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason)
 {
-  return ModelLoadError("Cannot load model \"" + path + "\": " + reason);
+  return ModelLoadError("Cannot load model \"" + path + "\": " + clipped(reason, MAX_REASON_BYTES));
+}
+
+std::string describeException(const std::exception& error)
+{
+  int status = -1;
+  const char* mangled = typeid(error).name();
+  char* demangled = abi::__cxa_demangle(mangled, nullptr, nullptr, &status);
+  const std::string type = status == 0 && demangled != nullptr ? demangled : mangled;
+  std::free(demangled);
+  return type + ": " + clippedMessage(error.what());
 }
 
 std::string notARegularFile(const std::string& path)

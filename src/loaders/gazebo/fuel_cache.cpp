@@ -14,6 +14,7 @@
 
 #include "loaders/internal/load_inputs.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -455,8 +456,8 @@ FuelResolution resolveFuelUri(const std::string& uri, const std::vector<fs::path
       }
     }
   }
-  resolution.reason =
-      "not in the Fuel cache: looked for " + wanted + " in " + joined(roots) + hint + "; " + downloadHint(fuel);
+  resolution.reason = "not in the Fuel cache: looked for " + clipped(wanted) + " in " + joined(roots) + hint + "; " +
+                      downloadHint(fuel);
   return resolution;
 }
 
@@ -464,7 +465,7 @@ fs::path requireFuelPath(const std::string& uri, const std::vector<fs::path>& ro
 {
   const FuelResolution resolution = resolveFuelUri(uri, roots);
   if (!resolution.found())
-    throw ModelLoadError("Fuel URI '" + trimmed(uri) + "' cannot be resolved (" + resolution.reason + ")");
+    throw ModelLoadError("Fuel URI '" + clipped(trimmed(uri)) + "' cannot be resolved (" + resolution.reason + ")");
   return resolution.path;
 }
 

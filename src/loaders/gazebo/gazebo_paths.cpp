@@ -304,9 +304,9 @@ std::string GazeboPaths::lookUp(const std::string& uri, const std::string& file_
     if (found.empty() && scheme == "model")
       found = inPackage();
     if (found.empty())
-      searched = "looked for '" + rest + "' in " + join(model_dirs_) +
-                 (has_package ? " and in ROS package '" + name + "' (" + package->second.dir + ")"
-                              : "; no ROS package '" + name + "' on ROS_PACKAGE_PATH") +
+      searched = "looked for " + detail::quoted(rest) + " in " + join(model_dirs_) +
+                 (has_package ? " and in ROS package " + detail::quoted(name) + " (" + package->second.dir + ")"
+                              : "; no ROS package " + detail::quoted(name) + " on ROS_PACKAGE_PATH") +
                  caseHint();
     return found;
   }
@@ -327,7 +327,7 @@ std::string GazeboPaths::lookUp(const std::string& uri, const std::string& file_
   }
   if (!scheme.empty() && scheme != "file")
   {
-    searched = "the '" + scheme + "://' scheme is not supported: nothing is downloaded";
+    searched = "the " + detail::quoted(scheme + "://") + " scheme is not supported: nothing is downloaded";
     return "";
   }
   if (rest.empty())
@@ -342,7 +342,7 @@ std::string GazeboPaths::lookUp(const std::string& uri, const std::string& file_
       candidates.push_back(fs::path(dir) / fs::path(rest).relative_path());
     found = first(candidates);
     if (found.empty())
-      searched = "looked for " + rest + ", also below " + join(model_dirs_) + caseHint();
+      searched = "looked for " + clipped(rest) + ", also below " + join(model_dirs_) + caseHint();
     return found;
   }
   std::vector<std::string> near;  // the naming file's folder and the world's, each once
@@ -357,8 +357,8 @@ std::string GazeboPaths::lookUp(const std::string& uri, const std::string& file_
       candidates.push_back(fs::path(dir) / suffix / rest);
   found = first(candidates);
   if (found.empty())
-    searched = "looked for '" + rest + "' in " + join(near) + ", then in the resource folders " + join(resource_dirs_) +
-               " (each also under models/, media/models/ and Media/models/)" + caseHint();
+    searched = "looked for " + detail::quoted(rest) + " in " + join(near) + ", then in the resource folders " +
+               join(resource_dirs_) + " (each also under models/, media/models/ and Media/models/)" + caseHint();
   return found;
 }
 

@@ -8,6 +8,7 @@
 
 #include "loaders/gazebo/internal/sdf_tolerance.h"
 #include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -193,7 +194,7 @@ void reviewSdfErrors(const ParsedSdf& parsed, const std::string& path, const Mod
       place.line = error.LineNumber();
     }
     const SdfFault fault = domFault(error.Code(), place.in_geometry);
-    const std::string message = (place.where.empty() ? "" : place.where + ": ") + error.Message();
+    const std::string message = (place.where.empty() ? "" : place.where + ": ") + clippedMessage(error.Message());
     if (toleranceRule(fault).decision == Tolerance::ERROR)
     {
       refused.push_back(place.line ? sdf::Error(error.Code(), message, place.file, *place.line)

@@ -83,45 +83,9 @@ std::string collapsedText(const std::string& text, const XmlElementSpan& element
   return collapsed;
 }
 
-/// The attributes of an element's start tag, name -> value; nullopt when the tag is not plain `name="value"` pairs.
-std::optional<std::map<std::string, std::string>> attributes(const std::string& text, const XmlElementSpan& element)
-{
-  std::map<std::string, std::string> found;
-  std::size_t at = element.begin + 1 + element.name.size();
-  while (at < text.size())
-  {
-    while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at])))
-      ++at;
-    if (at >= text.size())
-      return std::nullopt;
-    if (text[at] == '>' || text.compare(at, 2, "/>") == 0)
-      return found;
-    const std::size_t name_begin = at;
-    while (at < text.size() && (std::isalnum(static_cast<unsigned char>(text[at])) || text[at] == '_' ||
-                                text[at] == ':' || text[at] == '-' || text[at] == '.'))
-      ++at;
-    const std::string name = text.substr(name_begin, at - name_begin);
-    while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at])))
-      ++at;
-    if (name.empty() || at >= text.size() || text[at] != '=')
-      return std::nullopt;
-    ++at;
-    while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at])))
-      ++at;
-    if (at >= text.size() || (text[at] != '"' && text[at] != '\''))
-      return std::nullopt;
-    const std::size_t close = text.find(text[at], at + 1);
-    if (close == std::string::npos)
-      return std::nullopt;
-    found[name] = text.substr(at + 1, close - at - 1);
-    at = close + 1;
-  }
-  return std::nullopt;
-}
-
 bool hasNoAttributes(const std::string& text, const XmlElementSpan& element)
 {
-  const auto found = attributes(text, element);
+  const auto found = xmlAttributes(text, element);
   return found && found->empty();
 }
 
@@ -162,7 +126,7 @@ IncludedFile readIncludedFile(const std::string& text, const XmlScan& scan)
     return file;
   file.has_model = scan.elements[std::size_t(model)].name == "model";
   const XmlElementSpan& element = scan.elements[std::size_t(model)];
-  const auto attrs = attributes(text, element);
+  const auto attrs = xmlAttributes(text, element);
   if (!attrs || attrs->count("name") == 0)
     return file;
   file.model_name = attrs->at("name");
@@ -272,7 +236,7 @@ bool isStatic(const std::string& text, const XmlScan& scan, const std::vector<in
 std::optional<Wrapper> readWrapper(const std::string& text, const XmlScan& scan, int model,
                                    const std::vector<int>& children)
 {
-  const auto attrs = attributes(text, scan.elements[std::size_t(model)]);
+  const auto attrs = xmlAttributes(text, scan.elements[std::size_t(model)]);
   if (!attrs || attrs->size() != 1 || attrs->count("name") == 0 || attrs->at("name").empty() ||
       attrs->at("name").find(' ') != std::string::npos)
     return std::nullopt;
@@ -288,7 +252,7 @@ std::optional<Wrapper> readWrapper(const std::string& text, const XmlScan& scan,
       continue;
     if ((child.name != "static" && child.name != "pose") || child.has_children)
       return std::nullopt;
-    const auto child_attrs = attributes(text, child);
+    const auto child_attrs = xmlAttributes(text, child);
     if (!child_attrs)
       return std::nullopt;
     for (const auto& [name, value] : *child_attrs)
@@ -389,7 +353,7 @@ std::map<int, std::string> detachIncludes(const SdfSourceFiles& sources, const G
     }
     else if (element.name == "model" && parent >= 0 && scoped[std::size_t(parent)])
     {
-      const auto attrs = attributes(text, element);
+      const auto attrs = xmlAttributes(text, element);
       if (attrs && attrs->count("name") && !attrs->at("name").empty())
       {
         const std::string& outer = *scoped[std::size_t(parent)];
@@ -475,7 +439,7 @@ std::map<int, std::string> detachIncludes(const SdfSourceFiles& sources, const G
       {
         entry.model = element.name == "model";
         keeps_a_body = keeps_a_body || element.name == "model" || element.name == "link";
-        const auto attrs = attributes(text, element);
+        const auto attrs = xmlAttributes(text, element);
         if (attrs && attrs->count("name"))
           entry.name = attrs->at("name");
       }

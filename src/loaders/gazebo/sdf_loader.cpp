@@ -520,7 +520,7 @@ private:
     HeightmapParams params;
     params.file = paths_.resolve(uri, file_dir, searched);
     if (params.file.empty())
-      failAt(path_, where, "heightmap uri '" + uri + "' cannot be resolved (" + searched + ")");
+      failAt(path_, where, "heightmap uri " + quoted(uri) + " cannot be resolved (" + searched + ")");
     // Optional elements are in the DOM only when the file has them; sdformat 12 reports SDF 1.9's
     // <sampling> default (1) otherwise, Gazebo 11 (SDF 1.7) samples 2.
     const sdf::ElementPtr element = heightmap.Element();
@@ -544,7 +544,7 @@ private:
     }
     catch (const HeightmapError& e)
     {
-      failAt(path_, where, "heightmap uri '" + uri + "': " + e.what());
+      failAt(path_, where, "heightmap uri " + quoted(uri) + ": " + e.what());
     }
     for (const std::string& note : notes)
       model_.warnings.push_back(path_ + ": " + where + ": heightmap: " + note);
@@ -622,10 +622,10 @@ private:
     const std::string file = paths_.resolve(uri, file_dir, searched);
     if (file.empty())
       return tolerateSdfFault(SdfFault::MESH_MISSING, path_,
-                              where + ": mesh uri '" + uri + "' cannot be resolved (" + searched + ")", options_,
+                              where + ": mesh uri " + quoted(uri) + " cannot be resolved (" + searched + ")", options_,
                               model_);
     if (isSdfFile(file))
-      failAt(path_, where, "mesh uri '" + uri + "' names an SDF file, not a mesh");
+      failAt(path_, where, "mesh uri " + quoted(uri) + " names an SDF file, not a mesh");
     const Eigen::Vector3d scale = toEigen(mesh.Scale());
     if (!scale.allFinite() || (scale.array() <= 0.0).any())
       failAt(path_, where,
@@ -666,8 +666,9 @@ private:
         }
         catch (const ModelLoadError& e)
         {
-          failAt(path_, where,
-                 "mesh uri '" + uri + "': " + e.what() + " (" + toleranceRule(SdfFault::SUBMESH_MISSING).why + ")");
+          failAt(
+              path_, where,
+              "mesh uri " + quoted(uri) + ": " + e.what() + " (" + toleranceRule(SdfFault::SUBMESH_MISSING).why + ")");
         }
       }
       cached = meshes_.emplace(key, CachedMesh{ std::move(triangles), unreadable }).first;
@@ -675,8 +676,8 @@ private:
     }
     if (!cached->second.unreadable.empty())
       return tolerateSdfFault(SdfFault::MESH_MISSING, path_,
-                              where + ": mesh uri '" + uri + "' cannot be read: " + cached->second.unreadable, options_,
-                              model_);
+                              where + ": mesh uri " + quoted(uri) + " cannot be read: " + cached->second.unreadable,
+                              options_, model_);
     addTriangles(cached->second.triangles, pose * Eigen::Scaling(scale));
   }
 
@@ -722,10 +723,14 @@ private:
 
 void loadSdf(const std::string& path, const ModelLoadOptions& options, LoadedModel& model)
 {
-  std::lock_guard<std::mutex> lock(sdformatMutex());
-  // sdformat prints while its objects are built and looked at too, not only while it parses.
-  const SdformatOutputCapture quiet;
-  SdfReader(path, options, model).read();
+  atLoaderBoundary(path, "sdformat " SDF_VERSION_FULL " (or map_builder's SDF loader)",
+                   [&]
+                   {
+                     std::lock_guard<std::mutex> lock(sdformatMutex());
+                     // sdformat prints while its objects are built and looked at too, not only while it parses.
+                     const SdformatOutputCapture quiet;
+                     SdfReader(path, options, model).read();
+                   });
 }
 
 }  // namespace detail

@@ -19,6 +19,7 @@
 #include "loaders/gazebo/internal/sdf_source_files.h"
 #include "loaders/gazebo/internal/sdf_tolerance.h"
 #include "loaders/internal/loaders_internal.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -240,7 +241,7 @@ std::string valueReason(const std::string& console, const std::string& key)
     line = line.compare(0, 5, "Error") == 0 && bracket != std::string::npos ? line.substr(bracket + 2) : line;
     while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back())))
       line.pop_back();
-    return line;
+    return clippedMessage(line);
   }
   return "";
 }
@@ -353,7 +354,8 @@ std::string describeErrors(const sdf::Errors& errors)
   std::string text;
   for (std::size_t i = 0; i < errors.size() && i < MAX_REPORTED_ERRORS; ++i)
   {
-    std::string entry = errors[i].Message();
+    // sdformat quotes values whole ("Unable to set value [...]"); a file's value may be 1 MiB.
+    std::string entry = clippedMessage(errors[i].Message());
     if (errors[i].LineNumber())
       entry = "line " + std::to_string(*errors[i].LineNumber()) + ": " + entry;
     if (errors[i].FilePath() && !errors[i].FilePath()->empty())
@@ -380,7 +382,7 @@ void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& 
   SdfSourceFiles sources(path, paths);
   if (detach)
   {
-    sources.prepare();
+    sources.readFiles();
     sources.detach(detach(sources));
   }
   for (int round = 0;; ++round)
@@ -415,7 +417,7 @@ void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& 
       const std::size_t file_at = xml + std::char_traits<char>::length("Error parsing XML in file [");
       const std::size_t detail = console.find("]: ", file_at);
       const std::string file = console.substr(file_at, detail - file_at);
-      std::string reason = lineAt(console, detail == std::string::npos ? detail : detail + 3);
+      std::string reason = clippedMessage(lineAt(console, detail == std::string::npos ? detail : detail + 3));
       if (reason.compare(0, 6, "Error=") == 0)
         reason.erase(0, 6);
       const bool included = fs::path(file).lexically_normal() != fs::absolute(path).lexically_normal();
@@ -444,12 +446,13 @@ void parseSdfFile(const std::string& path, const GazeboPaths& paths, ParsedSdf& 
           sources.dropElements(*leaf->FilePath(), *leaf->LineNumber(), name, bound, droppableElement);
       if (count > 0)
       {
-        parsed.faults.push_back({ SdfFault::VALUE_ELSEWHERE,
-                                  faultPlace(*leaf->FilePath(), *leaf->LineNumber(), path) + ": " +
-                                      describeXmlPath(*leaf->XmlPath()) + ": " + reason + "; <" + name + "> left out" +
-                                      (count > 1 ? " there and in " + std::to_string(count - 1) + " more <" + name +
-                                                       "> of this file breaking the same bound"
-                                                 : "") });
+        parsed.faults.push_back(
+            { SdfFault::VALUE_ELSEWHERE, faultPlace(*leaf->FilePath(), *leaf->LineNumber(), path) + ": " +
+                                             clippedMessage(describeXmlPath(*leaf->XmlPath())) + ": " + reason + "; <" +
+                                             clipped(name) + "> left out" +
+                                             (count > 1 ? " there and in " + std::to_string(count - 1) + " more <" +
+                                                              clipped(name) + "> of this file breaking the same bound"
+                                                        : "") });
         continue;
       }
     }

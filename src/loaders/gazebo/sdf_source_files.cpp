@@ -10,13 +10,18 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sdf/Filesystem.hh>
 #include <sdf/parser.hh>
 #include <sstream>
 
+#include "loaders/gazebo/internal/sdf_parsing.h"
 #include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
+#include "loaders/urdf/internal/urdf_loader.h"
 #include "map_builder/loaders/model_loader.h"
+#include "map_builder/util/number_format.h"
+#include "map_builder/util/text.h"
 
 namespace map_builder::core
 {
@@ -33,12 +38,42 @@ std::string normalPath(const std::string& path)
   return (error ? fs::path(path) : absolute).lexically_normal().string();
 }
 
-std::string readText(const std::string& path)
+/// A chain of files as "a -> b -> c", the middle left out when it is long.
+std::string chainText(const std::vector<std::string>& chain)
 {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  constexpr std::size_t SHOWN_AT_EACH_END = 3;
+  std::string text;
+  for (std::size_t i = 0; i < chain.size(); ++i)
+  {
+    if (chain.size() > 2 * SHOWN_AT_EACH_END + 1 && i == SHOWN_AT_EACH_END)
+    {
+      text += " -> ... (" + std::to_string(chain.size() - 2 * SHOWN_AT_EACH_END) + " more)";
+      i = chain.size() - SHOWN_AT_EACH_END - 1;
+      continue;
+    }
+    text += (i ? " -> " : "") + chain[i];
+  }
+  return text;
+}
+
+/// The folder's SDF file as sdformat's getModelFilePath() finds it through its model.config, or
+/// "" with `reason` saying why there is none (sdformat's own words: the config's XML error, no
+/// <model>, no SDF version it supports).
+std::string modelFileOfFolder(const std::string& folder, std::string& reason)
+{
+  std::string file;
+  {
+    const SdformatOutputCapture capture;
+    file = sdf::getModelFilePath(folder);
+    reason = capture.console();
+  }
+  while (!reason.empty() && std::isspace(static_cast<unsigned char>(reason.back())))
+    reason.pop_back();
+  const std::size_t bracket = reason.find("] ");
+  if (reason.compare(0, 5, "Error") == 0 && bracket != std::string::npos)
+    reason.erase(0, bracket + 2);  // "Error [parser.cc:1205] " goes
+  reason = clippedMessage(reason.empty() ? "sdformat gives no reason" : reason);
+  return file;
 }
 
 bool parseNumber(const std::string& text, double& value)
@@ -66,20 +101,36 @@ SdfSourceFiles::~SdfSourceFiles()
 
 SdfSourceFiles::SourceFile& SdfSourceFiles::read(const std::string& path, std::vector<std::string>& stack)
 {
-  if (std::find(stack.begin(), stack.end(), path) != stack.end())
+  const auto in_stack = std::find(stack.begin(), stack.end(), path);
+  if (in_stack != stack.end())
   {
-    std::string cycle;
-    for (auto it = std::find(stack.begin(), stack.end(), path); it != stack.end(); ++it)
-      cycle += *it + " -> ";
-    throw modelLoadError(world_, "its <include>s form a cycle: " + cycle + path);
+    std::vector<std::string> cycle(in_stack, stack.end());
+    cycle.push_back(path);
+    throw modelLoadError(world_,
+                         "its <include>s form a cycle (sdformat would read them without end): " + chainText(cycle));
   }
   auto known = files_.find(path);
   if (known != files_.end())
     return known->second;
+  if (stack.size() > MAX_INCLUDE_DEPTH)
+  {
+    std::vector<std::string> chain = stack;
+    chain.push_back(path);
+    throw modelLoadError(world_, "its <include>s nest more than " + std::to_string(MAX_INCLUDE_DEPTH) +
+                                     " levels deep (sdformat holds every level's copy of its SDF description "
+                                     "while it reads the next, about 11 MB each): " +
+                                     chainText(chain));
+  }
 
   SourceFile& file = files_[path];
-  file.text = readText(path);
+  std::uintmax_t file_bytes = 0;
+  if (!readXmlFile(path, file.text, file_bytes))
+    throw modelLoadError(world_, (path == normalPath(world_) ? "it" : "the included file " + path) +
+                                     " cannot be read: " + std::strerror(errno));
   file.scan = scanXml(file.text);
+  const std::string bound_fault = xmlBoundFault(file.scan, file_bytes);
+  if (!bound_fault.empty())
+    throw modelLoadError(world_, (path == normalPath(world_) ? "" : "the included file " + path + ": ") + bound_fault);
   stack.push_back(path);
   const std::vector<XmlElementSpan>& elements = file.scan.elements;
   for (std::size_t e = 0; e < elements.size(); ++e)
@@ -98,29 +149,56 @@ SdfSourceFiles::SourceFile& SdfSourceFiles::read(const std::string& path, std::v
     // sdformat 12 reads an empty <uri> as a null string and throws std::logic_error.
     if (uri.empty())
       throw modelLoadError(world_, place + " has an empty <uri>");
+    const std::string uri_shown = "uri " + quoted(uri);
     std::string searched;
     std::string target = paths_.resolve(uri, fs::path(path).parent_path().string(), searched);
     if (target.empty())
-      throw modelLoadError(world_, place + " uri '" + uri + "' cannot be resolved (" + searched + ")");
+      throw modelLoadError(world_, place + " " + uri_shown + " cannot be resolved (" + searched + ")");
     if (fs::is_directory(target))
     {
       // getModelFilePath() opens the folder's model.config.
       const std::string config = (fs::path(target) / "model.config").string();
       const std::string config_fault = fs::exists(config) ? notARegularFile(config) : "";
       if (!config_fault.empty())  // "it is a FIFO ...": said of the model.config
-        throw modelLoadError(world_, place + " uri '" + uri + "' names the model folder " + target +
+        throw modelLoadError(world_, place + " " + uri_shown + " names the model folder " + target +
                                          " whose model.config " + config_fault.substr(3));
-      target = sdf::getModelFilePath(target);
+      // tinyxml2 reads a model.config whole.
+      std::error_code size_error;
+      const std::uintmax_t config_bytes = fs::exists(config) ? fs::file_size(config, size_error) : 0;
+      if (!size_error && config_bytes > MAX_XML_FILE_BYTES)
+        throw modelLoadError(world_, place + " " + uri_shown + " names the model folder " + target +
+                                         " whose model.config is " + std::to_string(config_bytes) +
+                                         " bytes, over the 64 MiB that map_builder reads of one XML file");
+      std::string reason;
+      const std::string folder = target;
+      target = modelFileOfFolder(folder, reason);
+      // sdformat would then say only that the folder "does not contain a model.config file".
+      if (target.empty())
+        throw modelLoadError(world_, place + " " + uri_shown + " names the model folder " + folder +
+                                         (fs::exists(config) ? ", whose model.config cannot be used: "
+                                                             : ", which has no model.config: ") +
+                                         reason);
     }
     // sdformat would open it and wait for a writer (a FIFO) or read without end (a device).
     const std::string not_a_file = target.empty() ? "" : notARegularFile(target);
     if (!not_a_file.empty() && !fs::is_directory(target))
-      throw modelLoadError(world_, place + " uri '" + uri + "' names " + target + ": " + not_a_file);
+      throw modelLoadError(world_, place + " " + uri_shown + " names " + target + ": " + not_a_file);
     recordFileRead(target);  // for the load cache: every file below is read as an include's target
     if (!target.empty() && isSdfFile(target) && fs::is_regular_file(target))
     {
       include.target = normalPath(target);
       read(include.target, stack);
+    }
+    else if (isUrdfFile(target) && fs::is_regular_file(target))
+    {
+      // sdformat converts it with its own URDF reader, which recurses per element and per link.
+      std::string urdf_text;
+      std::uintmax_t urdf_bytes = 0;
+      const std::string urdf_fault = readXmlFile(target, urdf_text, urdf_bytes)
+                                         ? urdfBoundFault(urdf_text, urdf_bytes, MAX_SDFORMAT_URDF_LINKS)
+                                         : std::string("it cannot be read: ") + std::strerror(errno);
+      if (!urdf_fault.empty())
+        throw modelLoadError(world_, place + " " + uri_shown + " names the URDF " + target + ": " + urdf_fault);
     }
     file.includes.push_back(include);
   }
@@ -190,11 +268,85 @@ void SdfSourceFiles::writeCopy(const std::string& path, std::map<std::string, bo
     throw modelLoadError(world_, "cannot write the repaired copy " + copy + " of " + path);
 }
 
+void SdfSourceFiles::readFiles()
+{
+  std::vector<std::string> stack;
+  read(normalPath(world_), stack);
+}
+
+bool SdfSourceFiles::readBySdformat(const std::string& path, const Include& include) const
+{
+  if (path != world())
+    return true;
+  const XmlScan& scan = files_.at(path).scan;
+  const XmlElementSpan& element = scan.elements.at(std::size_t(include.element));
+  for (const auto& [e, replacement] : detached_)
+  {
+    const XmlElementSpan& replaced = scan.elements.at(std::size_t(e));
+    if (element.begin >= replaced.begin && element.begin < replaced.end)
+      return false;
+  }
+  return true;
+}
+
+void SdfSourceFiles::checkIncludeCount() const
+{
+  // How often sdformat reads each file, top down (the include graph has no cycle: read() refused those).
+  std::vector<std::string> order;  // reverse topological
+  std::set<std::string> seen;
+  const std::function<void(const std::string&)> visit = [&](const std::string& path)
+  {
+    if (!seen.insert(path).second)
+      return;
+    for (const Include& include : files_.at(path).includes)
+      if (!include.target.empty() && readBySdformat(path, include))
+        visit(include.target);
+    order.push_back(path);
+  };
+  visit(world());
+  // Doubles: a file read 2^60 times is counted without overflow, and compared, not printed exactly.
+  std::map<std::string, double> reads = { { world(), 1.0 } };
+  double total = 0.0, most = 0.0;
+  std::string most_from;
+  std::size_t most_own = 0;
+  for (auto it = order.rbegin(); it != order.rend(); ++it)
+  {
+    const double times = reads[*it];
+    std::size_t own = 0;
+    for (const Include& include : files_.at(*it).includes)
+      if (readBySdformat(*it, include))
+      {
+        ++own;
+        if (!include.target.empty())
+          reads[include.target] += times;
+      }
+    total += times * double(own);
+    if (times * double(own) > most)
+    {
+      most = times * double(own);
+      most_from = *it;
+      most_own = own;
+    }
+  }
+  if (!(total > double(MAX_SDFORMAT_INCLUDES)))
+    return;
+  const auto count = [](double n) { return n < 1e15 ? std::to_string(std::uint64_t(n)) : formatSignificant(n, 3); };
+  throw modelLoadError(
+      world_,
+      "its <include>s make sdformat read " + count(total) +
+          " included files (each include counted as often as the file holding it is read), "
+          "more than the " +
+          std::to_string(MAX_SDFORMAT_INCLUDES) + " map_builder lets it read (each takes about 2.5 MB and 50 ms); " +
+          (most_from == world() ? "the world file itself holds " + count(most)
+                                : count(most) + " come from the " + std::to_string(most_own) + " <include>s of " +
+                                      most_from + ", read " + count(reads[most_from]) + " times"));
+}
+
 std::string SdfSourceFiles::prepare()
 {
   const std::string world = normalPath(world_);
-  std::vector<std::string> stack;
-  read(world, stack);
+  readFiles();
+  checkIncludeCount();
   std::map<std::string, bool> memo;
   for (auto& [path, file] : files_)
     if (needsCopy(path, memo))

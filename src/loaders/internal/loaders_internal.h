@@ -5,12 +5,15 @@
 // before the user's placement is applied, and throws ModelLoadError through modelLoadError() for
 // anything it cannot read.
 
+#include <exception>
+#include <new>
 #include <string>
 #include <vector>
 
 #include "map_builder/geometry/triangle_mesh.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/util/errors.h"
+#include "map_builder/util/text.h"
 
 struct aiMesh;
 
@@ -18,15 +21,59 @@ namespace map_builder::core
 {
 namespace detail
 {
-/// How the loaders' messages name things and print numbers: 'name', and 9 significant digits.
+/// How the loaders' messages name things and print numbers: 'name' (clipped(): a file's name
+/// may be a megabyte long), and 9 significant digits.
 inline std::string quoted(const std::string& text)
 {
-  return "'" + text + "'";
+  return "'" + clipped(text) + "'";
 }
 std::string number(double value);
 
+/// Longest reason modelLoadError() passes on whole: beyond it, a message built of many parts
+/// (each within its own bound) is cut, saying so.
+constexpr std::size_t MAX_REASON_BYTES = 16384;
+
 /// The error every loader throws: `Cannot load model "<path>": <reason>`.
 ModelLoadError modelLoadError(const std::string& path, const std::string& reason);
+
+/// An exception as a message says it: "std::logic_error: <what, clippedMessage()>".
+std::string describeException(const std::exception& error);
+
+/**
+ * Runs `load`, the back end reading `path` with `library` (e.g. "sdformat 12"), so that nothing
+ * but ModelLoadError leaves it: another core error keeps its message, std::bad_alloc becomes
+ * "out of memory while <library> read it", any other exception (sdformat 12 throws
+ * std::logic_error on some input it does not check, the standard library std::out_of_range, ...)
+ * "<library> stopped with <type>: <what>"; each naming `path`.
+ */
+template <typename Load>
+void atLoaderBoundary(const std::string& path, const std::string& library, const Load& load)
+{
+  try
+  {
+    load();
+  }
+  catch (const ModelLoadError&)
+  {
+    throw;
+  }
+  catch (const MapBuilderError& error)
+  {
+    throw modelLoadError(path, error.what());
+  }
+  catch (const std::bad_alloc&)
+  {
+    throw modelLoadError(path, "out of memory while " + library + " read it (std::bad_alloc)");
+  }
+  catch (const std::exception& error)
+  {
+    throw modelLoadError(path, library + " stopped with " + describeException(error));
+  }
+  catch (...)
+  {
+    throw modelLoadError(path, library + " stopped with an exception of unknown type");
+  }
+}
 
 /**
  * Why `path` is not a file a parser may open ("" when it is a regular file): checked by type,

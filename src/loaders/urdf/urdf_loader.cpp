@@ -28,12 +28,14 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <vector>
 
 #include "loaders/gazebo/internal/sdf_loader.h"
 #include "loaders/gazebo/internal/sdf_parsing.h"
+#include "loaders/gazebo/internal/xml_text.h"
 #include "loaders/internal/load_inputs.h"
 #include "loaders/internal/loaders_internal.h"
 #include "map_builder/util/errors.h"
@@ -91,7 +93,8 @@ public:
         previous_->log(text, level, filename, line);
       return;
     }
-    const std::string message = plainText(text);
+    // urdfdom quotes values whole ("Unable to parse component [...]"); one may be 1 MiB long.
+    const std::string message = clippedMessage(plainText(text));
     std::string& sink = level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR ? errors_ : warnings_;
     if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN && !message.empty())
       sink += (sink.empty() ? "" : "; ") + message;
@@ -148,7 +151,13 @@ public:
   void read()
   {
     const bool xacro = endsWith(toLower(path_), ".xacro");
-    const std::string text = xacro ? expandXacro(path_) : readFile();
+    std::uintmax_t file_bytes = 0;
+    const std::string text = xacro ? expandXacro(path_) : readFile(file_bytes);
+    if (xacro)
+      file_bytes = text.size();
+    const std::string bound_fault = urdfBoundFault(text, file_bytes);
+    if (!bound_fault.empty())
+      throw modelLoadError(path_, (xacro ? "the URDF that xacro wrote: " : "") + bound_fault);
     urdf::ModelInterfaceSharedPtr robot;
     std::string errors, warnings;
     {
@@ -174,7 +183,7 @@ public:
     if (exclude_.matches(name, name))
       model_.excluded_models.push_back(name);
     else
-      addLink(*robot->getRoot(), Eigen::Affine3d::Identity(), name, links);
+      addLinks(*robot->getRoot(), name, links);
 
     exclude_.warnUnused(path_, "matches neither the robot '" + name + "' nor any of its links", model_);
     if (model_.mesh.empty())
@@ -196,23 +205,40 @@ public:
   }
 
 private:
-  std::string readFile() const
+  /// The file's first MAX_XML_FILE_BYTES (and one more); `file_bytes` receives its size.
+  std::string readFile(std::uintmax_t& file_bytes) const
   {
-    std::ifstream in(path_, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    if (!in.good() && !in.eof())
+    std::string text;
+    if (!readXmlFile(path_, text, file_bytes))
       throw modelLoadError(path_, "the file cannot be read");
-    return text.str();
+    return text;
   }
 
-  void addLink(const urdf::Link& link, const Eigen::Affine3d& pose, const std::string& robot, std::size_t& links)
+  /// Every link from the root down, each placed by the chain of joint origins above it. Without
+  /// recursion: a chain of 20 000 links (each its parent's only child) is as deep as the tree goes.
+  void addLinks(const urdf::Link& root, const std::string& robot, std::size_t& links)
+  {
+    std::vector<std::pair<const urdf::Link*, Eigen::Affine3d>> pending = { { &root, Eigen::Affine3d::Identity() } };
+    while (!pending.empty())
+    {
+      const auto [link, pose] = pending.back();
+      pending.pop_back();
+      if (!addLink(*link, pose, robot, links))
+        continue;
+      // Pushed in reverse, so that children come off in file order (the order the triangles had).
+      for (auto child = link->child_links.rbegin(); child != link->child_links.rend(); ++child)
+        pending.emplace_back(child->get(), pose * toEigen((*child)->parent_joint->parent_to_joint_origin_transform));
+    }
+  }
+
+  /// One link's geometry at `pose`; false when exclude_models leaves it (and the links below it) out.
+  bool addLink(const urdf::Link& link, const Eigen::Affine3d& pose, const std::string& robot, std::size_t& links)
   {
     const std::string scoped = robot + "::" + link.name;
     if (exclude_.matches(link.name, scoped))
     {
       model_.excluded_models.push_back(scoped);
-      return;
+      return false;
     }
     ++links;
     const std::string where = "link " + quoted(link.name);
@@ -235,8 +261,7 @@ private:
                     where + " visual " + (visual.name.empty() ? "#" + std::to_string(v + 1) : quoted(visual.name)));
       }
     }
-    for (const urdf::LinkSharedPtr& child : link.child_links)
-      addLink(*child, pose * toEigen(child->parent_joint->parent_to_joint_origin_transform), robot, links);
+    return true;
   }
 
   void checkSize(const std::string& what, double value, const std::string& where) const
@@ -391,9 +416,96 @@ std::string expandXacro(const std::string& path)
   return output;
 }
 
+std::string urdfBoundFault(const std::string& text, std::uintmax_t file_bytes, std::size_t max_links)
+{
+  const XmlScan scan = scanXml(text);
+  const std::string fault = xmlBoundFault(scan, file_bytes);
+  if (!fault.empty())
+    return fault;
+  // The link tree as urdfdom builds it: every <joint> of the <robot> makes its <child link> a child of its <parent
+  // link>.
+  const auto nameOf = [&text](const XmlElementSpan& element, const char* attribute)
+  {
+    const auto attributes = xmlAttributes(text, element);
+    if (!attributes)
+      return std::string();
+    const auto found = attributes->find(attribute);
+    return found == attributes->end() ? std::string() : found->second;
+  };
+  const auto inRobot = [&scan](const XmlElementSpan& element)
+  {
+    return element.parent >= 0 && scan.elements[std::size_t(element.parent)].name == "robot" &&
+           scan.elements[std::size_t(element.parent)].parent < 0;
+  };
+  std::size_t links = 0;
+  std::map<std::string, std::string> parent_of;
+  std::map<int, std::pair<std::string, std::string>> joints;  // <joint> element -> (parent, child)
+  for (std::size_t e = 0; e < scan.elements.size(); ++e)
+  {
+    const XmlElementSpan& element = scan.elements[e];
+    if (inRobot(element))
+      links += element.name == "link";
+    const int joint = element.parent;
+    if ((element.name == "parent" || element.name == "child") && joint >= 0 &&
+        scan.elements[std::size_t(joint)].name == "joint" && inRobot(scan.elements[std::size_t(joint)]))
+      (element.name == "parent" ? joints[joint].first : joints[joint].second) = nameOf(element, "link");
+  }
+  for (const auto& [joint, ends] : joints)
+    if (!ends.first.empty() && !ends.second.empty())
+      parent_of.emplace(ends.second, ends.first);
+  // Each link's level (a root is 1), walking up to a link of known level or a root without
+  // recursion; a loop of joints (urdfdom's own error) ends the walk.
+  std::map<std::string, std::size_t> level;
+  std::size_t deepest = 0;
+  std::string deepest_link;
+  for (const auto& entry : parent_of)
+  {
+    std::vector<std::string> path;  // links of unknown level, upwards
+    std::set<std::string> on_path;
+    std::size_t base = 0;
+    for (std::string at = entry.first;;)
+    {
+      const auto known = level.find(at);
+      if (known != level.end())
+      {
+        base = known->second;
+        break;
+      }
+      if (!on_path.insert(at).second)
+        break;
+      path.push_back(at);
+      const auto up = parent_of.find(at);
+      if (up == parent_of.end())
+        break;
+      at = up->second;
+    }
+    for (auto it = path.rbegin(); it != path.rend(); ++it)
+    {
+      level[*it] = ++base;
+      if (base > deepest)
+      {
+        deepest = base;
+        deepest_link = *it;
+      }
+    }
+  }
+  std::string root = deepest_link;
+  for (std::size_t steps = 0; steps < deepest && parent_of.count(root); ++steps)
+    root = parent_of.at(root);
+  if (deepest > MAX_URDF_TREE_DEPTH)
+    return "its link tree is " + std::to_string(deepest) + " levels deep (from link " + detail::quoted(root) + " to " +
+           detail::quoted(deepest_link) + "), more than the " + std::to_string(MAX_URDF_TREE_DEPTH) +
+           " levels that map_builder lets urdfdom read (urdfdom frees the links recursively, one call per level)";
+  if (links > max_links)
+    return "it has " + std::to_string(links) + " links, more than the " + std::to_string(max_links) +
+           " of a URDF that map_builder lets sdformat convert (about 1.7 MB and 20 ms each); map_builder's own URDF "
+           "loader reads larger ones: load the file on its own (map_model, or one of map_models with its pose)";
+  return "";
+}
+
 void loadUrdf(const std::string& path, const ModelLoadOptions& options, LoadedModel& model)
 {
-  UrdfReader(path, options, model).read();
+  atLoaderBoundary(path, "urdfdom (or map_builder's URDF loader)", [&] { UrdfReader(path, options, model).read(); });
 }
 
 }  // namespace detail

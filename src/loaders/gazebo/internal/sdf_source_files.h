@@ -22,6 +22,22 @@ namespace map_builder::core
 {
 namespace detail
 {
+/**
+ * Deepest chain of <include>s (the world's own are level 1). sdformat holds a copy of its SDF
+ * description for every level while it reads the next (about 11 MB each: 600 levels took 6.7 GB);
+ * the AWS RoboMaker worlds nest 2 levels deep.
+ */
+constexpr std::size_t MAX_INCLUDE_DEPTH = 32;
+
+/**
+ * Most <include>s sdformat reads in one load, each counted as often as the file holding it is
+ * included (so that a file including another twice, which includes another twice, ... counts
+ * 2^n). Each costs sdformat a copy of its description, about 2.5 MB and 50 ms; includes the
+ * loader places itself are not counted. The AWS hospital with three floors holds 541 includes,
+ * 540 of them placed by the loader.
+ */
+constexpr std::size_t MAX_SDFORMAT_INCLUDES = 1024;
+
 /// A value bound sdformat 12 checks (the spec's min / max) that a value broke.
 struct ValueBound
 {
@@ -39,14 +55,24 @@ public:
   SdfSourceFiles& operator=(const SdfSourceFiles&) = delete;
 
   /**
-   * Reads the world and every SDF file it includes, resolving each <include><uri> with
-   * GazeboPaths::resolve() (relative URIs next to the file naming them) and a model folder to its
-   * SDF file by its model.config as sdformat does, applies the TinyXML leniencies (xml_text.h)
-   * and the elements dropped so far, writes the copies that need writing and returns the file
-   * sdformat is to load. Safe to call again after dropElements().
+   * Reads the world and every SDF file it includes (once each), resolving each <include><uri>
+   * with GazeboPaths::resolve() (relative URIs next to the file naming them) and a model folder
+   * to its SDF file by its model.config as sdformat does. Safe to call again.
    * @throws ModelLoadError naming the world: an <include> that cannot be resolved (the file
-   *         naming it unless it is the world, the line and the folders searched), or the files of
-   *         an include cycle (sdformat would recurse without end).
+   *         naming it unless it is the world, the line and the folders searched; a model folder
+   *         with sdformat's reason its model.config cannot be used), the files of an include
+   *         cycle (sdformat would recurse without end) or of a chain over MAX_INCLUDE_DEPTH, a
+   *         file beyond the XML bounds of xml_text.h (its line and element, never the value), an
+   *         included URDF beyond urdfBoundFault()'s.
+   */
+  void readFiles();
+
+  /**
+   * readFiles(), then applies the TinyXML leniencies (xml_text.h) and the elements dropped so
+   * far, writes the copies that need writing and returns the file sdformat is to load. Safe to
+   * call again after dropElements().
+   * @throws ModelLoadError as readFiles(), and when sdformat would read more than
+   *         MAX_SDFORMAT_INCLUDES <include>s (naming the count and the file most of them come from).
    */
   std::string prepare();
 
@@ -109,6 +135,10 @@ private:
   };
 
   SourceFile& read(const std::string& path, std::vector<std::string>& stack);
+  /// Throws when sdformat would read more than MAX_SDFORMAT_INCLUDES <include>s (see prepare()).
+  void checkIncludeCount() const;
+  /// Whether sdformat reads the world's <include> element `element` (not detached, nor inside a detached element).
+  bool readBySdformat(const std::string& path, const Include& include) const;
   bool needsCopy(const std::string& path, std::map<std::string, bool>& memo) const;
   void writeCopy(const std::string& path, std::map<std::string, bool>& memo);
   std::string copyPath(const std::string& path);

@@ -2,6 +2,8 @@
 
 // Private to src/loaders (and its tests): the URDF back end of loadModel() and the xacro expansion.
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "map_builder/loaders/model_loader.h"
@@ -22,10 +24,38 @@ namespace detail
  * folder) and loads through loadModel(), scaled by its `scale`. `options.exclude_models`
  * matches the robot name and each link's name and `robot::link`; an excluded link takes the
  * links below it with it.
- * @throws ModelLoadError through modelLoadError(path, ...): urdfdom's reason for a URDF it cannot
- *         read, an unresolved mesh, a mesh that cannot be loaded, no geometry left.
+ * The link tree is walked without recursion, so a chain of any length loads.
+ * @throws ModelLoadError through modelLoadError(path, ...): a file (or xacro's output) beyond
+ *         the XML bounds (xml_text.h: its line and element, never the value), urdfdom's reason
+ *         for a URDF it cannot read, an unresolved mesh, a mesh that cannot be loaded, no
+ *         geometry left.
  */
 void loadUrdf(const std::string& path, const ModelLoadOptions& options, LoadedModel& model);
+
+/**
+ * Deepest link tree of a URDF (a root link alone is 1 level deep). urdfdom frees a robot's links
+ * recursively, one call per level (a chain of 240 000 links overflowed an 8 MB stack, 20 000
+ * needed between 1 and 2 MB), also when it refuses a robot it has half built; robots are tens of
+ * levels deep.
+ */
+constexpr std::size_t MAX_URDF_TREE_DEPTH = 10000;
+
+/**
+ * Most links of a URDF that sdformat converts, for an SDF <include> naming it. sdformat's
+ * converter builds an SDF link and joint per link, about 1.7 MB each (2000 links took 3.4 GB and
+ * 40 s), and recurses once per level of the link tree (20 000 levels overflow the stack);
+ * loadUrdf() reads any number.
+ */
+constexpr std::size_t MAX_SDFORMAT_URDF_LINKS = 1000;
+
+/**
+ * Why the URDF `text` (the first bytes of a file of `file_bytes` bytes) is not handed to a URDF
+ * parser: beyond the XML bounds of xml_text.h (TinyXML, which urdfdom and sdformat's converter
+ * read with, recurses per nesting level without a bound), a link tree deeper than
+ * MAX_URDF_TREE_DEPTH (naming its root and deepest link), or more than `max_links` links; ""
+ * when it is within them.
+ */
+std::string urdfBoundFault(const std::string& text, std::uintmax_t file_bytes, std::size_t max_links = SIZE_MAX);
 
 /**
  * The URDF text of a xacro file, as the `xacro` command found on PATH writes it to stdout (run
