@@ -29,6 +29,7 @@
 #include "map_builder/octomap/octomap_conversion.h"
 #include "map_builder/util/errors.h"
 #include "map_builder/util/number_format.h"
+#include "map_builder/util/text.h"
 #include "map_builder/util/timing.h"
 
 namespace
@@ -135,10 +136,14 @@ double parseDouble(const std::string& option, const std::string& field, const st
   errno = 0;
   char* end = nullptr;
   const double value = std::strtod(text.c_str(), &end);
+  const std::string shown = "'" + map_builder::core::clipped(text) + "'";
   if (text.empty() || end != text.c_str() + text.size() || std::isspace(static_cast<unsigned char>(text[0])))
-    throw UsageError{ describe(option, field) + ": '" + text + "' is not a number" };
-  if (!std::isfinite(value) || errno == ERANGE)
-    throw UsageError{ describe(option, field) + ": '" + text + "' is not a finite number" };
+    throw UsageError{ describe(option, field) + ": " + shown + " is not a number" };
+  // strtod sets ERANGE for an overflow (then inf) and for a number below the smallest normal
+  // double, such as 4e-320: that one is finite, read as the nearest double as Python, YAML and
+  // rosparam read it.
+  if (!std::isfinite(value))
+    throw UsageError{ describe(option, field) + ": " + shown + " is not a finite number" };
   return value;
 }
 
@@ -149,11 +154,30 @@ long long parseInteger(const std::string& option, const std::string& field, cons
   char* end = nullptr;
   const long long value = std::strtoll(text.c_str(), &end, 10);
   if (text.empty() || end != text.c_str() + text.size() || std::isspace(static_cast<unsigned char>(text[0])))
-    throw UsageError{ describe(option, field) + ": '" + text + "' is not an integer" };
+    throw UsageError{ describe(option, field) + ": '" + map_builder::core::clipped(text) + "' is not an integer" };
   if (errno == ERANGE || value < min || value > max)
-    throw UsageError{ describe(option, field) + ": " + text + " is out of range [" + std::to_string(min) + ", " +
-                      std::to_string(max) + "]" };
+    throw UsageError{ describe(option, field) + ": " + map_builder::core::clipped(text) + " is out of range [" +
+                      std::to_string(min) + ", " + std::to_string(max) + "]" };
   return value;
+}
+
+/// "<p> is a symbolic link to <target>, which does not exist" for the first such part of `path`, else "".
+std::string danglingLinkIn(const std::string& path)
+{
+  namespace fs = std::filesystem;
+  fs::path prefix;
+  for (const fs::path& part : fs::path(path))
+  {
+    prefix /= part;
+    std::error_code error;
+    if (!fs::is_symlink(fs::symlink_status(prefix, error)) || fs::exists(prefix, error))
+      continue;
+    const fs::path target = fs::read_symlink(prefix, error);
+    return prefix.string() + " is a symbolic link to " +
+           (error ? std::string("a target it cannot read") : target.string()) +
+           ", which does not exist; create that folder (or give the folder itself as --out)";
+  }
+  return "";
 }
 
 Options parseArguments(const std::vector<std::string>& args)
@@ -423,7 +447,13 @@ int run(const Options& options)
   std::error_code error;
   std::filesystem::create_directories(options.out, error);
   if (error)
-    return fail("cannot create output directory " + options.out + ": " + error.message());
+  {
+    // create_directories(), like mkdir -p, does not follow a link to a folder that does not
+    // exist, and says only "File exists": name the link and where it points.
+    const std::string dangling = danglingLinkIn(options.out);
+    return fail("cannot create output directory " + options.out + ": " +
+                (dangling.empty() ? error.message() : dangling));
+  }
   if (!std::filesystem::is_directory(options.out, error))
     return fail("output directory " + options.out + " is not a directory");
 

@@ -81,6 +81,15 @@ protected:
     return result;
   }
 
+  /// The box, its grid and `out` as --out.
+  std::vector<std::string> argsWithOut(const std::string& out) const
+  {
+    std::vector<std::string> args = { "--model", model_ };
+    args.insert(args.end(), GRID.begin(), GRID.end());
+    args.insert(args.end(), { "--out", out });
+    return args;
+  }
+
   std::vector<std::string> boxArgs(std::initializer_list<std::string> extra = {}) const
   {
     std::vector<std::string> args = { "--model", model_ };
@@ -271,6 +280,14 @@ TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
     { grid({ "-1", "-1", "0", "0.5", "40000", "4", "2", "1" }), 2, { "grid_number_x", "40000" } },
     { grid({ "-1", "-1", "0", "0.5", "6", "0", "2", "1" }), 2, { "grid_number_y", "0" } },
     { grid({ "nan", "-1", "0", "0.5", "6", "4", "2", "1" }), 2, { "origin_x", "nan" } },
+    // A number of 2000 digits is quoted by its first 128 and its size.
+    { grid({ std::string(2000, '9'), "-1", "0", "0.5", "6", "4", "2", "1" }),
+      2,
+      { "origin_x: '" + std::string(128, '9') + "... (2000 bytes)' is not a finite number" } },
+    { grid({ "-1", "-1", "0", "1e300", "6", "4", "2", "1" }),
+      2,
+      { "grid_size = 1.0000000000000001e+300", "1e-9 to 1e9" } },
+    { { "--model", model_, "--fit", "1e300", "--out", dir_ + "/maps" }, 2, { "cannot fit a grid: grid_size", "1e-9" } },
     { with(boxArgs(), { "--threads", "x" }), 2, { "--threads", "x" } },
     { with(boxArgs(), { "--ground-clearance", "-1" }), 2, { "ground_clearance", "-1" } },
     { with(boxArgs(), { "--model-scale", "0" }), 2, { "model_scale", "0" } },
@@ -331,6 +348,38 @@ TEST_F(Cli, RejectsBadInputWithAMessageNamingIt)
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_NE(r.err.find("output directory " + plain_file + "/maps"), std::string::npos) << r.err;
   EXPECT_EQ(readBytes(plain_file), "x");
+}
+
+TEST_F(Cli, ADanglingOutLinkIsNamedWithItsTarget)
+{
+  // create_directories() (like mkdir -p) does not make the missing folder a link points to, and said "File exists".
+  const std::string link = dir_ + "/maps_link", target = dir_ + "/nowhere/maps";
+  fs::create_symlink(target, link);
+  const CliRun r = run(argsWithOut(link));
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(r.err, "map_builder_cli: cannot create output directory " + link + ": " + link + " is a symbolic link to " +
+                       target + ", which does not exist; create that folder (or give the folder itself as --out)\n");
+  EXPECT_FALSE(fs::exists(target));
+  // Under a dangling link too.
+  const CliRun below = run(argsWithOut(link + "/sub"));
+  EXPECT_NE(below.err.find(link + " is a symbolic link to " + target + ", which does not exist"), std::string::npos)
+      << below.err;
+  // A link to a folder that exists is followed.
+  fs::create_directories(target);
+  const CliRun followed = run(argsWithOut(link));
+  EXPECT_EQ(followed.status, 0) << followed.err;
+  EXPECT_TRUE(fs::exists(target + "/box.pgm"));
+}
+
+TEST_F(Cli, ASubnormalNumberIsReadAsTheNearestDouble)
+{
+  // 4e-320 is below the smallest normal double: strtod says ERANGE, but it is finite, as Python and YAML read it.
+  const CliRun r = run(boxArgs({ "--model-pose", "4e-320", "0", "0", "0", "0", "-4e-320" }));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("occupied  3D 12 of 72 cells, 2D 6 of 24 cells"), std::string::npos) << r.out;
+  const CliRun overflow = run(boxArgs({ "--model-pose", "1e309", "0", "0", "0", "0", "0" }));
+  EXPECT_EQ(overflow.status, 2);
+  EXPECT_NE(overflow.err.find("'1e309' is not a finite number"), std::string::npos) << overflow.err;
 }
 
 TEST_F(Cli, GazeboWorldFromAPlainShellCountsListsOrRefusesItsWarnings)
