@@ -100,6 +100,9 @@ def test_grid_spec_values_and_validation():
         mb.GridSpec(0, 0, 0, 0.1, 40000, 1, 1, 0)
     with pytest.raises(mb.GridSpecError, match="grid_size"):
         mb.GridSpec(0, 0, 0, 0.0, 4, 4, 4, 0).validate()
+    # Finite, but inf as a float32 map resolution.
+    with pytest.raises(mb.GridSpecError, match="grid_size = 1.0000000000000001e\\+300: must be from 1e-9 to 1e9 m"):
+        mb.GridSpec(0, 0, 0, 1e300, 4, 4, 4, 0).validate()
 
 
 def test_views_share_the_core_buffers(sample_maps):
@@ -186,6 +189,8 @@ def test_fit_with_summary_and_its_checks(sample):
     mb.check_fit_request(0.05, margin=0.2, z_min=0.0, z_max=1.0)
     with pytest.raises(mb.GridSpecError, match="cannot fit a grid: z_max = 0: must not be below z_min = 1"):
         mb.check_fit_request(0.05, z_min=1.0, z_max=0.0)
+    with pytest.raises(mb.GridSpecError, match="cannot fit a grid: margin = 1.0000000000000001e\\+300"):
+        mb.check_fit_request(0.05, margin=1e300)
     assert mb.sanitize_model_name("my world/ü.1") == "my_world___.1"
 
 

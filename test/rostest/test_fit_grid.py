@@ -103,6 +103,10 @@ class FitGridTest(unittest.TestCase):
         self.assertFalse(finer.success, finer.message)
         for request, named in [(dict(grid_size=0.0, margin=0.25), "grid_size = 0"),
                                (dict(grid_size=0.25, margin=-1.0), "margin = -1"),
+                               # A fit of one 1e300 m cell was built and published with resolution inf.
+                               (dict(grid_size=1e300, margin=0.0), "grid_size = 1.0000000000000001e+300: must be from "
+                                                                   "1e-9 to 1e9 m"),
+                               (dict(grid_size=0.25, margin=1e300), "margin = 1.0000000000000001e+300"),
                                (dict(grid_size=0.25, margin=0.0, has_origin_z=True, origin_z=0.1),
                                 "origin_z = 0.10000000000000001 is not a multiple of grid_size 0.25"),
                                (dict(grid_size=0.25, margin=0.0, has_z_min=True, z_min=2.0, has_z_max=True,

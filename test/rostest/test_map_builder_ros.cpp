@@ -313,6 +313,9 @@ TEST(MapBuilderRos, BadRequestsAreRefusedAndMapsStay)
   add("grid_size", [](SetGrid::Request& r) { r.grid_size = -0.05; });
   add("grid_size", [&](SetGrid::Request& r) { r.grid_size = nan; });
   add("grid_size", [&](SetGrid::Request& r) { r.grid_size = inf; });
+  // Finite, but inf as the 2D map's float32 resolution.
+  add("grid_size = 1.0000000000000001e+300: must be from 1e-9 to 1e9 m",
+      [](SetGrid::Request& r) { r.grid_size = 1e300; });
   add("origin_x", [&](SetGrid::Request& r) { r.origin_x = nan; });
   add("origin_y", [&](SetGrid::Request& r) { r.origin_y = -inf; });
   add("origin_z", [&](SetGrid::Request& r) { r.origin_z = inf; });

@@ -141,6 +141,7 @@ def test_static_map_and_octomap_services(node, client, built):
 
 @pytest.mark.parametrize("change,expected", [
     ({"grid_size": 0.0}, "invalid grid: grid_size = 0"),
+    ({"grid_size": 1e300}, "invalid grid: grid_size = 1.0000000000000001e+300: must be from 1e-9 to 1e9 m"),
     ({"grid_number_x": 32767, "grid_number_y": 32767, "grid_number_z_hi": 32767}, "max_cells"),
     ({"grid_number_x": 0}, "invalid grid: grid_number_x = 0"),
     ({"origin_x": math.nan}, "invalid grid: origin_x = nan"),
