@@ -29,6 +29,7 @@
 #include <string>
 
 #include "loaders/internal/loaders_internal.h"
+#include "map_builder/loaders/load_worker.h"
 #include "map_builder/loaders/model_loader.h"
 #include "map_builder/util/errors.h"
 #include "png_test_image.h"
@@ -555,18 +556,37 @@ TEST_F(HostileMeshes, AHeightmapPngDeclaringAGigapixelIsRefusedBeforeDecoding)
 
 TEST_F(HostileMeshes, RunningOutOfMemoryIsALoadErrorNamingTheFile)
 {
-  // 200 000 vertices and 100 000 faces (about 5 MB of text) with 4 MB of address space to spare:
-  // assimp's buffers cannot all fit, and its std::bad_alloc must come out as the load error.
-  std::string obj;
-  for (int k = 0; k < 100000; ++k)
-    obj += "v " + std::to_string(k) + " 0 0\nv " + std::to_string(k) + " 1 0\n";
-  for (int k = 0; k + 2 < 200000; k += 2)
-    obj += "f " + std::to_string(k + 1) + " " + std::to_string(k + 2) + " " + std::to_string(k + 3) + "\n";
-  const std::string path = write("big.obj", obj);
-  EXPECT_EQ(loadInChild(path).rfind("loaded 99999 triangles", 0), 0u);
-  const std::string outcome = loadInChild(path, std::uint64_t(4) << 20);
-  EXPECT_EQ(outcome.rfind("error: Cannot load model \"" + path + "\": ran out of memory while loading it", 0), 0u)
-      << outcome;
+#ifdef __SANITIZE_ADDRESS__
+  GTEST_SKIP() << "an AddressSanitizer build's load worker sets no address-space limit";
+#endif
+  // 2 million vertices and a million faces (50 MB of text): assimp's buffers need more than a load
+  // worker of 256 MiB can map, and its std::bad_alloc must come out as the load error. (A fresh
+  // process: a child forked from this test would reuse the heap the earlier tests freed.)
+  {
+    std::ofstream obj(dir_ + "/big.obj");
+    for (int k = 0; k < 1000000; ++k)
+      obj << "v " << k << " 0 0\nv " << k << " 1 0\n";
+    for (int k = 0; k + 2 < 2000000; k += 2)
+      obj << "f " << k + 1 << " " << k + 2 << " " << k + 3 << "\n";
+  }
+  const std::string path = dir_ + "/big.obj";
+  LoadWorkerSettings small;
+  small.memory_limit_mb = 256;
+  try
+  {
+    loadSceneInWorker({ { path, {} } }, {}, "", LoadCacheSettings::off(), small);
+    ADD_FAILURE() << "loaded in 256 MiB";
+  }
+  catch (const ModelLoadError& e)
+  {
+    const std::string message = e.what();
+    EXPECT_EQ(message.rfind("Cannot load model \"" + path + "\": ran out of memory while loading it", 0), 0u)
+        << message;
+    EXPECT_NE(message.find("load_memory_limit_mb = 256 MiB"), std::string::npos) << message;
+  }
+  LoadWorkerSettings enough;
+  enough.memory_limit_mb = 4096;
+  EXPECT_EQ(loadSceneInWorker({ { path, {} } }, {}, "", LoadCacheSettings::off(), enough).mesh.size(), 999999u);
 }
 
 TEST_F(HostileMeshes, AFaceIndexBeyondItsMeshIsRefused)

@@ -70,8 +70,8 @@ BAD_GRIDS = (
         # g = 0.001: limit 32.768 m; HI 0, LO 1 puts the one cell in [-32.8, -32.799], centre -32.7995.
         ("z leaves the key range", (0.0, 0.0, -32.799, 0.001, 1, 1, 0, 1), ["origin_z", "key range"]),
         ("origin 1e300", with_field(GRID, 0, 1e300), ["origin_x", "key range"]),
-        ("denormal grid_size", with_field(GRID, 3, 5e-324), ["key range"]),
-        ("grid_size 1e308 (cell corners overflow)", with_field(GRID, 3, 1e308), ["key range"]),
+        ("denormal grid_size", with_field(GRID, 3, 5e-324), ["grid_size", "must be from 1e-9 to 1e9 m"]),
+        ("grid_size 1e308 (cell corners overflow)", with_field(GRID, 3, 1e308), ["grid_size", "must be from 1e-9 to 1e9 m"]),
     ])
 
 BAD_OUTPUTS = [
