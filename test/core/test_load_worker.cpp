@@ -101,6 +101,13 @@ class LoadWorkerTest : public ::testing::Test
 protected:
   /// A world of one heightmap `side` x `side` pixels (flat but for one bump), sampled `sampling` times:
   /// 2 (side - 1)^2 sampling^2 triangles and their cell solids, from a PNG of a few kilobytes.
+  /// Three entries of heightmapWorld(1025, 2): 25 million triangles, far more than a second's work.
+  std::vector<SceneEntry> heavyScene()
+  {
+    const std::string world = heightmapWorld(1025, 2);
+    return { { world, {} }, { world, {} }, { world, {} } };
+  }
+
   std::string heightmapWorld(int side, int sampling)
   {
     std::vector<std::uint32_t> pixels(std::size_t(side) * std::size_t(side), 0);
@@ -226,12 +233,13 @@ TEST_F(LoadWorkerTest, OutOfMemoryIsAnErrorNamingTheLimit)
 TEST_F(LoadWorkerTest, ALoadLongerThanTheTimeLimitIsStopped)
 {
   // Three times 2 * 2048^2 = 8.4 million triangles and their cell solids: far longer than a second.
-  const std::string world = heightmapWorld(1025, 2);
+  const std::vector<SceneEntry> scene = heavyScene();
+  const std::string& world = scene[0].file;
   LoadWorkerSettings worker;
   worker.time_limit_s = 1.0;
   worker.memory_limit_mb = 16384;
   const auto start = std::chrono::steady_clock::now();
-  const std::string error = loadError({ { world, {} }, { world, {} }, { world, {} } }, worker);
+  const std::string error = loadError(scene, worker);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_LT(seconds, 10.0);
   EXPECT_EQ(error.rfind("Cannot load scene \"" + world + "\" + \"" + world, 0), 0u) << error;
@@ -286,13 +294,10 @@ TEST_F(LoadWorkerTest, AWorkerThatDiesIsAnErrorNamingTheSignalAndTheFile)
   if (ADDRESS_SANITIZER)
     GTEST_SKIP() << "AddressSanitizer catches SIGSEGV itself and exits with a status instead";
   // What a parser's crash (or the kernel's out-of-memory killer) does to the worker, done from outside.
-  const std::string world = heightmapWorld(1025, 2);
+  const std::vector<SceneEntry> scene = heavyScene();
   LoadWorkerSettings worker;
   worker.memory_limit_mb = 16384;
-  auto error = std::async(std::launch::async,
-                          [&] {
-                            return loadError({ { world, {} }, { world, {} }, { world, {} } }, worker);
-                          });
+  auto error = std::async(std::launch::async, [&] { return loadError(scene, worker); });
   pid_t pid = 0;
   for (int tries = 0; tries < 500 && pid == 0; ++tries)
   {

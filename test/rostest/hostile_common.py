@@ -64,12 +64,17 @@ def node_pid(node_name):
     return pid
 
 
-def rss_kib(pid):
+def status_kib(pid, field):
+    """A memory figure of /proc/<pid>/status in KiB: VmRSS (resident now), VmHWM (its peak), ..."""
     with open("/proc/%d/status" % pid) as status:
         for line in status:
-            if line.startswith("VmRSS:"):
+            if line.startswith(field + ":"):
                 return int(line.split()[1])
-    raise RuntimeError("no VmRSS for pid %d" % pid)
+    raise RuntimeError("no %s for pid %d" % (field, pid))
+
+
+def rss_kib(pid):
+    return status_kib(pid, "VmRSS")
 
 
 def stop(process, timeout=20):

@@ -21,7 +21,7 @@ import rospkg
 import rospy
 import rostest
 
-from hostile_common import node_pid, stop
+from hostile_common import node_pid, status_kib, stop
 from map_builder.srv import SetGrid
 
 sys.path.insert(0, os.path.join(rospkg.RosPack().get_path("map_builder"), "test", "hostile"))
@@ -33,14 +33,6 @@ TIME_LIMIT_S = 10
 MESSAGE_LIMIT = 2000
 NODELET = roslib.packages.find_node("nodelet", "nodelet")[0]
 MANAGER = "/battery_manager"
-
-
-def peak_kib(pid):
-    with open("/proc/%d/status" % pid) as status:
-        for line in status:
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1])
-    raise RuntimeError("no VmHWM for pid %d" % pid)
 
 
 class HostileBattery(unittest.TestCase):
@@ -104,8 +96,8 @@ class HostileBattery(unittest.TestCase):
             except Exception as error:  # the manager is gone: nothing after this can be checked
                 problems.append("%s: the manager does not answer: %s" % (case.name, error))
                 break
-        rospy.loginfo("%d hostile inputs, manager peak %d MiB", len(self.cases), peak_kib(manager) // 1024)
-        self.assertLess(peak_kib(manager) // 1024, MEMORY_LIMIT_MB,
+        rospy.loginfo("%d hostile inputs, manager peak %d MiB", len(self.cases), status_kib(manager, "VmHWM") // 1024)
+        self.assertLess(status_kib(manager, "VmHWM") // 1024, MEMORY_LIMIT_MB,
                         "the manager's peak memory: the parsers ran in it")
         self.assertEqual(problems, [], "\n".join(problems))
 
